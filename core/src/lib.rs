@@ -1,0 +1,40 @@
+//! # trellis-core
+//!
+//! The reconfiguration model that every Trellis tool shares: cells and
+//! directions, the lattice, robots and their poses, actions, configurations,
+//! regions, connectivity, **the one definition of a legal time step**
+//! ([`step`]), shapes and scenario files, traces and their validation.
+//!
+//! What it must not do: any I/O beyond reading and writing the files it
+//! defines (scenarios, traces), any networking, threads or clocks, and any
+//! algorithmic decision about where robots should go. Planners, the
+//! simulator and the lattice-server call it; it calls none of them.
+
+#![warn(missing_docs)]
+
+pub mod action;
+pub mod cell;
+pub mod config;
+pub mod connectivity;
+pub mod lattice;
+pub mod metrics;
+pub mod region;
+pub mod render;
+pub mod robot;
+pub mod scenario;
+pub mod shape;
+pub mod step;
+pub mod trace;
+pub mod validate;
+
+pub use action::{Action, Event, RobotAction};
+pub use cell::{Cell, Dir, Plane};
+pub use config::Configuration;
+pub use lattice::{Bounds, Lattice};
+pub use metrics::Metrics;
+pub use region::{Region, RegionCounts};
+pub use robot::{Pose, Robot, RobotId};
+pub use scenario::{Scenario, ScenarioError, ScenarioFile};
+pub use shape::Shape;
+pub use step::{next_configuration, Arbitration, Rejection, Rules, StepError, StepStats, Stepper};
+pub use trace::{Header, Record, StepRecord, Summary, TraceFile, TraceReader, TraceWriter};

@@ -1,0 +1,273 @@
+//! Shapes: the functional description of a voxel set used by scenario files.
+
+use crate::cell::Cell;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeSet;
+
+/// The largest number of cells one shape may produce (a guard against a typo
+/// such as a box of a billion voxels exhausting memory).
+pub const MAX_SHAPE_CELLS: usize = 20_000_000;
+
+/// A coordinate axis.
+#[derive(Clone, Copy, PartialEq, Eq, Debug, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Axis {
+    /// The x axis.
+    X,
+    /// The y axis.
+    Y,
+    /// The z axis.
+    Z,
+}
+
+/// A set of cells, described functionally.
+#[derive(Clone, PartialEq, Debug, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum Shape {
+    /// Every cell of the inclusive box `min..=max`.
+    Box {
+        /// Lowest corner.
+        min: Cell,
+        /// Highest corner.
+        max: Cell,
+    },
+    /// An explicit list of cells.
+    Cells(Vec<Cell>),
+    /// ASCII art: `grid[k]` is z-layer `origin.z + k`, a list of rows, row 0
+    /// the highest y; `#` is a voxel, `.` (or a space) none.
+    Layers {
+        /// The cell of the first character of the last row of layer 0.
+        #[serde(default)]
+        origin: Cell,
+        /// The layers.
+        grid: Vec<Vec<String>>,
+    },
+    /// Every cell whose centre is within `radius` of `center`.
+    Sphere {
+        /// The centre (may be fractional).
+        center: [f64; 3],
+        /// The radius.
+        radius: f64,
+    },
+    /// Cells in any of the shapes.
+    Union(Vec<Shape>),
+    /// Cells in all of the shapes.
+    Intersection(Vec<Shape>),
+    /// Cells of the first shape not in any of the others.
+    Difference(Vec<Shape>),
+    /// The shape moved by `by`.
+    Translate {
+        /// The offset.
+        by: Cell,
+        /// The shape.
+        shape: std::boxed::Box<Shape>,
+    },
+    /// The shape turned by `turns` quarter turns (right-hand rule) about the
+    /// line through `about` parallel to `axis`.
+    Rotate {
+        /// The axis of rotation.
+        axis: Axis,
+        /// Quarter turns, counter-clockwise looking down the axis; may be negative.
+        turns: i32,
+        /// A point on the axis (half-integer coordinates are fine when they
+        /// map cells onto cells).
+        #[serde(default)]
+        about: [f64; 3],
+        /// The shape.
+        shape: std::boxed::Box<Shape>,
+    },
+}
+
+impl Shape {
+    /// The cells of the shape, sorted and without repeats; an error says
+    /// which part of the shape is wrong.
+    pub fn cells(&self) -> Result<BTreeSet<Cell>, String> {
+        let out = self.eval()?;
+        if out.len() > MAX_SHAPE_CELLS {
+            return Err(format!(
+                "shape has {} cells, more than the limit of {MAX_SHAPE_CELLS}",
+                out.len()
+            ));
+        }
+        Ok(out)
+    }
+
+    fn eval(&self) -> Result<BTreeSet<Cell>, String> {
+        match self {
+            Shape::Box { min, max } => {
+                if min.x > max.x || min.y > max.y || min.z > max.z {
+                    return Err(format!("box: min {min} is above max {max} on some axis"));
+                }
+                let vol = (max.x - min.x + 1) as u64 * (max.y - min.y + 1) as u64 * (max.z - min.z + 1) as u64;
+                if vol > MAX_SHAPE_CELLS as u64 {
+                    return Err(format!("box: {vol} cells, more than the limit of {MAX_SHAPE_CELLS}"));
+                }
+                let b = crate::lattice::Bounds::new(*min, *max);
+                Ok(b.cells().collect())
+            }
+            Shape::Cells(v) => Ok(v.iter().copied().collect()),
+            Shape::Layers { origin, grid } => {
+                let mut out = BTreeSet::new();
+                for (k, layer) in grid.iter().enumerate() {
+                    let rows = layer.len() as i32;
+                    for (r, row) in layer.iter().enumerate() {
+                        for (col, ch) in row.chars().enumerate() {
+                            match ch {
+                                '#' => {
+                                    out.insert(Cell::new(
+                                        origin.x + col as i32,
+                                        origin.y + rows - 1 - r as i32,
+                                        origin.z + k as i32,
+                                    ));
+                                }
+                                '.' | ' ' => {}
+                                other => {
+                                    return Err(format!(
+                                        "layers: grid[{k}][{r}] has `{other}`; use `#` for a voxel and `.` for none"
+                                    ))
+                                }
+                            }
+                        }
+                    }
+                }
+                Ok(out)
+            }
+            Shape::Sphere { center, radius } => {
+                if !(radius.is_finite() && *radius >= 0.0 && center.iter().all(|c| c.is_finite())) {
+                    return Err("sphere: center and radius must be finite, radius >= 0".into());
+                }
+                if *radius > 200.0 {
+                    return Err(format!("sphere: radius {radius} is larger than 200"));
+                }
+                let lo = |c: f64| (c - radius).floor() as i32;
+                let hi = |c: f64| (c + radius).ceil() as i32;
+                let mut out = BTreeSet::new();
+                for z in lo(center[2])..=hi(center[2]) {
+                    for y in lo(center[1])..=hi(center[1]) {
+                        for x in lo(center[0])..=hi(center[0]) {
+                            let d2 = (x as f64 - center[0]).powi(2)
+                                + (y as f64 - center[1]).powi(2)
+                                + (z as f64 - center[2]).powi(2);
+                            if d2 <= radius * radius + 1e-9 {
+                                out.insert(Cell::new(x, y, z));
+                            }
+                        }
+                    }
+                }
+                Ok(out)
+            }
+            Shape::Union(v) => {
+                let mut out = BTreeSet::new();
+                for s in v {
+                    out.extend(s.eval()?);
+                    if out.len() > MAX_SHAPE_CELLS {
+                        return Err(format!("union: more than the limit of {MAX_SHAPE_CELLS} cells"));
+                    }
+                }
+                Ok(out)
+            }
+            Shape::Intersection(v) => {
+                let Some((first, rest)) = v.split_first() else {
+                    return Err("intersection: needs at least one shape".into());
+                };
+                let mut out = first.eval()?;
+                for s in rest {
+                    let o = s.eval()?;
+                    out.retain(|c| o.contains(c));
+                }
+                Ok(out)
+            }
+            Shape::Difference(v) => {
+                let Some((first, rest)) = v.split_first() else {
+                    return Err("difference: needs at least one shape".into());
+                };
+                let mut out = first.eval()?;
+                for s in rest {
+                    for c in s.eval()? {
+                        out.remove(&c);
+                    }
+                }
+                Ok(out)
+            }
+            Shape::Translate { by, shape } => Ok(shape.eval()?.into_iter().map(|c| c + *by).collect()),
+            Shape::Rotate {
+                axis,
+                turns,
+                about,
+                shape,
+            } => {
+                let t = turns.rem_euclid(4);
+                let mut out = BTreeSet::new();
+                for c in shape.eval()? {
+                    let mut v = [c.x as f64 - about[0], c.y as f64 - about[1], c.z as f64 - about[2]];
+                    let (i, j) = match axis {
+                        Axis::X => (1, 2),
+                        Axis::Y => (2, 0),
+                        Axis::Z => (0, 1),
+                    };
+                    for _ in 0..t {
+                        let (a, b) = (v[i], v[j]);
+                        v[i] = -b;
+                        v[j] = a;
+                    }
+                    let w = [v[0] + about[0], v[1] + about[1], v[2] + about[2]];
+                    let r = w.map(|x| x.round());
+                    if w.iter().zip(&r).any(|(x, y)| (x - y).abs() > 1e-6) {
+                        return Err(format!("rotate: `about` {about:?} does not map cell {c} onto a cell"));
+                    }
+                    out.insert(Cell::new(r[0] as i32, r[1] as i32, r[2] as i32));
+                }
+                Ok(out)
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(s: &str) -> Shape {
+        #[derive(Deserialize)]
+        struct W {
+            s: Shape,
+        }
+        toml::from_str::<W>(s).unwrap().s
+    }
+
+    #[test]
+    fn combinators() {
+        let b = parse("[s]\nbox = { min = [0,0,0], max = [2,1,0] }");
+        assert_eq!(b.cells().unwrap().len(), 6);
+        let d = parse("[s]\ndifference = [ { box = { min = [0,0,0], max = [2,2,0] } }, { cells = [[1,1,0]] } ]");
+        assert_eq!(d.cells().unwrap().len(), 8);
+        let t = parse("[s]\ntranslate = { by = [5,0,0], shape = { cells = [[0,0,0]] } }");
+        assert_eq!(t.cells().unwrap().into_iter().next(), Some(Cell::new(5, 0, 0)));
+        let i = parse("[s]\nintersection = [ { box = { min = [0,0,0], max = [3,3,0] } }, { box = { min = [2,2,0], max = [5,5,0] } } ]");
+        assert_eq!(i.cells().unwrap().len(), 4);
+        let s = parse("[s]\nsphere = { center = [0,0,0], radius = 1.0 }");
+        assert_eq!(s.cells().unwrap().len(), 7);
+    }
+
+    #[test]
+    fn layers_put_row_zero_on_top() {
+        let l = parse("[s]\nlayers = { origin = [0,0,0], grid = [[ \"#.\", \"##\" ]] }");
+        let c: Vec<Cell> = l.cells().unwrap().into_iter().collect();
+        assert_eq!(c, vec![Cell::new(0, 0, 0), Cell::new(1, 0, 0), Cell::new(0, 1, 0)]);
+        let bad = parse("[s]\nlayers = { grid = [[ \"#x\" ]] }");
+        assert!(bad.cells().unwrap_err().contains("`x`"));
+    }
+
+    #[test]
+    fn rotation_about_the_centre_of_a_rectangle() {
+        // 3 x 7 rectangle centred at (1, 3): a quarter turn gives 7 x 3 around the same centre.
+        let r = parse("[s]\nrotate = { axis = \"z\", turns = 1, about = [1,3,0], shape = { box = { min = [0,0,0], max = [2,6,0] } } }");
+        let cells = r.cells().unwrap();
+        let b = crate::lattice::Bounds::around(cells.iter().copied()).unwrap();
+        assert_eq!((b.min, b.max), (Cell::new(-2, 2, 0), Cell::new(4, 4, 0)));
+        let half = parse("[s]\nrotate = { axis = \"z\", turns = 1, about = [0.5,0,0], shape = { cells = [[0,0,0]] } }");
+        assert!(half.cells().is_err());
+        let four = parse("[s]\nrotate = { axis = \"x\", turns = 4, shape = { cells = [[1,2,3]] } }");
+        assert_eq!(four.cells().unwrap().into_iter().next(), Some(Cell::new(1, 2, 3)));
+    }
+}

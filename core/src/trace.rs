@@ -1,0 +1,338 @@
+//! The trace file (JSON Lines): a header, one line a step, a summary.
+//!
+//! Reading streams line by line, so a trace of any length is validated in
+//! constant memory. Writing goes to a temporary file beside the target that
+//! is renamed into place when the trace is finished, so a run that fails
+//! half-way never leaves a truncated file where a good one was.
+
+use crate::action::{Event, RobotAction};
+use crate::scenario::ScenarioFile;
+use serde::{Deserialize, Serialize};
+use std::fs::File;
+use std::io::{BufRead, BufReader, BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// The `format` field of every trace header.
+pub const TRACE_FORMAT: &str = "trellis-trace";
+/// The trace format version written and read.
+pub const TRACE_VERSION: u32 = 1;
+
+/// Line 1 of a trace.
+#[derive(Clone, PartialEq, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Header {
+    /// Always `trellis-trace`.
+    pub format: String,
+    /// Always 1.
+    pub version: u32,
+    /// The resolved scenario (cells listed, robots explicit, bounds present).
+    pub scenario: ScenarioFile,
+    /// Which algorithm produced the trace (`astar`, `gradient`, `hand`, ...).
+    pub algorithm: String,
+    /// The algorithm's parameters.
+    #[serde(default)]
+    pub params: serde_json::Value,
+    /// The run's seed.
+    #[serde(default)]
+    pub seed: u64,
+}
+
+impl Header {
+    /// A header for `scenario`.
+    pub fn new(scenario: ScenarioFile, algorithm: &str, params: serde_json::Value, seed: u64) -> Self {
+        Header {
+            format: TRACE_FORMAT.into(),
+            version: TRACE_VERSION,
+            scenario,
+            algorithm: algorithm.into(),
+            params,
+            seed,
+        }
+    }
+}
+
+/// One step line.
+#[derive(Clone, PartialEq, Eq, Debug, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct StepRecord {
+    /// The step number, from 1.
+    pub t: u64,
+    /// The actions; robots not listed wait.
+    #[serde(default)]
+    pub actions: Vec<RobotAction>,
+    /// What happened at the start of the step.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub events: Vec<Event>,
+}
+
+/// The metrics of a run (the last line).
+#[derive(Clone, Copy, PartialEq, Eq, Debug, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct Summary {
+    /// Whether the target was reached with no voxel carried.
+    pub complete: bool,
+    /// Steps until complete (or all steps, when not complete).
+    pub makespan: u64,
+    /// Total `move` actions.
+    pub distance: u64,
+    /// Effective detaches.
+    pub detaches: u64,
+    /// Effective attaches.
+    pub attaches: u64,
+    /// Give/take pairs and takes from failed robots.
+    pub handoffs: u64,
+    /// Waits of live robots.
+    pub waits: u64,
+    /// Attaches and detaches voided by connection failures.
+    pub failed_actions: u64,
+    /// Wall-clock time of the run that wrote the trace.
+    #[serde(default)]
+    pub wall_ms: u64,
+}
+
+#[derive(Serialize, Deserialize)]
+struct SummaryLine {
+    summary: Summary,
+}
+
+/// A line after the header.
+#[derive(Clone, PartialEq, Eq, Debug)]
+pub enum Record {
+    /// A step.
+    Step(StepRecord),
+    /// The summary.
+    Summary(Summary),
+}
+
+// Parsed as one struct with optional parts, not an untagged enum, so that a
+// malformed line gets serde's precise message instead of "no variant matched".
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct AnyLine {
+    t: Option<u64>,
+    actions: Option<Vec<RobotAction>>,
+    events: Option<Vec<Event>>,
+    summary: Option<Summary>,
+}
+
+/// A trace that cannot be read.
+#[derive(Debug, thiserror::Error)]
+pub enum TraceError {
+    /// I/O failed.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// A line is not what the format says.
+    #[error("{path}:{line}: {message}")]
+    Format {
+        /// The file.
+        path: String,
+        /// 1-based line number.
+        line: u64,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// Streams a trace: the header first, then records.
+pub struct TraceReader<R> {
+    input: R,
+    path: String,
+    line_no: u64,
+    buf: String,
+    header: Header,
+}
+
+impl TraceReader<BufReader<File>> {
+    /// Opens a trace file and reads its header.
+    pub fn open(path: &Path) -> Result<Self, TraceError> {
+        let name = path.display().to_string();
+        let f = File::open(path).map_err(|e| TraceError::Io {
+            path: name.clone(),
+            source: e,
+        })?;
+        TraceReader::new(BufReader::new(f), &name)
+    }
+}
+
+impl<R: BufRead> TraceReader<R> {
+    /// Reads the header from `input`; `path` names it in errors.
+    pub fn new(mut input: R, path: &str) -> Result<Self, TraceError> {
+        let mut buf = String::new();
+        let fmt_err = |line, message: String| TraceError::Format {
+            path: path.to_string(),
+            line,
+            message,
+        };
+        let n = input.read_line(&mut buf).map_err(|e| TraceError::Io {
+            path: path.into(),
+            source: e,
+        })?;
+        if n == 0 {
+            return Err(fmt_err(1, "empty file: no header line".into()));
+        }
+        let header: Header = serde_json::from_str(buf.trim_end()).map_err(|e| fmt_err(1, format!("header: {e}")))?;
+        if header.format != TRACE_FORMAT {
+            return Err(fmt_err(
+                1,
+                format!("header: format is `{}`, expected `{TRACE_FORMAT}`", header.format),
+            ));
+        }
+        if header.version != TRACE_VERSION {
+            return Err(fmt_err(
+                1,
+                format!(
+                    "header: version {} is not supported (expected {TRACE_VERSION})",
+                    header.version
+                ),
+            ));
+        }
+        Ok(TraceReader {
+            input,
+            path: path.to_string(),
+            line_no: 1,
+            buf,
+            header,
+        })
+    }
+
+    /// The header.
+    pub fn header(&self) -> &Header {
+        &self.header
+    }
+
+    /// The file name given at opening.
+    pub fn path(&self) -> &str {
+        &self.path
+    }
+
+    /// The line number of the last record read.
+    pub fn line_no(&self) -> u64 {
+        self.line_no
+    }
+
+    /// The next record, `None` at the end.
+    pub fn next_record(&mut self) -> Result<Option<Record>, TraceError> {
+        loop {
+            self.buf.clear();
+            let n = self.input.read_line(&mut self.buf).map_err(|e| TraceError::Io {
+                path: self.path.clone(),
+                source: e,
+            })?;
+            if n == 0 {
+                return Ok(None);
+            }
+            self.line_no += 1;
+            let line = self.buf.trim();
+            if line.is_empty() {
+                continue;
+            }
+            let err = |message: String| TraceError::Format {
+                path: self.path.clone(),
+                line: self.line_no,
+                message,
+            };
+            let any: AnyLine = serde_json::from_str(line).map_err(|e| err(e.to_string()))?;
+            return match any {
+                AnyLine {
+                    summary: Some(s),
+                    t: None,
+                    actions: None,
+                    events: None,
+                } => Ok(Some(Record::Summary(s))),
+                AnyLine {
+                    summary: None,
+                    t: Some(t),
+                    actions,
+                    events,
+                } => Ok(Some(Record::Step(StepRecord {
+                    t,
+                    actions: actions.unwrap_or_default(),
+                    events: events.unwrap_or_default(),
+                }))),
+                AnyLine { summary: Some(_), .. } => Err(err("a summary line must hold only `summary`".into())),
+                _ => Err(err("a step line needs `t`".into())),
+            };
+        }
+    }
+}
+
+/// Writes a trace: header, steps, summary.
+pub struct TraceWriter<W: Write> {
+    out: W,
+}
+
+impl<W: Write> TraceWriter<W> {
+    /// Writes the header to `out`.
+    pub fn new(mut out: W, header: &Header) -> std::io::Result<Self> {
+        serde_json::to_writer(&mut out, header)?;
+        out.write_all(b"\n")?;
+        Ok(TraceWriter { out })
+    }
+
+    /// Appends one step.
+    pub fn step(&mut self, s: &StepRecord) -> std::io::Result<()> {
+        serde_json::to_writer(&mut self.out, s)?;
+        self.out.write_all(b"\n")
+    }
+
+    /// Appends the summary and flushes; returns the writer.
+    pub fn finish(mut self, s: &Summary) -> std::io::Result<W> {
+        serde_json::to_writer(&mut self.out, &SummaryLine { summary: *s })?;
+        self.out.write_all(b"\n")?;
+        self.out.flush()?;
+        Ok(self.out)
+    }
+}
+
+/// A trace file being written: a temporary beside `path`, renamed onto
+/// `path` by [`TraceFile::commit`]; dropped uncommitted, it is removed.
+pub struct TraceFile {
+    writer: Option<TraceWriter<BufWriter<File>>>,
+    tmp: PathBuf,
+    path: PathBuf,
+}
+
+impl TraceFile {
+    /// Starts writing the trace that will land at `path`.
+    pub fn create(path: &Path, header: &Header) -> std::io::Result<Self> {
+        let mut name = path
+            .file_name()
+            .map(|n| n.to_os_string())
+            .unwrap_or_else(|| "trace".into());
+        name.push(".partial");
+        let tmp = path.with_file_name(name);
+        let f = File::create(&tmp)?;
+        let writer = TraceWriter::new(BufWriter::new(f), header)?;
+        Ok(TraceFile {
+            writer: Some(writer),
+            tmp,
+            path: path.to_path_buf(),
+        })
+    }
+
+    /// Appends one step.
+    pub fn step(&mut self, s: &StepRecord) -> std::io::Result<()> {
+        self.writer.as_mut().expect("not committed").step(s)
+    }
+
+    /// Writes the summary and moves the file into place.
+    pub fn commit(mut self, s: &Summary) -> std::io::Result<()> {
+        let w = self.writer.take().expect("not committed");
+        let buf = w.finish(s)?;
+        buf.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+        std::fs::rename(&self.tmp, &self.path)
+    }
+}
+
+impl Drop for TraceFile {
+    fn drop(&mut self) {
+        if self.writer.is_some() {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
+}

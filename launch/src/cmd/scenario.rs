@@ -1,0 +1,33 @@
+//! `trellis scenario`: load, check and show a scenario.
+
+use crate::cli::ScenarioCmd;
+use std::process::ExitCode;
+use trellis_core::render;
+
+/// Runs the subcommand.
+pub fn run(a: &ScenarioCmd) -> anyhow::Result<ExitCode> {
+    let s = super::load_scenario(&a.scenario)?;
+    let c = s.region_counts();
+    println!("scenario   {}", s.name);
+    if !s.description.is_empty() {
+        println!("           {}", s.description);
+    }
+    println!(
+        "regions    assembly {}  disassembly {}  intersection {}",
+        c.assembly, c.disassembly, c.intersection
+    );
+    println!("voxels     initial {}  target {}", s.initial.len(), s.target.len());
+    let carrying = s.robots.iter().filter(|r| r.carrying).count();
+    println!("robots     {} ({carrying} carrying)", s.robots.len());
+    println!("bounds     {} .. {}", s.bounds.min, s.bounds.max);
+    println!(
+        "plane      {}",
+        s.plane
+            .map_or("none (full surface, 3 degrees of freedom)", |p| p.as_str())
+    );
+    if !a.no_layers {
+        println!("\nlegend: I intersection, D disassembly, A assembly, . void, digit or @ robot\n");
+        print!("{}", render::layers(&s, &s.robots));
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,36 @@
+//! `trellis validate`: replay a trace and check its summary.
+
+use crate::cli::ValidateCmd;
+use std::process::ExitCode;
+use trellis_core::trace::TraceReader;
+use trellis_core::validate::validate;
+
+/// Runs the subcommand: exit 0 when every step is legal and the summary
+/// line matches the replay, 1 otherwise.
+pub fn run(a: &ValidateCmd) -> anyhow::Result<ExitCode> {
+    let reader = TraceReader::open(&a.trace)?;
+    let v = validate(reader)?;
+    let s = &v.recomputed;
+    println!("trace      {}", a.trace.display());
+    println!(
+        "scenario   {}  (algorithm {}, seed {})",
+        v.header.scenario.name, v.header.algorithm, v.header.seed
+    );
+    println!("complete   {}", s.complete);
+    println!("makespan   {}", s.makespan);
+    println!("distance   {}", s.distance);
+    println!(
+        "counts     detaches {}  attaches {}  handoffs {}  waits {}  failed_actions {}",
+        s.detaches, s.attaches, s.handoffs, s.waits, s.failed_actions
+    );
+    let mismatches = v.mismatches();
+    if mismatches.is_empty() {
+        println!("summary    matches the trace's summary line");
+        Ok(ExitCode::SUCCESS)
+    } else {
+        for m in &mismatches {
+            eprintln!("error: summary mismatch: {m}");
+        }
+        Ok(ExitCode::FAILURE)
+    }
+}

@@ -1,0 +1,21 @@
+//! The `trellis` command: a thin shell over the libraries.
+
+use clap::Parser;
+use std::process::ExitCode;
+use trellis_launch::cli::{Cli, Command};
+use trellis_launch::cmd;
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Scenario(a) => cmd::scenario::run(a),
+        Command::Validate(a) => cmd::validate::run(a),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
