@@ -253,7 +253,7 @@ mod tests {
     fn layers_put_row_zero_on_top() {
         let l = parse("[s]\nlayers = { origin = [0,0,0], grid = [[ \"#.\", \"##\" ]] }");
         let c: Vec<Cell> = l.cells().unwrap().into_iter().collect();
-        assert_eq!(c, vec![Cell::new(0, 0, 0), Cell::new(1, 0, 0), Cell::new(0, 1, 0)]);
+        assert_eq!(c, vec![Cell::new(0, 0, 0), Cell::new(0, 1, 0), Cell::new(1, 0, 0)]);
         let bad = parse("[s]\nlayers = { grid = [[ \"#x\" ]] }");
         assert!(bad.cells().unwrap_err().contains("`x`"));
     }
