@@ -97,10 +97,7 @@ impl TryFrom<RawAction> for RobotAction {
             "detach" => Action::Detach(need_dir("detach")?),
             "attach" => Action::Attach(need_dir("attach")?),
             "give" => Action::Give(r.to.ok_or_else(|| format!("robot {}: `give` needs `to`", r.robot))?),
-            "take" => Action::Take(
-                r.from
-                    .ok_or_else(|| format!("robot {}: `take` needs `from`", r.robot))?,
-            ),
+            "take" => Action::Take(r.from.ok_or_else(|| format!("robot {}: `take` needs `from`", r.robot))?),
             other => {
                 return Err(format!(
                     "robot {}: unknown op `{other}` (expected wait, move, detach, attach, give or take)",
@@ -114,13 +111,8 @@ impl TryFrom<RawAction> for RobotAction {
 
 impl From<RobotAction> for RawAction {
     fn from(a: RobotAction) -> Self {
-        let mut raw = RawAction {
-            robot: a.robot,
-            op: a.action.op().to_string(),
-            dir: a.action.dir(),
-            to: None,
-            from: None,
-        };
+        let mut raw =
+            RawAction { robot: a.robot, op: a.action.op().to_string(), dir: a.action.dir(), to: None, from: None };
         match a.action {
             Action::Give(r) => raw.to = Some(r),
             Action::Take(r) => raw.from = Some(r),

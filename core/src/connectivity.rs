@@ -99,17 +99,11 @@ fn local_check(e: &Lattice, removed: &[Cell], added: &[Cell]) -> bool {
             }
             k += 1;
         }
-        let seeds: Vec<Cell> = cluster
-            .iter()
-            .flat_map(|c| c.neighbours())
-            .filter(|&n| e.contains(n))
-            .collect();
+        let seeds: Vec<Cell> = cluster.iter().flat_map(|c| c.neighbours()).filter(|&n| e.contains(n)).collect();
         if seeds.len() <= 1 {
             continue;
         }
-        let window = Bounds::around(cluster.iter().copied())
-            .expect("cluster is non-empty")
-            .grown(LOCAL_RADIUS);
+        let window = Bounds::around(cluster.iter().copied()).expect("cluster is non-empty").grown(LOCAL_RADIUS);
         if !window_connects(e, &window, &seeds) {
             return false;
         }
@@ -216,11 +210,7 @@ fn global_check(e: &Lattice, removed: &[Cell], added: &[Cell]) -> bool {
                         let (a, b) = (find(&mut parent, g), find(&mut parent, h));
                         if a != b {
                             // Merge the smaller queue into the larger.
-                            let (keep, gone) = if queues[a].len() >= queues[b].len() {
-                                (a, b)
-                            } else {
-                                (b, a)
-                            };
+                            let (keep, gone) = if queues[a].len() >= queues[b].len() { (a, b) } else { (b, a) };
                             let moved = std::mem::take(&mut queues[gone]);
                             queues[keep].extend(moved);
                             parent[gone] = keep;
@@ -275,11 +265,7 @@ mod tests {
         assert!(connected_after_change(&e, &[Cell::new(3, 0, 0)], &[]));
         // A second cut on the far side splits the ring.
         e.remove(Cell::new(3, 5, 0));
-        assert!(!connected_after_change(
-            &e,
-            &[Cell::new(3, 0, 0), Cell::new(3, 5, 0)],
-            &[]
-        ));
+        assert!(!connected_after_change(&e, &[Cell::new(3, 0, 0), Cell::new(3, 5, 0)], &[]));
     }
 
     #[test]

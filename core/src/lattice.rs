@@ -64,16 +64,8 @@ impl Bounds {
     /// The smallest box holding both.
     pub fn union(&self, o: &Bounds) -> Bounds {
         Bounds::new(
-            Cell::new(
-                self.min.x.min(o.min.x),
-                self.min.y.min(o.min.y),
-                self.min.z.min(o.min.z),
-            ),
-            Cell::new(
-                self.max.x.max(o.max.x),
-                self.max.y.max(o.max.y),
-                self.max.z.max(o.max.z),
-            ),
+            Cell::new(self.min.x.min(o.min.x), self.min.y.min(o.min.y), self.min.z.min(o.min.z)),
+            Cell::new(self.max.x.max(o.max.x), self.max.y.max(o.max.y), self.max.z.max(o.max.z)),
         )
     }
 
@@ -109,10 +101,7 @@ pub struct Lattice {
 
 impl std::fmt::Debug for Lattice {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Lattice")
-            .field("bounds", &self.bounds)
-            .field("count", &self.count)
-            .finish()
+        f.debug_struct("Lattice").field("bounds", &self.bounds).field("count", &self.count).finish()
     }
 }
 
@@ -121,13 +110,7 @@ impl Lattice {
     pub fn new(bounds: Bounds) -> Self {
         let d = bounds.dims();
         let n = d[0] * d[1] * d[2];
-        Lattice {
-            bounds,
-            sx: d[0],
-            sxy: d[0] * d[1],
-            bits: vec![0; n.div_ceil(64)],
-            count: 0,
-        }
+        Lattice { bounds, sx: d[0], sxy: d[0] * d[1], bits: vec![0; n.div_ceil(64)], count: 0 }
     }
 
     /// A lattice over `bounds` holding `cells`; cells outside are returned as `Err`.

@@ -18,10 +18,7 @@ pub struct Metrics {
 impl Metrics {
     /// Metrics of a run that starts complete (`true`) or not.
     pub fn new(complete_at_start: bool) -> Self {
-        Metrics {
-            complete_since: complete_at_start.then_some(0),
-            ..Default::default()
-        }
+        Metrics { complete_since: complete_at_start.then_some(0), ..Default::default() }
     }
 
     /// Counts step `t` and whether the configuration is complete after it.

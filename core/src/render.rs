@@ -25,16 +25,8 @@ pub fn layers(s: &Scenario, robots: &[Robot]) -> String {
     let cells = s.initial.iter().chain(s.target.iter());
     let b = Bounds::around(cells).expect("scenarios are never empty").grown(1);
     let b = Bounds::new(
-        Cell::new(
-            b.min.x.max(s.bounds.min.x),
-            b.min.y.max(s.bounds.min.y),
-            b.min.z.max(s.bounds.min.z),
-        ),
-        Cell::new(
-            b.max.x.min(s.bounds.max.x),
-            b.max.y.min(s.bounds.max.y),
-            b.max.z.min(s.bounds.max.z),
-        ),
+        Cell::new(b.min.x.max(s.bounds.min.x), b.min.y.max(s.bounds.min.y), b.min.z.max(s.bounds.min.z)),
+        Cell::new(b.max.x.min(s.bounds.max.x), b.max.y.min(s.bounds.max.y), b.max.z.min(s.bounds.max.z)),
     );
     let mut out = String::new();
     for z in b.min.z..=b.max.z {

@@ -78,12 +78,7 @@ pub struct Robot {
 impl Robot {
     /// A live robot.
     pub fn new(id: RobotId, pose: Pose, carrying: bool) -> Self {
-        Robot {
-            id,
-            pose,
-            carrying,
-            failed: false,
-        }
+        Robot { id, pose, carrying, failed: false }
     }
 
     /// Its body cell.

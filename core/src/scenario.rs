@@ -93,11 +93,7 @@ impl Serialize for RobotsSpec {
     fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         match self {
             RobotsSpec::List(v) => v.serialize(s),
-            RobotsSpec::Random { count, seed } => RandomRobots {
-                count: *count,
-                seed: *seed,
-            }
-            .serialize(s),
+            RobotsSpec::Random { count, seed } => RandomRobots { count: *count, seed: *seed }.serialize(s),
         }
     }
 }
@@ -117,10 +113,7 @@ impl<'de> Deserialize<'de> for RobotsSpec {
             }
             fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<RobotsSpec, A::Error> {
                 let r = RandomRobots::deserialize(serde::de::value::MapAccessDeserializer::new(map))?;
-                Ok(RobotsSpec::Random {
-                    count: r.count,
-                    seed: r.seed,
-                })
+                Ok(RobotsSpec::Random { count: r.count, seed: r.seed })
             }
         }
         d.deserialize_any(V)
@@ -149,11 +142,7 @@ impl fmt::Display for ScenarioError {
 }
 
 fn err(field: impl Into<String>, message: impl Into<String>) -> ScenarioError {
-    ScenarioError {
-        source_name: String::new(),
-        field: field.into(),
-        message: message.into(),
-    }
+    ScenarioError { source_name: String::new(), field: field.into(), message: message.into() }
 }
 
 /// A resolved, checked scenario: the lattices, the robots, the rules.
@@ -214,10 +203,7 @@ impl Scenario {
         let bounds = match f.bounds {
             Some(b) => {
                 if !b.is_valid() {
-                    return Err(err(
-                        "bounds",
-                        format!("min {} is above max {} on some axis", b.min, b.max),
-                    ));
+                    return Err(err("bounds", format!("min {} is above max {} on some axis", b.min, b.max)));
                 }
                 b
             }
@@ -226,24 +212,13 @@ impl Scenario {
         if bounds.volume() > MAX_BOUNDS_VOLUME {
             return Err(err(
                 "bounds",
-                format!(
-                    "{} cells is more than the limit of {MAX_BOUNDS_VOLUME}",
-                    bounds.volume()
-                ),
+                format!("{} cells is more than the limit of {MAX_BOUNDS_VOLUME}", bounds.volume()),
             ));
         }
-        let initial = Lattice::from_cells(bounds, initial_cells.iter().copied()).map_err(|c| {
-            err(
-                "initial",
-                format!("cell {c} is outside the bounds {}..{}", bounds.min, bounds.max),
-            )
-        })?;
-        let target = Lattice::from_cells(bounds, target_cells.iter().copied()).map_err(|c| {
-            err(
-                "target",
-                format!("cell {c} is outside the bounds {}..{}", bounds.min, bounds.max),
-            )
-        })?;
+        let initial = Lattice::from_cells(bounds, initial_cells.iter().copied())
+            .map_err(|c| err("initial", format!("cell {c} is outside the bounds {}..{}", bounds.min, bounds.max)))?;
+        let target = Lattice::from_cells(bounds, target_cells.iter().copied())
+            .map_err(|c| err("target", format!("cell {c} is outside the bounds {}..{}", bounds.min, bounds.max)))?;
         for (field, l) in [("initial", &initial), ("target", &target)] {
             let k = component_count(l);
             if k != 1 {
@@ -264,13 +239,12 @@ impl Scenario {
             return Err(err("target", "initial and target do not intersect"));
         }
         scenario.robots = match &f.robots {
-            RobotsSpec::List(list) => list
-                .iter()
-                .map(|r| Robot::new(r.id, Pose::new(r.foot, r.normal), r.carrying))
-                .collect(),
-            RobotsSpec::Random { count, seed } => scenario
-                .random_robots(*count, *seed)
-                .map_err(|m| err("robots.count", m))?,
+            RobotsSpec::List(list) => {
+                list.iter().map(|r| Robot::new(r.id, Pose::new(r.foot, r.normal), r.carrying)).collect()
+            }
+            RobotsSpec::Random { count, seed } => {
+                scenario.random_robots(*count, *seed).map_err(|m| err("robots.count", m))?
+            }
         };
         scenario.check_robots()?;
         let carried = scenario.robots.iter().filter(|r| r.carrying).count();
@@ -299,10 +273,7 @@ impl Scenario {
             if !self.bounds.contains(r.pose.foot) || !self.bounds.contains(r.body()) {
                 return Err(err(
                     f("foot"),
-                    format!(
-                        "robot {} at {} {} is outside the bounds",
-                        r.id, r.pose.foot, r.pose.normal
-                    ),
+                    format!("robot {} at {} {} is outside the bounds", r.id, r.pose.foot, r.pose.normal),
                 ));
             }
             if !self.initial.contains(r.pose.foot) {
@@ -314,22 +285,14 @@ impl Scenario {
             if self.initial.contains(r.body()) {
                 return Err(err(
                     f("normal"),
-                    format!(
-                        "robot {}: face {} of {} is covered by a voxel",
-                        r.id, r.pose.normal, r.pose.foot
-                    ),
+                    format!("robot {}: face {} of {} is covered by a voxel", r.id, r.pose.normal, r.pose.foot),
                 ));
             }
             if let Some(p) = self.plane {
                 if !p.contains(r.pose.normal) {
                     return Err(err(
                         f("normal"),
-                        format!(
-                            "robot {}: normal {} is outside plane {}",
-                            r.id,
-                            r.pose.normal,
-                            p.as_str()
-                        ),
+                        format!("robot {}: normal {} is outside plane {}", r.id, r.pose.normal, p.as_str()),
                     ));
                 }
             }
@@ -406,12 +369,7 @@ impl Scenario {
             robots: RobotsSpec::List(
                 self.robots
                     .iter()
-                    .map(|r| RobotSpec {
-                        id: r.id,
-                        foot: r.pose.foot,
-                        normal: r.pose.normal,
-                        carrying: r.carrying,
-                    })
+                    .map(|r| RobotSpec { id: r.id, foot: r.pose.foot, normal: r.pose.normal, carrying: r.carrying })
                     .collect(),
             ),
         }

@@ -84,10 +84,7 @@ impl Shape {
     pub fn cells(&self) -> Result<BTreeSet<Cell>, String> {
         let out = self.eval()?;
         if out.len() > MAX_SHAPE_CELLS {
-            return Err(format!(
-                "shape has {} cells, more than the limit of {MAX_SHAPE_CELLS}",
-                out.len()
-            ));
+            return Err(format!("shape has {} cells, more than the limit of {MAX_SHAPE_CELLS}", out.len()));
         }
         Ok(out)
     }
@@ -190,12 +187,7 @@ impl Shape {
                 Ok(out)
             }
             Shape::Translate { by, shape } => Ok(shape.eval()?.into_iter().map(|c| c + *by).collect()),
-            Shape::Rotate {
-                axis,
-                turns,
-                about,
-                shape,
-            } => {
+            Shape::Rotate { axis, turns, about, shape } => {
                 let t = turns.rem_euclid(4);
                 let mut out = BTreeSet::new();
                 for c in shape.eval()? {

@@ -96,12 +96,16 @@ pub struct Arbitration {
 
 struct Violation {
     rule: u8,
+    /// Every robot involved.
     who: Vec<usize>,
+    /// The robot whose own request is at fault, when the rule is about one
+    /// request (a precondition) rather than a conflict between several.
+    culprit: Option<usize>,
     detail: String,
 }
 
 fn violation(rule: u8, who: Vec<usize>, detail: String) -> Violation {
-    Violation { rule, who, detail }
+    Violation { rule, who, culprit: None, detail }
 }
 
 /// Applies steps; holds scratch space so that stepping allocates nothing in
@@ -168,11 +172,7 @@ impl Stepper {
         for i in 0..cfg.robots().len() {
             if let Some(v) = self.local_violation(cfg, rules, i) {
                 if v.rule != 1 || !matches!(self.acts[i], Action::Give(_) | Action::Take(_)) {
-                    rejected.push(Rejection {
-                        robot: cfg.robots()[i].id,
-                        action: self.acts[i],
-                        rule: v.rule,
-                    });
+                    rejected.push(Rejection { robot: cfg.robots()[i].id, action: self.acts[i], rule: v.rule });
                     self.acts[i] = Action::Wait;
                 }
             }
@@ -188,28 +188,19 @@ impl Stepper {
                         .map(|(r, a)| RobotAction::new(r.id, *a))
                         .collect();
                     self.commit(cfg);
-                    return Ok(Arbitration {
-                        accepted,
-                        rejected,
-                        stats,
-                    });
+                    return Ok(Arbitration { accepted, rejected, stats });
                 }
                 Err(v) => {
+                    let acting = |i: &usize| self.acts[*i] != Action::Wait;
                     let drop = v
-                        .who
-                        .iter()
-                        .copied()
-                        .filter(|&i| self.acts[i] != Action::Wait)
-                        .max_by_key(|&i| cfg.robots()[i].id);
+                        .culprit
+                        .filter(acting)
+                        .or_else(|| v.who.iter().copied().filter(acting).max_by_key(|&i| cfg.robots()[i].id));
                     let Some(i) = drop else {
                         // Only waiting robots are involved: the start state itself is invalid.
                         return Err(self.to_error(cfg, v));
                     };
-                    rejected.push(Rejection {
-                        robot: cfg.robots()[i].id,
-                        action: self.acts[i],
-                        rule: v.rule,
-                    });
+                    rejected.push(Rejection { robot: cfg.robots()[i].id, action: self.acts[i], rule: v.rule });
                     self.acts[i] = Action::Wait;
                 }
             }
@@ -220,11 +211,7 @@ impl Stepper {
         let mut robots: Vec<RobotId> = v.who.iter().map(|&i| cfg.robots()[i].id).collect();
         robots.sort_unstable();
         robots.dedup();
-        StepError::Rule {
-            rule: v.rule,
-            robots,
-            detail: v.detail,
-        }
+        StepError::Rule { rule: v.rule, robots, detail: v.detail }
     }
 
     /// Fills the dense per-robot arrays from the step's actions and events.
@@ -249,27 +236,15 @@ impl Stepper {
         for ra in actions {
             let Some(i) = cfg.robot_index(ra.robot) else {
                 if lenient {
-                    dropped.push(Rejection {
-                        robot: ra.robot,
-                        action: ra.action,
-                        rule: 1,
-                    });
+                    dropped.push(Rejection { robot: ra.robot, action: ra.action, rule: 1 });
                     continue;
                 }
                 return Err(StepError::Malformed(format!("action for unknown robot {}", ra.robot)));
             };
-            let repeated = if lenient {
-                std::mem::replace(&mut seen[i], true)
-            } else {
-                self.acts[i] != Action::Wait
-            };
+            let repeated = if lenient { std::mem::replace(&mut seen[i], true) } else { self.acts[i] != Action::Wait };
             if repeated {
                 if lenient {
-                    dropped.push(Rejection {
-                        robot: ra.robot,
-                        action: ra.action,
-                        rule: 1,
-                    });
+                    dropped.push(Rejection { robot: ra.robot, action: ra.action, rule: 1 });
                     continue;
                 }
                 return Err(StepError::Malformed(format!("robot {} has two actions", ra.robot)));
@@ -292,6 +267,13 @@ impl Stepper {
     /// Rules 11, 10, 1 and 9 for robot `i` alone (the pairing of a handoff is
     /// part of rule 1 and is checked here too, against the partner's action).
     fn local_violation(&self, cfg: &Configuration, rules: &Rules, i: usize) -> Option<Violation> {
+        self.request_violation(cfg, rules, i).map(|mut v| {
+            v.culprit = Some(i);
+            v
+        })
+    }
+
+    fn request_violation(&self, cfg: &Configuration, rules: &Rules, i: usize) -> Option<Violation> {
         let robots = cfg.robots();
         let l = &cfg.lattice;
         let r = &robots[i];
@@ -300,11 +282,7 @@ impl Stepper {
             return None;
         }
         if self.failed[i] {
-            return Some(violation(
-                11,
-                vec![i],
-                format!("robot {} has failed and may only wait, not {a}", r.id),
-            ));
+            return Some(violation(11, vec![i], format!("robot {} has failed and may only wait, not {a}", r.id)));
         }
         let n = r.pose.normal;
         if let Some(p) = rules.plane {
@@ -366,12 +344,7 @@ impl Stepper {
             }
             Action::Attach(d) => {
                 let v = pre(r.carrying, "not carrying")
-                    .or_else(|| {
-                        pre(
-                            !l.contains(foot.step(d)),
-                            &format!("{} already holds a voxel", foot.step(d)),
-                        )
-                    })
+                    .or_else(|| pre(!l.contains(foot.step(d)), &format!("{} already holds a voxel", foot.step(d))))
                     .or_else(|| {
                         pre(
                             !l.contains(foot.step(d).step(n)),
@@ -385,11 +358,7 @@ impl Stepper {
                     return Some(violation(
                         9,
                         vec![i],
-                        format!(
-                            "robot {}: {a} places a voxel at {} outside the bounds",
-                            r.id,
-                            foot.step(d)
-                        ),
+                        format!("robot {}: {a} places a voxel at {} outside the bounds", r.id, foot.step(d)),
                     ));
                 }
             }
@@ -403,10 +372,7 @@ impl Stepper {
                     pre(r.carrying, "not carrying")
                         .or_else(|| pre(!o.carrying, &format!("robot {to} is carrying")))
                         .or_else(|| {
-                            pre(
-                                self.acts[j] == Action::Take(r.id),
-                                &format!("robot {to} does not take from {}", r.id),
-                            )
+                            pre(self.acts[j] == Action::Take(r.id), &format!("robot {to} does not take from {}", r.id))
                         })
                 } else {
                     pre(!r.carrying, "already carrying")
@@ -426,12 +392,7 @@ impl Stepper {
                     return Some(violation(
                         1,
                         vec![i, j],
-                        format!(
-                            "robot {}: {a}: body cells {} and {} are not adjacent",
-                            r.id,
-                            r.body(),
-                            o.body()
-                        ),
+                        format!("robot {}: {a}: body cells {} and {} are not adjacent", r.id, r.body(), o.body()),
                     ));
                 }
             }
@@ -516,12 +477,7 @@ impl Stepper {
                     return Err(violation(
                         2,
                         vec![j, i],
-                        format!(
-                            "robots {} and {} both end in {}",
-                            robots[j].id,
-                            r.id,
-                            self.end_pose[i].body()
-                        ),
+                        format!("robots {} and {} both end in {}", robots[j].id, r.id, self.end_pose[i].body()),
                     ));
                 }
             }
@@ -533,13 +489,7 @@ impl Stepper {
                             return Err(violation(
                                 3,
                                 vec![i, j],
-                                format!(
-                                    "robots {} and {} swap body cells {} and {}",
-                                    r.id,
-                                    robots[j].id,
-                                    r.body(),
-                                    eb
-                                ),
+                                format!("robots {} and {} swap body cells {} and {}", r.id, robots[j].id, r.body(), eb),
                             ));
                         }
                     }
@@ -553,10 +503,7 @@ impl Stepper {
                         return Err(violation(
                             4,
                             vec![w[0].1, w[1].1],
-                            format!(
-                                "robots {} and {} both act on {}",
-                                robots[w[0].1].id, robots[w[1].1].id, w[0].0
-                            ),
+                            format!("robots {} and {} both act on {}", robots[w[0].1].id, robots[w[1].1].id, w[0].0),
                         ));
                     }
                 }
@@ -581,10 +528,7 @@ impl Stepper {
                     return Err(violation(
                         5,
                         vec![i, j],
-                        format!(
-                            "robot {} attaches at {}, the body cell of robot {}",
-                            robots[i].id, c, robots[j].id
-                        ),
+                        format!("robot {} attaches at {}, the body cell of robot {}", robots[i].id, c, robots[j].id),
                     ));
                 }
             }
@@ -601,10 +545,7 @@ impl Stepper {
                         return Err(violation(
                             6,
                             vec![i, j],
-                            format!(
-                                "robot {} detaches {}, the foot of robot {}",
-                                robots[i].id, c, robots[j].id
-                            ),
+                            format!("robot {} detaches {}, the foot of robot {}", robots[i].id, c, robots[j].id),
                         ));
                     }
                 }

@@ -151,10 +151,7 @@ impl TraceReader<BufReader<File>> {
     /// Opens a trace file and reads its header.
     pub fn open(path: &Path) -> Result<Self, TraceError> {
         let name = path.display().to_string();
-        let f = File::open(path).map_err(|e| TraceError::Io {
-            path: name.clone(),
-            source: e,
-        })?;
+        let f = File::open(path).map_err(|e| TraceError::Io { path: name.clone(), source: e })?;
         TraceReader::new(BufReader::new(f), &name)
     }
 }
@@ -163,41 +160,22 @@ impl<R: BufRead> TraceReader<R> {
     /// Reads the header from `input`; `path` names it in errors.
     pub fn new(mut input: R, path: &str) -> Result<Self, TraceError> {
         let mut buf = String::new();
-        let fmt_err = |line, message: String| TraceError::Format {
-            path: path.to_string(),
-            line,
-            message,
-        };
-        let n = input.read_line(&mut buf).map_err(|e| TraceError::Io {
-            path: path.into(),
-            source: e,
-        })?;
+        let fmt_err = |line, message: String| TraceError::Format { path: path.to_string(), line, message };
+        let n = input.read_line(&mut buf).map_err(|e| TraceError::Io { path: path.into(), source: e })?;
         if n == 0 {
             return Err(fmt_err(1, "empty file: no header line".into()));
         }
         let header: Header = serde_json::from_str(buf.trim_end()).map_err(|e| fmt_err(1, format!("header: {e}")))?;
         if header.format != TRACE_FORMAT {
-            return Err(fmt_err(
-                1,
-                format!("header: format is `{}`, expected `{TRACE_FORMAT}`", header.format),
-            ));
+            return Err(fmt_err(1, format!("header: format is `{}`, expected `{TRACE_FORMAT}`", header.format)));
         }
         if header.version != TRACE_VERSION {
             return Err(fmt_err(
                 1,
-                format!(
-                    "header: version {} is not supported (expected {TRACE_VERSION})",
-                    header.version
-                ),
+                format!("header: version {} is not supported (expected {TRACE_VERSION})", header.version),
             ));
         }
-        Ok(TraceReader {
-            input,
-            path: path.to_string(),
-            line_no: 1,
-            buf,
-            header,
-        })
+        Ok(TraceReader { input, path: path.to_string(), line_no: 1, buf, header })
     }
 
     /// The header.
@@ -219,10 +197,10 @@ impl<R: BufRead> TraceReader<R> {
     pub fn next_record(&mut self) -> Result<Option<Record>, TraceError> {
         loop {
             self.buf.clear();
-            let n = self.input.read_line(&mut self.buf).map_err(|e| TraceError::Io {
-                path: self.path.clone(),
-                source: e,
-            })?;
+            let n = self
+                .input
+                .read_line(&mut self.buf)
+                .map_err(|e| TraceError::Io { path: self.path.clone(), source: e })?;
             if n == 0 {
                 return Ok(None);
             }
@@ -231,25 +209,11 @@ impl<R: BufRead> TraceReader<R> {
             if line.is_empty() {
                 continue;
             }
-            let err = |message: String| TraceError::Format {
-                path: self.path.clone(),
-                line: self.line_no,
-                message,
-            };
+            let err = |message: String| TraceError::Format { path: self.path.clone(), line: self.line_no, message };
             let any: AnyLine = serde_json::from_str(line).map_err(|e| err(e.to_string()))?;
             return match any {
-                AnyLine {
-                    summary: Some(s),
-                    t: None,
-                    actions: None,
-                    events: None,
-                } => Ok(Some(Record::Summary(s))),
-                AnyLine {
-                    summary: None,
-                    t: Some(t),
-                    actions,
-                    events,
-                } => Ok(Some(Record::Step(StepRecord {
+                AnyLine { summary: Some(s), t: None, actions: None, events: None } => Ok(Some(Record::Summary(s))),
+                AnyLine { summary: None, t: Some(t), actions, events } => Ok(Some(Record::Step(StepRecord {
                     t,
                     actions: actions.unwrap_or_default(),
                     events: events.unwrap_or_default(),
@@ -300,19 +264,12 @@ pub struct TraceFile {
 impl TraceFile {
     /// Starts writing the trace that will land at `path`.
     pub fn create(path: &Path, header: &Header) -> std::io::Result<Self> {
-        let mut name = path
-            .file_name()
-            .map(|n| n.to_os_string())
-            .unwrap_or_else(|| "trace".into());
+        let mut name = path.file_name().map(|n| n.to_os_string()).unwrap_or_else(|| "trace".into());
         name.push(".partial");
         let tmp = path.with_file_name(name);
         let f = File::create(&tmp)?;
         let writer = TraceWriter::new(BufWriter::new(f), header)?;
-        Ok(TraceFile {
-            writer: Some(writer),
-            tmp,
-            path: path.to_path_buf(),
-        })
+        Ok(TraceFile { writer: Some(writer), tmp, path: path.to_path_buf() })
     }
 
     /// Appends one step.

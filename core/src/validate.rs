@@ -86,11 +86,7 @@ impl Validation {
         cmp("attaches", r.attaches.to_string(), c.attaches.to_string());
         cmp("handoffs", r.handoffs.to_string(), c.handoffs.to_string());
         cmp("waits", r.waits.to_string(), c.waits.to_string());
-        cmp(
-            "failed_actions",
-            r.failed_actions.to_string(),
-            c.failed_actions.to_string(),
-        );
+        cmp("failed_actions", r.failed_actions.to_string(), c.failed_actions.to_string());
         out
     }
 }
@@ -122,32 +118,18 @@ pub fn replay<R: BufRead>(
             Record::Summary(s) => recorded = Some(s),
             Record::Step(step) => {
                 if step.t != expected_t {
-                    return Err(structure(format!(
-                        "step t={} where t={expected_t} was expected",
-                        step.t
-                    )));
+                    return Err(structure(format!("step t={} where t={expected_t} was expected", step.t)));
                 }
                 expected_t += 1;
-                let stats = stepper
-                    .apply(&mut cfg, &rules, &step.actions, &step.events)
-                    .map_err(|error| ValidateError::Illegal {
-                        path: reader.path().to_string(),
-                        line: reader.line_no(),
-                        t: step.t,
-                        error,
-                    })?;
+                let stats = stepper.apply(&mut cfg, &rules, &step.actions, &step.events).map_err(|error| {
+                    ValidateError::Illegal { path: reader.path().to_string(), line: reader.line_no(), t: step.t, error }
+                })?;
                 metrics.record(step.t, &stats, cfg.is_complete(&scenario.target));
                 each(&step, &cfg);
             }
         }
     }
-    Ok(Validation {
-        header,
-        scenario,
-        recomputed: metrics.summary(0),
-        recorded,
-        last: cfg,
-    })
+    Ok(Validation { header, scenario, recomputed: metrics.summary(0), recorded, last: cfg })
 }
 
 /// Replays a trace and recomputes its summary.

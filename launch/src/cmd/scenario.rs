@@ -12,19 +12,12 @@ pub fn run(a: &ScenarioCmd) -> anyhow::Result<ExitCode> {
     if !s.description.is_empty() {
         println!("           {}", s.description);
     }
-    println!(
-        "regions    assembly {}  disassembly {}  intersection {}",
-        c.assembly, c.disassembly, c.intersection
-    );
+    println!("regions    assembly {}  disassembly {}  intersection {}", c.assembly, c.disassembly, c.intersection);
     println!("voxels     initial {}  target {}", s.initial.len(), s.target.len());
     let carrying = s.robots.iter().filter(|r| r.carrying).count();
     println!("robots     {} ({carrying} carrying)", s.robots.len());
     println!("bounds     {} .. {}", s.bounds.min, s.bounds.max);
-    println!(
-        "plane      {}",
-        s.plane
-            .map_or("none (full surface, 3 degrees of freedom)", |p| p.as_str())
-    );
+    println!("plane      {}", s.plane.map_or("none (full surface, 3 degrees of freedom)", |p| p.as_str()));
     if !a.no_layers {
         println!("\nlegend: I intersection, D disassembly, A assembly, . void, digit or @ robot\n");
         print!("{}", render::layers(&s, &s.robots));

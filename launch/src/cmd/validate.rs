@@ -12,10 +12,7 @@ pub fn run(a: &ValidateCmd) -> anyhow::Result<ExitCode> {
     let v = validate(reader)?;
     let s = &v.recomputed;
     println!("trace      {}", a.trace.display());
-    println!(
-        "scenario   {}  (algorithm {}, seed {})",
-        v.header.scenario.name, v.header.algorithm, v.header.seed
-    );
+    println!("scenario   {}  (algorithm {}, seed {})", v.header.scenario.name, v.header.algorithm, v.header.seed);
     println!("complete   {}", s.complete);
     println!("makespan   {}", s.makespan);
     println!("distance   {}", s.distance);
