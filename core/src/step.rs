@@ -577,7 +577,12 @@ impl Stepper {
             if changed && !connected_after_change(&cfg.lattice, &self.removed, &self.added) {
                 let mut who = self.removed_by.clone();
                 who.extend(&self.added_by);
-                return Some(violation(8, who, "the structure falls apart".to_string()));
+                let cells: Vec<String> = self.removed.iter().map(|c| c.to_string()).collect();
+                return Some(violation(
+                    8,
+                    who,
+                    format!("the structure falls apart when {} is removed", cells.join(", ")),
+                ));
             }
             None
         })();

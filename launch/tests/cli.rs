@@ -1,0 +1,117 @@
+//! The `trellis` binary on the bundled scenarios, the malformed scenarios and
+//! the hand-written traces.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn trellis(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_trellis")).args(args).current_dir(repo()).output().expect("trellis runs")
+}
+
+fn files(dir: &str, ext: &str) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(repo().join(dir))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == ext))
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn scenario_succeeds_on_every_bundled_scenario() {
+    let all = files("scenarios", "toml");
+    assert!(all.len() >= 11);
+    for f in all {
+        let out = trellis(&["scenario", f.to_str().unwrap()]);
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(out.status.success(), "{}: {}", f.display(), String::from_utf8_lossy(&out.stderr));
+        assert!(stdout.contains("regions    assembly"), "{stdout}");
+        assert!(stdout.contains("z = 0"), "layers drawn: {stdout}");
+    }
+}
+
+#[test]
+fn scenario_fails_clearly_on_every_malformed_file() {
+    let bad = files("core/tests/data/bad", "toml");
+    assert!(bad.len() >= 10);
+    for f in bad {
+        let out = trellis(&["scenario", f.to_str().unwrap()]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{}: {stderr}", f.display());
+        assert_eq!(stderr.trim().lines().count(), 1, "one line: {stderr}");
+        let name = f.file_name().unwrap().to_str().unwrap();
+        assert!(stderr.starts_with("error: ") && stderr.contains(name), "names the file: {stderr}");
+        assert!(!stderr.contains("panicked"), "{stderr}");
+    }
+}
+
+#[test]
+fn robots_option_replaces_the_robots() {
+    let out = trellis(&["scenario", "scenarios/d-cube-translation.toml", "--robots", "9", "--placement-seed", "3"]);
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stdout).contains("robots     9 (0 carrying)"));
+    let out = trellis(&["scenario", "scenarios/test1-rotation-1robot-2dof.toml", "--robots", "500"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--robots 500"));
+}
+
+#[test]
+fn validate_accepts_legal_traces() {
+    for f in ["legal-handoff", "legal-failures"] {
+        let out = trellis(&["validate", &format!("core/tests/data/traces/{f}.jsonl")]);
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(out.status.success(), "{f}: {}", String::from_utf8_lossy(&out.stderr));
+        assert!(stdout.contains("complete   true"), "{stdout}");
+        assert!(stdout.contains("matches the trace's summary line"), "{stdout}");
+    }
+}
+
+#[test]
+fn validate_rejects_each_illegal_trace_with_its_rule() {
+    let illegal: Vec<PathBuf> = files("core/tests/data/traces", "jsonl")
+        .into_iter()
+        .filter(|p| p.file_name().unwrap().to_str().unwrap().starts_with("illegal-rule"))
+        .collect();
+    assert_eq!(illegal.len(), 10, "every rule but 7 (see the README) has an illegal trace");
+    for f in illegal {
+        let name = f.file_name().unwrap().to_str().unwrap();
+        let rule: u32 = name["illegal-rule".len()..][..2].parse().unwrap();
+        let out = trellis(&["validate", f.to_str().unwrap()]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{name}: {stderr}");
+        assert!(stderr.contains(&format!("illegal step: rule {rule}:")), "{name}: {stderr}");
+        assert!(stderr.contains("t=1") || stderr.contains("t=2"), "{name} names the step: {stderr}");
+        assert!(stderr.contains("(robots ["), "{name} names the robots: {stderr}");
+    }
+}
+
+#[test]
+fn validate_reports_a_summary_mismatch() {
+    let out = trellis(&["validate", "core/tests/data/traces/summary-mismatch.jsonl"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("makespan: trace says 3, replay gives 4"));
+}
+
+#[test]
+fn validate_fails_clearly_on_a_missing_or_garbled_file() {
+    let out = trellis(&["validate", "no/such/trace.jsonl"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no/such/trace.jsonl"));
+    let dir = std::env::temp_dir().join(format!("trellis-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let garbled = dir.join("garbled.jsonl");
+    let good = std::fs::read_to_string(repo().join("core/tests/data/traces/legal-handoff.jsonl")).unwrap();
+    let mut lines: Vec<&str> = good.lines().collect();
+    lines[2] = r#"{"t":2,"actions":[{"robot":0,"op":"fly","dir":"+x"}]}"#;
+    std::fs::write(&garbled, lines.join("\n")).unwrap();
+    let out = trellis(&["validate", garbled.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(stderr.contains("garbled.jsonl:3") && stderr.contains("unknown op `fly`"), "{stderr}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
