@@ -136,6 +136,12 @@ pub enum Event {
         /// The robot.
         robot: RobotId,
     },
+    /// A centralized run replanned from this step on (no effect on the rules;
+    /// a Trellis addition so that a trace shows where plans changed).
+    Replan {
+        /// Why: the failures seen, or the end of a planning window.
+        reason: String,
+    },
 }
 
 #[cfg(test)]

@@ -135,6 +135,12 @@ impl Stepper {
         Self::default()
     }
 
+    /// The voxels removed and the cells filled by the last step applied
+    /// (valid after a successful `apply` or `arbitrate`).
+    pub fn last_changes(&self) -> (&[Cell], &[Cell]) {
+        (&self.removed, &self.added)
+    }
+
     /// Applies one step to `cfg`: the events (at the start of the step), then
     /// every robot's action at once. On error `cfg` is unchanged.
     pub fn apply(
@@ -252,13 +258,14 @@ impl Stepper {
             self.acts[i] = ra.action;
         }
         for e in events {
-            let (Event::RobotFailed { robot } | Event::ConnectionFailed { robot }) = e;
+            let (Event::RobotFailed { robot } | Event::ConnectionFailed { robot }) = e else { continue };
             let Some(i) = cfg.robot_index(*robot) else {
                 return Err(StepError::Malformed(format!("event for unknown robot {robot}")));
             };
-            match e {
-                Event::RobotFailed { .. } => self.failed[i] = true,
-                Event::ConnectionFailed { .. } => self.conn_failed[i] = true,
+            if matches!(e, Event::RobotFailed { .. }) {
+                self.failed[i] = true;
+            } else {
+                self.conn_failed[i] = true;
             }
         }
         Ok(dropped)

@@ -119,12 +119,12 @@ struct AnyLine {
 #[derive(Debug, thiserror::Error)]
 pub enum TraceError {
     /// I/O failed.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Io {
         /// The file.
         path: String,
         /// The cause.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// A line is not what the format says.
     #[error("{path}:{line}: {message}")]
@@ -151,7 +151,7 @@ impl TraceReader<BufReader<File>> {
     /// Opens a trace file and reads its header.
     pub fn open(path: &Path) -> Result<Self, TraceError> {
         let name = path.display().to_string();
-        let f = File::open(path).map_err(|e| TraceError::Io { path: name.clone(), source: e })?;
+        let f = File::open(path).map_err(|e| TraceError::Io { path: name.clone(), error: e })?;
         TraceReader::new(BufReader::new(f), &name)
     }
 }
@@ -161,7 +161,7 @@ impl<R: BufRead> TraceReader<R> {
     pub fn new(mut input: R, path: &str) -> Result<Self, TraceError> {
         let mut buf = String::new();
         let fmt_err = |line, message: String| TraceError::Format { path: path.to_string(), line, message };
-        let n = input.read_line(&mut buf).map_err(|e| TraceError::Io { path: path.into(), source: e })?;
+        let n = input.read_line(&mut buf).map_err(|e| TraceError::Io { path: path.into(), error: e })?;
         if n == 0 {
             return Err(fmt_err(1, "empty file: no header line".into()));
         }
@@ -200,7 +200,7 @@ impl<R: BufRead> TraceReader<R> {
             let n = self
                 .input
                 .read_line(&mut self.buf)
-                .map_err(|e| TraceError::Io { path: self.path.clone(), source: e })?;
+                .map_err(|e| TraceError::Io { path: self.path.clone(), error: e })?;
             if n == 0 {
                 return Ok(None);
             }

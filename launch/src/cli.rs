@@ -19,6 +19,8 @@ pub enum Command {
     Scenario(ScenarioCmd),
     /// Replay a trace against the rules from its header and check its summary.
     Validate(ValidateCmd),
+    /// Plan a reconfiguration with the centralized A* planner and write its trace.
+    Plan(PlanCmd),
 }
 
 /// Options shared by every subcommand that takes a scenario.
@@ -51,4 +53,73 @@ pub struct ScenarioCmd {
 pub struct ValidateCmd {
     /// The trace file (JSON Lines).
     pub trace: PathBuf,
+}
+
+/// `trellis plan`.
+#[derive(Args, Debug)]
+pub struct PlanCmd {
+    /// The scenario.
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// Where to write the trace.
+    #[arg(short, long, value_name = "TRACE", default_value = "out/plan.jsonl")]
+    pub output: PathBuf,
+    /// A* with an admissible heuristic: a plan of minimum makespan, or an error.
+    #[arg(long)]
+    pub exact: bool,
+    /// Bounded mode: states explored beyond the greedy frontier before moving on.
+    #[arg(long, value_name = "N", default_value_t = 20000)]
+    pub expand_limit: usize,
+    /// Bounded mode: candidate actions kept per robot.
+    #[arg(long, value_name = "K", default_value_t = 3)]
+    pub branch: usize,
+    /// Bounded mode: order states by g + W * h (1 is A* order; larger is greedier).
+    #[arg(long, value_name = "W", default_value_t = 2.0)]
+    pub greedy_weight: f64,
+    /// The memory budget of the search (e.g. 2GiB, 512MiB).
+    #[arg(long, value_name = "SIZE", default_value = "2GiB", value_parser = parse_size)]
+    pub memory: usize,
+    /// The heuristic: matching, com, gradient or lower-bound (exact mode uses lower-bound).
+    #[arg(long, default_value = "matching")]
+    pub heuristic: trellis_planner::HeuristicKind,
+    /// Action weights, e.g. move=1,detach=2,attach=2 (default all 1: cost = makespan).
+    #[arg(long, default_value = "")]
+    pub weights: trellis_planner::Weights,
+    /// Give up a search after this many seconds.
+    #[arg(long, value_name = "SECS")]
+    pub time_limit: Option<f64>,
+    /// Failure rates while executing the plan, e.g. robot=0.001,connection=0.01.
+    #[arg(long, default_value = "")]
+    pub failures: trellis_core::FailureRates,
+    /// The seed of the failure draws.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Replan every K steps even without failures.
+    #[arg(long, value_name = "K")]
+    pub window: Option<usize>,
+    /// Stop executing after this many steps.
+    #[arg(long, value_name = "K", default_value_t = 100_000)]
+    pub max_steps: u64,
+    /// No progress display.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// Parses `2GiB`, `512MiB`, `100MB`, `1000000`.
+pub fn parse_size(s: &str) -> Result<usize, String> {
+    let s = s.trim();
+    let split = s.find(|c: char| !(c.is_ascii_digit() || c == '.')).unwrap_or(s.len());
+    let (num, unit) = s.split_at(split);
+    let n: f64 = num.parse().map_err(|_| format!("`{s}`: expected a size such as 2GiB"))?;
+    let mult = match unit.trim().to_ascii_lowercase().as_str() {
+        "" | "b" => 1.0,
+        "k" | "kb" => 1e3,
+        "kib" => 1024.0,
+        "m" | "mb" => 1e6,
+        "mib" => 1024.0 * 1024.0,
+        "g" | "gb" => 1e9,
+        "gib" => 1024.0 * 1024.0 * 1024.0,
+        other => return Err(format!("`{s}`: unknown unit `{other}`")),
+    };
+    Ok((n * mult) as usize)
 }

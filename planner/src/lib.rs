@@ -1,5 +1,27 @@
 //! # trellis-planner
 //!
-//! The centralized planner (memory-bounded A* over joint configurations with
-//! the bipartite-matching heuristic). Not implemented yet: this crate holds
-//! no planner until its issue lands, and nothing calls it.
+//! The centralized planner of the reference study: A* over joint
+//! configurations of voxels and robots, guided by a min-cost bipartite
+//! matching heuristic, memory-bounded (only state hashes and move steps are
+//! kept; states are rebuilt by replay), in an exact mode (admissible lower
+//! bound, minimum makespan) and the study's bounded approximation; and the
+//! windowed replanning loop that executes plans under failures.
+//!
+//! It owns search and heuristics. It must not define what a legal step is
+//! (every step it produces is checked by `trellis_core::step`), do terminal
+//! or file I/O (the `trellis` command does), or read a clock for anything
+//! but limits and statistics.
+
+#![warn(missing_docs)]
+
+pub mod cost;
+pub mod dist_table;
+pub mod hash;
+pub mod heuristic;
+pub mod replan;
+pub mod search;
+pub mod successors;
+
+pub use cost::Weights;
+pub use heuristic::HeuristicKind;
+pub use search::{search, Mode, Plan, Progress, SearchError, SearchParams, SearchStats};

@@ -1,5 +1,6 @@
 //! One module a subcommand.
 
+pub mod plan;
 pub mod scenario;
 pub mod validate;
 
@@ -17,4 +18,23 @@ pub fn load_scenario(a: &ScenarioArgs) -> anyhow::Result<Scenario> {
             e.into()
         }),
     }
+}
+
+/// A spinner on stderr when it is a terminal and `quiet` is off.
+pub fn spinner(quiet: bool) -> Option<indicatif::ProgressBar> {
+    use std::io::IsTerminal;
+    if quiet || !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let pb = indicatif::ProgressBar::new_spinner();
+    pb.set_style(indicatif::ProgressStyle::with_template("{spinner} {elapsed} {msg}").expect("valid template"));
+    Some(pb)
+}
+
+/// Creates the parent folder of an output file.
+pub fn ensure_parent(path: &std::path::Path) -> anyhow::Result<()> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
+    }
+    Ok(())
 }

@@ -1,0 +1,79 @@
+//! `trellis plan`: the centralized planner, executed in the simulator.
+
+use crate::cli::PlanCmd;
+use anyhow::Context;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+use trellis_core::{Header, TraceFile};
+use trellis_planner::replan::{execute, ExecParams};
+use trellis_planner::{Mode, SearchParams};
+
+/// Runs the subcommand.
+pub fn run(a: &PlanCmd) -> anyhow::Result<ExitCode> {
+    let s = super::load_scenario(&a.scenario)?;
+    let search = SearchParams {
+        mode: if a.exact { Mode::Exact } else { Mode::Bounded { expand_limit: a.expand_limit.max(1) } },
+        heuristic: a.heuristic,
+        weights: a.weights,
+        memory: a.memory,
+        branch: a.branch,
+        weight: a.greedy_weight,
+        time_limit: a.time_limit.map(Duration::from_secs_f64),
+    };
+    let params = ExecParams { search, failures: a.failures, seed: a.seed, window: a.window, max_steps: a.max_steps };
+    let t0 = Instant::now();
+    let pb = super::spinner(a.quiet);
+    let mut show = |p: &trellis_planner::Progress| {
+        if let Some(pb) = &pb {
+            pb.set_message(format!("{} nodes expanded, best {}", p.expanded, p.best));
+            pb.tick();
+        }
+    };
+    let exec = execute(&s, &params, &mut show).with_context(|| format!("{}: planning failed", s.name))?;
+    if let Some(pb) = pb {
+        pb.finish_and_clear();
+    }
+    let mut summary = exec.summary;
+    summary.wall_ms = t0.elapsed().as_millis() as u64;
+    super::ensure_parent(&a.output)?;
+    let header_params = serde_json::json!({
+        "search": params.search, "failures": params.failures, "window": params.window,
+    });
+    let header = Header::new(s.to_file(), "astar", header_params, a.seed);
+    let mut trace = TraceFile::create(&a.output, &header).with_context(|| a.output.display().to_string())?;
+    for r in &exec.records {
+        trace.step(r).with_context(|| a.output.display().to_string())?;
+    }
+    trace.commit(&summary).with_context(|| a.output.display().to_string())?;
+    let first = &exec.searches[0];
+    let expanded: u64 = exec.searches.iter().map(|s| s.expanded).sum();
+    let search_ms: u64 = exec.searches.iter().map(|s| s.wall_ms).sum::<u64>().max(1);
+    let peak = exec.searches.iter().map(|s| s.peak_memory).max().unwrap_or(0);
+    println!(
+        "{}: {} in {} steps (distance {}, {} detaches, {} attaches, {} waits); {} search{} ({} replan{}), {} nodes expanded \
+         at {:.0} nodes/s, peak search memory {:.1} MiB; first plan cost {} against a lower bound of {} ({}); trace {}",
+        s.name,
+        if summary.complete { "complete" } else { "NOT complete" },
+        summary.makespan,
+        summary.distance,
+        summary.detaches,
+        summary.attaches,
+        summary.waits,
+        exec.searches.len(),
+        if exec.searches.len() == 1 { "" } else { "es" },
+        exec.searches.len() - 1,
+        if exec.searches.len() == 2 { "" } else { "s" },
+        expanded,
+        expanded as f64 * 1000.0 / search_ms as f64,
+        peak as f64 / (1024.0 * 1024.0),
+        first.cost,
+        first.lower_bound,
+        if first.proven_optimal { "proven optimal" } else { "not proven optimal" },
+        a.output.display(),
+    );
+    if let Some(why) = &exec.stopped {
+        eprintln!("error: {why}");
+        return Ok(ExitCode::FAILURE);
+    }
+    Ok(ExitCode::SUCCESS)
+}

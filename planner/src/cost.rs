@@ -1,0 +1,75 @@
+//! Edge costs: the duration of one step, with optional weights per action kind.
+
+use std::str::FromStr;
+use trellis_core::Action;
+
+/// The duration of each action kind. A step lasts as long as its slowest
+/// action (robots act in parallel), so with all weights 1 the cost of a plan
+/// is its makespan.
+#[derive(Clone, Copy, PartialEq, Eq, Debug, serde::Serialize)]
+pub struct Weights {
+    /// `move`.
+    pub moves: u32,
+    /// `detach`.
+    pub detach: u32,
+    /// `attach`.
+    pub attach: u32,
+    /// `take` (from a failed robot; the planner uses no other handoff).
+    pub take: u32,
+    /// `wait`.
+    pub wait: u32,
+}
+
+impl Default for Weights {
+    fn default() -> Self {
+        Weights { moves: 1, detach: 1, attach: 1, take: 1, wait: 1 }
+    }
+}
+
+impl Weights {
+    /// The weight of one action.
+    #[inline]
+    pub fn of(&self, a: &Action) -> u32 {
+        match a {
+            Action::Wait => self.wait,
+            Action::Move(_) => self.moves,
+            Action::Detach(_) => self.detach,
+            Action::Attach(_) => self.attach,
+            Action::Give(_) | Action::Take(_) => self.take,
+        }
+    }
+
+    /// The cost of a step: its slowest action.
+    pub fn step_cost(&self, actions: impl IntoIterator<Item = Action>) -> u32 {
+        actions.into_iter().map(|a| self.of(&a)).max().unwrap_or(self.wait)
+    }
+
+    /// Whether every weight is 1 (cost = makespan).
+    pub fn is_unit(&self) -> bool {
+        *self == Weights::default()
+    }
+}
+
+impl FromStr for Weights {
+    type Err = String;
+    /// `move=1,detach=2,attach=2,take=1,wait=1`; kinds left out keep weight 1.
+    fn from_str(s: &str) -> Result<Self, String> {
+        let mut w = Weights::default();
+        for part in s.split(',').filter(|p| !p.trim().is_empty()) {
+            let (k, v) = part.split_once('=').ok_or_else(|| format!("`{part}`: expected KIND=WEIGHT"))?;
+            let v: u32 = v.trim().parse().map_err(|_| format!("`{part}`: the weight must be a whole number"))?;
+            if v == 0 {
+                return Err(format!("`{part}`: weights must be at least 1"));
+            }
+            match k.trim() {
+                "move" => w.moves = v,
+                "detach" => w.detach = v,
+                "attach" => w.attach = v,
+                "take" => w.take = v,
+                "wait" => w.wait = v,
+                other => return Err(format!("unknown action kind `{other}` (move, detach, attach, take, wait)")),
+            }
+        }
+        Ok(w)
+    }
+}

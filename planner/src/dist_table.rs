@@ -1,0 +1,88 @@
+//! Distances the heuristics need, precomputed once per scenario.
+//!
+//! Voxel transport distances are breadth-first distances over the cells of
+//! Γ0 ∪ Γf (the structure a carried voxel travels along), from every
+//! disassembly cell to every assembly cell. They never change during a
+//! search, so one table serves every state.
+
+use rustc_hash::FxHashMap;
+use std::collections::VecDeque;
+use trellis_core::{Cell, Scenario};
+
+/// The distance tables of one scenario.
+#[derive(Clone, Debug)]
+pub struct DistTable {
+    /// The disassembly cells, in lattice order.
+    pub d_cells: Vec<Cell>,
+    /// The assembly cells, in lattice order.
+    pub a_cells: Vec<Cell>,
+    /// Index of each disassembly cell in `d_cells`.
+    pub d_index: FxHashMap<Cell, usize>,
+    /// Index of each assembly cell in `a_cells`.
+    pub a_index: FxHashMap<Cell, usize>,
+    /// `transport[d * a_cells.len() + a]`: BFS distance from `d_cells[d]` to `a_cells[a]`.
+    pub transport: Vec<u32>,
+}
+
+impl DistTable {
+    /// Builds the tables for `s`.
+    pub fn new(s: &Scenario) -> Self {
+        let mut d_cells = Vec::new();
+        let mut a_cells = Vec::new();
+        for c in s.initial.iter() {
+            if !s.target.contains(c) {
+                d_cells.push(c);
+            }
+        }
+        for c in s.target.iter() {
+            if !s.initial.contains(c) {
+                a_cells.push(c);
+            }
+        }
+        let d_index = d_cells.iter().enumerate().map(|(i, c)| (*c, i)).collect();
+        let a_index: FxHashMap<Cell, usize> = a_cells.iter().enumerate().map(|(i, c)| (*c, i)).collect();
+        let na = a_cells.len();
+        let mut transport = vec![u32::MAX; d_cells.len() * na];
+        let inside = |c: Cell| s.initial.contains(c) || s.target.contains(c);
+        let mut dist: FxHashMap<Cell, u32> = FxHashMap::default();
+        let mut q = VecDeque::new();
+        for (di, &d) in d_cells.iter().enumerate() {
+            dist.clear();
+            q.clear();
+            dist.insert(d, 0);
+            q.push_back(d);
+            while let Some(c) = q.pop_front() {
+                let k = dist[&c];
+                if let Some(&ai) = a_index.get(&c) {
+                    transport[di * na + ai] = k;
+                }
+                for n in c.neighbours() {
+                    if inside(n) && !dist.contains_key(&n) {
+                        dist.insert(n, k + 1);
+                        q.push_back(n);
+                    }
+                }
+            }
+        }
+        DistTable { d_cells, a_cells, d_index, a_index, transport }
+    }
+
+    /// Transport distance between disassembly cell `d` and assembly cell `a` (indices).
+    #[inline]
+    pub fn transport(&self, d: usize, a: usize) -> u32 {
+        self.transport[d * self.a_cells.len() + a]
+    }
+}
+
+/// Chebyshev (L∞) distance.
+#[inline]
+pub fn linf(a: Cell, b: Cell) -> i64 {
+    let d = a - b;
+    d.x.abs().max(d.y.abs()).max(d.z.abs()) as i64
+}
+
+/// L1 distance.
+#[inline]
+pub fn l1(a: Cell, b: Cell) -> i64 {
+    (a - b).manhattan() as i64
+}

@@ -1,0 +1,260 @@
+//! Heuristics over planner states.
+//!
+//! - `matching` (the study's, the default): action counts plus a min-cost
+//!   matching of remaining disassembly voxels to empty assembly cells
+//!   (transport), plus min-cost matchings of carrying robots to the assembly
+//!   front and of empty robots to the disassembly front. The study solves one
+//!   matching over B(U, V); splitting it in three keeps the large
+//!   voxel-to-cell part independent of the robots, so it is solved once per
+//!   lattice (cached by the lattice's hash) while robots move, and only the
+//!   small robot matchings are solved per state. Solved with `pathfinding`'s
+//!   Hungarian algorithm (`kuhn_munkres_min`).
+//! - `com`: the study's first heuristic, centre-of-mass distance between the
+//!   remaining voxels and the empty assembly cells.
+//! - `gradient`: the study's second, every voxel and robot following its
+//!   nearest target as a gradient field would.
+//! - `lower-bound`: admissible (never above the true remaining cost), for
+//!   exact mode; see [`Heuristic::lower_bound`].
+//!
+//! All are zero exactly at the goal.
+
+use crate::cost::Weights;
+use crate::dist_table::{l1, linf, DistTable};
+use pathfinding::kuhn_munkres::kuhn_munkres_min;
+use pathfinding::matrix::Matrix;
+use rustc_hash::FxHashMap;
+use trellis_core::{Cell, Configuration, Robot};
+
+/// Which heuristic guides the search.
+#[derive(Clone, Copy, PartialEq, Eq, Debug, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum HeuristicKind {
+    /// The study's dynamic bipartite matching.
+    Matching,
+    /// Centre-of-mass distance.
+    Com,
+    /// Nearest-target gradient.
+    Gradient,
+    /// Admissible lower bound.
+    LowerBound,
+}
+
+impl std::str::FromStr for HeuristicKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "matching" => Ok(HeuristicKind::Matching),
+            "com" => Ok(HeuristicKind::Com),
+            "gradient" => Ok(HeuristicKind::Gradient),
+            "lower-bound" => Ok(HeuristicKind::LowerBound),
+            _ => Err(format!("unknown heuristic `{s}` (matching, com, gradient, lower-bound)")),
+        }
+    }
+}
+
+/// A heuristic with its tables and caches.
+pub struct Heuristic {
+    kind: HeuristicKind,
+    table: DistTable,
+    w: Weights,
+    da_cache: FxHashMap<u64, i64>,
+    d_left: Vec<usize>,
+    a_left: Vec<usize>,
+    d_front: Vec<Cell>,
+    a_front: Vec<Cell>,
+}
+
+/// A min-cost matching of the smaller side completely into the larger.
+fn min_matching(rows: usize, cols: usize, cost: impl Fn(usize, usize) -> i64) -> (i64, Vec<usize>) {
+    if rows == 0 || cols == 0 {
+        return (0, Vec::new());
+    }
+    if rows <= cols {
+        kuhn_munkres_min(&Matrix::from_fn(rows, cols, |(r, c)| cost(r, c)))
+    } else {
+        let (total, assign) = kuhn_munkres_min(&Matrix::from_fn(cols, rows, |(c, r)| cost(r, c)));
+        // Invert: for each row, the column matched to it, or usize::MAX.
+        let mut inv = vec![usize::MAX; rows];
+        for (c, r) in assign.into_iter().enumerate() {
+            inv[r] = c;
+        }
+        (total, inv)
+    }
+}
+
+/// Moves for a robot to be in position to act on cell `c` (a guiding estimate).
+#[inline]
+fn reach(r: &Robot, c: Cell) -> i64 {
+    (l1(r.pose.foot, c) - 1).max(0)
+}
+
+impl Heuristic {
+    /// A heuristic of `kind` over `table`.
+    pub fn new(kind: HeuristicKind, table: DistTable, w: Weights) -> Self {
+        Heuristic {
+            kind,
+            table,
+            w,
+            da_cache: FxHashMap::default(),
+            d_left: Vec::new(),
+            a_left: Vec::new(),
+            d_front: Vec::new(),
+            a_front: Vec::new(),
+        }
+    }
+
+    /// Which heuristic this is.
+    pub fn kind(&self) -> HeuristicKind {
+        self.kind
+    }
+
+    /// Whether it never overestimates (exact mode needs that).
+    pub fn is_admissible(&self) -> bool {
+        self.kind == HeuristicKind::LowerBound
+    }
+
+    /// Bytes held by the voxel-matching cache.
+    pub fn cache_bytes(&self) -> usize {
+        self.da_cache.capacity() * 17
+    }
+
+    fn scan(&mut self, cfg: &Configuration) {
+        let l = &cfg.lattice;
+        self.d_left.clear();
+        self.a_left.clear();
+        self.d_front.clear();
+        self.a_front.clear();
+        for (i, &c) in self.table.d_cells.iter().enumerate() {
+            if l.contains(c) {
+                self.d_left.push(i);
+                if c.neighbours().any(|n| !l.contains(n)) {
+                    self.d_front.push(c);
+                }
+            }
+        }
+        for (i, &c) in self.table.a_cells.iter().enumerate() {
+            if !l.contains(c) {
+                self.a_left.push(i);
+                if c.neighbours().any(|n| l.contains(n)) {
+                    self.a_front.push(c);
+                }
+            }
+        }
+    }
+
+    /// The heuristic value of `cfg`, whose changeable cells hash to `lattice_hash`.
+    pub fn eval(&mut self, cfg: &Configuration, lattice_hash: u64) -> i64 {
+        self.scan(cfg);
+        let live = || cfg.robots().iter().filter(|r| !r.failed);
+        let carried_live = live().filter(|r| r.carrying).count() as i64;
+        let carried_failed = cfg.robots().iter().filter(|r| r.failed && r.carrying).count() as i64;
+        let w = self.w;
+        let (wm, wd, wa, wt) = (w.moves as i64, w.detach as i64, w.attach as i64, w.take as i64);
+        let nd = self.d_left.len() as i64;
+        if nd == 0 && carried_live == 0 && carried_failed == 0 {
+            return 0;
+        }
+        let base = (wd + wa) * nd + wa * carried_live + (wt + wa) * carried_failed;
+        match self.kind {
+            HeuristicKind::LowerBound => self.lower_bound(cfg),
+            HeuristicKind::Matching => {
+                let da = self.voxel_matching(lattice_hash);
+                let carriers: Vec<&Robot> = live().filter(|r| r.carrying).collect();
+                let empties: Vec<&Robot> = live().filter(|r| !r.carrying).collect();
+                let (ma, _) =
+                    min_matching(carriers.len(), self.a_front.len(), |r, c| reach(carriers[r], self.a_front[c]));
+                let (md, _) =
+                    min_matching(empties.len(), self.d_front.len(), |r, c| reach(empties[r], self.d_front[c]));
+                base + wm * (da + ma + md)
+            }
+            HeuristicKind::Com | HeuristicKind::Gradient => {
+                let transport = if self.kind == HeuristicKind::Com {
+                    let com = |cells: &mut dyn Iterator<Item = Cell>| {
+                        let (mut s, mut n) = ([0i64; 3], 0i64);
+                        for c in cells {
+                            s[0] += c.x as i64;
+                            s[1] += c.y as i64;
+                            s[2] += c.z as i64;
+                            n += 1;
+                        }
+                        s.map(|v| if n == 0 { 0 } else { v / n })
+                    };
+                    let cd = com(&mut self.d_left.iter().map(|&i| self.table.d_cells[i]));
+                    let ca = com(&mut self.a_left.iter().map(|&i| self.table.a_cells[i]));
+                    nd * ((cd[0] - ca[0]).abs() + (cd[1] - ca[1]).abs() + (cd[2] - ca[2]).abs())
+                } else {
+                    self.d_left
+                        .iter()
+                        .map(|&d| self.a_left.iter().map(|&a| self.table.transport(d, a) as i64).min().unwrap_or(0))
+                        .sum()
+                };
+                let nearest = |r: &Robot, front: &[Cell]| front.iter().map(|&c| reach(r, c)).min().unwrap_or(0);
+                let robots: i64 = live()
+                    .map(|r| if r.carrying { nearest(r, &self.a_front) } else { nearest(r, &self.d_front) })
+                    .sum();
+                base + wm * (transport + robots)
+            }
+        }
+    }
+
+    fn voxel_matching(&mut self, lattice_hash: u64) -> i64 {
+        if let Some(&v) = self.da_cache.get(&lattice_hash) {
+            return v;
+        }
+        let t = &self.table;
+        let (d, a) = (&self.d_left, &self.a_left);
+        let (v, _) = min_matching(d.len(), a.len(), |r, c| t.transport(d[r], a[c]).min(1 << 20) as i64);
+        self.da_cache.insert(lattice_hash, v);
+        v
+    }
+
+    /// An admissible bound on the remaining cost. A robot's foot moves at
+    /// most one cell (L∞) per move, and detaching `d` or attaching at `a`
+    /// needs the foot next to it, so carrying a voxel from `d` to `a` takes
+    /// at least `L∞(d, a) − 2` moves, and reaching `a` from foot `f` at least
+    /// `L∞(f, a) − 1`. Every remaining voxel needs a detach, an attach and
+    /// such a carry; every pick-up but the first of each empty robot follows
+    /// an attach, so needs a walk back of at least the smallest such gap.
+    /// Robots work in parallel and a step lasts as long as its slowest
+    /// action, so the total work divided by the live robots bounds the cost;
+    /// so does each carrying robot's own remaining work. (The planner uses no
+    /// handoffs between live robots, so none shortens a carry.)
+    pub fn lower_bound(&mut self, cfg: &Configuration) -> i64 {
+        self.scan(cfg);
+        let w = self.w;
+        let (wm, wd, wa, wt) = (w.moves as i64, w.detach as i64, w.attach as i64, w.take as i64);
+        let t = &self.table;
+        let live: Vec<&Robot> = cfg.robots().iter().filter(|r| !r.failed).collect();
+        if live.is_empty() {
+            return if self.d_left.is_empty() && cfg.carried() == 0 { 0 } else { i64::MAX / 4 };
+        }
+        let a_cells: Vec<Cell> = self.a_left.iter().map(|&i| t.a_cells[i]).collect();
+        let to_a = |c: Cell, slack: i64| a_cells.iter().map(|&a| (linf(c, a) - slack).max(0)).min().unwrap_or(0);
+        let mut work = 0i64;
+        for &d in &self.d_left {
+            work += wd + wa + wm * to_a(t.d_cells[d], 2);
+        }
+        let mut longest = 0i64;
+        for r in &live {
+            if r.carrying {
+                let own = wa + wm * to_a(r.pose.foot, 1);
+                work += own;
+                longest = longest.max(own);
+            }
+        }
+        work += (wt + wa) * cfg.robots().iter().filter(|r| r.failed && r.carrying).count() as i64;
+        let empties = live.iter().filter(|r| !r.carrying).count() as i64;
+        let returns = (self.d_left.len() as i64 - empties).max(0);
+        if returns > 0 {
+            let gap = t
+                .a_cells
+                .iter()
+                .flat_map(|&a| self.d_left.iter().map(move |&d| (linf(a, t.d_cells[d]) - 2).max(0)))
+                .min()
+                .unwrap_or(0);
+            work += returns * wm * gap;
+        }
+        let n = live.len() as i64;
+        ((work + n - 1) / n).max(longest)
+    }
+}

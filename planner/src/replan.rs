@@ -1,0 +1,115 @@
+//! Executing plans under failures, with windowed replanning.
+//!
+//! A plan is executed step by step in the simulator; failures are drawn by
+//! the core's seeded [`FailureDraw`]. Whenever a failure changes what the
+//! step did (a robot fails, an attach or detach does not latch) the rest of
+//! the plan no longer fits the configuration, so the planner plans again
+//! from the configuration reached; with a window of K steps it also plans
+//! again every K steps. Each new plan is marked by a `replan` event.
+
+use crate::search::{search, Progress, SearchError, SearchParams, SearchStats};
+use trellis_core::{Event, FailureDraw, FailureRates, Metrics, Scenario, StepRecord, Stepper, Summary};
+
+/// How to execute.
+#[derive(Clone, Debug)]
+pub struct ExecParams {
+    /// How each plan is searched.
+    pub search: SearchParams,
+    /// Failure rates.
+    pub failures: FailureRates,
+    /// The run's seed (failure draws).
+    pub seed: u64,
+    /// Replan every this many steps, even without failures.
+    pub window: Option<usize>,
+    /// Stop after this many steps.
+    pub max_steps: u64,
+}
+
+/// An executed run.
+#[derive(Clone, Debug)]
+pub struct Execution {
+    /// Every step as executed, with its events.
+    pub records: Vec<StepRecord>,
+    /// The run's summary (`wall_ms` 0: the caller times the run).
+    pub summary: Summary,
+    /// One entry per plan searched (the first, then each replan).
+    pub searches: Vec<SearchStats>,
+    /// Why the run stopped short, when it did.
+    pub stopped: Option<String>,
+}
+
+/// Plans and executes `scenario` under `params`.
+pub fn execute(
+    scenario: &Scenario,
+    params: &ExecParams,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<Execution, SearchError> {
+    let rules = scenario.rules();
+    let mut cfg = scenario.configuration();
+    let mut draw = FailureDraw::new(params.failures, params.seed);
+    let mut stepper = Stepper::new();
+    let mut metrics = Metrics::new(cfg.is_complete(&scenario.target));
+    let mut records = Vec::new();
+    let mut searches = Vec::new();
+    let (plan, st) = search(scenario, &cfg, &params.search, progress)?;
+    searches.push(st);
+    let mut steps = plan.steps.into_iter();
+    let mut since_plan = 0usize;
+    let mut replan_reason: Option<String> = None;
+    let mut stopped = None;
+    let mut t = 0u64;
+    while !cfg.is_complete(&scenario.target) {
+        if t >= params.max_steps {
+            stopped = Some(format!("stopped at the step limit {}", params.max_steps));
+            break;
+        }
+        let window_over = params.window.is_some_and(|w| since_plan >= w);
+        let mut events = Vec::new();
+        if replan_reason.is_some() || window_over || steps.len() == 0 {
+            let reason = replan_reason.take().unwrap_or_else(|| {
+                if window_over {
+                    "end of the planning window".into()
+                } else {
+                    "plan exhausted".into()
+                }
+            });
+            match search(scenario, &cfg, &params.search, progress) {
+                Ok((plan, st)) => {
+                    searches.push(st);
+                    steps = plan.steps.into_iter();
+                    since_plan = 0;
+                    events.push(Event::Replan { reason });
+                }
+                Err(e) => {
+                    stopped = Some(format!("replanning after {reason} failed: {e}"));
+                    break;
+                }
+            }
+        }
+        let step = steps.next().unwrap_or_default();
+        since_plan += 1;
+        t += 1;
+        let failures = draw.draw(&cfg, &step);
+        if !failures.is_empty() {
+            let what: Vec<String> = failures
+                .iter()
+                .map(|e| match e {
+                    Event::RobotFailed { robot } => format!("robot {robot} failed"),
+                    Event::ConnectionFailed { robot } => format!("robot {robot}'s connection failed"),
+                    Event::Replan { .. } => String::new(),
+                })
+                .collect();
+            replan_reason = Some(what.join(", "));
+        }
+        events.extend(failures);
+        let arb = stepper
+            .arbitrate(&mut cfg, &rules, &step, &events)
+            .expect("a configuration reached by legal steps is valid");
+        if !arb.rejected.is_empty() && replan_reason.is_none() {
+            replan_reason = Some("a planned action became illegal".into());
+        }
+        metrics.record(t, &arb.stats, cfg.is_complete(&scenario.target));
+        records.push(StepRecord { t, actions: arb.accepted, events });
+    }
+    Ok(Execution { records, summary: metrics.summary(0), searches, stopped })
+}

@@ -1,0 +1,391 @@
+//! The search: exact A* and the study's bounded approximation.
+//!
+//! Memory is kept to what the study keeps: for every generated state its
+//! 64-bit hash (in the closed table) and, per node, its parent, costs and the
+//! move step that led to it. Full configurations live only in a bounded
+//! cache (children are cached as they are generated, since most are
+//! expanded soon or never); a node whose configuration has been evicted is
+//! rebuilt by replaying the move steps from its nearest cached ancestor.
+//!
+//! This is a search of its own rather than `pathfinding::astar` because the
+//! design needs what that lacks: states that are not kept in memory (rebuilt
+//! by replay), a memory budget, and the expand-limited greedy mode.
+
+use crate::cost::Weights;
+use crate::dist_table::DistTable;
+use crate::hash::Zobrist;
+use crate::heuristic::{Heuristic, HeuristicKind};
+use crate::successors::{Expander, Successor};
+use rustc_hash::FxHashMap;
+use std::cmp::Reverse;
+use std::collections::{BinaryHeap, VecDeque};
+use std::time::{Duration, Instant};
+use trellis_core::{Action, Cell, Configuration, RobotAction, Scenario, Stepper};
+
+/// How to search.
+#[derive(Clone, Copy, PartialEq, Eq, Debug, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Mode {
+    /// A* with an admissible heuristic: a plan of minimum cost, or an error.
+    Exact,
+    /// A* order with the guiding (inadmissible) heuristic, keeping at most
+    /// about `expand_limit` states open beyond the best: the study's
+    /// approximation, neither complete nor optimal, but bounded.
+    Bounded {
+        /// The cap on open states kept beyond the greedy frontier.
+        expand_limit: usize,
+    },
+}
+
+/// Search parameters.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct SearchParams {
+    /// Exact or bounded.
+    pub mode: Mode,
+    /// The heuristic (exact mode forces `lower-bound`).
+    pub heuristic: HeuristicKind,
+    /// Action weights.
+    pub weights: Weights,
+    /// The memory budget in bytes.
+    pub memory: usize,
+    /// Candidates per robot in bounded mode.
+    pub branch: usize,
+    /// Bounded mode orders states by `g + weight * h` (1: A* order; larger: greedier).
+    pub weight: f64,
+    /// Give up after this long.
+    #[serde(skip)]
+    pub time_limit: Option<Duration>,
+}
+
+impl Default for SearchParams {
+    fn default() -> Self {
+        SearchParams {
+            mode: Mode::Bounded { expand_limit: 2000 },
+            heuristic: HeuristicKind::Matching,
+            weights: Weights::default(),
+            memory: 2 << 30,
+            branch: 3,
+            weight: 2.0,
+            time_limit: None,
+        }
+    }
+}
+
+/// What a search did.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct SearchStats {
+    /// States expanded.
+    pub expanded: u64,
+    /// States generated (children that passed every rule).
+    pub generated: u64,
+    /// Peak memory of the search's own structures, in bytes.
+    pub peak_memory: usize,
+    /// Wall time in milliseconds.
+    pub wall_ms: u64,
+    /// Whether the plan is proven to be of minimum cost.
+    pub proven_optimal: bool,
+    /// The admissible lower bound on the cost from the start.
+    pub lower_bound: u64,
+    /// The plan's cost (its makespan with unit weights).
+    pub cost: u64,
+}
+
+impl SearchStats {
+    /// Expansions per second.
+    pub fn nodes_per_second(&self) -> f64 {
+        self.expanded as f64 / (self.wall_ms.max(1) as f64 / 1000.0)
+    }
+}
+
+/// A search in progress, for progress displays.
+#[derive(Clone, Copy, Debug)]
+pub struct Progress {
+    /// States expanded so far.
+    pub expanded: u64,
+    /// The best f (exact) or h (bounded) so far.
+    pub best: i64,
+    /// Time since the start.
+    pub elapsed: Duration,
+}
+
+/// Why no plan came out.
+#[derive(Debug, thiserror::Error)]
+pub enum SearchError {
+    /// The memory budget ran out.
+    #[error("ran out of the memory budget ({budget} bytes) after {expanded} expansions")]
+    Memory {
+        /// The budget.
+        budget: usize,
+        /// Expansions done.
+        expanded: u64,
+    },
+    /// The time limit ran out.
+    #[error("ran out of time after {expanded} expansions")]
+    Time {
+        /// Expansions done.
+        expanded: u64,
+    },
+    /// Every reachable state was explored without reaching the goal.
+    #[error("the target cannot be reached from this configuration ({expanded} states explored)")]
+    Unreachable {
+        /// Expansions done.
+        expanded: u64,
+    },
+}
+
+/// A plan: one joint step per time step.
+#[derive(Clone, Debug, Default)]
+pub struct Plan {
+    /// The steps, waits left out.
+    pub steps: Vec<Vec<RobotAction>>,
+}
+
+#[derive(Clone, Copy)]
+struct Node {
+    parent: u32,
+    g: u32,
+    h: u32,
+    lattice_hash: u64,
+}
+
+const NO_PARENT: u32 = u32::MAX;
+
+struct Store {
+    robots: usize,
+    nodes: Vec<Node>,
+    actions: Vec<Action>,
+    cache: FxHashMap<u32, Configuration>,
+    order: VecDeque<u32>,
+    cache_cap: usize,
+    config_bytes: usize,
+}
+
+impl Store {
+    fn push(&mut self, node: Node, acts: &[Action]) -> u32 {
+        self.nodes.push(node);
+        self.actions.extend_from_slice(acts);
+        (self.nodes.len() - 1) as u32
+    }
+
+    fn cache(&mut self, id: u32, cfg: Configuration) {
+        if self.cache.len() >= self.cache_cap {
+            while let Some(old) = self.order.pop_front() {
+                if old != 0 && self.cache.remove(&old).is_some() {
+                    break;
+                }
+            }
+        }
+        self.cache.insert(id, cfg);
+        self.order.push_back(id);
+    }
+
+    fn step_of(&self, id: u32, ids: &[trellis_core::RobotId]) -> Vec<RobotAction> {
+        let k = id as usize * self.robots;
+        self.actions[k..k + self.robots]
+            .iter()
+            .zip(ids)
+            .filter(|(a, _)| **a != Action::Wait)
+            .map(|(a, r)| RobotAction::new(*r, *a))
+            .collect()
+    }
+
+    /// The configuration of node `id`, replayed from its nearest cached ancestor.
+    fn state(&mut self, id: u32, scenario: &Scenario, ids: &[trellis_core::RobotId]) -> Configuration {
+        if let Some(c) = self.cache.get(&id) {
+            return c.clone();
+        }
+        let mut path = vec![id];
+        let mut cur = self.nodes[id as usize].parent;
+        while !self.cache.contains_key(&cur) {
+            path.push(cur);
+            cur = self.nodes[cur as usize].parent;
+        }
+        let mut cfg = self.cache[&cur].clone();
+        let rules = scenario.rules();
+        let mut stepper = Stepper::new();
+        for &n in path.iter().rev() {
+            let step = self.step_of(n, ids);
+            stepper.apply(&mut cfg, &rules, &step, &[]).expect("replaying recorded legal steps");
+        }
+        self.cache(id, cfg.clone());
+        cfg
+    }
+
+    fn bytes(&self, closed: usize, open: usize) -> usize {
+        self.nodes.capacity() * std::mem::size_of::<Node>()
+            + self.actions.capacity() * std::mem::size_of::<Action>()
+            + self.cache.len() * self.config_bytes
+            + closed * 24
+            + open * 24
+    }
+
+    fn plan_to(&self, mut id: u32, ids: &[trellis_core::RobotId]) -> Plan {
+        let mut steps = Vec::new();
+        while self.nodes[id as usize].parent != NO_PARENT {
+            steps.push(self.step_of(id, ids));
+            id = self.nodes[id as usize].parent;
+        }
+        steps.reverse();
+        Plan { steps }
+    }
+}
+
+/// Plans from `start` (a configuration of `scenario`, possibly with failed
+/// robots) to the scenario's target. `progress` is called every few thousand
+/// expansions.
+pub fn search(
+    scenario: &Scenario,
+    start: &Configuration,
+    params: &SearchParams,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<(Plan, SearchStats), SearchError> {
+    let t0 = Instant::now();
+    let table = DistTable::new(scenario);
+    let kind = if params.mode == Mode::Exact { HeuristicKind::LowerBound } else { params.heuristic };
+    let mut heur = Heuristic::new(kind, table.clone(), params.weights);
+    let mut lb = Heuristic::new(HeuristicKind::LowerBound, table, params.weights);
+    let zob = Zobrist::new(&start.lattice);
+    let changeable: Vec<Cell> = scenario
+        .initial
+        .iter()
+        .filter(|c| !scenario.target.contains(*c))
+        .chain(scenario.target.iter().filter(|c| !scenario.initial.contains(*c)))
+        .collect();
+    let ids: Vec<trellis_core::RobotId> = start.robots().iter().map(|r| r.id).collect();
+    let branch = match params.mode {
+        Mode::Exact => usize::MAX,
+        Mode::Bounded { .. } => params.branch.max(1),
+    };
+    let mut expander = Expander::new(scenario, branch);
+    let config_bytes = start.lattice.words().len() * 8 + start.robots().len() * 40 + 128;
+    let mut store = Store {
+        robots: ids.len(),
+        nodes: Vec::new(),
+        actions: Vec::new(),
+        cache: FxHashMap::default(),
+        order: VecDeque::new(),
+        cache_cap: (params.memory / 4 / config_bytes).clamp(64, 1 << 20),
+        config_bytes,
+    };
+    let lh0 = zob.lattice_hash(&start.lattice, &changeable);
+    let h0 = heur.eval(start, lh0);
+    let mut stats = SearchStats { lower_bound: lb.lower_bound(start) as u64, ..Default::default() };
+    let root =
+        store.push(Node { parent: NO_PARENT, g: 0, h: h0 as u32, lattice_hash: lh0 }, &vec![Action::Wait; ids.len()]);
+    store.cache.insert(root, start.clone());
+    let mut closed: FxHashMap<u64, u32> = FxHashMap::default();
+    closed.insert(zob.state_hash(lh0, start.robots()), 0);
+    let mut children: Vec<Successor> = Vec::new();
+    let goal = |c: &Configuration| c.is_complete(&scenario.target);
+    let finish = |store: &Store, id: u32, mut stats: SearchStats, optimal: bool| {
+        stats.wall_ms = t0.elapsed().as_millis() as u64;
+        stats.proven_optimal = optimal;
+        stats.cost = store.nodes[id as usize].g as u64;
+        (store.plan_to(id, &ids), stats)
+    };
+    if goal(start) {
+        return Ok(finish(&store, root, stats, true));
+    }
+
+    // Children of `id`: generated, hashed, deduplicated, evaluated, cached.
+    let generate = |store: &mut Store,
+                    closed: &mut FxHashMap<u64, u32>,
+                    heur: &mut Heuristic,
+                    expander: &mut Expander,
+                    children: &mut Vec<Successor>,
+                    stats: &mut SearchStats,
+                    id: u32|
+     -> Vec<u32> {
+        let cfg = store.state(id, scenario, &ids);
+        let parent = store.nodes[id as usize];
+        expander.expand(&cfg, children);
+        stats.expanded += 1;
+        let mut out = Vec::with_capacity(children.len());
+        for s in children.drain(..) {
+            let mut lh = parent.lattice_hash;
+            for c in s.removed.iter().chain(&s.added) {
+                lh ^= zob.cell_key(*c);
+            }
+            let hash = zob.state_hash(lh, s.next.robots());
+            let g = parent.g + params.weights.step_cost(s.actions.iter().copied());
+            if closed.get(&hash).is_some_and(|&old| old <= g) {
+                continue;
+            }
+            closed.insert(hash, g);
+            stats.generated += 1;
+            let h = heur.eval(&s.next, lh).min(u32::MAX as i64 / 2) as u32;
+            let child = store.push(Node { parent: id, g, h, lattice_hash: lh }, &s.actions);
+            store.cache(child, s.next);
+            out.push(child);
+        }
+        out
+    };
+    let check_limits = |store: &Store, closed: usize, open: usize, extra: usize, stats: &mut SearchStats| {
+        let bytes = store.bytes(closed, open) + extra;
+        stats.peak_memory = stats.peak_memory.max(bytes);
+        if bytes > params.memory {
+            return Err(SearchError::Memory { budget: params.memory, expanded: stats.expanded });
+        }
+        if params.time_limit.is_some_and(|l| t0.elapsed() > l) {
+            return Err(SearchError::Time { expanded: stats.expanded });
+        }
+        Ok(())
+    };
+
+    match params.mode {
+        Mode::Exact => {
+            // f, then h (deeper first), then newest first.
+            let mut open: BinaryHeap<Reverse<(u32, u32, Reverse<u32>)>> = BinaryHeap::new();
+            open.push(Reverse((h0 as u32, h0 as u32, Reverse(root))));
+            while let Some(Reverse((f, _, Reverse(id)))) = open.pop() {
+                let node = store.nodes[id as usize];
+                if node.g + node.h < f {
+                    continue;
+                }
+                if node.h == 0 && goal(&store.state(id, scenario, &ids)) {
+                    return Ok(finish(&store, id, stats, true));
+                }
+                for c in generate(&mut store, &mut closed, &mut heur, &mut expander, &mut children, &mut stats, id) {
+                    let n = store.nodes[c as usize];
+                    open.push(Reverse((n.g + n.h, n.h, Reverse(c))));
+                }
+                if stats.expanded.is_multiple_of(4096) {
+                    check_limits(&store, closed.len(), open.len(), heur.cache_bytes(), &mut stats)?;
+                    progress(&Progress { expanded: stats.expanded, best: f as i64, elapsed: t0.elapsed() });
+                }
+            }
+            Err(SearchError::Unreachable { expanded: stats.expanded })
+        }
+        Mode::Bounded { expand_limit } => {
+            // A* order with the (inadmissible) guiding heuristic, the open
+            // list cut back to its best `expand_limit` states whenever it
+            // doubles: the study's bound on extra states explored.
+            let wq = (params.weight.max(0.0) * 16.0).round() as u64;
+            let fkey = |g: u32, h: u32| g as u64 * 16 + wq * h as u64;
+            let mut open: BinaryHeap<Reverse<(u64, u32, Reverse<u32>)>> = BinaryHeap::new();
+            open.push(Reverse((fkey(0, h0 as u32), h0 as u32, Reverse(root))));
+            let mut best_h = h0;
+            while let Some(Reverse((_, h, Reverse(id)))) = open.pop() {
+                if h == 0 && goal(&store.state(id, scenario, &ids)) {
+                    return Ok(finish(&store, id, stats, false));
+                }
+                best_h = best_h.min(h as i64);
+                for c in generate(&mut store, &mut closed, &mut heur, &mut expander, &mut children, &mut stats, id) {
+                    let n = store.nodes[c as usize];
+                    open.push(Reverse((fkey(n.g, n.h), n.h, Reverse(c))));
+                }
+                if open.len() > 2 * expand_limit.max(16) {
+                    let mut keep = std::mem::take(&mut open).into_sorted_vec();
+                    keep.reverse(); // into_sorted_vec of Reverse is worst-first
+                    keep.truncate(expand_limit.max(16));
+                    open = keep.into_iter().collect();
+                }
+                if stats.expanded.is_multiple_of(1024) {
+                    check_limits(&store, closed.len(), open.len(), heur.cache_bytes(), &mut stats)?;
+                    progress(&Progress { expanded: stats.expanded, best: best_h, elapsed: t0.elapsed() });
+                }
+            }
+            Err(SearchError::Unreachable { expanded: stats.expanded })
+        }
+    }
+}

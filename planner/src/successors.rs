@@ -1,0 +1,227 @@
+//! Joint move steps out of a state, built robot by robot.
+//!
+//! Each robot gets its own candidate actions, pruned by the rules that need
+//! only its own pose (an attach only into an assembly cell, a detach only of
+//! a disassembly voxel, tangent directions in the plane, inside the bounds).
+//! The joint steps are then enumerated depth-first, robot by robot, with the
+//! pairwise rules (distinct body cells, no swaps, one action per voxel)
+//! checked as each robot is added, so the full product is never built; the
+//! survivors are checked whole by the core's step rules (connectivity and
+//! the rest). In bounded mode each robot keeps only its `branch` best
+//! candidates, ranked by how close they bring it to its own target.
+
+use crate::dist_table::l1;
+use trellis_core::{Action, Cell, Configuration, RobotAction, Rules, Scenario, Stepper};
+
+/// Above this many joint combinations, bounded mode prunes per robot.
+pub const MAX_JOINT: usize = 512;
+
+/// One legal joint step and the configuration it leads to.
+pub struct Successor {
+    /// One action per robot (in robot order; `Wait` included).
+    pub actions: Vec<Action>,
+    /// The next configuration.
+    pub next: Configuration,
+    /// Voxels removed and cells filled by the step.
+    pub removed: Vec<Cell>,
+    /// Cells filled by the step.
+    pub added: Vec<Cell>,
+}
+
+/// Generates successors; holds scratch space.
+pub struct Expander<'a> {
+    scenario: &'a Scenario,
+    rules: Rules,
+    stepper: Stepper,
+    /// Candidates kept per robot (`usize::MAX`: all).
+    pub branch: usize,
+}
+
+impl<'a> Expander<'a> {
+    /// An expander for `scenario`.
+    pub fn new(scenario: &'a Scenario, branch: usize) -> Self {
+        Expander { scenario, rules: scenario.rules(), stepper: Stepper::new(), branch }
+    }
+
+    fn is_disassembly(&self, c: Cell) -> bool {
+        self.scenario.initial.contains(c) && !self.scenario.target.contains(c)
+    }
+
+    fn is_assembly(&self, c: Cell) -> bool {
+        self.scenario.target.contains(c) && !self.scenario.initial.contains(c)
+    }
+
+    /// The candidate actions of robot number `i`, pruned by its own rules.
+    pub fn candidates(&self, cfg: &Configuration, i: usize) -> Vec<Action> {
+        let robots = cfg.robots();
+        let r = &robots[i];
+        let mut out = vec![Action::Wait];
+        if r.failed {
+            return out;
+        }
+        let l = &cfg.lattice;
+        let n = r.pose.normal;
+        let bounds = l.bounds();
+        for d in n.tangents() {
+            if self.rules.plane.is_some_and(|p| !p.contains(d)) {
+                continue;
+            }
+            if bounds.contains(r.pose.moved(d, l).0.body()) {
+                out.push(Action::Move(d));
+            }
+            let c = r.pose.foot.step(d);
+            let lift_free = !l.contains(c.step(n));
+            if !r.carrying && lift_free && l.contains(c) && self.is_disassembly(c) {
+                out.push(Action::Detach(d));
+            }
+            if r.carrying && lift_free && !l.contains(c) && self.is_assembly(c) {
+                out.push(Action::Attach(d));
+            }
+        }
+        if !r.carrying {
+            for o in robots.iter().filter(|o| o.failed && o.carrying && o.body().is_adjacent(r.body())) {
+                out.push(Action::Take(o.id));
+            }
+        }
+        out
+    }
+
+    /// Ranks robot `i`'s candidates toward `target` and keeps the best `keep`.
+    fn rank(
+        &self,
+        cfg: &Configuration,
+        i: usize,
+        mut cands: Vec<Action>,
+        target: Option<Cell>,
+        keep: usize,
+    ) -> Vec<Action> {
+        if cands.len() <= keep {
+            return cands;
+        }
+        let r = &cfg.robots()[i];
+        let score = |a: &Action| -> i64 {
+            match a {
+                Action::Detach(_) | Action::Attach(_) | Action::Take(_) => -100,
+                Action::Move(d) => target.map_or(0, |t| 2 * l1(r.pose.moved(*d, &cfg.lattice).0.foot, t)),
+                _ => target.map_or(0, |t| 2 * l1(r.pose.foot, t) + 1),
+            }
+        };
+        cands.sort_by_key(score);
+        cands.truncate(keep);
+        cands
+    }
+
+    /// Distinct targets for the robots, nearest first in id order: a
+    /// disassembly voxel on the front for an empty robot, an empty assembly
+    /// cell next to the structure for a carrying one.
+    fn targets(&self, cfg: &Configuration) -> Vec<Option<Cell>> {
+        let l = &cfg.lattice;
+        let mut dfront = Vec::new();
+        let mut afront = Vec::new();
+        for c in self.scenario.initial.iter() {
+            if l.contains(c) && self.is_disassembly(c) && c.neighbours().any(|n| !l.contains(n)) {
+                dfront.push(c);
+            }
+        }
+        for c in self.scenario.target.iter() {
+            if !l.contains(c) && self.is_assembly(c) && c.neighbours().any(|n| l.contains(n)) {
+                afront.push(c);
+            }
+        }
+        let mut taken: Vec<Cell> = Vec::new();
+        cfg.robots()
+            .iter()
+            .map(|r| {
+                let front = if r.carrying { &afront } else { &dfront };
+                let best = front
+                    .iter()
+                    .filter(|c| !taken.contains(c))
+                    .min_by_key(|c| l1(r.pose.foot, **c))
+                    .or_else(|| front.iter().min_by_key(|c| l1(r.pose.foot, **c)))
+                    .copied();
+                if let Some(b) = best {
+                    taken.push(b);
+                }
+                best
+            })
+            .collect()
+    }
+
+    /// Every legal joint step out of `cfg` (the all-wait step left out).
+    pub fn expand(&mut self, cfg: &Configuration, out: &mut Vec<Successor>) {
+        out.clear();
+        let n = cfg.robots().len();
+        let mut per: Vec<Vec<Action>> = (0..n).map(|i| self.candidates(cfg, i)).collect();
+        // Prune only when the product of choices is large: keep the best
+        // `branch` per robot, but never fewer than the product allows.
+        let product: f64 = per.iter().map(|p| p.len() as f64).product();
+        if self.branch < usize::MAX && product > MAX_JOINT as f64 {
+            let targets = self.targets(cfg);
+            let keep = ((MAX_JOINT as f64).powf(1.0 / n as f64).floor() as usize).max(self.branch);
+            per = per.into_iter().enumerate().map(|(i, c)| self.rank(cfg, i, c, targets[i], keep)).collect();
+        }
+        let mut chosen: Vec<Action> = Vec::with_capacity(n);
+        let mut ends: Vec<(Cell, Cell)> = Vec::with_capacity(n); // (start body, end body)
+        let mut touched: Vec<Cell> = Vec::new();
+        self.dfs(cfg, &per, &mut chosen, &mut ends, &mut touched, out);
+    }
+
+    fn dfs(
+        &mut self,
+        cfg: &Configuration,
+        per: &[Vec<Action>],
+        chosen: &mut Vec<Action>,
+        ends: &mut Vec<(Cell, Cell)>,
+        touched: &mut Vec<Cell>,
+        out: &mut Vec<Successor>,
+    ) {
+        let k = chosen.len();
+        if k == per.len() {
+            if chosen.iter().all(|a| *a == Action::Wait) {
+                return;
+            }
+            let acts: Vec<RobotAction> = cfg
+                .robots()
+                .iter()
+                .zip(chosen.iter())
+                .filter(|(_, a)| **a != Action::Wait)
+                .map(|(r, a)| RobotAction::new(r.id, *a))
+                .collect();
+            let mut next = cfg.clone();
+            if self.stepper.apply(&mut next, &self.rules, &acts, &[]).is_ok() {
+                let (removed, added) = self.stepper.last_changes();
+                out.push(Successor { actions: chosen.clone(), next, removed: removed.to_vec(), added: added.to_vec() });
+            }
+            return;
+        }
+        let r = &cfg.robots()[k];
+        for &a in &per[k] {
+            let end = match a {
+                Action::Move(d) => r.pose.moved(d, &cfg.lattice).0.body(),
+                _ => r.body(),
+            };
+            // Pairwise rules against the robots already chosen.
+            if ends.iter().any(|&(s, e)| e == end || (s == end && e == r.body())) {
+                continue;
+            }
+            let target = match a {
+                Action::Detach(d) | Action::Attach(d) => Some(r.pose.foot.step(d)),
+                _ => None,
+            };
+            if let Some(t) = target {
+                if touched.contains(&t) {
+                    continue;
+                }
+                touched.push(t);
+            }
+            chosen.push(a);
+            ends.push((r.body(), end));
+            self.dfs(cfg, per, chosen, ends, touched, out);
+            chosen.pop();
+            ends.pop();
+            if target.is_some() {
+                touched.pop();
+            }
+        }
+    }
+}

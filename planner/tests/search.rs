@@ -1,0 +1,145 @@
+//! The planner against brute force, and its heuristic and hash invariants.
+
+use proptest::prelude::*;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rustc_hash::FxHashSet;
+use std::collections::VecDeque;
+use std::path::Path;
+use trellis_core::{Cell, Configuration, Dir, RobotAction, Scenario, Stepper};
+use trellis_planner::dist_table::DistTable;
+use trellis_planner::hash::Zobrist;
+use trellis_planner::heuristic::{Heuristic, HeuristicKind};
+use trellis_planner::successors::Expander;
+use trellis_planner::{search, Mode, SearchError, SearchParams};
+
+/// Optimal makespan by breadth-first search over joint states (None: too big to tell).
+fn brute_force(s: &Scenario, cap: usize) -> Option<Option<u64>> {
+    let mut exp = Expander::new(s, usize::MAX);
+    let mut seen: FxHashSet<Configuration> = FxHashSet::default();
+    let mut q = VecDeque::from([(s.configuration(), 0u64)]);
+    seen.insert(s.configuration());
+    let mut out = Vec::new();
+    while let Some((c, d)) = q.pop_front() {
+        if c.is_complete(&s.target) {
+            return Some(Some(d));
+        }
+        exp.expand(&c, &mut out);
+        for k in out.drain(..) {
+            if seen.insert(k.next.clone()) {
+                if seen.len() > cap {
+                    return None;
+                }
+                q.push_back((k.next, d + 1));
+            }
+        }
+    }
+    Some(None)
+}
+
+/// A tiny scenario: a few voxels in the plane z = 0, one of them moved.
+fn tiny(seed: u64) -> Option<Scenario> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let n = rng.gen_range(3..5);
+    let mut cells = vec![Cell::new(0, 0, 0)];
+    while cells.len() < n {
+        let c = cells[rng.gen_range(0..cells.len())].step(Dir::from_index(rng.gen_range(0..4)));
+        if !cells.contains(&c) {
+            cells.push(c);
+        }
+    }
+    let mut target = cells.clone();
+    let gone = target.remove(rng.gen_range(0..target.len()));
+    let add = target[rng.gen_range(0..target.len())].step(Dir::from_index(rng.gen_range(0..4)));
+    if target.contains(&add) || add == gone {
+        return None;
+    }
+    target.push(add);
+    let fmt = |v: &[Cell]| v.iter().map(|c| format!("[{}, {}, {}]", c.x, c.y, c.z)).collect::<Vec<_>>().join(", ");
+    let robots = rng.gen_range(1..3);
+    let src = format!(
+        "name = \"tiny-{seed}\"\nrobots = {{ count = {robots}, seed = {seed} }}\nbounds = {{ min = [-3, -3, -1], max = [3, 3, 1] }}\n[initial]\ncells = [{}]\n[target]\ncells = [{}]\n",
+        fmt(&cells),
+        fmt(&target)
+    );
+    Scenario::from_toml(&src, "tiny").ok()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(32))]
+
+    #[test]
+    fn exact_astar_matches_brute_force(seed in any::<u64>()) {
+        let Some(s) = tiny(seed) else { return Ok(()) };
+        let Some(expected) = brute_force(&s, 60_000) else { return Ok(()) };
+        let params = SearchParams { mode: Mode::Exact, ..Default::default() };
+        match search(&s, &s.configuration(), &params, &mut |_| {}) {
+            Ok((plan, stats)) => {
+                prop_assert_eq!(Some(plan.steps.len() as u64), expected, "seed {}", seed);
+                prop_assert!(stats.proven_optimal);
+                prop_assert!(stats.lower_bound <= stats.cost, "the bound is admissible at the start");
+            }
+            Err(SearchError::Unreachable { .. }) => prop_assert_eq!(expected, None),
+            Err(e) => return Err(TestCaseError::fail(format!("{e}"))),
+        }
+    }
+}
+
+fn bundled(name: &str) -> Scenario {
+    Scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios").join(name)).unwrap()
+}
+
+fn bounded_plan(s: &Scenario) -> Vec<Vec<RobotAction>> {
+    search(s, &s.configuration(), &SearchParams::default(), &mut |_| {}).unwrap().0.steps
+}
+
+#[test]
+fn matching_heuristic_is_zero_exactly_at_the_goal_and_hash_is_stable_under_replay() {
+    let s = bundled("test2-rotation-2robots-3dof.toml");
+    let steps = bounded_plan(&s);
+    let zob = Zobrist::new(&s.initial);
+    let table = DistTable::new(&s);
+    let changeable: Vec<Cell> = table.d_cells.iter().chain(&table.a_cells).copied().collect();
+    let mut h = Heuristic::new(HeuristicKind::Matching, table, Default::default());
+    let mut cfg = s.configuration();
+    let mut lh = zob.lattice_hash(&cfg.lattice, &changeable);
+    let mut stepper = Stepper::new();
+    let mut hashes = Vec::new();
+    for (k, step) in steps.iter().enumerate() {
+        assert!(h.eval(&cfg, lh) > 0, "h > 0 before the goal (step {k})");
+        stepper.apply(&mut cfg, &s.rules(), step, &[]).unwrap();
+        let (removed, added) = stepper.last_changes();
+        for c in removed.iter().chain(added) {
+            lh ^= zob.cell_key(*c);
+        }
+        assert_eq!(lh, zob.lattice_hash(&cfg.lattice, &changeable), "incremental = from scratch");
+        hashes.push(zob.state_hash(lh, cfg.robots()));
+    }
+    assert!(cfg.is_complete(&s.target));
+    assert_eq!(h.eval(&cfg, lh), 0);
+    // Replaying the plan again gives the same hashes.
+    let mut again = s.configuration();
+    for (step, want) in steps.iter().zip(&hashes) {
+        stepper.apply(&mut again, &s.rules(), step, &[]).unwrap();
+        assert_eq!(zob.state_hash(zob.lattice_hash(&again.lattice, &changeable), again.robots()), *want);
+    }
+}
+
+#[test]
+fn exact_mode_proves_the_optimum_of_a_small_case() {
+    let src = "name = \"shift\"\n[initial]\nbox = { min = [0, 0, 0], max = [3, 0, 0] }\n[target]\nbox = { min = [1, 0, 0], max = [4, 0, 0] }\n[[robots]]\nid = 0\nfoot = [1, 0, 0]\nnormal = \"+z\"\n";
+    let s = Scenario::from_toml(src, "shift").unwrap();
+    let params = SearchParams { mode: Mode::Exact, ..Default::default() };
+    let (plan, stats) = search(&s, &s.configuration(), &params, &mut |_| {}).unwrap();
+    // detach -x, move +x, move +x, attach +x.
+    assert_eq!(plan.steps.len(), 4);
+    assert!(stats.proven_optimal);
+    assert_eq!(brute_force(&s, 100_000), Some(Some(4)));
+}
+
+#[test]
+fn tiny_scenarios_are_mostly_decided() {
+    // Guards the brute-force property against passing vacuously.
+    let decided = (0..40u64).filter_map(tiny).filter(|s| matches!(brute_force(s, 60_000), Some(Some(_)))).count();
+    assert!(decided >= 10, "only {decided} of 40 tiny scenarios were solved by brute force");
+}
