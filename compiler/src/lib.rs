@@ -1,4 +1,25 @@
 //! # trellis-compiler
 //!
-//! The offline compiler of gradient-field maps for the distributed swarm.
-//! Not implemented yet: this crate holds no compiler until its issue lands.
+//! The offline compiler of the distributed algorithm: it turns a scenario
+//! into a [`GradientMap`], plain data over the faces and cells of the
+//! structure that every robot reads but nobody changes: distance fields to
+//! the disassembly and assembly fronts, the study's potential in the
+//! intersection, and the order in which voxels are to be removed and added.
+//!
+//! It owns the map and its wire form. It must not decide a robot's action
+//! (the policy in `robot-agent` does) or know about processes and networks.
+
+#![warn(missing_docs)]
+
+pub mod fields;
+pub mod map;
+pub mod ordering;
+pub mod potential;
+
+pub use map::{GradientMap, MAP_VERSION};
+pub use ordering::Ordering;
+
+/// Compiles `s` with `ordering` into its map.
+pub fn compile(s: &trellis_core::Scenario, ordering: Ordering) -> GradientMap {
+    map::GradientMap::build(s, ordering)
+}

@@ -5,8 +5,9 @@ use crate::robot::RobotId;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
-/// One robot's action for one step.
-#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug, Default)]
+/// One robot's action for one step (its serde form is for the wire; traces
+/// use [`RobotAction`]'s form).
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug, Default, Serialize, Deserialize)]
 pub enum Action {
     /// Stay put.
     #[default]

@@ -63,7 +63,7 @@ pub enum MoveKind {
 }
 
 /// One robot of a configuration.
-#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug, Serialize, Deserialize)]
 pub struct Robot {
     /// Unique id.
     pub id: RobotId,

@@ -21,6 +21,8 @@ pub enum Command {
     Validate(ValidateCmd),
     /// Plan a reconfiguration with the centralized A* planner and write its trace.
     Plan(PlanCmd),
+    /// Run the distributed gradient-field swarm in one process and write its trace.
+    Simulate(SimulateCmd),
 }
 
 /// Options shared by every subcommand that takes a scenario.
@@ -122,4 +124,33 @@ pub fn parse_size(s: &str) -> Result<usize, String> {
         other => return Err(format!("`{s}`: unknown unit `{other}`")),
     };
     Ok((n * mult) as usize)
+}
+
+/// `trellis simulate`.
+#[derive(Args, Debug)]
+pub struct SimulateCmd {
+    /// The scenario.
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// Where to write the trace.
+    #[arg(short, long, value_name = "TRACE", default_value = "out/simulate.jsonl")]
+    pub output: PathBuf,
+    /// The run's seed (robot generators and failure draws).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Failure rates, e.g. robot=0.002,connection=0.01.
+    #[arg(long, default_value = "")]
+    pub failures: trellis_core::FailureRates,
+    /// Stop after this many steps.
+    #[arg(long, value_name = "K", default_value_t = 100_000)]
+    pub max_steps: u64,
+    /// Stop (deadlock) when no voxel moved for this many steps.
+    #[arg(long, value_name = "K", default_value_t = 3_000)]
+    pub stall_steps: u64,
+    /// The compiler's ordering: frontier, skeleton, frep, safe or auto.
+    #[arg(long, default_value = "auto")]
+    pub ordering: trellis_compiler::Ordering,
+    /// The robots' view radius.
+    #[arg(long, default_value_t = 2)]
+    pub radius: i32,
 }

@@ -1,4 +1,32 @@
 //! # trellis-robot-agent
 //!
-//! The local robot policy and the agent process. Not implemented yet: this
-//! crate holds no policy until its issue lands.
+//! The local robot policy of the distributed algorithm, as plain functions
+//! over plain data: from a robot's [`View`] (cells and robots within a small
+//! radius), the compiled map, its short [`Memory`] and its seeded generator
+//! to its proposed actions ([`policy::propose`]), and from its neighbours'
+//! proposals to its final action ([`policy::resolve`], right-of-pass and
+//! handoff agreement). The in-process simulator and the agent process run
+//! exactly these functions.
+//!
+//! It must not see the whole configuration, talk to the network, or decide
+//! legality: the lattice-server arbitrates with the core's step rules.
+
+#![warn(missing_docs)]
+
+pub mod memory;
+pub mod policy;
+pub mod view;
+
+pub use policy::observe;
+
+pub use memory::Memory;
+pub use policy::{propose, resolve, Proposal};
+pub use view::View;
+
+/// The generator of robot `id` in a run seeded by `seed`.
+pub fn robot_rng(seed: u64, id: trellis_core::RobotId) -> rand_chacha::ChaCha8Rng {
+    use rand::SeedableRng;
+    let mut x = seed ^ (id as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x0B07;
+    x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    rand_chacha::ChaCha8Rng::seed_from_u64(x ^ (x >> 31))
+}

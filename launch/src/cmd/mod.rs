@@ -2,6 +2,7 @@
 
 pub mod plan;
 pub mod scenario;
+pub mod simulate;
 pub mod validate;
 
 use crate::cli::ScenarioArgs;

@@ -1,0 +1,68 @@
+//! Distance fields over faces: breadth-first distances, over the move graph
+//! of the union Γ0 ∪ Γf, from the faces where a robot can detach a
+//! disassembly voxel or attach into an assembly cell. The union is the
+//! largest structure there will ever be, so every face a robot can stand on
+//! during the run has a value; faces over cells that are not there yet are
+//! simply never reached by a real move.
+
+use std::collections::VecDeque;
+use trellis_core::{Dir, Lattice, Pose, Scenario};
+
+/// "Unreachable" in a distance field.
+pub const FAR: u16 = u16::MAX;
+
+/// Face index: dense cell index of the bounds × 6 + normal.
+#[inline]
+pub fn face_index(l: &Lattice, p: Pose) -> Option<usize> {
+    l.index(p.foot).map(|i| i * 6 + p.normal.index())
+}
+
+/// The union lattice of a scenario.
+pub fn union(s: &Scenario) -> Lattice {
+    let mut u = s.initial.clone();
+    for c in s.target.iter() {
+        u.insert(c);
+    }
+    u
+}
+
+/// Multi-source BFS over the faces of `u` (moves treated as reversible),
+/// from every face `p` for which `source(p)` holds.
+pub fn face_bfs(u: &Lattice, plane: Option<trellis_core::Plane>, source: impl Fn(Pose) -> bool) -> Vec<u16> {
+    let mut dist = vec![FAR; u.capacity() * 6];
+    let mut q = VecDeque::new();
+    let valid =
+        |p: Pose| p.is_valid_in(u) && u.bounds().contains(p.body()) && plane.is_none_or(|pl| pl.contains(p.normal));
+    for c in u.iter() {
+        for n in Dir::ALL {
+            let p = Pose::new(c, n);
+            if valid(p) && source(p) {
+                let i = face_index(u, p).expect("in bounds");
+                dist[i] = 0;
+                q.push_back(p);
+            }
+        }
+    }
+    // Distances are propagated along forward moves from the sources: the
+    // move graph of a fixed lattice is symmetric but at concave corners, so
+    // this is the distance to the sources up to those corners, which is all
+    // a gradient needs.
+    while let Some(p) = q.pop_front() {
+        let k = dist[face_index(u, p).expect("in bounds")];
+        for d in p.normal.tangents() {
+            if plane.is_some_and(|pl| !pl.contains(d)) {
+                continue;
+            }
+            let (np, _) = p.moved(d, u);
+            if !valid(np) || !u.bounds().contains(np.body()) {
+                continue;
+            }
+            let j = face_index(u, np).expect("in bounds");
+            if dist[j] == FAR {
+                dist[j] = k.saturating_add(1);
+                q.push_back(np);
+            }
+        }
+    }
+    dist
+}

@@ -1,0 +1,94 @@
+//! The authoritative state and the step clock.
+
+use rustc_hash::FxHashMap;
+use trellis_core::{
+    Configuration, Event, FailureDraw, FailureRates, Metrics, RobotAction, Scenario, StepRecord, Stepper,
+};
+use trellis_robot_agent::View;
+
+/// The lattice-server's state.
+pub struct Authority {
+    /// The scenario.
+    pub scenario: Scenario,
+    cfg: Configuration,
+    stepper: Stepper,
+    draw: FailureDraw,
+    metrics: Metrics,
+    t: u64,
+    radius: i32,
+    last_change: u64,
+    bodies: FxHashMap<trellis_core::Cell, usize>,
+}
+
+impl Authority {
+    /// The authority over `scenario`'s initial configuration.
+    pub fn new(scenario: Scenario, failures: FailureRates, seed: u64, radius: i32) -> Self {
+        let cfg = scenario.configuration();
+        let metrics = Metrics::new(cfg.is_complete(&scenario.target));
+        Authority {
+            scenario,
+            cfg,
+            stepper: Stepper::new(),
+            draw: FailureDraw::new(failures, seed),
+            metrics,
+            t: 0,
+            radius,
+            last_change: 0,
+            bodies: FxHashMap::default(),
+        }
+    }
+
+    /// The current configuration.
+    pub fn configuration(&self) -> &Configuration {
+        &self.cfg
+    }
+
+    /// Steps committed so far.
+    pub fn t(&self) -> u64 {
+        self.t
+    }
+
+    /// Whether the target is reached with nothing carried.
+    pub fn is_complete(&self) -> bool {
+        self.cfg.is_complete(&self.scenario.target)
+    }
+
+    /// Steps since the lattice or any carrying bit last changed.
+    pub fn idle_steps(&self) -> u64 {
+        self.t - self.last_change
+    }
+
+    /// The views of every robot for the next step (failed robots included:
+    /// they are given a view but only wait).
+    pub fn views(&mut self) -> Vec<View> {
+        self.bodies.clear();
+        for (i, r) in self.cfg.robots().iter().enumerate() {
+            self.bodies.insert(r.body(), i);
+        }
+        (0..self.cfg.robots().len()).map(|i| View::of(&self.cfg, i, self.radius, self.t + 1, &self.bodies)).collect()
+    }
+
+    /// Commits the next step: draws its failures, arbitrates the requests
+    /// (offending ones become waits), applies it and records it.
+    pub fn commit(&mut self, requested: &[RobotAction]) -> StepRecord {
+        self.t += 1;
+        let events: Vec<Event> = self.draw.draw(&self.cfg, requested);
+        let carried_before: Vec<bool> = self.cfg.robots().iter().map(|r| r.carrying).collect();
+        let arb = self
+            .stepper
+            .arbitrate(&mut self.cfg, &self.scenario.rules(), requested, &events)
+            .expect("the authority's configuration is always valid");
+        let changed = arb.stats.detaches + arb.stats.attaches > 0
+            || self.cfg.robots().iter().zip(&carried_before).any(|(r, c)| r.carrying != *c);
+        if changed {
+            self.last_change = self.t;
+        }
+        self.metrics.record(self.t, &arb.stats, self.is_complete());
+        StepRecord { t: self.t, actions: arb.accepted, events }
+    }
+
+    /// The run's metrics so far.
+    pub fn metrics(&self) -> &Metrics {
+        &self.metrics
+    }
+}

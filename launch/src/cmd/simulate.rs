@@ -1,0 +1,63 @@
+//! `trellis simulate`: the distributed swarm in one process.
+
+use crate::cli::SimulateCmd;
+use anyhow::Context;
+use std::process::ExitCode;
+use std::time::Instant;
+use trellis_core::{Header, TraceFile};
+use trellis_lattice_server::{simulate, SimParams};
+
+/// Runs the subcommand.
+pub fn run(a: &SimulateCmd) -> anyhow::Result<ExitCode> {
+    let s = super::load_scenario(&a.scenario)?;
+    let t0 = Instant::now();
+    let map = trellis_compiler::compile(&s, a.ordering);
+    let compile_ms = t0.elapsed().as_millis();
+    let p = SimParams {
+        seed: a.seed,
+        failures: a.failures,
+        max_steps: a.max_steps,
+        stall_steps: a.stall_steps,
+        radius: a.radius,
+    };
+    super::ensure_parent(&a.output)?;
+    let params = serde_json::json!({
+        "ordering": map.ordering, "radius": a.radius, "failures": a.failures,
+        "max_steps": a.max_steps, "stall_steps": a.stall_steps, "map_hash": map.scenario_hash,
+    });
+    let header = Header::new(s.to_file(), "gradient", params, a.seed);
+    let mut trace = TraceFile::create(&a.output, &header).with_context(|| a.output.display().to_string())?;
+    let mut io_err = None;
+    let out = simulate(&s, &map, &p, &mut |rec| {
+        if io_err.is_none() {
+            io_err = trace.step(rec).err();
+        }
+    });
+    if let Some(e) = io_err {
+        return Err(anyhow::anyhow!("{}: {e}", a.output.display()));
+    }
+    let mut summary = out.summary;
+    summary.wall_ms = t0.elapsed().as_millis() as u64;
+    trace.commit(&summary).with_context(|| a.output.display().to_string())?;
+    println!(
+        "{}: {} in {} steps with {} robots (distance {}, {} handoffs, {} waits, {} failed actions); ordering {:?}, \
+         compiled in {} ms, {} ms in all; trace {}",
+        s.name,
+        if summary.complete { "complete" } else { "NOT complete" },
+        summary.makespan,
+        s.robots.len(),
+        summary.distance,
+        summary.handoffs,
+        summary.waits,
+        summary.failed_actions,
+        map.ordering,
+        compile_ms,
+        summary.wall_ms,
+        a.output.display()
+    );
+    if let Some(why) = out.stopped {
+        eprintln!("error: {}: {why}", s.name);
+        return Ok(ExitCode::FAILURE);
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,248 @@
+//! The local policy: propose (round 1), resolve (round 2), observe.
+//!
+//! Robots act as charges on the compiled map: an empty robot descends the
+//! distance field to the disassembly front, a carrying one the field to the
+//! assembly front, with the intersection's potential Φ breaking ties the way
+//! the study's field lines run. Near its front a robot removes (or fills)
+//! the lowest-ranked voxel (cell) it sees, never one while a lower-ranked
+//! one in view is still to go, so the compiler's order holds locally.
+//! Without a direction from the field it picks at random; its memory of
+//! visited faces keeps it from circling; when it has made no progress for a
+//! while it flips its charge for a few steps to get out of local deadlocks.
+//! A carrying robot that meets an empty one nearer the assembly front hands
+//! its voxel over (the bucket brigade). Conflicts among neighbours are
+//! resolved by right-of-pass: the lower id keeps its proposal.
+
+use crate::memory::{Memory, STUCK_AFTER, VISITED};
+use crate::view::View;
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use trellis_compiler::map::NO_RANK;
+use trellis_compiler::GradientMap;
+use trellis_core::{Action, Cell, Lattice, Pose, Robot, RobotId};
+
+/// A robot's round-1 proposal: its actions, best first (the last is `Wait`).
+#[derive(Clone, PartialEq, Eq, Debug, serde::Serialize, serde::Deserialize)]
+pub struct Proposal {
+    /// Ranked actions.
+    pub ranked: Vec<Action>,
+}
+
+impl Proposal {
+    /// The first choice.
+    pub fn first(&self) -> Action {
+        self.ranked.first().copied().unwrap_or(Action::Wait)
+    }
+}
+
+fn field(map: &GradientMap, p: Pose, carrying: bool) -> u16 {
+    if carrying {
+        map.to_assembly(p)
+    } else {
+        map.to_disassembly(p)
+    }
+}
+
+/// The lowest removal rank among the disassembly voxels in view, and the
+/// lowest addition rank among the empty assembly cells in view.
+fn local_fronts(view: &View, l: &Lattice, map: &GradientMap) -> (u32, u32) {
+    let mut rmin = NO_RANK;
+    let mut amin = NO_RANK;
+    for c in view.window().cells() {
+        if l.contains(c) {
+            if map.is_disassembly(c) {
+                rmin = rmin.min(map.remove_rank(c));
+            }
+        } else if map.is_assembly(c) {
+            amin = amin.min(map.add_rank(c));
+        }
+    }
+    (rmin, amin)
+}
+
+/// Round 1: the robot's ranked actions from its view alone.
+pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rng) -> Proposal {
+    let me = view.me;
+    // Drawn every step whatever happens, so that every runtime consumes the
+    // generator identically.
+    let noise: [f32; 4] = [rng.gen(), rng.gen(), rng.gen(), rng.gen()];
+    if me.failed {
+        return Proposal { ranked: vec![Action::Wait] };
+    }
+    let l = view.lattice();
+    let n = me.pose.normal;
+    let foot = me.pose.foot;
+    let occupied = |c: Cell| view.robots.iter().any(|r| r.body() == c);
+    let mut ranked: Vec<(i64, Action)> = Vec::new();
+
+    // Handoffs: to an empty neighbour nearer the assembly front, or from a
+    // carrying neighbour farther from it (or failed).
+    for o in &view.robots {
+        if !o.body().is_adjacent(me.body()) {
+            continue;
+        }
+        if me.carrying && !o.carrying && !o.failed && map.to_assembly(o.pose) < map.to_assembly(me.pose) {
+            ranked.push((-2000 - o.id as i64, Action::Give(o.id)));
+        }
+        if !me.carrying && o.carrying && (o.failed || map.to_assembly(me.pose) < map.to_assembly(o.pose)) {
+            ranked.push((-2000 - o.id as i64, Action::Take(o.id)));
+        }
+    }
+    // Only the lowest-id partner of each kind is proposed, so that both
+    // sides of a pair pick each other.
+    ranked.sort_by_key(|(k, _)| std::cmp::Reverse(*k));
+    ranked.truncate(1);
+
+    let (rmin, amin) = local_fronts(view, &l, map);
+    let plane_ok = |d: trellis_core::Dir| map.plane.is_none_or(|p| p.contains(d));
+    for d in n.tangents() {
+        if !plane_ok(d) {
+            continue;
+        }
+        let c = foot.step(d);
+        let lift = c.step(n);
+        if l.contains(lift) || occupied(lift) || mem.avoids(c, view.t) {
+            continue;
+        }
+        if !me.carrying && l.contains(c) && map.is_disassembly(c) && map.remove_rank(c) <= rmin {
+            ranked.push((-1000 + map.remove_rank(c) as i64, Action::Detach(d)));
+        }
+        if me.carrying && !l.contains(c) && !occupied(c) && map.is_assembly(c) && map.add_rank(c) <= amin {
+            ranked.push((-1000 + map.add_rank(c) as i64, Action::Attach(d)));
+        }
+    }
+
+    let flip = mem.flipped > 0;
+    let value = |p: Pose| -> i64 {
+        let f = field(map, p, me.carrying);
+        let f = if f == u16::MAX { 4000 } else { f as i64 * 4 };
+        let f = if flip { -f } else { f };
+        // Φ: positive toward assembly, negative toward disassembly.
+        let phi = map.potential(p);
+        let phi = if me.carrying { -phi } else { phi };
+        f + (phi * 2.0) as i64 + 3 * mem.visits(p.foot) as i64
+    };
+    for (k, d) in n.tangents().into_iter().enumerate() {
+        if !plane_ok(d) {
+            continue;
+        }
+        let (np, _) = me.pose.moved(d, &l);
+        if occupied(np.body()) || !map.bounds.contains(np.body()) || !l.contains(np.foot) {
+            continue;
+        }
+        let v = value(np) + (noise[k] * 3.0) as i64;
+        ranked.push((v, Action::Move(d)));
+    }
+    let stay = value(me.pose) + 1;
+    ranked.push((stay, Action::Wait));
+    ranked.sort_by_key(|(k, _)| *k);
+    let mut out: Vec<Action> = ranked.into_iter().map(|(_, a)| a).collect();
+    // Nothing after the wait is worth proposing but as a fallback.
+    if let Some(w) = out.iter().position(|a| *a == Action::Wait) {
+        out.truncate((w + 2).min(out.len()));
+        if out.last() != Some(&Action::Wait) {
+            out.retain(|a| *a != Action::Wait);
+            out.push(Action::Wait);
+        }
+    }
+    Proposal { ranked: out }
+}
+
+/// Where an action leaves a robot's body and foot, in the robot's view.
+fn end_of(r: &Robot, a: Action, l: &Lattice) -> Pose {
+    match a {
+        Action::Move(d) => r.pose.moved(d, l).0,
+        _ => r.pose,
+    }
+}
+
+/// Round 2: the final action, given the round-1 first choices of the robots
+/// in view (`intents`, by robot id). Right-of-pass: a proposal that
+/// conflicts with a lower-id neighbour's gives way to the next one that
+/// does not; a handoff stands only if the partner proposed its half.
+pub fn resolve(view: &View, mine: &Proposal, intents: &[(RobotId, Action)]) -> Action {
+    let me = view.me;
+    if me.failed {
+        return Action::Wait;
+    }
+    let l = view.lattice();
+    let intent_of = |id: RobotId| intents.iter().find(|(r, _)| *r == id).map(|(_, a)| *a).unwrap_or(Action::Wait);
+    'candidates: for &a in &mine.ranked {
+        match a {
+            Action::Give(q) => {
+                if intent_of(q) != Action::Take(me.id) {
+                    continue;
+                }
+            }
+            Action::Take(q) => {
+                let failed = view.robots.iter().any(|r| r.id == q && r.failed);
+                if !failed && intent_of(q) != Action::Give(me.id) {
+                    continue;
+                }
+            }
+            _ => {}
+        }
+        let end = end_of(&me, a, &l);
+        let target = match a {
+            Action::Detach(d) | Action::Attach(d) => Some(me.pose.foot.step(d)),
+            _ => None,
+        };
+        for o in &view.robots {
+            if o.id > me.id && !o.failed {
+                continue;
+            }
+            let oa = if o.failed { Action::Wait } else { intent_of(o.id) };
+            let oend = end_of(o, oa, &l);
+            let otarget = match oa {
+                Action::Detach(d) | Action::Attach(d) => Some(o.pose.foot.step(d)),
+                _ => None,
+            };
+            let clash = oend.body() == end.body()
+                || (oend.body() == me.body() && end.body() == o.body())
+                || target.is_some_and(|t| t == oend.body() || t == oend.foot || t == o.pose.foot || Some(t) == otarget)
+                || otarget.is_some_and(|t| t == end.body() || t == end.foot);
+            if clash {
+                continue 'candidates;
+            }
+        }
+        return a;
+    }
+    Action::Wait
+}
+
+/// After the step: updates the memory from the robot's new state.
+pub fn observe(mem: &mut Memory, before: &Robot, after: &Robot, chose: Action, map: &GradientMap, t: u64) {
+    mem.last = chose;
+    mem.avoid.retain(|&(_, until)| until > t);
+    match chose {
+        Action::Detach(d) if !after.carrying => mem.avoid.push((before.pose.foot.step(d), t + 8)),
+        Action::Attach(d) if after.carrying => mem.avoid.push((before.pose.foot.step(d), t + 8)),
+        _ => {}
+    }
+    if mem.visited.len() == VISITED {
+        mem.visited.pop_front();
+    }
+    mem.visited.push_back(after.pose.foot);
+    let v = field(map, after.pose, after.carrying);
+    let changed_charge = after.carrying != mem.carrying;
+    mem.carrying = after.carrying;
+    if changed_charge || v < mem.best {
+        mem.best = v;
+        mem.stuck = 0;
+    } else {
+        mem.stuck += 1;
+    }
+    if changed_charge {
+        mem.flipped = 0;
+    }
+    if mem.flipped > 0 {
+        mem.flipped -= 1;
+        if mem.flipped == 0 {
+            mem.best = v;
+            mem.stuck = 0;
+        }
+    } else if mem.stuck >= STUCK_AFTER {
+        mem.flipped = 3 + (after.id % 3);
+        mem.stuck = 0;
+    }
+}
