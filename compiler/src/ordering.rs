@@ -146,6 +146,48 @@ fn liftable(l: &Lattice, d: Cell, plane: Option<trellis_core::Plane>) -> bool {
     })
 }
 
+/// Whether a robot could fill the empty cell `a` of `l` now.
+fn fillable(l: &mut Lattice, a: Cell, plane: Option<trellis_core::Plane>) -> bool {
+    if !a.neighbours().any(|n| l.contains(n)) {
+        return false;
+    }
+    l.insert(a);
+    let ok = liftable(l, a, plane);
+    l.remove(a);
+    ok
+}
+
+/// Whether the empty cell `b` can never be filled any more: every way to
+/// lower a voxel into it needs a cell that is filled for good (filled now
+/// and part of the target).
+fn sealed(s: &Scenario, l: &Lattice, b: Cell) -> bool {
+    let permanent = |c: Cell| l.contains(c) && s.target.contains(c);
+    !Dir::ALL.into_iter().any(|toward| {
+        let foot = b.step(toward.opposite());
+        s.target.contains(foot)
+            && toward.tangents().into_iter().any(|n| {
+                s.plane.is_none_or(|p| p.contains(n) && p.contains(toward))
+                    && !permanent(foot.step(n))
+                    && !permanent(b.step(n))
+            })
+    })
+}
+
+/// Whether the voxel `e` can never be lifted out any more: every foot next
+/// to it is gone, or every lifting path needs a cell filled for good.
+fn stranded(s: &Scenario, l: &Lattice, e: Cell) -> bool {
+    let permanent = |c: Cell| l.contains(c) && s.target.contains(c);
+    !Dir::ALL.into_iter().any(|toward| {
+        let foot = e.step(toward.opposite());
+        l.contains(foot)
+            && toward.tangents().into_iter().any(|n| {
+                s.plane.is_none_or(|p| p.contains(n) && p.contains(toward))
+                    && !permanent(foot.step(n))
+                    && !permanent(e.step(n))
+            })
+    })
+}
+
 /// The dry run: one removal, then one addition, each time the lowest-ranked
 /// possible one. Returns the removal and addition sequences, or the step at
 /// which nothing was possible.
@@ -161,13 +203,36 @@ pub fn dry_run(s: &Scenario, r: &Ranks) -> Result<(Vec<Cell>, Vec<Cell>), String
     while !d_left.is_empty() || !a_left.is_empty() {
         let mut progressed = false;
         if holding == 0 || a_left.is_empty() {
-            if let Some(k) = d_left.iter().position(|&d| {
+            let removable = |l: &mut Lattice, d: Cell| {
                 l.remove(d);
-                let ok = connected_after_change(&l, &[d], &[]);
+                let ok = connected_after_change(l, &[d], &[]);
                 l.insert(d);
-                ok && liftable(&l, d, s.plane)
-            }) {
-                // Only voxels of the lowest remaining rank, or blocked ones' successors, go first.
+                ok && liftable(l, d, s.plane)
+            };
+            let can_add = |l: &mut Lattice, a_left: &[Cell]| a_left.iter().any(|&a| fillable(l, a, s.plane));
+            let candidates: Vec<usize> = (0..d_left.len()).filter(|&k| removable(&mut l, d_left[k])).collect();
+            // One step of look-ahead: the lowest-ranked removal after which
+            // some cell can be filled (a robot carries one voxel at a time).
+            // ... and that strands no other voxel still to remove.
+            let strands = |l: &mut Lattice, d: Cell, d_left: &[Cell]| {
+                l.remove(d);
+                let bad = d_left.iter().any(|&e| e != d && stranded(s, l, e));
+                l.insert(d);
+                bad
+            };
+            let pick = candidates
+                .iter()
+                .copied()
+                .find(|&k| {
+                    let d = d_left[k];
+                    l.remove(d);
+                    let ok = a_left.is_empty() || can_add(&mut l, &a_left);
+                    l.insert(d);
+                    ok && !strands(&mut l, d, &d_left)
+                })
+                .or_else(|| candidates.iter().copied().find(|&k| !strands(&mut l, d_left[k], &d_left)))
+                .or(candidates.first().copied());
+            if let Some(k) = pick {
                 let d = d_left.remove(k);
                 l.remove(d);
                 removed.push(d);
@@ -176,14 +241,20 @@ pub fn dry_run(s: &Scenario, r: &Ranks) -> Result<(Vec<Cell>, Vec<Cell>), String
             }
         }
         if holding > 0 {
-            if let Some(k) = a_left.iter().position(|&a| {
-                a.neighbours().any(|n| l.contains(n)) && {
+            let fill: Vec<usize> = (0..a_left.len()).filter(|&k| fillable(&mut l, a_left[k], s.plane)).collect();
+            // Prefer a cell whose filling seals no other cell still to fill.
+            let pick = fill
+                .iter()
+                .copied()
+                .find(|&k| {
+                    let a = a_left[k];
                     l.insert(a);
-                    let ok = liftable(&l, a, s.plane);
+                    let seals = a_left.iter().any(|&b| b != a && sealed(s, &l, b));
                     l.remove(a);
-                    ok
-                }
-            }) {
+                    !seals
+                })
+                .or(fill.first().copied());
+            if let Some(k) = pick {
                 let a = a_left.remove(k);
                 l.insert(a);
                 added.push(a);
@@ -193,11 +264,11 @@ pub fn dry_run(s: &Scenario, r: &Ranks) -> Result<(Vec<Cell>, Vec<Cell>), String
         }
         if !progressed {
             return Err(format!(
-                "dry run stuck after {} removals and {} additions ({} voxels left to remove, {} cells to fill)",
+                "dry run stuck after {} removals and {} additions (left to remove {:?}, to fill {:?})",
                 removed.len(),
                 added.len(),
-                d_left.len(),
-                a_left.len()
+                d_left,
+                a_left
             ));
         }
     }
@@ -239,7 +310,7 @@ pub fn ranks(s: &Scenario, ordering: Ordering) -> (Ranks, Ordering) {
 }
 
 /// Ranks taken from the dry run's own sequence, in groups of `GROUP`.
-pub const GROUP: usize = 4;
+pub const GROUP: usize = 1;
 
 fn safe(s: &Scenario) -> Ranks {
     let base = frontier(s);

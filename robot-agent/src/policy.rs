@@ -43,21 +43,29 @@ fn field(map: &GradientMap, p: Pose, carrying: bool) -> u16 {
     }
 }
 
-/// The lowest removal rank among the disassembly voxels in view, and the
-/// lowest addition rank among the empty assembly cells in view.
-fn local_fronts(view: &View, l: &Lattice, map: &GradientMap) -> (u32, u32) {
-    let mut rmin = NO_RANK;
-    let mut amin = NO_RANK;
+/// The lowest removal rank among the disassembly voxels in view and the
+/// lowest addition rank among the empty assembly cells in view, each with
+/// the cell that has it (the nearest to `from` on a tie).
+fn local_fronts(view: &View, l: &Lattice, map: &GradientMap, from: Cell) -> ((u32, Option<Cell>), (u32, Option<Cell>)) {
+    let mut r = (NO_RANK, None, i32::MAX);
+    let mut a = (NO_RANK, None, i32::MAX);
     for c in view.window().cells() {
+        let dist = (c - from).manhattan();
         if l.contains(c) {
             if map.is_disassembly(c) {
-                rmin = rmin.min(map.remove_rank(c));
+                let k = map.remove_rank(c);
+                if (k, dist) < (r.0, r.2) {
+                    r = (k, Some(c), dist);
+                }
             }
         } else if map.is_assembly(c) {
-            amin = amin.min(map.add_rank(c));
+            let k = map.add_rank(c);
+            if (k, dist) < (a.0, a.2) {
+                a = (k, Some(c), dist);
+            }
         }
     }
-    (rmin, amin)
+    ((r.0, r.1), (a.0, a.1))
 }
 
 /// Round 1: the robot's ranked actions from its view alone.
@@ -93,7 +101,8 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
     ranked.sort_by_key(|(k, _)| std::cmp::Reverse(*k));
     ranked.truncate(1);
 
-    let (rmin, amin) = local_fronts(view, &l, map);
+    let ((rmin, rcell), (amin, acell)) = local_fronts(view, &l, map, foot);
+    let goal = if me.carrying { acell } else { rcell };
     let plane_ok = |d: trellis_core::Dir| map.plane.is_none_or(|p| p.contains(d));
     for d in n.tangents() {
         if !plane_ok(d) {
@@ -120,7 +129,9 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
         // Φ: positive toward assembly, negative toward disassembly.
         let phi = map.potential(p);
         let phi = if me.carrying { -phi } else { phi };
-        f + (phi * 2.0) as i64 + 3 * mem.visits(p.foot) as i64
+        // In sight of its front, a robot heads for the voxel (cell) next in order.
+        let pull = goal.map_or(0, |g| 3 * (p.foot - g).manhattan() as i64);
+        f + pull + (phi * 2.0) as i64 + 3 * mem.visits(p.foot) as i64
     };
     for (k, d) in n.tangents().into_iter().enumerate() {
         if !plane_ok(d) {
@@ -168,19 +179,13 @@ pub fn resolve(view: &View, mine: &Proposal, intents: &[(RobotId, Action)]) -> A
     let l = view.lattice();
     let intent_of = |id: RobotId| intents.iter().find(|(r, _)| *r == id).map(|(_, a)| *a).unwrap_or(Action::Wait);
     'candidates: for &a in &mine.ranked {
-        match a {
-            Action::Give(q) => {
-                if intent_of(q) != Action::Take(me.id) {
-                    continue;
-                }
-            }
-            Action::Take(q) => {
-                let failed = view.robots.iter().any(|r| r.id == q && r.failed);
-                if !failed && intent_of(q) != Action::Give(me.id) {
-                    continue;
-                }
-            }
-            _ => {}
+        let paired = match a {
+            Action::Give(q) => intent_of(q) == Action::Take(me.id),
+            Action::Take(q) => view.robots.iter().any(|r| r.id == q && r.failed) || intent_of(q) == Action::Give(me.id),
+            _ => true,
+        };
+        if !paired {
+            continue;
         }
         let end = end_of(&me, a, &l);
         let target = match a {

@@ -1,0 +1,125 @@
+//! The swarm in one process: determinism, the handoff, right-of-pass, and
+//! the compiler's potential against brute force.
+
+use std::path::Path;
+use trellis_compiler::potential::potential;
+use trellis_compiler::{compile, Ordering};
+use trellis_core::{Action, Cell, Dir, Lattice, Pose, Robot, Scenario};
+use trellis_lattice_server::{simulate, SimParams};
+use trellis_robot_agent::{policy, Proposal, View};
+
+fn bundled(name: &str) -> Scenario {
+    Scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios").join(name)).unwrap()
+}
+
+#[test]
+fn same_seed_same_trace_and_it_completes() {
+    let s = bundled("test4-translation-4robots-3dof.toml");
+    let map = compile(&s, Ordering::Auto);
+    let p = SimParams { seed: 3, ..Default::default() };
+    let a = simulate(&s, &map, &p, &mut |_| {});
+    let b = simulate(&s, &map, &p, &mut |_| {});
+    assert_eq!(a.records, b.records);
+    assert!(a.summary.complete, "{:?}", a.stopped);
+    let c = simulate(&s, &map, &SimParams { seed: 4, ..Default::default() }, &mut |_| {});
+    assert_ne!(a.records, c.records, "the seed matters");
+}
+
+#[test]
+fn a_carrier_and_an_empty_robot_meeting_in_a_corridor_hand_over() {
+    // A line along x; robots restricted to the xz plane walk its top like a
+    // corridor. Robot 0 carries toward the assembly end (+x), robot 1 walks
+    // empty toward the disassembly end (-x): they meet head-on.
+    let src = r#"
+        name = "corridor"
+        plane = "xz"
+        [initial]
+        box = { min = [0, 0, 0], max = [9, 0, 0] }
+        [target]
+        box = { min = [1, 0, 0], max = [11, 0, 0] }
+        [[robots]]
+        id = 0
+        foot = [3, 0, 0]
+        normal = "+z"
+        carrying = true
+        [[robots]]
+        id = 1
+        foot = [6, 0, 0]
+        normal = "+z"
+    "#;
+    let s = Scenario::from_toml(src, "corridor").unwrap();
+    let map = compile(&s, Ordering::Auto);
+    let out = simulate(&s, &map, &SimParams::default(), &mut |_| {});
+    let pair = out.records.iter().find(|r| {
+        r.actions.iter().any(|a| a.action == Action::Give(1)) && r.actions.iter().any(|a| a.action == Action::Take(0))
+    });
+    assert!(pair.is_some(), "a give/take pair in the trace");
+    assert!(out.summary.handoffs >= 1);
+}
+
+fn robot(id: u32, foot: Cell, n: Dir) -> Robot {
+    Robot::new(id, Pose::new(foot, n), false)
+}
+
+#[test]
+fn right_of_pass_lets_the_lower_id_go_first_on_a_head_on_conflict() {
+    // Two robots on a line both want the cell between them.
+    let cells: Vec<Cell> = (0..5).map(|x| Cell::new(x, 0, 0)).collect();
+    let r0 = robot(0, Cell::new(1, 0, 0), Dir::PosZ);
+    let r1 = robot(1, Cell::new(3, 0, 0), Dir::PosZ);
+    let view = |me: Robot, other: Robot| View { t: 1, me, radius: 2, cells: cells.clone(), robots: vec![other] };
+    let p0 = Proposal { ranked: vec![Action::Move(Dir::PosX), Action::Wait] };
+    let p1 = Proposal { ranked: vec![Action::Move(Dir::NegX), Action::Move(Dir::PosY), Action::Wait] };
+    let intents = [(0, p0.first()), (1, p1.first())];
+    assert_eq!(policy::resolve(&view(r0, r1), &p0, &intents), Action::Move(Dir::PosX), "lower id keeps");
+    assert_eq!(
+        policy::resolve(&view(r1, r0), &p1, &intents),
+        Action::Move(Dir::PosY),
+        "higher id takes its next choice"
+    );
+}
+
+#[test]
+fn potential_matches_a_brute_force_sum() {
+    // An L of voxels, charges at both ends; Φ from all-pairs face distances.
+    let b = trellis_core::Bounds::new(Cell::new(-3, -3, -3), Cell::new(6, 6, 3));
+    let cells = [[0, 0, 0], [1, 0, 0], [2, 0, 0], [3, 0, 0], [3, 1, 0], [3, 2, 0]];
+    let walk = Lattice::from_cells(b, cells.iter().map(|&c| Cell::from(c))).unwrap();
+    let charges = [(Cell::new(0, 0, 0), -1.0f32), (Cell::new(3, 2, 0), 1.0)];
+    let fast = potential(&walk, &charges, |_| true, u16::MAX - 1);
+    // Brute force: Floyd-Warshall over the faces and their moves.
+    let faces: Vec<Pose> =
+        walk.iter().flat_map(|c| Dir::ALL.map(|n| Pose::new(c, n))).filter(|p| p.is_valid_in(&walk)).collect();
+    let idx = |p: Pose| faces.iter().position(|&q| q == p);
+    let n = faces.len();
+    let inf = u32::MAX / 4;
+    let mut d = vec![vec![inf; n]; n];
+    for (i, p) in faces.iter().enumerate() {
+        d[i][i] = 0;
+        for t in p.normal.tangents() {
+            if let Some(j) = idx(p.moved(t, &walk).0) {
+                d[i][j] = d[i][j].min(1);
+            }
+        }
+    }
+    for k in 0..n {
+        for i in 0..n {
+            for j in 0..n {
+                if d[i][k] + d[k][j] < d[i][j] {
+                    d[i][j] = d[i][k] + d[k][j];
+                }
+            }
+        }
+    }
+    for (j, p) in faces.iter().enumerate() {
+        let mut want = 0.0f32;
+        for &(c, sign) in &charges {
+            let best = faces.iter().enumerate().filter(|(_, q)| q.foot == c).map(|(i, _)| d[i][j]).min().unwrap();
+            if best < inf {
+                want += sign / (best + 1) as f32;
+            }
+        }
+        let got = fast[walk.index(p.foot).unwrap() * 6 + p.normal.index()];
+        assert!((got - want).abs() < 1e-5, "face {:?}: {got} vs {want}", p);
+    }
+}
