@@ -89,13 +89,8 @@ impl GradientMap {
         let mut region = vec![0u8; cells];
         for (i, slot) in region.iter_mut().enumerate() {
             let c = grid.cell_of(i);
+            // 0 void, 1 assembly, 2 disassembly, 3 intersection.
             *slot = s.initial.contains(c) as u8 * 2 + s.target.contains(c) as u8;
-            *slot = match *slot {
-                1 => 1,
-                2 => 2,
-                3 => 3,
-                _ => 0,
-            };
         }
         for (c, k) in r.remove {
             remove_rank[grid.index(c).expect("in bounds")] = k;
