@@ -7,7 +7,9 @@
 //! intersection, and the order in which voxels are to be removed and added.
 //!
 //! It owns the map and its wire form. It must not decide a robot's action
-//! (the policy in `robot-agent` does) or know about processes and networks.
+//! (the policy in `robot-agent` does). Only [`process`], the thin shell of
+//! the `compiler` binary that serves the map over zenoh, knows about
+//! processes and networks; the map code never does.
 
 #![warn(missing_docs)]
 
@@ -15,6 +17,7 @@ pub mod fields;
 pub mod map;
 pub mod ordering;
 pub mod potential;
+pub mod process;
 
 pub use map::{GradientMap, MAP_VERSION};
 pub use ordering::Ordering;

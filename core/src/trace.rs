@@ -244,6 +244,11 @@ impl<W: Write> TraceWriter<W> {
         self.out.write_all(b"\n")
     }
 
+    /// Flushes what was written.
+    pub fn flush(&mut self) -> std::io::Result<()> {
+        self.out.flush()
+    }
+
     /// Appends the summary and flushes; returns the writer.
     pub fn finish(mut self, s: &Summary) -> std::io::Result<W> {
         serde_json::to_writer(&mut self.out, &SummaryLine { summary: *s })?;
@@ -275,6 +280,12 @@ impl TraceFile {
     /// Appends one step.
     pub fn step(&mut self, s: &StepRecord) -> std::io::Result<()> {
         self.writer.as_mut().expect("not committed").step(s)
+    }
+
+    /// Pushes the lines written so far to the file (a live watcher, or a
+    /// crash, then sees every committed step).
+    pub fn flush(&mut self) -> std::io::Result<()> {
+        self.writer.as_mut().expect("not committed").flush()
     }
 
     /// Writes the summary and moves the file into place.

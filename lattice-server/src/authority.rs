@@ -2,7 +2,8 @@
 
 use rustc_hash::FxHashMap;
 use trellis_core::{
-    Configuration, Event, FailureDraw, FailureRates, Metrics, RobotAction, Scenario, StepRecord, Stepper,
+    Configuration, Event, FailureDraw, FailureRates, Metrics, Rejection, RobotAction, RobotId, Scenario, StepRecord,
+    Stepper,
 };
 use trellis_robot_agent::View;
 
@@ -71,8 +72,22 @@ impl Authority {
     /// Commits the next step: draws its failures, arbitrates the requests
     /// (offending ones become waits), applies it and records it.
     pub fn commit(&mut self, requested: &[RobotAction]) -> StepRecord {
+        self.commit_with(requested, &[]).0
+    }
+
+    /// [`Authority::commit`], where the robots in `lost` (whose agents went
+    /// away) also fail at the start of the step; returns the rejected requests too.
+    pub fn commit_with(&mut self, requested: &[RobotAction], lost: &[RobotId]) -> (StepRecord, Vec<Rejection>) {
         self.t += 1;
-        let events: Vec<Event> = self.draw.draw(&self.cfg, requested);
+        // The draw comes first and always happens, so that a lost agent does
+        // not shift the failure stream of the others.
+        let mut events: Vec<Event> = self.draw.draw(&self.cfg, requested);
+        for &id in lost {
+            let live = self.cfg.robot_index(id).is_some_and(|k| !self.cfg.robots()[k].failed);
+            if live && !events.contains(&Event::RobotFailed { robot: id }) {
+                events.push(Event::RobotFailed { robot: id });
+            }
+        }
         let carried_before: Vec<bool> = self.cfg.robots().iter().map(|r| r.carrying).collect();
         let arb = self
             .stepper
@@ -84,7 +99,7 @@ impl Authority {
             self.last_change = self.t;
         }
         self.metrics.record(self.t, &arb.stats, self.is_complete());
-        StepRecord { t: self.t, actions: arb.accepted, events }
+        (StepRecord { t: self.t, actions: arb.accepted, events }, arb.rejected)
     }
 
     /// The run's metrics so far.

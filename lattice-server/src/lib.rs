@@ -4,7 +4,8 @@
 //! the synchronous step clock (views out, intents in, failures drawn,
 //! requests arbitrated by `trellis_core::step`, the step recorded), and
 //! decides nothing about where robots go. [`sim`] drives it with the robot
-//! policies in one process (`trellis simulate`).
+//! policies in one process (`trellis simulate`); [`process`] puts it behind
+//! zenoh for the multi-process swarm (`lattice-server`, `trellis server`).
 //!
 //! It must not hold any robot's decision logic (that is `robot-agent`'s)
 //! nor redefine a rule of the step (that is `trellis-core`'s).
@@ -12,7 +13,16 @@
 #![warn(missing_docs)]
 
 pub mod authority;
+pub mod process;
 pub mod sim;
 
 pub use authority::Authority;
 pub use sim::{simulate, SimOutcome, SimParams};
+
+/// Creates the parent folder of an output file.
+pub fn ensure_parent(path: &std::path::Path) -> anyhow::Result<()> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
+    }
+    Ok(())
+}

@@ -8,13 +8,16 @@
 //! handoff agreement). The in-process simulator and the agent process run
 //! exactly these functions.
 //!
-//! It must not see the whole configuration, talk to the network, or decide
-//! legality: the lattice-server arbitrates with the core's step rules.
+//! The policy must not see the whole configuration, talk to the network, or
+//! decide legality: the lattice-server arbitrates with the core's step
+//! rules. [`process`] is the thin shell of the `robot-agent` binary that
+//! feeds the policy from zenoh.
 
 #![warn(missing_docs)]
 
 pub mod memory;
 pub mod policy;
+pub mod process;
 pub mod view;
 
 pub use policy::observe;

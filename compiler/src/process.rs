@@ -1,0 +1,82 @@
+//! The compiler process: compiles the scenario once and serves the map on
+//! `trellis/R/map` as a queryable, so an agent that starts late or restarts
+//! still gets it. It leaves when the run ends or its server goes.
+
+use crate::{compile, Ordering};
+use anyhow::anyhow;
+use std::time::{Duration, Instant};
+use trellis_wire::{decode, Keys, NetArgs, ScenarioArgs, StepMsg};
+use zenoh::sample::SampleKind;
+
+/// The options of `compiler` (and `trellis compiler`).
+#[derive(clap::Args, Debug, Clone)]
+pub struct CompilerArgs {
+    /// The scenario.
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// The run and its endpoints.
+    #[command(flatten)]
+    pub net: NetArgs,
+    /// The ordering: frontier, skeleton, frep, safe or auto.
+    #[arg(long, default_value = "auto")]
+    pub ordering: Ordering,
+    /// How long to wait for the router, in seconds.
+    #[arg(long, value_name = "SECS", default_value_t = 60)]
+    pub start_timeout: u64,
+}
+
+/// Compiles and serves until the run ends; returns the number of map requests answered.
+pub async fn serve(a: &CompilerArgs) -> anyhow::Result<u64> {
+    let s = a.scenario.load()?;
+    let keys: Keys = a.net.keys().map_err(|e| anyhow!(e))?;
+    let t0 = Instant::now();
+    let map = compile(&s, a.ordering);
+    let bytes = map.to_bytes();
+    tracing::info!(
+        "compiled {} ({:?}) in {} ms: {} bytes, hash {:016x}",
+        s.name,
+        map.ordering,
+        t0.elapsed().as_millis(),
+        bytes.len(),
+        map.scenario_hash
+    );
+    let session = trellis_wire::open(&a.net.joining(), Duration::from_secs(a.start_timeout))
+        .await
+        .map_err(|e| anyhow!("opening the zenoh session: {e}"))?;
+    let z = |e: zenoh::Error| anyhow!("zenoh: {e}");
+    let queries = session.declare_queryable(keys.map()).await.map_err(z)?;
+    let steps = session.declare_subscriber(keys.step()).await.map_err(z)?;
+    let server = session.liveliness().declare_subscriber(keys.server_alive()).history(true).await.map_err(z)?;
+    let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())?;
+    let mut served = 0;
+    let mut server_seen = false;
+    loop {
+        tokio::select! {
+            q = queries.recv_async() => {
+                let Ok(q) = q else { break };
+                if let Err(e) = q.reply(keys.map(), bytes.clone()).await {
+                    tracing::warn!("map reply: {e}");
+                }
+                served += 1;
+            }
+            s = steps.recv_async() => {
+                let Ok(s) = s else { break };
+                if let Ok(StepMsg::End(_)) = decode::<StepMsg>(&s.payload().to_bytes(), "step") {
+                    break;
+                }
+            }
+            s = server.recv_async() => {
+                let Ok(s) = s else { break };
+                match s.kind() {
+                    SampleKind::Put => server_seen = true,
+                    SampleKind::Delete if server_seen => break,
+                    SampleKind::Delete => {}
+                }
+            }
+            _ = tokio::signal::ctrl_c() => break,
+            _ = term.recv() => break,
+        }
+    }
+    session.close().await.map_err(z)?;
+    Ok(served)
+}

@@ -1,0 +1,176 @@
+//! The agent process: one robot, the same [`policy`](crate::policy) as the
+//! simulator, behind zenoh.
+//!
+//! It fetches the map from the compiler's queryable, declares its liveliness
+//! token (meaning: ready), and then, for every view the server publishes:
+//! observes the outcome of its last step, proposes (round 1), waits for the
+//! round-1 intents of the robots in its view, resolves right-of-pass and
+//! handoffs exactly as its neighbours do, and publishes its final action
+//! (round 2). It keeps nothing but its view, the map and its memory.
+
+use crate::{policy, robot_rng, Memory, View};
+use anyhow::anyhow;
+use std::collections::BTreeMap;
+use std::time::{Duration, Instant};
+use trellis_compiler::GradientMap;
+use trellis_core::{Action, RobotId};
+use trellis_wire::{decode, encode, IntentMsg, Keys, NetArgs, StepMsg};
+use zenoh::qos::CongestionControl;
+use zenoh::sample::SampleKind;
+
+/// The options of `robot-agent` (and `trellis agent`).
+#[derive(clap::Args, Debug, Clone)]
+pub struct AgentArgs {
+    /// The run and its endpoints.
+    #[command(flatten)]
+    pub net: NetArgs,
+    /// The robot this process is.
+    #[arg(long, value_name = "ID")]
+    pub robot: RobotId,
+    /// The run's seed (the robot's generator is seeded by it and the id).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// How long to wait for the router and the map, in seconds.
+    #[arg(long, value_name = "SECS", default_value_t = 60)]
+    pub start_timeout: u64,
+}
+
+/// How an agent's run ended.
+#[derive(Debug)]
+pub enum Exit {
+    /// The server announced the end.
+    Ended,
+    /// The server went away.
+    ServerGone,
+    /// SIGTERM or SIGINT.
+    Signalled,
+}
+
+/// Runs the agent until the run ends, the server goes, or a signal comes.
+pub async fn run(a: &AgentArgs) -> anyhow::Result<Exit> {
+    let keys = a.net.keys().map_err(|e| anyhow!(e))?;
+    let me = a.robot;
+    let patience = Duration::from_secs(a.start_timeout);
+    let session = trellis_wire::open(&a.net.joining(), patience)
+        .await
+        .map_err(|e| anyhow!("robot {me}: opening the zenoh session: {e}"))?;
+    let z = |e: zenoh::Error| anyhow!("zenoh: {e}");
+    let views = session.declare_subscriber(keys.view(me)).await.map_err(z)?;
+    let intents = session.declare_subscriber(keys.intents()).await.map_err(z)?;
+    let steps = session.declare_subscriber(keys.step()).await.map_err(z)?;
+    let server = session.liveliness().declare_subscriber(keys.server_alive()).history(true).await.map_err(z)?;
+    let out =
+        session.declare_publisher(keys.intent(me)).congestion_control(CongestionControl::Block).await.map_err(z)?;
+
+    let start = Instant::now();
+    let map = loop {
+        if let Some(bytes) = trellis_wire::fetch(&session, &keys.map()).await {
+            break GradientMap::from_bytes(&bytes).map_err(|e| anyhow!("robot {me}: map: {e}"))?;
+        }
+        if start.elapsed() > patience {
+            return Err(anyhow!("robot {me}: no map on {} after {} s", keys.map(), a.start_timeout));
+        }
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    };
+    tracing::info!(
+        "robot {me}: map {:016x} fetched from {} in {} ms",
+        map.scenario_hash,
+        keys.map(),
+        start.elapsed().as_millis()
+    );
+    let _token = session.liveliness().declare_token(keys.alive(me)).await.map_err(z)?;
+
+    let mut mem = Memory::default();
+    let mut rng = robot_rng(a.seed, me);
+    // Round-1 intents by (step, robot); they may arrive before our own view.
+    let mut heard: BTreeMap<(u64, RobotId), Action> = BTreeMap::new();
+    let mut last: Option<(View, Action)> = None;
+    let mut round_wait = Duration::from_millis(1_000);
+    let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())?;
+    let mut server_seen = false;
+    let exit = loop {
+        tokio::select! {
+            v = views.recv_async() => {
+                let Ok(s) = v else { break Exit::ServerGone };
+                let view: View = match decode(&s.payload().to_bytes(), "view") {
+                    Ok(v) => v,
+                    Err(e) => { tracing::warn!("robot {me}: {e}"); continue }
+                };
+                if let Some((prev, chose)) = last.take() {
+                    // The outcome of our last step is the `me` of this view.
+                    let chose = if prev.t + 1 == view.t { chose } else { Action::Wait };
+                    policy::observe(&mut mem, &prev.me, &view.me, chose, &map, prev.t);
+                }
+                let proposal = policy::propose(&view, &map, &mem, &mut rng);
+                let t = view.t;
+                let first = IntentMsg { t, round: 1, robot: me, action: proposal.first() };
+                out.put(encode(&first)).await.map_err(z)?;
+                heard.retain(|&(ht, _), _| ht >= t);
+                // Only live neighbours propose anything but `wait`.
+                let waiting: Vec<RobotId> = view.robots.iter().filter(|r| !r.failed).map(|r| r.id).collect();
+                let due = tokio::time::Instant::now() + round_wait;
+                while waiting.iter().any(|id| !heard.contains_key(&(t, *id))) {
+                    match tokio::time::timeout_at(due, intents.recv_async()).await {
+                        Ok(Ok(s)) => note_intent(&s, &mut heard),
+                        Ok(Err(_)) => break,
+                        Err(_) => {
+                            tracing::warn!("robot {me}: step {t}: round-1 intents missing; those neighbours wait");
+                            break;
+                        }
+                    }
+                }
+                let local: Vec<(RobotId, Action)> = view
+                    .robots
+                    .iter()
+                    .map(|r| (r.id, heard.get(&(t, r.id)).copied().unwrap_or(Action::Wait)))
+                    .collect();
+                let fin = policy::resolve(&view, &proposal, &local);
+                out.put(encode(&IntentMsg { t, round: 2, robot: me, action: fin })).await.map_err(z)?;
+                last = Some((view, fin));
+            }
+            s = intents.recv_async() => {
+                if let Ok(s) = s { note_intent(&s, &mut heard) }
+            }
+            s = steps.recv_async() => {
+                let Ok(s) = s else { break Exit::ServerGone };
+                match decode::<StepMsg>(&s.payload().to_bytes(), "step") {
+                    Ok(StepMsg::Begin { scenario_hash, deadline_ms, .. }) => {
+                        if scenario_hash != map.scenario_hash {
+                            return Err(anyhow!(
+                                "robot {me}: the server runs scenario {scenario_hash:016x}, the map is of {:016x}",
+                                map.scenario_hash
+                            ));
+                        }
+                        round_wait = Duration::from_millis(deadline_ms / 2);
+                    }
+                    Ok(StepMsg::End(_)) => break Exit::Ended,
+                    Err(e) => tracing::warn!("robot {me}: {e}"),
+                }
+            }
+            s = server.recv_async() => {
+                let Ok(s) = s else { break Exit::ServerGone };
+                match s.kind() {
+                    SampleKind::Put => server_seen = true,
+                    SampleKind::Delete if server_seen => break Exit::ServerGone,
+                    SampleKind::Delete => {}
+                }
+            }
+            _ = tokio::signal::ctrl_c() => break Exit::Signalled,
+            _ = term.recv() => break Exit::Signalled,
+        }
+    };
+    drop(_token);
+    session.close().await.map_err(z)?;
+    Ok(exit)
+}
+
+/// Keeps a round-1 intent whose key and payload agree on the robot.
+fn note_intent(s: &zenoh::sample::Sample, heard: &mut BTreeMap<(u64, RobotId), Action>) {
+    match decode::<IntentMsg>(&s.payload().to_bytes(), "intent") {
+        Ok(i) if i.round == 1 && Keys::robot_of(s.key_expr().as_str()) == Some(i.robot) => {
+            heard.insert((i.t, i.robot), i.action);
+        }
+        Ok(_) => {}
+        Err(e) => tracing::warn!("{}: {e}", s.key_expr()),
+    }
+}

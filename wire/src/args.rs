@@ -1,0 +1,104 @@
+//! Command-line options every process of a run shares, so that the
+//! launcher can hand them on unchanged.
+
+use clap::Args;
+use std::path::PathBuf;
+use trellis_core::{Scenario, ScenarioError};
+
+/// The scenario, and an optional random re-placement of its robots.
+#[derive(Args, Debug, Clone)]
+pub struct ScenarioArgs {
+    /// The scenario file (TOML).
+    pub scenario: PathBuf,
+    /// Replace the scenario's robots by N robots placed at random on valid
+    /// faces of the initial lattice.
+    #[arg(long, value_name = "N")]
+    pub robots: Option<usize>,
+    /// The seed of the random placement (with --robots).
+    #[arg(long, value_name = "S", default_value_t = 0, requires = "robots")]
+    pub placement_seed: u64,
+}
+
+impl ScenarioArgs {
+    /// Loads the scenario, applying `--robots` and `--placement-seed`.
+    pub fn load(&self) -> Result<Scenario, ScenarioError> {
+        let s = Scenario::load(&self.scenario)?;
+        match self.robots {
+            None => Ok(s),
+            Some(n) => s.with_random_robots(n, self.placement_seed).map_err(|mut e| {
+                e.source_name = self.scenario.display().to_string();
+                e.field = format!("--robots {n}: {}", e.field);
+                e
+            }),
+        }
+    }
+
+    /// The same options as arguments, to hand to a child process.
+    pub fn to_args(&self) -> Vec<String> {
+        let mut v = vec![self.scenario.display().to_string()];
+        if let Some(n) = self.robots {
+            v.extend(["--robots".into(), n.to_string(), "--placement-seed".into(), self.placement_seed.to_string()]);
+        }
+        v
+    }
+}
+
+/// Where a lattice-server listens when told nothing (zenoh's usual port).
+pub const DEFAULT_ENDPOINT: &str = "tcp/127.0.0.1:7447";
+
+/// The run and where its processes meet.
+#[derive(Args, Debug, Clone)]
+pub struct NetArgs {
+    /// The run's name: every key of the run lives under `trellis/RUN/`.
+    #[arg(long, value_name = "RUN", default_value = "default")]
+    pub run: String,
+    /// Join a zenoh router (a `zenohd`, or the lattice-server's) at these
+    /// endpoints, e.g. tcp/127.0.0.1:7447.
+    #[arg(long, value_name = "ENDPOINT")]
+    pub connect: Vec<String>,
+    /// Listen on these endpoints as the run's router (the lattice-server, when
+    /// no --connect is given).
+    #[arg(long, value_name = "ENDPOINT")]
+    pub listen: Vec<String>,
+}
+
+impl NetArgs {
+    /// The endpoints of a process that joins the run: --connect, or the
+    /// lattice-server's default endpoint.
+    pub fn joining(&self) -> crate::Endpoints {
+        if self.connect.is_empty() {
+            crate::Endpoints::Connect(vec![DEFAULT_ENDPOINT.into()])
+        } else {
+            crate::Endpoints::Connect(self.connect.clone())
+        }
+    }
+
+    /// The endpoints of the process that hosts the run (the lattice-server):
+    /// a client of the router given by --connect, or itself the router.
+    pub fn hosting(&self) -> crate::Endpoints {
+        if !self.connect.is_empty() {
+            crate::Endpoints::Connect(self.connect.clone())
+        } else if !self.listen.is_empty() {
+            crate::Endpoints::Listen(self.listen.clone())
+        } else {
+            crate::Endpoints::Listen(vec![DEFAULT_ENDPOINT.into()])
+        }
+    }
+
+    /// The run's keys.
+    pub fn keys(&self) -> Result<crate::Keys, String> {
+        crate::Keys::new(&self.run)
+    }
+
+    /// The same options as arguments, to hand to a child process.
+    pub fn to_args(&self) -> Vec<String> {
+        let mut v = vec!["--run".to_string(), self.run.clone()];
+        for c in &self.connect {
+            v.extend(["--connect".into(), c.clone()]);
+        }
+        for l in &self.listen {
+            v.extend(["--listen".into(), l.clone()]);
+        }
+        v
+    }
+}

@@ -1,0 +1,101 @@
+//! The key space of one run `R`: everything lives under `trellis/R/`.
+
+use trellis_core::RobotId;
+
+/// The keys of one run.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Keys {
+    run: String,
+}
+
+impl Keys {
+    /// The keys of run `run` (a single key chunk: no `/`, `*`, `$`, `?` or `#`).
+    pub fn new(run: &str) -> Result<Self, String> {
+        if run.is_empty() || run.contains(['/', '*', '$', '?', '#']) {
+            return Err(format!("run name `{run}`: a single key chunk without / * $ ? #"));
+        }
+        Ok(Keys { run: run.to_string() })
+    }
+
+    /// The run's name.
+    pub fn run(&self) -> &str {
+        &self.run
+    }
+
+    /// `trellis/R/map`: the compiler's queryable.
+    pub fn map(&self) -> String {
+        format!("trellis/{}/map", self.run)
+    }
+
+    /// `trellis/R/step`: the server's step announcements.
+    pub fn step(&self) -> String {
+        format!("trellis/{}/step", self.run)
+    }
+
+    /// `trellis/R/robot/<id>/view`.
+    pub fn view(&self, id: RobotId) -> String {
+        format!("trellis/{}/robot/{id}/view", self.run)
+    }
+
+    /// `trellis/R/robot/<id>/intent`.
+    pub fn intent(&self, id: RobotId) -> String {
+        format!("trellis/{}/robot/{id}/intent", self.run)
+    }
+
+    /// Every robot's intents.
+    pub fn intents(&self) -> String {
+        format!("trellis/{}/robot/*/intent", self.run)
+    }
+
+    /// `trellis/R/robot/<id>/alive`: the agent's liveliness token.
+    pub fn alive(&self, id: RobotId) -> String {
+        format!("trellis/{}/robot/{id}/alive", self.run)
+    }
+
+    /// Every agent's liveliness token.
+    pub fn alives(&self) -> String {
+        format!("trellis/{}/robot/*/alive", self.run)
+    }
+
+    /// `trellis/R/server/alive`: the server's liveliness token (the other
+    /// processes leave when it goes).
+    pub fn server_alive(&self) -> String {
+        format!("trellis/{}/server/alive", self.run)
+    }
+
+    /// `trellis/R/state`: the server's queryable of the full configuration.
+    pub fn state(&self) -> String {
+        format!("trellis/{}/state", self.run)
+    }
+
+    /// `trellis/R/events`: committed steps, rejections, failures, the end.
+    pub fn events(&self) -> String {
+        format!("trellis/{}/events", self.run)
+    }
+
+    /// The robot id in a `trellis/R/robot/<id>/...` key.
+    pub fn robot_of(key: &str) -> Option<RobotId> {
+        let mut parts = key.split('/');
+        while let Some(p) = parts.next() {
+            if p == "robot" {
+                return parts.next()?.parse().ok();
+            }
+        }
+        None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn keys_and_ids() {
+        let k = Keys::new("r1").unwrap();
+        assert_eq!(k.intent(7), "trellis/r1/robot/7/intent");
+        assert_eq!(Keys::robot_of(&k.view(12)), Some(12));
+        assert_eq!(Keys::robot_of(&k.step()), None);
+        assert!(Keys::new("a/b").is_err());
+        assert!(Keys::new("").is_err());
+    }
+}

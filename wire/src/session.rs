@@ -1,0 +1,75 @@
+//! Opening a zenoh session the way every Trellis process does.
+
+use std::time::{Duration, Instant};
+
+/// Where a process meets the others.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Endpoints {
+    /// Be the meeting point: a router listening on these endpoints (the
+    /// lattice-server in the embedded default, so no zenohd is needed).
+    Listen(Vec<String>),
+    /// Join a router (the embedded server's, or a `zenohd`) as a client.
+    Connect(Vec<String>),
+}
+
+impl Endpoints {
+    /// The zenoh configuration.
+    pub fn config(&self) -> zenoh::Result<zenoh::Config> {
+        let mut c = zenoh::Config::default();
+        let list = |v: &[String]| serde_json_list(v);
+        match self {
+            Endpoints::Listen(l) => {
+                c.insert_json5("mode", r#""router""#)?;
+                c.insert_json5("listen/endpoints", &list(l))?;
+            }
+            Endpoints::Connect(l) => {
+                c.insert_json5("mode", r#""client""#)?;
+                c.insert_json5("connect/endpoints", &list(l))?;
+            }
+        }
+        // Explicit endpoints keep runs and tests on loopback and deterministic.
+        c.insert_json5("scouting/multicast/enabled", "false")?;
+        // A hung process is noticed in 2 s instead of the default 10 s.
+        c.insert_json5("transport/link/tx/lease", "2000")?;
+        Ok(c)
+    }
+}
+
+fn serde_json_list(v: &[String]) -> String {
+    let quoted: Vec<String> = v.iter().map(|e| format!("{e:?}")).collect();
+    format!("[{}]", quoted.join(","))
+}
+
+/// Opens a session. A client retries until `patience` has passed, because
+/// the router it joins may still be starting (client mode fails at once
+/// when nothing listens yet).
+pub async fn open(e: &Endpoints, patience: Duration) -> zenoh::Result<zenoh::Session> {
+    let start = Instant::now();
+    loop {
+        match zenoh::open(e.config()?).await {
+            Ok(s) => return Ok(s),
+            Err(err) if matches!(e, Endpoints::Connect(_)) && start.elapsed() < patience => {
+                tracing::debug!("waiting for the router: {err}");
+                tokio::time::sleep(Duration::from_millis(50)).await;
+            }
+            Err(err) => return Err(err),
+        }
+    }
+}
+
+/// A free TCP port on loopback (bound, read, released: another process may
+/// take it in between, which loopback tests accept).
+pub fn free_port() -> std::io::Result<u16> {
+    Ok(std::net::TcpListener::bind("127.0.0.1:0")?.local_addr()?.port())
+}
+
+/// The first reply to a get on `key`, if one comes within a second.
+pub async fn fetch(session: &zenoh::Session, key: &str) -> Option<Vec<u8>> {
+    let replies = session.get(key).timeout(Duration::from_secs(1)).await.ok()?;
+    while let Ok(reply) = replies.recv_async().await {
+        if let Ok(sample) = reply.result() {
+            return Some(sample.payload().to_bytes().into_owned());
+        }
+    }
+    None
+}
