@@ -92,7 +92,7 @@ pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
     let z = |e: zenoh::Error| anyhow!("zenoh: {e}");
     let _token = session.liveliness().declare_token(keys.server_alive()).await.map_err(z)?;
     let alive_sub = session.liveliness().declare_subscriber(keys.alives()).history(true).await.map_err(z)?;
-    let intents = session.declare_subscriber(keys.intents()).await.map_err(z)?;
+    let intents = session.declare_subscriber(keys.final_intents()).await.map_err(z)?;
     let state_q = session.declare_queryable(keys.state()).await.map_err(z)?;
 
     let ids: Vec<RobotId> = scenario.robots.iter().map(|r| r.id).collect();

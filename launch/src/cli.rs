@@ -23,21 +23,20 @@ pub enum Command {
     Plan(PlanCmd),
     /// Run the distributed gradient-field swarm in one process and write its trace.
     Simulate(SimulateCmd),
+    /// Run the swarm as processes over zenoh: a compiler, a lattice-server
+    /// and one agent process per robot; write the trace and a summary.
+    Run(crate::cmd::run::RunCmd),
+    /// Print every message of a run's zenoh topics, decoded, one line each.
+    Topics(crate::cmd::topics::TopicsCmd),
+    /// A process of a run: the lattice-server (as the `lattice-server` binary).
+    Server(trellis_lattice_server::process::ServerArgs),
+    /// A process of a run: one robot's agent (as the `robot-agent` binary).
+    Agent(trellis_robot_agent::process::AgentArgs),
+    /// A process of a run: the map compiler (as the `compiler` binary).
+    Compiler(trellis_compiler::process::CompilerArgs),
 }
 
-/// Options shared by every subcommand that takes a scenario.
-#[derive(Args, Debug, Clone)]
-pub struct ScenarioArgs {
-    /// The scenario file (TOML).
-    pub scenario: PathBuf,
-    /// Replace the scenario's robots by N robots placed at random on valid
-    /// faces of the initial lattice.
-    #[arg(long, value_name = "N")]
-    pub robots: Option<usize>,
-    /// The seed of the random placement (with --robots).
-    #[arg(long, value_name = "S", default_value_t = 0, requires = "robots")]
-    pub placement_seed: u64,
-}
+pub use trellis_wire::ScenarioArgs;
 
 /// `trellis scenario`.
 #[derive(Args, Debug)]

@@ -12,6 +12,11 @@ fn main() -> ExitCode {
         Command::Validate(a) => cmd::validate::run(a),
         Command::Plan(a) => cmd::plan::run(a),
         Command::Simulate(a) => cmd::simulate::run(a),
+        Command::Run(a) => cmd::run::run(a),
+        Command::Topics(a) => cmd::topics::run(a),
+        Command::Server(a) => cmd::process::server(a),
+        Command::Agent(a) => cmd::process::agent(a),
+        Command::Compiler(a) => cmd::process::compiler(a),
     };
     match result {
         Ok(code) => code,

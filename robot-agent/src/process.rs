@@ -59,8 +59,14 @@ pub async fn run(a: &AgentArgs) -> anyhow::Result<Exit> {
     let intents = session.declare_subscriber(keys.intents()).await.map_err(z)?;
     let steps = session.declare_subscriber(keys.step()).await.map_err(z)?;
     let server = session.liveliness().declare_subscriber(keys.server_alive()).history(true).await.map_err(z)?;
+    let agents = session.liveliness().declare_subscriber(keys.alives()).history(true).await.map_err(z)?;
     let out =
         session.declare_publisher(keys.intent(me)).congestion_control(CongestionControl::Block).await.map_err(z)?;
+    let fin_out = session
+        .declare_publisher(keys.final_intent(me))
+        .congestion_control(CongestionControl::Block)
+        .await
+        .map_err(z)?;
 
     let start = Instant::now();
     let map = loop {
@@ -88,6 +94,7 @@ pub async fn run(a: &AgentArgs) -> anyhow::Result<Exit> {
     let mut round_wait = Duration::from_millis(1_000);
     let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())?;
     let mut server_seen = false;
+    let mut gone: Vec<RobotId> = Vec::new();
     let exit = loop {
         tokio::select! {
             v = views.recv_async() => {
@@ -106,14 +113,20 @@ pub async fn run(a: &AgentArgs) -> anyhow::Result<Exit> {
                 let first = IntentMsg { t, round: 1, robot: me, action: proposal.first() };
                 out.put(encode(&first)).await.map_err(z)?;
                 heard.retain(|&(ht, _), _| ht >= t);
-                // Only live neighbours propose anything but `wait`.
+                // Only live neighbours propose anything but `wait`; one whose
+                // agent is gone is not waited for (the server fails it).
                 let waiting: Vec<RobotId> = view.robots.iter().filter(|r| !r.failed).map(|r| r.id).collect();
                 let due = tokio::time::Instant::now() + round_wait;
-                while waiting.iter().any(|id| !heard.contains_key(&(t, *id))) {
-                    match tokio::time::timeout_at(due, intents.recv_async()).await {
-                        Ok(Ok(s)) => note_intent(&s, &mut heard),
-                        Ok(Err(_)) => break,
-                        Err(_) => {
+                while waiting.iter().any(|id| !heard.contains_key(&(t, *id)) && !gone.contains(id)) {
+                    tokio::select! {
+                        s = intents.recv_async() => match s {
+                            Ok(s) => note_intent(&s, &mut heard),
+                            Err(_) => break,
+                        },
+                        s = agents.recv_async() => {
+                            if let Ok(s) = s { note_agent(&s, &mut gone) }
+                        }
+                        _ = tokio::time::sleep_until(due) => {
                             tracing::warn!("robot {me}: step {t}: round-1 intents missing; those neighbours wait");
                             break;
                         }
@@ -125,11 +138,14 @@ pub async fn run(a: &AgentArgs) -> anyhow::Result<Exit> {
                     .map(|r| (r.id, heard.get(&(t, r.id)).copied().unwrap_or(Action::Wait)))
                     .collect();
                 let fin = policy::resolve(&view, &proposal, &local);
-                out.put(encode(&IntentMsg { t, round: 2, robot: me, action: fin })).await.map_err(z)?;
+                fin_out.put(encode(&IntentMsg { t, round: 2, robot: me, action: fin })).await.map_err(z)?;
                 last = Some((view, fin));
             }
             s = intents.recv_async() => {
                 if let Ok(s) = s { note_intent(&s, &mut heard) }
+            }
+            s = agents.recv_async() => {
+                if let Ok(s) = s { note_agent(&s, &mut gone) }
             }
             s = steps.recv_async() => {
                 let Ok(s) = s else { break Exit::ServerGone };
@@ -162,6 +178,15 @@ pub async fn run(a: &AgentArgs) -> anyhow::Result<Exit> {
     drop(_token);
     session.close().await.map_err(z)?;
     Ok(exit)
+}
+
+/// Tracks which agents went away (an agent that comes back is live again).
+fn note_agent(s: &zenoh::sample::Sample, gone: &mut Vec<RobotId>) {
+    let Some(id) = Keys::robot_of(s.key_expr().as_str()) else { return };
+    gone.retain(|&g| g != id);
+    if s.kind() == SampleKind::Delete {
+        gone.push(id);
+    }
 }
 
 /// Keeps a round-1 intent whose key and payload agree on the robot.

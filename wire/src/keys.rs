@@ -37,14 +37,25 @@ impl Keys {
         format!("trellis/{}/robot/{id}/view", self.run)
     }
 
-    /// `trellis/R/robot/<id>/intent`.
+    /// `trellis/R/robot/<id>/intent`: round 1, the proposal, for the neighbours.
     pub fn intent(&self, id: RobotId) -> String {
         format!("trellis/{}/robot/{id}/intent", self.run)
     }
 
-    /// Every robot's intents.
+    /// Every robot's round-1 intents.
     pub fn intents(&self) -> String {
         format!("trellis/{}/robot/*/intent", self.run)
+    }
+
+    /// `trellis/R/robot/<id>/intent/final`: round 2, the final action, for
+    /// the server (a key of its own, so that agents do not receive it).
+    pub fn final_intent(&self, id: RobotId) -> String {
+        format!("trellis/{}/robot/{id}/intent/final", self.run)
+    }
+
+    /// Every robot's round-2 intents.
+    pub fn final_intents(&self) -> String {
+        format!("trellis/{}/robot/*/intent/final", self.run)
     }
 
     /// `trellis/R/robot/<id>/alive`: the agent's liveliness token.

@@ -1,8 +1,11 @@
 //! One module a subcommand.
 
 pub mod plan;
+pub mod process;
+pub mod run;
 pub mod scenario;
 pub mod simulate;
+pub mod topics;
 pub mod validate;
 
 use crate::cli::ScenarioArgs;
@@ -10,15 +13,7 @@ use trellis_core::Scenario;
 
 /// Loads the scenario of `a`, applying `--robots` and `--placement-seed`.
 pub fn load_scenario(a: &ScenarioArgs) -> anyhow::Result<Scenario> {
-    let s = Scenario::load(&a.scenario)?;
-    match a.robots {
-        None => Ok(s),
-        Some(n) => s.with_random_robots(n, a.placement_seed).map_err(|mut e| {
-            e.source_name = a.scenario.display().to_string();
-            e.field = format!("--robots {n}: {}", e.field);
-            e.into()
-        }),
-    }
+    Ok(a.load()?)
 }
 
 /// A spinner on stderr when it is a terminal and `quiet` is off.

@@ -1,0 +1,448 @@
+//! `trellis run`: the launcher of a multi-process swarm run.
+//!
+//! It starts the lattice-server (the run's zenoh router, on a free loopback
+//! port unless told otherwise), the compiler and one agent process per robot
+//! (its own executable in the `server`, `compiler` and `agent` roles), follows
+//! the step announcements to kill agents on schedule, and reaps every child
+//! on every way out: the end of the run, an error, or Ctrl-C. On Linux the
+//! children also die with the launcher (`PR_SET_PDEATHSIG`) should it be
+//! killed itself.
+
+use crate::cli::ScenarioArgs;
+use anyhow::{anyhow, Context};
+use rand::{Rng, SeedableRng};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::process::{ExitCode, Stdio};
+use std::str::FromStr;
+use std::time::{Duration, Instant};
+use tokio::io::AsyncReadExt;
+use tokio::process::{Child, Command};
+use trellis_core::{FailureRates, RobotId};
+use trellis_wire::{decode, EventsMsg, Keys, NetArgs, StepMsg};
+
+/// `trellis run`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct RunCmd {
+    /// The scenario.
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// Agent processes, one per robot (default: the scenario's robots). Any
+    /// other count places that many robots at random, as --robots N does.
+    #[arg(long, value_name = "N")]
+    pub agents: Option<usize>,
+    /// Start only the agents of the first K robots here; the others join
+    /// from other hosts (`robot-agent --connect ... --run R --robot ID`).
+    #[arg(long, value_name = "K")]
+    pub local_agents: Option<usize>,
+    /// The run's seed (robot generators and failure draws).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Where to write the trace (the summary goes beside it, as .summary.json).
+    #[arg(short, long, value_name = "TRACE", default_value = "out/run.jsonl")]
+    pub output: PathBuf,
+    /// SIGKILL agents when a step begins: ID@STEP, comma-separated.
+    #[arg(long, value_name = "ID@STEP", value_delimiter = ',')]
+    pub kill: Vec<KillAt>,
+    /// At every step, SIGKILL each live agent with this probability (seeded by --seed).
+    #[arg(long, value_name = "P", default_value_t = 0.0)]
+    pub kill_rate: f64,
+    /// The run's name (the key prefix trellis/RUN/); default: one per launcher.
+    #[arg(long)]
+    pub run: Option<String>,
+    /// Join a zenoh router (e.g. a zenohd at tcp/HOST:7447) instead of making
+    /// the lattice-server the router.
+    #[arg(long, value_name = "ENDPOINT")]
+    pub connect: Vec<String>,
+    /// Where the lattice-server listens as the router (default: a free port on 127.0.0.1).
+    #[arg(long, value_name = "ENDPOINT")]
+    pub listen: Vec<String>,
+    /// Simulated failure rates, e.g. robot=0.002,connection=0.01 (drawn by the server).
+    #[arg(long, default_value = "")]
+    pub failures: FailureRates,
+    /// Stop after this many steps.
+    #[arg(long, value_name = "K", default_value_t = 100_000)]
+    pub max_steps: u64,
+    /// Stop (deadlock) when no voxel moved for this many steps.
+    #[arg(long, value_name = "K", default_value_t = 3_000)]
+    pub stall_steps: u64,
+    /// The compiler's ordering: frontier, skeleton, frep, safe or auto.
+    #[arg(long, default_value = "auto")]
+    pub ordering: trellis_compiler::Ordering,
+    /// The robots' view radius.
+    #[arg(long, default_value_t = 2)]
+    pub radius: i32,
+    /// How long a step waits for intents, in milliseconds.
+    #[arg(long, value_name = "MS", default_value_t = 2_000)]
+    pub step_timeout_ms: u64,
+    /// No progress display.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// A scheduled kill: robot `robot`'s agent when step `step` begins.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct KillAt {
+    /// The robot.
+    pub robot: RobotId,
+    /// The step.
+    pub step: u64,
+}
+
+impl FromStr for KillAt {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (r, t) = s.split_once('@').ok_or_else(|| format!("`{s}`: expected ID@STEP, e.g. 2@20"))?;
+        Ok(KillAt {
+            robot: r.trim().parse().map_err(|_| format!("`{s}`: `{r}` is not a robot id"))?,
+            step: t.trim().parse().map_err(|_| format!("`{s}`: `{t}` is not a step"))?,
+        })
+    }
+}
+
+/// The server's report (as it prints it) and what the launcher saw.
+#[derive(Debug, Serialize)]
+pub struct LaunchReport {
+    /// The server's report.
+    pub server: serde_json::Value,
+    /// Agent processes started here.
+    pub local_agents: usize,
+    /// Agents killed: robot, step, milliseconds from the kill until the
+    /// server's events recorded the robot as failed (None if never).
+    pub kills: Vec<(RobotId, u64, Option<u64>)>,
+    /// Largest resident memory of an agent process seen, in MiB.
+    pub agent_rss_mib_max: f64,
+    /// Mean of the agents' largest resident memory, in MiB.
+    pub agent_rss_mib_mean: f64,
+    /// Process ids: server, compiler, agents by robot.
+    pub pids: Vec<(String, u32)>,
+    /// Where the processes' logs are.
+    pub logs: String,
+}
+
+struct Proc {
+    role: String,
+    robot: Option<RobotId>,
+    child: Child,
+    pid: u32,
+    rss_max_kib: u64,
+}
+
+/// Runs the subcommand.
+pub fn run(a: &RunCmd) -> anyhow::Result<ExitCode> {
+    super::process::runtime(2)?.block_on(launch(a))
+}
+
+async fn launch(a: &RunCmd) -> anyhow::Result<ExitCode> {
+    let mut scenario_args = a.scenario.clone();
+    let base = scenario_args.load()?;
+    if let Some(n) = a.agents.filter(|&n| n != base.robots.len() || scenario_args.robots.is_some()) {
+        scenario_args.robots = Some(n);
+    }
+    let scenario = scenario_args.load()?;
+    let ids: Vec<RobotId> = scenario.robots.iter().map(|r| r.id).collect();
+    for k in &a.kill {
+        if !ids.contains(&k.robot) {
+            return Err(anyhow!("--kill {}@{}: the scenario has no robot {}", k.robot, k.step, k.robot));
+        }
+    }
+    let run = a.run.clone().unwrap_or_else(|| format!("r{}", std::process::id()));
+    let keys = Keys::new(&run).map_err(|e| anyhow!("--run: {e}"))?;
+    let (host, join) = if !a.connect.is_empty() {
+        let n = NetArgs { run: run.clone(), connect: a.connect.clone(), listen: vec![] };
+        (n.clone(), n)
+    } else {
+        let listen = if a.listen.is_empty() {
+            vec![format!("tcp/127.0.0.1:{}", trellis_wire::free_port().context("finding a free port")?)]
+        } else {
+            a.listen.clone()
+        };
+        (
+            NetArgs { run: run.clone(), connect: vec![], listen: listen.clone() },
+            NetArgs { run: run.clone(), connect: listen, listen: vec![] },
+        )
+    };
+    super::ensure_parent(&a.output)?;
+    let logs = a.output.with_extension("logs");
+    std::fs::create_dir_all(&logs).with_context(|| logs.display().to_string())?;
+    let exe = std::env::current_exe().context("locating the trellis executable")?;
+    let scen = scenario_args.to_args();
+
+    let mut server_args = vec!["server".to_string()];
+    server_args.extend(scen.iter().cloned());
+    server_args.extend(host.to_args());
+    server_args.extend(
+        [
+            "-o",
+            &a.output.display().to_string(),
+            "--seed",
+            &a.seed.to_string(),
+            "--max-steps",
+            &a.max_steps.to_string(),
+            "--stall-steps",
+            &a.stall_steps.to_string(),
+            "--radius",
+            &a.radius.to_string(),
+            "--step-timeout-ms",
+            &a.step_timeout_ms.to_string(),
+        ]
+        .map(String::from),
+    );
+    if a.failures.any() {
+        server_args
+            .extend(["--failures".into(), format!("robot={},connection={}", a.failures.robot, a.failures.connection)]);
+    }
+    let mut procs = Vec::new();
+    let mut server = spawn(&exe, &server_args, &logs.join("server.log"), true)?;
+    let mut server_out = server.stdout.take().expect("piped");
+    let server_pid = server.id().unwrap_or(0);
+    let reader = tokio::spawn(async move {
+        let mut s = String::new();
+        let _ = server_out.read_to_string(&mut s).await;
+        s
+    });
+    let mut compiler_args = vec!["compiler".to_string()];
+    compiler_args.extend(scen.iter().cloned());
+    compiler_args.extend(join.to_args());
+    compiler_args.extend(["--ordering".into(), format!("{:?}", a.ordering).to_lowercase()]);
+    let compiler = spawn(&exe, &compiler_args, &logs.join("compiler.log"), false)?;
+    procs.push(Proc {
+        role: "compiler".into(),
+        robot: None,
+        pid: compiler.id().unwrap_or(0),
+        child: compiler,
+        rss_max_kib: 0,
+    });
+    let local = a.local_agents.unwrap_or(ids.len()).min(ids.len());
+    for &id in &ids[..local] {
+        let mut args = vec!["agent".to_string(), "--robot".into(), id.to_string(), "--seed".into(), a.seed.to_string()];
+        args.extend(join.to_args());
+        let c = spawn(&exe, &args, &logs.join(format!("agent-{id}.log")), false)?;
+        procs.push(Proc {
+            role: format!("agent {id}"),
+            robot: Some(id),
+            pid: c.id().unwrap_or(0),
+            child: c,
+            rss_max_kib: 0,
+        });
+    }
+    let mut pids = vec![("server".to_string(), server_pid)];
+    pids.extend(procs.iter().map(|p| (p.role.clone(), p.pid)));
+    for (role, pid) in &pids {
+        tracing::debug!("{role}: pid {pid}");
+    }
+    if !a.quiet {
+        eprintln!(
+            "run {run}: server pid {server_pid}, compiler and {local} agent processes started; logs in {}",
+            logs.display()
+        );
+    }
+
+    let outcome = follow(a, &keys, &join, &ids, &mut server, &mut procs).await;
+    // Every way out reaps every child.
+    let (kills, interrupted) = match outcome {
+        Ok(x) => x,
+        Err(e) => {
+            let _ = server.start_kill();
+            reap(&mut procs, Duration::from_millis(0)).await;
+            let _ = server.wait().await;
+            return Err(e);
+        }
+    };
+    if interrupted {
+        signal(server_pid, libc::SIGTERM);
+        for p in &procs {
+            signal(p.pid, libc::SIGTERM);
+        }
+        if tokio::time::timeout(Duration::from_secs(3), server.wait()).await.is_err() {
+            let _ = server.start_kill();
+            let _ = server.wait().await;
+        }
+        reap(&mut procs, Duration::from_secs(3)).await;
+        eprintln!("interrupted: every process of run {run} stopped");
+        return Ok(ExitCode::from(130));
+    }
+    let status = server.wait().await?;
+    reap(&mut procs, Duration::from_secs(5)).await;
+    let out = reader.await.unwrap_or_default();
+    let line = out.lines().rev().find(|l| l.starts_with('{'));
+    let Some(line) = line else {
+        return Err(anyhow!(
+            "the lattice-server exited ({status}) without a report; see {}",
+            logs.join("server.log").display()
+        ));
+    };
+    let server_report: serde_json::Value = serde_json::from_str(line).context("the server's report")?;
+    let rss: Vec<f64> = procs
+        .iter()
+        .filter(|p| p.robot.is_some() && p.rss_max_kib > 0)
+        .map(|p| p.rss_max_kib as f64 / 1024.0)
+        .collect();
+    let report = LaunchReport {
+        server: server_report,
+        local_agents: local,
+        kills,
+        agent_rss_mib_max: rss.iter().copied().fold(0.0, f64::max),
+        agent_rss_mib_mean: if rss.is_empty() { 0.0 } else { rss.iter().sum::<f64>() / rss.len() as f64 },
+        pids,
+        logs: logs.display().to_string(),
+    };
+    let summary_path = a.output.with_extension("summary.json");
+    std::fs::write(&summary_path, serde_json::to_string_pretty(&report)? + "\n")
+        .with_context(|| summary_path.display().to_string())?;
+    print_report(&scenario.name, &report, &summary_path);
+    Ok(if status.success() { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+}
+
+/// Follows the run until the server exits (false) or Ctrl-C (true); kills
+/// agents on schedule and samples their memory.
+async fn follow(
+    a: &RunCmd,
+    keys: &Keys,
+    join: &NetArgs,
+    ids: &[RobotId],
+    server: &mut Child,
+    procs: &mut [Proc],
+) -> anyhow::Result<(Vec<(RobotId, u64, Option<u64>)>, bool)> {
+    let session = trellis_wire::open(&join.joining(), Duration::from_secs(30))
+        .await
+        .map_err(|e| anyhow!("the launcher's zenoh session: {e}"))?;
+    let z = |e: zenoh::Error| anyhow!("zenoh: {e}");
+    let steps = session.declare_subscriber(keys.step()).await.map_err(z)?;
+    let events = session.declare_subscriber(keys.events()).await.map_err(z)?;
+    let bar = super::spinner(a.quiet);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(a.seed ^ 0x4B11_0000_0000_0000);
+    let mut kills: Vec<(RobotId, u64, Option<u64>)> = Vec::new();
+    let mut killed_at: Vec<(RobotId, Instant)> = Vec::new();
+    let interrupted = loop {
+        tokio::select! {
+            _ = server.wait() => break false,
+            _ = tokio::signal::ctrl_c() => break true,
+            s = steps.recv_async() => {
+                let Ok(s) = s else { continue };
+                let Ok(StepMsg::Begin { t, .. }) = decode::<StepMsg>(&s.payload().to_bytes(), "step") else { continue };
+                if let Some(b) = &bar {
+                    b.set_message(format!("run {}: step {t}", keys.run()));
+                    b.tick();
+                }
+                if t % 10 == 1 {
+                    for p in procs.iter_mut().filter(|p| p.robot.is_some()) {
+                        p.rss_max_kib = p.rss_max_kib.max(rss_kib(p.pid));
+                    }
+                }
+                for &id in ids {
+                    let scheduled = a.kill.iter().any(|k| k.robot == id && k.step == t);
+                    let drawn = a.kill_rate > 0.0 && rng.gen::<f64>() < a.kill_rate;
+                    if !(scheduled || drawn) || killed_at.iter().any(|k| k.0 == id) {
+                        continue;
+                    }
+                    if let Some(p) = procs.iter_mut().find(|p| p.robot == Some(id)) {
+                        p.child.start_kill().with_context(|| format!("killing agent {id}"))?;
+                        let _ = p.child.wait().await;
+                        killed_at.push((id, Instant::now()));
+                        kills.push((id, t, None));
+                        tracing::info!("killed agent {id} (pid {}) at step {t}", p.pid);
+                    }
+                }
+            }
+            e = events.recv_async() => {
+                let Ok(e) = e else { continue };
+                let Ok(ev) = decode::<EventsMsg>(&e.payload().to_bytes(), "events") else { continue };
+                for id in ev.lost {
+                    if let Some((_, at)) = killed_at.iter().find(|k| k.0 == id) {
+                        if let Some(k) = kills.iter_mut().find(|k| k.0 == id) {
+                            k.2 = Some(at.elapsed().as_millis() as u64);
+                        }
+                    }
+                }
+            }
+        }
+    };
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let _ = session.close().await;
+    Ok((kills, interrupted))
+}
+
+fn spawn(exe: &Path, args: &[String], log: &Path, piped: bool) -> anyhow::Result<Child> {
+    let log_file = std::fs::File::create(log).with_context(|| log.display().to_string())?;
+    let mut c = Command::new(exe);
+    c.args(args)
+        .stdin(Stdio::null())
+        .stdout(if piped { Stdio::piped() } else { Stdio::null() })
+        .stderr(log_file)
+        .kill_on_drop(true);
+    #[cfg(target_os = "linux")]
+    // SAFETY: prctl is async-signal-safe and touches no memory of the parent.
+    unsafe {
+        c.pre_exec(|| {
+            // The child dies with the launcher, even when the launcher is SIGKILLed.
+            libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL);
+            Ok(())
+        });
+    }
+    c.spawn().with_context(|| format!("starting {} {}", exe.display(), args.join(" ")))
+}
+
+/// Waits up to `grace` for the children to leave, then SIGKILLs and reaps the rest.
+async fn reap(procs: &mut [Proc], grace: Duration) {
+    let until = tokio::time::Instant::now() + grace;
+    for p in procs.iter_mut() {
+        if tokio::time::timeout_at(until, p.child.wait()).await.is_err() {
+            tracing::warn!("{} (pid {}) did not leave: killed", p.role, p.pid);
+            let _ = p.child.start_kill();
+            let _ = p.child.wait().await;
+        }
+    }
+}
+
+fn signal(pid: u32, sig: i32) {
+    if pid > 0 {
+        // SAFETY: kill(2) on a child's pid; the worst case is ESRCH.
+        unsafe {
+            libc::kill(pid as i32, sig);
+        }
+    }
+}
+
+/// Resident memory of a process, from /proc (0 where there is none).
+fn rss_kib(pid: u32) -> u64 {
+    std::fs::read_to_string(format!("/proc/{pid}/status"))
+        .ok()
+        .and_then(|s| {
+            s.lines().find(|l| l.starts_with("VmRSS:")).and_then(|l| l.split_whitespace().nth(1)?.parse().ok())
+        })
+        .unwrap_or(0)
+}
+
+fn print_report(name: &str, r: &LaunchReport, summary_path: &Path) {
+    let s = &r.server;
+    let sm = &s["summary"];
+    let complete = sm["complete"].as_bool().unwrap_or(false);
+    println!(
+        "{name}: {} in {} steps with {} robots as {} agent processes (distance {}, {} handoffs); \
+         {:.0} steps/s, step p50 {:.2} ms, p99 {:.2} ms; agent memory up to {:.1} MiB; trace {}, summary {}",
+        if complete { "complete" } else { "NOT complete" },
+        sm["makespan"],
+        s["robots"],
+        r.local_agents,
+        sm["distance"],
+        sm["handoffs"],
+        s["steps_per_s"].as_f64().unwrap_or(0.0),
+        s["step_ms_p50"].as_f64().unwrap_or(0.0),
+        s["step_ms_p99"].as_f64().unwrap_or(0.0),
+        r.agent_rss_mib_max,
+        s["trace"].as_str().unwrap_or("?"),
+        summary_path.display(),
+    );
+    for (id, t, ms) in &r.kills {
+        match ms {
+            Some(ms) => println!("killed agent {id} at step {t}: the server recorded the failure {ms} ms later"),
+            None => println!("killed agent {id} at step {t}: the server never recorded the failure"),
+        }
+    }
+    if let Some(why) = s["stopped"].as_str() {
+        eprintln!("error: {name}: {why}");
+    }
+}
