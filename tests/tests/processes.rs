@@ -1,0 +1,191 @@
+//! The swarm as real processes on loopback: the launcher, the lattice-server,
+//! the compiler and the agents, spawned from the built binaries.
+
+use std::process::{Command, Stdio};
+use std::time::Duration;
+use trellis_tests::*;
+
+const TEST4: &str = "scenarios/test4-translation-4robots-3dof.toml";
+
+fn validate(trace: &std::path::Path) {
+    let out = trellis().args(["validate", trace.to_str().unwrap()]).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{} does not validate: {}{}",
+        trace.display(),
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn four_agent_processes_complete_test4_and_match_the_simulator_step_for_step() {
+    let dir = scratch("match");
+    let run = dir.join("run.jsonl");
+    let sim = dir.join("sim.jsonl");
+    let out = trellis()
+        .args(["run", TEST4, "--agents", "4", "--seed", "3", "-q", "-o", run.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "trellis run: {}", String::from_utf8_lossy(&out.stderr));
+    validate(&run);
+    assert_eq!(summary(&run)["complete"], true);
+    let out = trellis().args(["simulate", TEST4, "--seed", "3", "-o", sim.to_str().unwrap()]).output().unwrap();
+    assert!(out.status.success(), "trellis simulate: {}", String::from_utf8_lossy(&out.stderr));
+    let (a, b) = (steps(&run), steps(&sim));
+    assert!(a.len() > 100, "a real run: {} steps", a.len());
+    for (k, (x, y)) in a.iter().zip(&b).enumerate() {
+        assert_eq!(x, y, "step {} differs", k + 1);
+    }
+    assert_eq!(a.len(), b.len());
+    let mut sa = summary(&run);
+    let mut sb = summary(&sim);
+    sa["wall_ms"] = 0.into();
+    sb["wall_ms"] = 0.into();
+    assert_eq!(sa, sb);
+    // The launcher's summary sits beside the trace and names every process.
+    let rep: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("run.summary.json")).unwrap()).unwrap();
+    assert_eq!(rep["local_agents"], 4);
+    assert_eq!(rep["pids"].as_array().unwrap().len(), 6, "server, compiler, 4 agents");
+    for p in rep["pids"].as_array().unwrap() {
+        assert!(!exists(p[1].as_u64().unwrap() as u32), "{p} was left behind");
+    }
+}
+
+#[test]
+fn killing_one_of_four_agents_at_step_20_still_completes() {
+    let dir = scratch("kill");
+    let run = dir.join("run.jsonl");
+    let out = trellis().args(["run", TEST4, "--kill", "2@20", "-q", "-o", run.to_str().unwrap()]).output().unwrap();
+    assert!(out.status.success(), "trellis run: {}", String::from_utf8_lossy(&out.stderr));
+    validate(&run);
+    assert_eq!(summary(&run)["complete"], true);
+    // Robot 2 fails in the trace, after step 20 began and never before.
+    let lines = steps(&run);
+    let failed: Vec<(u64, serde_json::Value)> = lines
+        .iter()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+        .filter_map(|v| {
+            let ev = v["events"].as_array()?.clone();
+            ev.iter().find(|e| e["kind"] == "robot_failed").map(|e| (v["t"].as_u64().unwrap(), e["robot"].clone()))
+        })
+        .collect();
+    assert_eq!(failed.len(), 1, "one failure: {failed:?}");
+    assert_eq!(failed[0].1, 2);
+    assert!(failed[0].0 >= 20, "recorded at step {}", failed[0].0);
+    // ...and no later than 2 s after the kill.
+    let rep: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("run.summary.json")).unwrap()).unwrap();
+    let kill = &rep["kills"][0];
+    assert_eq!(kill[0], 2);
+    assert_eq!(kill[1], 20);
+    let ms = kill[2].as_u64().expect("the server recorded the failure");
+    assert!(ms <= 2000, "recorded {ms} ms after the kill");
+    // The robot never acts after its failure step.
+    let t_fail = failed[0].0;
+    for l in &lines {
+        let v: serde_json::Value = serde_json::from_str(l).unwrap();
+        if v["t"].as_u64().unwrap() >= t_fail {
+            assert!(
+                v["actions"].as_array().unwrap().iter().all(|a| a["robot"] != 2),
+                "robot 2 acts after failing: {l}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_late_agent_fetches_the_map_from_the_queryable() {
+    let dir = scratch("late");
+    let trace = dir.join("run.jsonl");
+    let port = free_port();
+    let listen = format!("tcp/127.0.0.1:{port}");
+    let log = |name: &str| std::fs::File::create(dir.join(name)).unwrap();
+    let mut procs = Reaper(Vec::new());
+    let spawn = |exe: &str, args: &[&str], logname: &str| {
+        Command::new(bin(exe))
+            .args(args)
+            .current_dir(repo())
+            .stdout(Stdio::null())
+            .stderr(log(logname))
+            .spawn()
+            .unwrap_or_else(|e| panic!("{exe}: {e}"))
+    };
+    let server = Command::new(bin("lattice-server"))
+        .args([TEST4, "--run", "late", "--listen", &listen, "-o", trace.to_str().unwrap()])
+        .current_dir(repo())
+        .stdout(Stdio::piped())
+        .stderr(log("server.log"))
+        .spawn()
+        .unwrap();
+    procs.0.push(server);
+    procs.0.push(spawn("compiler", &[TEST4, "--run", "late", "--connect", &listen], "compiler.log"));
+    for id in ["0", "1", "2"] {
+        procs.0.push(spawn("robot-agent", &["--run", "late", "--robot", id, "--connect", &listen], "agent.log"));
+    }
+    // The map was served long before this agent starts: it can only have it
+    // from the queryable.
+    std::thread::sleep(Duration::from_millis(1500));
+    procs.0.push(spawn("robot-agent", &["--run", "late", "--robot", "3", "--connect", &listen], "agent3.log"));
+    let st = wait_for(&mut procs.0[0], Duration::from_secs(60), "the lattice-server");
+    let mut report = String::new();
+    std::io::Read::read_to_string(procs.0[0].stdout.as_mut().unwrap(), &mut report).unwrap();
+    assert!(st.success(), "server: {report} {}", std::fs::read_to_string(dir.join("server.log")).unwrap());
+    let rep: serde_json::Value = serde_json::from_str(report.trim()).unwrap();
+    assert_eq!(rep["summary"]["complete"], true);
+    validate(&trace);
+    let late = std::fs::read_to_string(dir.join("agent3.log")).unwrap();
+    assert!(late.contains("fetched from trellis/late/map"), "agent 3 log: {late}");
+    // Every agent leaves by itself when the run ends.
+    for k in 1..procs.0.len() {
+        let st = wait_for(&mut procs.0[k], Duration::from_secs(10), "a process of the run");
+        assert!(st.success(), "process {k} exited with {st}");
+    }
+}
+
+#[test]
+fn ctrl_c_on_the_launcher_leaves_no_child_behind() {
+    let dir = scratch("ctrlc");
+    let run = dir.join("run.jsonl");
+    // Shape d deadlocks with 5 robots: the run goes on until interrupted.
+    let mut launcher = trellis()
+        .args([
+            "run",
+            "scenarios/d-cube-translation.toml",
+            "--agents",
+            "5",
+            "--stall-steps",
+            "1000000",
+            "-q",
+            "-o",
+            run.to_str().unwrap(),
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let pid = launcher.id();
+    let start = std::time::Instant::now();
+    let mut kids = Vec::new();
+    while start.elapsed() < Duration::from_secs(30) {
+        kids = children(pid);
+        let partial = dir.join("run.jsonl.partial");
+        if kids.len() == 7 && partial.exists() && std::fs::metadata(&partial).unwrap().len() > 2000 {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    assert_eq!(kids.len(), 7, "server, compiler and 5 agents running");
+    // SAFETY: signalling our own child.
+    unsafe { libc::kill(pid as i32, libc::SIGINT) };
+    let st = wait_for(&mut launcher, Duration::from_secs(15), "the interrupted launcher");
+    assert_eq!(st.code(), Some(130), "the launcher reports the interruption");
+    for k in kids {
+        assert!(!exists(k), "child {k} of the launcher is left behind");
+    }
+    // The server closed its trace on the way out: it validates and says
+    // the run did not complete.
+    validate(&run);
+    assert_eq!(summary(&run)["complete"], false);
+}
