@@ -26,6 +26,8 @@ pub enum Command {
     /// Run the swarm as processes over zenoh: a compiler, a lattice-server
     /// and one agent process per robot; write the trace and a summary.
     Run(crate::cmd::run::RunCmd),
+    /// Measure: the multi-process swarm (`bench run`) or the planner (`bench planner`).
+    Bench(crate::cmd::bench::BenchCmd),
     /// Print every message of a run's zenoh topics, decoded, one line each.
     Topics(crate::cmd::topics::TopicsCmd),
     /// A process of a run: the lattice-server (as the `lattice-server` binary).

@@ -14,6 +14,7 @@ fn main() -> ExitCode {
         Command::Simulate(a) => cmd::simulate::run(a),
         Command::Run(a) => cmd::run::run(a),
         Command::Topics(a) => cmd::topics::run(a),
+        Command::Bench(a) => cmd::bench::run(a),
         Command::Server(a) => cmd::process::server(a),
         Command::Agent(a) => cmd::process::agent(a),
         Command::Compiler(a) => cmd::process::compiler(a),

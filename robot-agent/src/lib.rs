@@ -19,6 +19,7 @@ pub mod memory;
 pub mod policy;
 pub mod process;
 pub mod view;
+pub mod zones;
 
 pub use policy::observe;
 

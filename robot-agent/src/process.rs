@@ -56,12 +56,11 @@ pub async fn run(a: &AgentArgs) -> anyhow::Result<Exit> {
         .map_err(|e| anyhow!("robot {me}: opening the zenoh session: {e}"))?;
     let z = |e: zenoh::Error| anyhow!("zenoh: {e}");
     let views = session.declare_subscriber(keys.view(me)).await.map_err(z)?;
-    let intents = session.declare_subscriber(keys.intents()).await.map_err(z)?;
+    let mut intents = crate::zones::Zones::new(&session, &keys).await.map_err(z)?;
     let steps = session.declare_subscriber(keys.step()).await.map_err(z)?;
     let server = session.liveliness().declare_subscriber(keys.server_alive()).history(true).await.map_err(z)?;
     let agents = session.liveliness().declare_subscriber(keys.alives()).history(true).await.map_err(z)?;
-    let out =
-        session.declare_publisher(keys.intent(me)).congestion_control(CongestionControl::Block).await.map_err(z)?;
+
     let fin_out = session
         .declare_publisher(keys.final_intent(me))
         .congestion_control(CongestionControl::Block)
@@ -111,7 +110,8 @@ pub async fn run(a: &AgentArgs) -> anyhow::Result<Exit> {
                 let proposal = policy::propose(&view, &map, &mem, &mut rng);
                 let t = view.t;
                 let first = IntentMsg { t, round: 1, robot: me, action: proposal.first() };
-                out.put(encode(&first)).await.map_err(z)?;
+                let zone = trellis_wire::keys::zone_of(view.me.body());
+                session.put(keys.zone_intent(zone), encode(&first)).congestion_control(CongestionControl::Block).await.map_err(z)?;
                 heard.retain(|&(ht, _), _| ht >= t);
                 // Only live neighbours propose anything but `wait`; one whose
                 // agent is gone is not waited for (the server fails it).
@@ -119,9 +119,9 @@ pub async fn run(a: &AgentArgs) -> anyhow::Result<Exit> {
                 let due = tokio::time::Instant::now() + round_wait;
                 while waiting.iter().any(|id| !heard.contains_key(&(t, *id)) && !gone.contains(id)) {
                     tokio::select! {
-                        s = intents.recv_async() => match s {
-                            Ok(s) => note_intent(&s, &mut heard),
-                            Err(_) => break,
+                        s = intents.recv() => match s {
+                            Some(s) => note_intent(&s, &mut heard),
+                            None => break,
                         },
                         s = agents.recv_async() => {
                             if let Ok(s) = s { note_agent(&s, &mut gone) }
@@ -138,11 +138,13 @@ pub async fn run(a: &AgentArgs) -> anyhow::Result<Exit> {
                     .map(|r| (r.id, heard.get(&(t, r.id)).copied().unwrap_or(Action::Wait)))
                     .collect();
                 let fin = policy::resolve(&view, &proposal, &local);
+                // Before the round-2 intent: see the zones module.
+                intents.follow(&session, &keys, view.me.body(), view.radius).await.map_err(z)?;
                 fin_out.put(encode(&IntentMsg { t, round: 2, robot: me, action: fin })).await.map_err(z)?;
                 last = Some((view, fin));
             }
-            s = intents.recv_async() => {
-                if let Ok(s) = s { note_intent(&s, &mut heard) }
+            s = intents.recv() => {
+                if let Some(s) = s { note_intent(&s, &mut heard) }
             }
             s = agents.recv_async() => {
                 if let Ok(s) = s { note_agent(&s, &mut gone) }
@@ -189,10 +191,10 @@ fn note_agent(s: &zenoh::sample::Sample, gone: &mut Vec<RobotId>) {
     }
 }
 
-/// Keeps a round-1 intent whose key and payload agree on the robot.
+/// Keeps a round-1 intent.
 fn note_intent(s: &zenoh::sample::Sample, heard: &mut BTreeMap<(u64, RobotId), Action>) {
     match decode::<IntentMsg>(&s.payload().to_bytes(), "intent") {
-        Ok(i) if i.round == 1 && Keys::robot_of(s.key_expr().as_str()) == Some(i.robot) => {
+        Ok(i) if i.round == 1 => {
             heard.insert((i.t, i.robot), i.action);
         }
         Ok(_) => {}

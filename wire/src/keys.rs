@@ -1,6 +1,14 @@
 //! The key space of one run `R`: everything lives under `trellis/R/`.
 
-use trellis_core::RobotId;
+use trellis_core::{Cell, RobotId};
+
+/// The edge of a zone, in cells: round-1 intents are published per zone.
+pub const ZONE: i32 = 8;
+
+/// The zone of cell `c`.
+pub fn zone_of(c: Cell) -> [i32; 3] {
+    [c.x.div_euclid(ZONE), c.y.div_euclid(ZONE), c.z.div_euclid(ZONE)]
+}
 
 /// The keys of one run.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -37,14 +45,16 @@ impl Keys {
         format!("trellis/{}/robot/{id}/view", self.run)
     }
 
-    /// `trellis/R/robot/<id>/intent`: round 1, the proposal, for the neighbours.
-    pub fn intent(&self, id: RobotId) -> String {
-        format!("trellis/{}/robot/{id}/intent", self.run)
+    /// `trellis/R/zone/<x>/<y>/<z>/intent`: round 1, the proposal, for the
+    /// neighbours, keyed by the [`ZONE`]-sized chunk of the proposer's body
+    /// cell so that a robot hears only the chunks its view can reach.
+    pub fn zone_intent(&self, zone: [i32; 3]) -> String {
+        format!("trellis/{}/zone/{}/{}/{}/intent", self.run, zone[0], zone[1], zone[2])
     }
 
-    /// Every robot's round-1 intents.
-    pub fn intents(&self) -> String {
-        format!("trellis/{}/robot/*/intent", self.run)
+    /// Every zone's round-1 intents.
+    pub fn zone_intents(&self) -> String {
+        format!("trellis/{}/zone/*/*/*/intent", self.run)
     }
 
     /// `trellis/R/robot/<id>/intent/final`: round 2, the final action, for
@@ -103,7 +113,8 @@ mod tests {
     #[test]
     fn keys_and_ids() {
         let k = Keys::new("r1").unwrap();
-        assert_eq!(k.intent(7), "trellis/r1/robot/7/intent");
+        assert_eq!(k.final_intent(7), "trellis/r1/robot/7/intent/final");
+        assert_eq!(k.zone_intent(zone_of(Cell::new(-1, 8, 15))), "trellis/r1/zone/-1/1/1/intent");
         assert_eq!(Keys::robot_of(&k.view(12)), Some(12));
         assert_eq!(Keys::robot_of(&k.step()), None);
         assert!(Keys::new("a/b").is_err());

@@ -1,5 +1,6 @@
 //! One module a subcommand.
 
+pub mod bench;
 pub mod plan;
 pub mod process;
 pub mod run;

@@ -1,0 +1,149 @@
+//! `trellis bench`: the numbers the issues ask for, measured by real runs
+//! (never by timed tests).
+
+use anyhow::{anyhow, Context};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+use trellis_planner::replan::{execute, ExecParams};
+use trellis_planner::{Mode, SearchParams};
+
+/// `trellis bench`.
+#[derive(clap::Args, Debug)]
+pub struct BenchCmd {
+    /// What to measure.
+    #[command(subcommand)]
+    pub what: BenchWhat,
+}
+
+/// The benchmarks.
+#[derive(clap::Subcommand, Debug)]
+pub enum BenchWhat {
+    /// The multi-process swarm: steps/s, step latency and agent memory per agent count.
+    Run(BenchRun),
+    /// The centralized planner on the test scenarios.
+    Planner(BenchPlanner),
+}
+
+/// `trellis bench run`.
+#[derive(clap::Args, Debug)]
+pub struct BenchRun {
+    /// The scenario (robots are placed at random, one per agent).
+    #[arg(long, default_value = "scenarios/b-rectangle-translation.toml")]
+    pub scenario: PathBuf,
+    /// Agent counts, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "4,16,32")]
+    pub agents: Vec<usize>,
+    /// Steps per run.
+    #[arg(long, default_value_t = 300)]
+    pub steps: u64,
+    /// Where the runs' traces go.
+    #[arg(long, default_value = "out/bench")]
+    pub out: PathBuf,
+}
+
+/// `trellis bench planner`.
+#[derive(clap::Args, Debug)]
+pub struct BenchPlanner {
+    /// The scenarios (default: scenarios/test*.toml).
+    pub scenarios: Vec<PathBuf>,
+    /// Seconds per search.
+    #[arg(long, default_value_t = 60.0)]
+    pub time_limit: f64,
+    /// Bounded mode's expansion limit.
+    #[arg(long, default_value_t = 20_000)]
+    pub expand_limit: usize,
+}
+
+/// Runs the subcommand.
+pub fn run(a: &BenchCmd) -> anyhow::Result<ExitCode> {
+    match &a.what {
+        BenchWhat::Run(r) => bench_run(r),
+        BenchWhat::Planner(p) => bench_planner(p),
+    }
+}
+
+fn bench_run(a: &BenchRun) -> anyhow::Result<ExitCode> {
+    let exe = std::env::current_exe()?;
+    std::fs::create_dir_all(&a.out).with_context(|| a.out.display().to_string())?;
+    println!("| agents | steps | steps/s | step p50 ms | step p99 ms | agent RSS mean MiB | agent RSS max MiB |");
+    println!("|---:|---:|---:|---:|---:|---:|---:|");
+    for &n in &a.agents {
+        let trace = a.out.join(format!("run-{n}.jsonl"));
+        let st = std::process::Command::new(&exe)
+            .arg("run")
+            .arg(&a.scenario)
+            .args(["--agents", &n.to_string(), "--max-steps", &a.steps.to_string(), "-q", "-o"])
+            .arg(&trace)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .status()
+            .context("starting trellis run")?;
+        let summary = trace.with_extension("summary.json");
+        let text = std::fs::read_to_string(&summary)
+            .with_context(|| format!("{} (trellis run exited with {st})", summary.display()))?;
+        let r: serde_json::Value = serde_json::from_str(&text).with_context(|| summary.display().to_string())?;
+        let s = &r["server"];
+        let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
+        println!(
+            "| {n} | {} | {:.0} | {:.2} | {:.2} | {:.1} | {:.1} |",
+            s["summary"]["makespan"],
+            f(&s["steps_per_s"]),
+            f(&s["step_ms_p50"]),
+            f(&s["step_ms_p99"]),
+            f(&r["agent_rss_mib_mean"]),
+            f(&r["agent_rss_mib_max"]),
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn bench_planner(a: &BenchPlanner) -> anyhow::Result<ExitCode> {
+    let mut files = a.scenarios.clone();
+    if files.is_empty() {
+        for e in std::fs::read_dir("scenarios").context("scenarios/")? {
+            let p = e?.path();
+            if p.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.starts_with("test") && n.ends_with(".toml")) {
+                files.push(p);
+            }
+        }
+        files.sort();
+    }
+    if files.is_empty() {
+        return Err(anyhow!("no scenarios: give some, or run from the repository root"));
+    }
+    println!("| scenario | complete | makespan | distance | expanded | nodes/s | peak MiB | wall s | makespan / lower bound |");
+    println!("|---|---|---:|---:|---:|---:|---:|---:|---:|");
+    for f in &files {
+        let s = trellis_core::Scenario::load(f)?;
+        let search = SearchParams {
+            mode: Mode::Bounded { expand_limit: a.expand_limit },
+            time_limit: Some(Duration::from_secs_f64(a.time_limit)),
+            ..SearchParams::default()
+        };
+        let params = ExecParams { search, failures: Default::default(), seed: 0, window: None, max_steps: 100_000 };
+        let t0 = Instant::now();
+        let r = execute(&s, &params, &mut |_| {});
+        let wall = t0.elapsed().as_secs_f64();
+        match r {
+            Ok(x) => {
+                let st = &x.searches[0];
+                let nps = st.expanded as f64 / (st.wall_ms.max(1) as f64 / 1e3);
+                println!(
+                    "| {} | {} | {} | {} | {} | {:.0} | {:.1} | {:.2} | {:.2} |",
+                    s.name,
+                    x.summary.complete,
+                    x.summary.makespan,
+                    x.summary.distance,
+                    st.expanded,
+                    nps,
+                    st.peak_memory as f64 / 1048576.0,
+                    wall,
+                    x.summary.makespan as f64 / st.lower_bound.max(1) as f64
+                );
+            }
+            Err(e) => println!("| {} | no plan: {e} | | | | | | {wall:.2} | |", s.name),
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
