@@ -36,6 +36,8 @@ pub enum Command {
     Agent(trellis_robot_agent::process::AgentArgs),
     /// A process of a run: the map compiler (as the `compiler` binary).
     Compiler(trellis_compiler::process::CompilerArgs),
+    /// A bare zenoh router for runs across hosts, when no zenohd is at hand.
+    Router(crate::cmd::process::RouterArgs),
 }
 
 pub use trellis_wire::ScenarioArgs;

@@ -18,6 +18,7 @@ fn main() -> ExitCode {
         Command::Server(a) => cmd::process::server(a),
         Command::Agent(a) => cmd::process::agent(a),
         Command::Compiler(a) => cmd::process::compiler(a),
+        Command::Router(a) => cmd::process::router(a),
     };
     match result {
         Ok(code) => code,

@@ -189,3 +189,42 @@ fn ctrl_c_on_the_launcher_leaves_no_child_behind() {
     validate(&run);
     assert_eq!(summary(&run)["complete"], false);
 }
+
+#[test]
+fn a_run_joins_an_outside_router_with_connect() {
+    let dir = scratch("router");
+    let run = dir.join("run.jsonl");
+    let port = free_port();
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let router = trellis().args(["router", "--listen", &endpoint]).stderr(Stdio::null()).spawn().unwrap();
+    let mut guard = Reaper(vec![router]);
+    // Two agents here, two started by hand as if on another host.
+    let mut launcher = trellis()
+        .args(["run", TEST4, "--connect", &endpoint, "--run", "hosts", "--local-agents", "2", "-q"])
+        .arg("-o")
+        .arg(&run)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut remote = Vec::new();
+    for id in ["2", "3"] {
+        remote.push(
+            Command::new(bin("robot-agent"))
+                .args(["--run", "hosts", "--robot", id, "--connect", &endpoint])
+                .stderr(Stdio::null())
+                .spawn()
+                .unwrap(),
+        );
+    }
+    let st = wait_for(&mut launcher, Duration::from_secs(60), "the launcher");
+    for mut r in remote {
+        assert!(wait_for(&mut r, Duration::from_secs(10), "a remote agent").success());
+    }
+    assert!(st.success(), "the run through the router completes");
+    validate(&run);
+    assert_eq!(summary(&run)["complete"], true);
+    // SAFETY: signalling our own child.
+    unsafe { libc::kill(guard.0[0].id() as i32, libc::SIGTERM) };
+    assert!(wait_for(&mut guard.0[0], Duration::from_secs(10), "the router").success());
+}

@@ -30,3 +30,31 @@ pub fn compiler(a: &trellis_compiler::process::CompilerArgs) -> anyhow::Result<E
     runtime(1)?.block_on(trellis_compiler::process::serve(a))?;
     Ok(ExitCode::SUCCESS)
 }
+
+/// `trellis router`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct RouterArgs {
+    /// Where to listen.
+    #[arg(long, value_name = "ENDPOINT", default_value = trellis_wire::args::DEFAULT_ENDPOINT)]
+    pub listen: Vec<String>,
+}
+
+/// `trellis router`: a bare zenoh router, for runs whose processes join one
+/// (`--connect`) when no `zenohd` is at hand. It stops on Ctrl-C or SIGTERM.
+pub fn router(a: &RouterArgs) -> anyhow::Result<ExitCode> {
+    trellis_wire::logging::init();
+    runtime(1)?.block_on(async {
+        let e = trellis_wire::Endpoints::Listen(a.listen.clone());
+        let session = trellis_wire::open(&e, std::time::Duration::ZERO)
+            .await
+            .map_err(|e| anyhow::anyhow!("listening on {}: {e}", a.listen.join(", ")))?;
+        eprintln!("zenoh router listening on {}", a.listen.join(", "));
+        let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())?;
+        tokio::select! {
+            _ = tokio::signal::ctrl_c() => {}
+            _ = term.recv() => {}
+        }
+        session.close().await.map_err(|e| anyhow::anyhow!("zenoh: {e}"))?;
+        Ok(ExitCode::SUCCESS)
+    })
+}

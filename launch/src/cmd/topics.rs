@@ -99,7 +99,7 @@ pub fn describe(key: &str, bytes: &[u8]) -> String {
                 v.robots.iter().map(|r| r.id).collect::<Vec<_>>()
             )
         }),
-        "intent" => decode::<IntentMsg>(bytes, "intent")
+        "intent" | "final" => decode::<IntentMsg>(bytes, "intent")
             .map(|i| format!("t={} round={} robot={} {}", i.t, i.round, i.robot, i.action)),
         "events" => decode::<EventsMsg>(bytes, "events").map(|e| {
             let rej: Vec<String> =
