@@ -66,3 +66,56 @@ pub fn face_bfs(u: &Lattice, plane: Option<trellis_core::Plane>, source: impl Fn
     }
     dist
 }
+
+/// Multi-source BFS over every face that can exist at some point of the
+/// run: the foot a cell of the union `u`, the body any cell outside the
+/// intersection `fixed` (such a cell may be empty at some time), and every
+/// move that some intermediate lattice allows (concave, flat and convex
+/// alike). This over-approximates the move graph of every intermediate
+/// lattice, whose faces the fields over the start, the end and the union
+/// do not all cover; the map uses it only where those fields are `FAR`.
+pub fn face_bfs_relaxed(
+    u: &Lattice,
+    fixed: &Lattice,
+    plane: Option<trellis_core::Plane>,
+    source: impl Fn(Pose) -> bool,
+) -> Vec<u16> {
+    let mut dist = vec![FAR; u.capacity() * 6];
+    let mut q = VecDeque::new();
+    let valid = |p: Pose| {
+        u.contains(p.foot)
+            && !fixed.contains(p.body())
+            && u.bounds().contains(p.body())
+            && plane.is_none_or(|pl| pl.contains(p.normal))
+    };
+    for c in u.iter() {
+        for n in Dir::ALL {
+            let p = Pose::new(c, n);
+            if valid(p) && source(p) {
+                dist[face_index(u, p).expect("in bounds")] = 0;
+                q.push_back(p);
+            }
+        }
+    }
+    while let Some(p) = q.pop_front() {
+        let k = dist[face_index(u, p).expect("in bounds")];
+        for d in p.normal.tangents() {
+            if plane.is_some_and(|pl| !pl.contains(d)) {
+                continue;
+            }
+            let up_d = p.foot.step(p.normal).step(d);
+            let next = [Pose::new(up_d, d.opposite()), Pose::new(p.foot.step(d), p.normal), Pose::new(p.foot, d)];
+            for np in next {
+                if !u.bounds().contains(np.foot) || !valid(np) {
+                    continue;
+                }
+                let j = face_index(u, np).expect("in bounds");
+                if dist[j] == FAR {
+                    dist[j] = k.saturating_add(1);
+                    q.push_back(np);
+                }
+            }
+        }
+    }
+    dist
+}

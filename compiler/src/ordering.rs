@@ -9,15 +9,15 @@
 //!   surface of Γ0 inward.
 //! - `frep`: values of a functional representation, the projection on the
 //!   axis from the disassembly centroid to the assembly centroid.
-//! - `safe` (Trellis's own): the frontier order repaired by a dry run that
-//!   removes and adds one voxel at a time, each time the lowest-ranked voxel
-//!   whose removal keeps the structure connected (and that a robot can lift
-//!   out) or the lowest-ranked cell that a robot can fill; the ranks are the
-//!   dry run's sequence, in groups so that nearby robots can work at once.
-//!   By construction it never disconnects the structure and never seals a
-//!   cell that is still to be filled.
-//! - `auto`: the first of frontier, safe, skeleton, frep whose dry run
-//!   completes.
+//! - `safe` (Trellis's own): the frontier order repaired by a dry run, a
+//!   depth-first search with backtracking for one robot that removes a
+//!   voxel, fills a cell, and so on, lowest rank first; a removal keeps the
+//!   structure connected and can be lifted out, and no choice strands a
+//!   voxel or seals a cell still to fill. The ranks are the dry run's
+//!   sequence. By construction it never disconnects the structure and never
+//!   seals a cell that is still to be filled.
+//! - `auto`: the first of safe, frontier, skeleton, frep whose dry run
+//!   completes in rank order.
 
 use rustc_hash::FxHashMap;
 use std::collections::VecDeque;
@@ -188,91 +188,135 @@ fn stranded(s: &Scenario, l: &Lattice, e: Cell) -> bool {
     })
 }
 
-/// The dry run: one removal, then one addition, each time the lowest-ranked
-/// possible one. Returns the removal and addition sequences, or the step at
-/// which nothing was possible.
+/// How many states the dry run may visit before it gives up.
+pub const DRY_RUN_BUDGET: usize = 20_000;
+
+/// The dry run: a single robot that carries one voxel at a time removes a
+/// voxel, then fills a cell, and so on, taking the lowest-ranked possible
+/// choice first and backtracking (depth first, visited lattices remembered)
+/// when a choice leads to a state where nothing is possible. A removal must
+/// keep the structure connected and be liftable; choices that strand a
+/// voxel still to remove or seal a cell still to fill are never taken
+/// (both are dead for good). Returns the removal and addition sequences,
+/// or why none was found within [`DRY_RUN_BUDGET`] states.
 pub fn dry_run(s: &Scenario, r: &Ranks) -> Result<(Vec<Cell>, Vec<Cell>), String> {
-    let mut l = s.initial.clone();
-    let mut d_left: Vec<Cell> = disassembly(s);
-    let mut a_left: Vec<Cell> = assembly(s);
-    d_left.sort_by_key(|c| (r.remove[c], *c));
-    a_left.sort_by_key(|c| (r.add[c], *c));
+    let mut d_all: Vec<Cell> = disassembly(s);
+    let mut a_all: Vec<Cell> = assembly(s);
+    d_all.sort_by_key(|c| (r.remove[c], *c));
+    a_all.sort_by_key(|c| (r.add[c], *c));
     let carried = s.robots.iter().filter(|x| x.carrying).count();
-    let (mut removed, mut added) = (Vec::new(), Vec::new());
-    let mut holding = carried;
-    while !d_left.is_empty() || !a_left.is_empty() {
-        let mut progressed = false;
-        if holding == 0 || a_left.is_empty() {
-            let removable = |l: &mut Lattice, d: Cell| {
-                l.remove(d);
-                let ok = connected_after_change(l, &[d], &[]);
-                l.insert(d);
-                ok && liftable(l, d, s.plane)
-            };
-            let can_add = |l: &mut Lattice, a_left: &[Cell]| a_left.iter().any(|&a| fillable(l, a, s.plane));
-            let candidates: Vec<usize> = (0..d_left.len()).filter(|&k| removable(&mut l, d_left[k])).collect();
-            // One step of look-ahead: the lowest-ranked removal after which
-            // some cell can be filled (a robot carries one voxel at a time).
-            // ... and that strands no other voxel still to remove.
-            let strands = |l: &mut Lattice, d: Cell, d_left: &[Cell]| {
-                l.remove(d);
-                let bad = d_left.iter().any(|&e| e != d && stranded(s, l, e));
-                l.insert(d);
-                bad
-            };
-            let pick = candidates
-                .iter()
-                .copied()
-                .find(|&k| {
-                    let d = d_left[k];
-                    l.remove(d);
-                    let ok = a_left.is_empty() || can_add(&mut l, &a_left);
-                    l.insert(d);
-                    ok && !strands(&mut l, d, &d_left)
-                })
-                .or_else(|| candidates.iter().copied().find(|&k| !strands(&mut l, d_left[k], &d_left)))
-                .or(candidates.first().copied());
-            if let Some(k) = pick {
-                let d = d_left.remove(k);
-                l.remove(d);
-                removed.push(d);
-                holding += 1;
-                progressed = true;
-            }
+    let mut l = s.initial.clone();
+    // The path: (is a removal, index into d_all/a_all, the choices left after it).
+    let mut path: Vec<(bool, usize, Vec<usize>)> = Vec::new();
+    let mut seen: rustc_hash::FxHashSet<u64> = Default::default();
+    let hash = |l: &Lattice| {
+        use std::hash::{Hash, Hasher};
+        let mut h = rustc_hash::FxHasher::default();
+        l.hash(&mut h);
+        h.finish()
+    };
+    let mut visited = 0;
+    let mut best = (0, 0);
+    let mut pending = choices(s, &mut l, &d_all, &a_all, carried);
+    loop {
+        let removed = path.iter().filter(|p| p.0).count();
+        let added = path.len() - removed;
+        best = best.max((removed + added, removed));
+        if removed == d_all.len() && added == a_all.len() {
+            let seq = |rem: bool, all: &[Cell]| path.iter().filter(|p| p.0 == rem).map(|p| all[p.1]).collect();
+            return Ok((seq(true, &d_all), seq(false, &a_all)));
         }
-        if holding > 0 {
-            let fill: Vec<usize> = (0..a_left.len()).filter(|&k| fillable(&mut l, a_left[k], s.plane)).collect();
-            // Prefer a cell whose filling seals no other cell still to fill.
-            let pick = fill
-                .iter()
-                .copied()
-                .find(|&k| {
-                    let a = a_left[k];
-                    l.insert(a);
-                    let seals = a_left.iter().any(|&b| b != a && sealed(s, &l, b));
-                    l.remove(a);
-                    !seals
-                })
-                .or(fill.first().copied());
-            if let Some(k) = pick {
-                let a = a_left.remove(k);
-                l.insert(a);
-                added.push(a);
-                holding -= 1;
-                progressed = true;
-            }
-        }
-        if !progressed {
+        visited += 1;
+        if visited > DRY_RUN_BUDGET {
             return Err(format!(
-                "dry run stuck after {} removals and {} additions (left to remove {:?}, to fill {:?})",
-                removed.len(),
-                added.len(),
-                d_left,
-                a_left
+                "dry run gave up after {DRY_RUN_BUDGET} states (got as far as {} removals and {} additions)",
+                best.1,
+                best.0 - best.1
             ));
         }
+        // Take the next untried choice here, or backtrack.
+        let next = pending.pop();
+        match next {
+            Some((rem, k)) => {
+                let c = if rem { d_all[k] } else { a_all[k] };
+                if rem {
+                    l.remove(c);
+                } else {
+                    l.insert(c);
+                }
+                if !seen.insert(hash(&l)) {
+                    undo(&mut l, rem, c);
+                    continue;
+                }
+                let rest = std::mem::take(&mut pending).into_iter().map(|(_, k)| k).collect();
+                path.push((rem, k, rest));
+                pending = choices(s, &mut l, &d_all, &a_all, carried);
+            }
+            None => {
+                let Some((rem, k, rest)) = path.pop() else {
+                    return Err(format!(
+                        "no sequence for one robot: every choice dead-ends (got as far as {} removals and {} additions)",
+                        best.1,
+                        best.0 - best.1
+                    ));
+                };
+                undo(&mut l, rem, if rem { d_all[k] } else { a_all[k] });
+                pending = rest.into_iter().map(|k| (rem, k)).collect();
+            }
+        }
     }
-    Ok((removed, added))
+}
+
+fn undo(l: &mut Lattice, removal: bool, c: Cell) {
+    if removal {
+        l.insert(c);
+    } else {
+        l.remove(c);
+    }
+}
+
+/// The possible next choices in `l`, the best last (they are popped):
+/// fill a cell when a voxel is held, else remove one.
+fn choices(s: &Scenario, l: &mut Lattice, d_all: &[Cell], a_all: &[Cell], carried: usize) -> Vec<(bool, usize)> {
+    let d_left: Vec<usize> = (0..d_all.len()).filter(|&k| l.contains(d_all[k])).collect();
+    let a_left: Vec<usize> = (0..a_all.len()).filter(|&k| !l.contains(a_all[k])).collect();
+    let holding = carried + (d_all.len() - d_left.len()) - (a_all.len() - a_left.len());
+    let mut out = Vec::new();
+    if holding > 0 && !a_left.is_empty() {
+        for &k in &a_left {
+            let a = a_all[k];
+            if !fillable(l, a, s.plane) {
+                continue;
+            }
+            l.insert(a);
+            let dead = a_left.iter().any(|&j| j != k && sealed(s, l, a_all[j]))
+                || d_left.iter().any(|&j| stranded(s, l, d_all[j]));
+            l.remove(a);
+            if !dead {
+                out.push((false, k));
+            }
+        }
+    } else {
+        for &k in &d_left {
+            let d = d_all[k];
+            l.remove(d);
+            let ok = connected_after_change(l, &[d], &[]);
+            l.insert(d);
+            if !(ok && liftable(l, d, s.plane)) {
+                continue;
+            }
+            l.remove(d);
+            let dead = d_left.iter().any(|&j| j != k && stranded(s, l, d_all[j]))
+                || a_left.iter().any(|&j| sealed(s, l, a_all[j]))
+                || (!a_left.is_empty() && !a_left.iter().any(|&j| fillable(l, a_all[j], s.plane)));
+            l.insert(d);
+            if !dead {
+                out.push((true, k));
+            }
+        }
+    }
+    out.reverse();
+    out
 }
 
 /// Whether the dry run under ranks `r` respects them: every step took the
@@ -296,7 +340,11 @@ pub fn ranks(s: &Scenario, ordering: Ordering) -> (Ranks, Ordering) {
         Ordering::Frep => (frep(s), ordering),
         Ordering::Safe => (safe(s), ordering),
         Ordering::Auto => {
-            for o in [Ordering::Frontier, Ordering::Safe, Ordering::Skeleton, Ordering::Frep] {
+            // Safe first: its ranks are a dry run's own sequence, one rank per
+            // voxel, which the robots' stage fields can follow one by one; the
+            // coarser orders leave ties a local view resolves badly (measured:
+            // frontier deadlocks tests 3, 6 and 7, safe completes all seven).
+            for o in [Ordering::Safe, Ordering::Frontier, Ordering::Skeleton, Ordering::Frep] {
                 let (r, _) = ranks(s, o);
                 if let Ok((rm, ad)) = dry_run(s, &r) {
                     if respects(&r, &rm, &ad) {

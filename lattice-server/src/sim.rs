@@ -61,8 +61,14 @@ pub fn simulate(
             break;
         }
         let views = auth.views();
-        let proposals: Vec<Proposal> =
-            views.iter().zip(minds.iter_mut()).map(|(v, (mem, rng))| policy::propose(v, map, mem, rng)).collect();
+        let proposals: Vec<Proposal> = views
+            .iter()
+            .zip(minds.iter_mut())
+            .map(|(v, (mem, rng))| {
+                policy::perceive(mem, v, map);
+                policy::propose(v, map, mem, rng)
+            })
+            .collect();
         let intents: Vec<(RobotId, Action)> = ids.iter().zip(&proposals).map(|(&id, pr)| (id, pr.first())).collect();
         let finals: Vec<Action> = views
             .iter()

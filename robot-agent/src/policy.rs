@@ -17,6 +17,7 @@ use crate::memory::{Memory, STUCK_AFTER, VISITED};
 use crate::view::View;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
+use trellis_compiler::fields::FAR;
 use trellis_compiler::map::NO_RANK;
 use trellis_compiler::GradientMap;
 use trellis_core::{Action, Cell, Lattice, Pose, Robot, RobotId};
@@ -32,6 +33,60 @@ impl Proposal {
     /// The first choice.
     pub fn first(&self) -> Action {
         self.ranked.first().copied().unwrap_or(Action::Wait)
+    }
+}
+
+/// Before proposing: updates the robot's belief of which stage of the
+/// compiler's order is under way from what it sees. A voxel (cell) of an
+/// earlier stage in view sets the belief back to it; with nothing of the
+/// believed stage left in view, standing at its front, or stuck (a filled
+/// cell's faces can be buried, so its front may be out of reach), moves
+/// it on.
+pub fn perceive(mem: &mut Memory, view: &View, map: &GradientMap) {
+    let l = view.lattice();
+    let (mut min_d, mut min_a) = (NO_RANK, NO_RANK);
+    for c in view.window().cells() {
+        if l.contains(c) {
+            if map.is_disassembly(c) {
+                min_d = min_d.min(map.remove_stage(c));
+            }
+        } else if map.is_assembly(c) {
+            min_a = min_a.min(map.add_stage(c));
+        }
+    }
+    let (nd, na) = map.stages();
+    let p = view.me.pose;
+    if min_d < mem.stage_d {
+        mem.stage_d = min_d;
+    } else if mem.stage_d < nd && min_d > mem.stage_d {
+        let f = map.to_disassembly_stage(p, mem.stage_d);
+        if f <= 1 || f == FAR {
+            mem.stage_d += 1;
+        }
+    }
+    if min_a < mem.stage_a {
+        mem.stage_a = min_a;
+    } else if mem.stage_a < na && min_a > mem.stage_a {
+        let f = map.to_assembly_stage(p, mem.stage_a);
+        if f <= 1 || f == FAR || mem.flipped > 0 {
+            mem.stage_a += 1;
+        }
+    }
+}
+
+/// The field a robot descends: the one of its believed stage where that
+/// reaches it, else the whole front's.
+fn field_of<'a>(map: &'a GradientMap, mem: &Memory, here: Pose, carrying: bool) -> impl Fn(Pose) -> u16 + 'a {
+    let staged = if carrying {
+        map.to_assembly_stage(here, mem.stage_a) != FAR
+    } else {
+        map.to_disassembly_stage(here, mem.stage_d) != FAR
+    };
+    let (sd, sa) = (mem.stage_d, mem.stage_a);
+    move |p: Pose| match (staged, carrying) {
+        (true, true) => map.to_assembly_stage(p, sa),
+        (true, false) => map.to_disassembly_stage(p, sd),
+        (false, _) => field(map, p, carrying),
     }
 }
 
@@ -102,7 +157,13 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
     ranked.truncate(1);
 
     let ((rmin, rcell), (amin, acell)) = local_fronts(view, &l, map, foot);
-    let goal = if me.carrying { acell } else { rcell };
+    // A failed robot's voxel is already detached: an empty robot that sees
+    // one heads for it before anything else (it takes it when adjacent).
+    let stranded_voxel = view.robots.iter().filter(|o| o.failed && o.carrying).map(|o| o.body()).next();
+    let goal = if me.carrying { acell } else { stranded_voxel.or(rcell) };
+    // With every removal done as far as it knows and nothing in sight, an
+    // empty robot explores (a failed robot may hold a voxel somewhere).
+    let exploring = !me.carrying && goal.is_none() && mem.stage_d >= map.stages().0;
     let plane_ok = |d: trellis_core::Dir| map.plane.is_none_or(|p| p.contains(d));
     for d in n.tangents() {
         if !plane_ok(d) {
@@ -113,17 +174,29 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
         if l.contains(lift) || occupied(lift) || mem.avoids(c, view.t) {
             continue;
         }
-        if !me.carrying && l.contains(c) && map.is_disassembly(c) && map.remove_rank(c) <= rmin {
+        if !me.carrying
+            && l.contains(c)
+            && map.is_disassembly(c)
+            && map.remove_rank(c) <= rmin
+            && map.remove_stage(c) <= mem.stage_d
+        {
             ranked.push((-1000 + map.remove_rank(c) as i64, Action::Detach(d)));
         }
-        if me.carrying && !l.contains(c) && !occupied(c) && map.is_assembly(c) && map.add_rank(c) <= amin {
+        if me.carrying
+            && !l.contains(c)
+            && !occupied(c)
+            && map.is_assembly(c)
+            && map.add_rank(c) <= amin
+            && map.add_stage(c) <= mem.stage_a
+        {
             ranked.push((-1000 + map.add_rank(c) as i64, Action::Attach(d)));
         }
     }
 
     let flip = mem.flipped > 0;
+    let fieldf = field_of(map, mem, me.pose, me.carrying);
     let value = |p: Pose| -> i64 {
-        let f = field(map, p, me.carrying);
+        let f = fieldf(p);
         let f = if f == u16::MAX { 4000 } else { f as i64 * 4 };
         let f = if flip { -f } else { f };
         // Φ: positive toward assembly, negative toward disassembly.
@@ -131,6 +204,9 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
         let phi = if me.carrying { -phi } else { phi };
         // In sight of its front, a robot heads for the voxel (cell) next in order.
         let pull = goal.map_or(0, |g| 3 * (p.foot - g).manhattan() as i64);
+        if exploring {
+            return 6 * mem.visits(p.foot) as i64;
+        }
         f + pull + (phi * 2.0) as i64 + 3 * mem.visits(p.foot) as i64
     };
     for (k, d) in n.tangents().into_iter().enumerate() {
@@ -141,7 +217,7 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
         if occupied(np.body()) || !map.bounds.contains(np.body()) || !l.contains(np.foot) {
             continue;
         }
-        let v = value(np) + (noise[k] * 3.0) as i64;
+        let v = value(np) + (noise[k] * if exploring { 12.0 } else { 3.0 }) as i64;
         ranked.push((v, Action::Move(d)));
     }
     let stay = value(me.pose) + 1;

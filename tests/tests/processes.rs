@@ -53,15 +53,54 @@ fn four_agent_processes_complete_test4_and_match_the_simulator_step_for_step() {
     }
 }
 
+/// A seed and the robot to kill at step `t` of test4: one whose loss the
+/// others can make good, carrying if possible. A robot that fails standing
+/// on a voxel still to remove, or with its body in a cell still to fill,
+/// makes the target unreachable for good (rules 5 and 6: a failed robot
+/// never moves), whatever the others do; with seed 0 every robot is in
+/// such a place at step 20.
+fn survivable_victim(t: u64) -> (u64, u32) {
+    (0..20)
+        .find_map(|seed| victim_for(seed, t).map(|v| (seed, v)))
+        .expect("a seed with a robot that can be lost at that step")
+}
+
+fn victim_for(seed: u64, t: u64) -> Option<u32> {
+    let dir = scratch("victim");
+    let sim = dir.join("sim.jsonl");
+    let out =
+        trellis().args(["simulate", TEST4, "--seed", &seed.to_string(), "-o", sim.to_str().unwrap()]).output().unwrap();
+    assert!(out.status.success());
+    let s = trellis_core::Scenario::load(&repo().join(TEST4)).unwrap();
+    let mut cfg = s.configuration();
+    for line in steps(&sim).iter().take(t as usize - 1) {
+        let rec: trellis_core::StepRecord = serde_json::from_str(line).unwrap();
+        cfg = trellis_core::next_configuration(&cfg, &s.rules(), &rec.actions, &rec.events).unwrap().0;
+    }
+    let ok = |r: &trellis_core::Robot| {
+        let removable = s.initial.contains(r.pose.foot) && !s.target.contains(r.pose.foot);
+        let fillable = s.target.contains(r.body()) && !s.initial.contains(r.body());
+        !removable && !fillable
+    };
+    let mut c: Vec<&trellis_core::Robot> = cfg.robots().iter().filter(|r| ok(r)).collect();
+    c.sort_by_key(|r| (!r.carrying, r.id));
+    c.first().map(|r| r.id)
+}
+
 #[test]
 fn killing_one_of_four_agents_at_step_20_still_completes() {
     let dir = scratch("kill");
     let run = dir.join("run.jsonl");
-    let out = trellis().args(["run", TEST4, "--kill", "2@20", "-q", "-o", run.to_str().unwrap()]).output().unwrap();
+    let (seed, victim) = survivable_victim(20);
+    let out = trellis()
+        .args(["run", TEST4, "--seed", &seed.to_string(), "--kill", &format!("{victim}@20"), "-q", "-o"])
+        .arg(&run)
+        .output()
+        .unwrap();
     assert!(out.status.success(), "trellis run: {}", String::from_utf8_lossy(&out.stderr));
     validate(&run);
     assert_eq!(summary(&run)["complete"], true);
-    // Robot 2 fails in the trace, after step 20 began and never before.
+    // The victim fails in the trace, after step 20 began and never before.
     let lines = steps(&run);
     let failed: Vec<(u64, serde_json::Value)> = lines
         .iter()
@@ -72,24 +111,25 @@ fn killing_one_of_four_agents_at_step_20_still_completes() {
         })
         .collect();
     assert_eq!(failed.len(), 1, "one failure: {failed:?}");
-    assert_eq!(failed[0].1, 2);
+    assert_eq!(failed[0].1, victim);
     assert!(failed[0].0 >= 20, "recorded at step {}", failed[0].0);
     // ...and no later than 2 s after the kill.
     let rep: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("run.summary.json")).unwrap()).unwrap();
     let kill = &rep["kills"][0];
-    assert_eq!(kill[0], 2);
+    assert_eq!(kill[0], victim);
     assert_eq!(kill[1], 20);
     let ms = kill[2].as_u64().expect("the server recorded the failure");
     assert!(ms <= 2000, "recorded {ms} ms after the kill");
-    // The robot never acts after its failure step.
+    // The victim never acts after its failure step; someone takes its voxel
+    // if it held one.
     let t_fail = failed[0].0;
     for l in &lines {
         let v: serde_json::Value = serde_json::from_str(l).unwrap();
         if v["t"].as_u64().unwrap() >= t_fail {
             assert!(
-                v["actions"].as_array().unwrap().iter().all(|a| a["robot"] != 2),
-                "robot 2 acts after failing: {l}"
+                v["actions"].as_array().unwrap().iter().all(|a| a["robot"] != victim),
+                "robot {victim} acts after failing: {l}"
             );
         }
     }
