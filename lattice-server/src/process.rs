@@ -180,6 +180,10 @@ pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
             stopped = Some(format!("stopped at the step limit of {}", a.max_steps));
             break;
         }
+        if let Some(why) = auth.infeasible() {
+            stopped = Some(format!("{why} (at t={})", auth.t()));
+            break;
+        }
         if auth.idle_steps() >= a.stall_steps {
             stopped = Some(format!("deadlock: no voxel moved for {} steps (at t={})", a.stall_steps, auth.t()));
             break;

@@ -56,6 +56,10 @@ pub fn simulate(
             stopped = Some(format!("stopped at the step limit of {}", p.max_steps));
             break;
         }
+        if let Some(why) = auth.infeasible() {
+            stopped = Some(format!("{why} (at t={})", auth.t()));
+            break;
+        }
         if auth.idle_steps() >= p.stall_steps {
             stopped = Some(format!("deadlock: no voxel moved for {} steps (at t={})", p.stall_steps, auth.t()));
             break;
