@@ -26,6 +26,10 @@ pub enum Command {
     /// Run the swarm as processes over zenoh: a compiler, a lattice-server
     /// and one agent process per robot; write the trace and a summary.
     Run(crate::cmd::run::RunCmd),
+    /// Write a trace's 3D replay as one self-contained HTML page, or serve it live.
+    View(crate::cmd::view::ViewCmd),
+    /// Reproduce the reference study's comparison: results.csv, results.md and charts.
+    Experiments(crate::cmd::experiments::ExperimentsCmd),
     /// Measure: the multi-process swarm (`bench run`) or the planner (`bench planner`).
     Bench(crate::cmd::bench::BenchCmd),
     /// Print every message of a run's zenoh topics, decoded, one line each.

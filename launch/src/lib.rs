@@ -8,3 +8,5 @@
 
 pub mod cli;
 pub mod cmd;
+pub mod study;
+pub mod view;

@@ -15,6 +15,8 @@ fn main() -> ExitCode {
         Command::Run(a) => cmd::run::run(a),
         Command::Topics(a) => cmd::topics::run(a),
         Command::Bench(a) => cmd::bench::run(a),
+        Command::View(a) => cmd::view::run(a),
+        Command::Experiments(a) => cmd::experiments::run(a),
         Command::Server(a) => cmd::process::server(a),
         Command::Agent(a) => cmd::process::agent(a),
         Command::Compiler(a) => cmd::process::compiler(a),

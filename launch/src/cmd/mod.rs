@@ -1,6 +1,7 @@
 //! One module a subcommand.
 
 pub mod bench;
+pub mod experiments;
 pub mod plan;
 pub mod process;
 pub mod run;
@@ -8,6 +9,7 @@ pub mod scenario;
 pub mod simulate;
 pub mod topics;
 pub mod validate;
+pub mod view;
 
 use crate::cli::ScenarioArgs;
 use trellis_core::Scenario;

@@ -1,0 +1,235 @@
+//! The runs of the reference study's comparison, as plain data, and how one
+//! is executed (in this process: the planner, or the in-process swarm).
+
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+use trellis_core::{FailureRates, Scenario};
+use trellis_lattice_server::{simulate, SimParams};
+use trellis_planner::replan::{execute, ExecParams};
+use trellis_planner::{Mode, SearchParams};
+
+/// Which algorithm a run uses.
+#[derive(Clone, Copy, PartialEq, Eq, Debug, Serialize, Deserialize, PartialOrd, Ord)]
+#[serde(rename_all = "lowercase")]
+pub enum Algorithm {
+    /// Bounded A* (`trellis plan`).
+    Centralized,
+    /// The gradient swarm (`trellis simulate`).
+    Distributed,
+}
+
+/// One run to do.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunSpec {
+    /// `tests`, `sweep-b`, `sweep-d` or `failures`.
+    pub experiment: &'static str,
+    /// The scenario file.
+    pub scenario: PathBuf,
+    /// Random robots (placement seeded by `seed`), or the scenario's own.
+    pub robots: Option<usize>,
+    /// The run's seed.
+    pub seed: u64,
+    /// The algorithm.
+    pub algorithm: Algorithm,
+    /// The robot failure rate.
+    pub rate: f64,
+}
+
+impl RunSpec {
+    /// The key that identifies the run in `results.csv` (for resuming).
+    pub fn key(&self) -> String {
+        format!(
+            "{}|{}|{}|{}|{:?}|{}",
+            self.experiment,
+            self.scenario.file_stem().and_then(|s| s.to_str()).unwrap_or("?"),
+            self.robots.map_or("-".into(), |n| n.to_string()),
+            self.seed,
+            self.algorithm,
+            self.rate
+        )
+    }
+}
+
+/// One row of `results.csv`.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Row {
+    /// The run's key.
+    pub key: String,
+    /// `tests`, `sweep-b`, `sweep-d` or `failures`.
+    pub experiment: String,
+    /// The scenario's name.
+    pub scenario: String,
+    /// Robots in the run.
+    pub robots: usize,
+    /// The seed.
+    pub seed: u64,
+    /// The algorithm.
+    pub algorithm: Algorithm,
+    /// Robot failure rate.
+    pub rate: f64,
+    /// Whether it completed.
+    pub complete: bool,
+    /// Whether a failure made completion impossible.
+    pub infeasible: bool,
+    /// Assembly time (steps).
+    pub makespan: u64,
+    /// Distance travelled (moves).
+    pub distance: u64,
+    /// Handoffs.
+    pub handoffs: u64,
+    /// Wall time of the run.
+    pub wall_ms: u64,
+    /// Why it did not complete, if it did not.
+    pub note: String,
+}
+
+/// Options common to every run.
+#[derive(Clone, Debug)]
+pub struct Budget {
+    /// Seconds per planner search.
+    pub plan_time_limit: f64,
+    /// Steps without progress before a swarm run counts as deadlocked.
+    pub stall_steps: u64,
+}
+
+/// Executes one run.
+pub fn execute_run(spec: &RunSpec, root: &Path, budget: &Budget) -> Row {
+    let t0 = Instant::now();
+    let mut row = Row {
+        key: spec.key(),
+        experiment: spec.experiment.to_string(),
+        scenario: String::new(),
+        robots: 0,
+        seed: spec.seed,
+        algorithm: spec.algorithm,
+        rate: spec.rate,
+        complete: false,
+        infeasible: false,
+        makespan: 0,
+        distance: 0,
+        handoffs: 0,
+        wall_ms: 0,
+        note: String::new(),
+    };
+    let loaded =
+        Scenario::load(&root.join(&spec.scenario)).map_err(|e| e.to_string()).and_then(|s| match spec.robots {
+            Some(n) => s.with_random_robots(n, spec.seed).map_err(|e| e.to_string()),
+            None => Ok(s),
+        });
+    let s = match loaded {
+        Ok(s) => s,
+        Err(e) => {
+            row.note = e;
+            return row;
+        }
+    };
+    row.scenario = s.name.clone();
+    row.robots = s.robots.len();
+    let failures = FailureRates { robot: spec.rate, connection: 0.0 };
+    match spec.algorithm {
+        Algorithm::Distributed => {
+            let map = trellis_compiler::compile(&s, trellis_compiler::Ordering::Auto);
+            let p = SimParams { seed: spec.seed, failures, stall_steps: budget.stall_steps, ..SimParams::default() };
+            let out = simulate(&s, &map, &p, &mut |_| {});
+            row.complete = out.summary.complete;
+            row.makespan = out.summary.makespan;
+            row.distance = out.summary.distance;
+            row.handoffs = out.summary.handoffs;
+            if let Some(why) = out.stopped {
+                row.infeasible = why.starts_with("infeasible");
+                row.note = why;
+            }
+        }
+        Algorithm::Centralized => {
+            let search = SearchParams {
+                mode: Mode::Bounded { expand_limit: 20_000 },
+                time_limit: Some(Duration::from_secs_f64(budget.plan_time_limit)),
+                ..SearchParams::default()
+            };
+            let params = ExecParams { search, failures, seed: spec.seed, window: None, max_steps: 100_000 };
+            match execute(&s, &params, &mut |_| {}) {
+                Ok(x) => {
+                    row.complete = x.summary.complete;
+                    row.makespan = x.summary.makespan;
+                    row.distance = x.summary.distance;
+                    row.handoffs = x.summary.handoffs;
+                    if let Some(why) = x.stopped {
+                        row.note = why;
+                    }
+                }
+                Err(e) => row.note = format!("no plan: {e}"),
+            }
+        }
+    }
+    row.wall_ms = t0.elapsed().as_millis() as u64;
+    row
+}
+
+/// The seven test scenarios, in order.
+pub const TESTS: [&str; 7] = [
+    "scenarios/test1-rotation-1robot-2dof.toml",
+    "scenarios/test2-rotation-2robots-3dof.toml",
+    "scenarios/test3-translation-2robots-2dof.toml",
+    "scenarios/test4-translation-4robots-3dof.toml",
+    "scenarios/test5-sand-timer-4robots-3dof.toml",
+    "scenarios/test6-cube-3robots.toml",
+    "scenarios/test7-cube-5robots.toml",
+];
+
+/// The failure rates compared (0 is the tests experiment itself).
+pub const RATES: [f64; 2] = [0.001, 0.005];
+
+/// Every run of the study with `seeds` seeds for the distributed runs.
+pub fn plan_runs(seeds: u64) -> Vec<RunSpec> {
+    let mut v = Vec::new();
+    let run = |experiment, scenario: &str, robots, seed, algorithm, rate| RunSpec {
+        experiment,
+        scenario: PathBuf::from(scenario),
+        robots,
+        seed,
+        algorithm,
+        rate,
+    };
+    // The centralized runs go first: they are the longest.
+    for t in TESTS {
+        v.push(run("tests", t, None, 0, Algorithm::Centralized, 0.0));
+    }
+    for t in TESTS {
+        for seed in 0..seeds {
+            v.push(run("tests", t, None, seed, Algorithm::Distributed, 0.0));
+        }
+    }
+    for n in 1..=5 {
+        for seed in 0..seeds {
+            v.push(run("sweep-d", "scenarios/d-cube-translation.toml", Some(n), seed, Algorithm::Distributed, 0.0));
+        }
+    }
+    for n in 1..=8 {
+        for seed in 0..seeds {
+            v.push(run(
+                "sweep-b",
+                "scenarios/b-rectangle-translation.toml",
+                Some(n),
+                seed,
+                Algorithm::Distributed,
+                0.0,
+            ));
+        }
+    }
+    for rate in RATES {
+        for t in TESTS {
+            for seed in 0..seeds {
+                v.push(run("failures", t, None, seed, Algorithm::Distributed, rate));
+            }
+        }
+        // The planner with replanning, on the tests it plans within the
+        // budget without failures (the others would only repeat "no plan").
+        for t in &TESTS[..2] {
+            for seed in 0..seeds {
+                v.push(run("failures", t, None, seed, Algorithm::Centralized, rate));
+            }
+        }
+    }
+    v
+}

@@ -1,0 +1,161 @@
+//! The data a viewer page replays: the cells that ever matter, the robots
+//! at the start, and per step only what changed (the page undoes a step by
+//! remembering what it overwrote), all replayed and checked by the core.
+
+use serde::Serialize;
+use std::io::BufRead;
+use trellis_core::{Action, Cell, Event, Robot, TraceReader};
+
+/// One robot state: index, x, y, z, normal (0..6 as `Dir::ALL`), carrying, failed.
+pub type RobotState = [i32; 7];
+
+/// What changed in one step.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct StepDiff {
+    /// Robots whose state changed, new state.
+    pub r: Vec<RobotState>,
+    /// Cells (indices into `cells`) that received a voxel.
+    pub a: Vec<u32>,
+    /// Cells whose voxel was removed.
+    pub d: Vec<u32>,
+    /// Handoffs: the taker's robot index and the giver's.
+    pub h: Vec<[u32; 2]>,
+    /// Robots that failed at this step.
+    pub f: Vec<u32>,
+    /// Robots whose attach or detach failed (connection failure).
+    pub c: Vec<u32>,
+    /// Moves in this step.
+    pub m: u32,
+}
+
+/// Everything a page needs.
+#[derive(Clone, Debug, Serialize)]
+pub struct ViewData {
+    /// The scenario's name.
+    pub name: String,
+    /// The algorithm of the trace.
+    pub algorithm: String,
+    /// Lowest and highest corner of the bounds.
+    pub bounds: [[i32; 3]; 2],
+    /// Every cell that ever matters: x, y, z, kind (0 intersection, 1
+    /// assembly, 2 disassembly, 3 any other cell a voxel was put in).
+    pub cells: Vec<[i32; 4]>,
+    /// Which cells hold a voxel at the start.
+    pub present: Vec<u8>,
+    /// Robot ids, by index.
+    pub ids: Vec<u32>,
+    /// The robots at the start.
+    pub robots: Vec<RobotState>,
+    /// Step by step.
+    pub steps: Vec<StepDiff>,
+    /// The summary line's makespan, if the trace has one.
+    pub makespan: Option<u64>,
+    /// Whether the trace says it completed.
+    pub complete: Option<bool>,
+    /// Voxels at the end.
+    pub final_voxels: usize,
+    /// Whether the trace is still being written (a live run).
+    pub live: bool,
+}
+
+fn state(k: usize, r: &Robot) -> RobotState {
+    let f = r.pose.foot;
+    [k as i32, f.x, f.y, f.z, r.pose.normal.index() as i32, r.carrying as i32, r.failed as i32]
+}
+
+/// Builds the view of the trace in `input` (named `path` in errors). A
+/// trace still being written may end in a partial line; pass `live` and
+/// only its complete lines are read.
+pub fn build<R: BufRead>(input: R, path: &str, live: bool) -> anyhow::Result<ViewData> {
+    let reader = TraceReader::new(input, path)?;
+    let scenario = trellis_core::Scenario::resolve(&reader.header().scenario)?;
+    let algorithm = reader.header().algorithm.clone();
+    let mut index: rustc_hash::FxHashMap<Cell, u32> = Default::default();
+    let mut cells = Vec::new();
+    let mut add = |c: Cell, kind: i32, cells: &mut Vec<[i32; 4]>| -> u32 {
+        *index.entry(c).or_insert_with(|| {
+            cells.push([c.x, c.y, c.z, kind]);
+            cells.len() as u32 - 1
+        })
+    };
+    for c in scenario.initial.iter() {
+        let kind = if scenario.target.contains(c) { 0 } else { 2 };
+        add(c, kind, &mut cells);
+    }
+    for c in scenario.target.iter() {
+        add(c, 1, &mut cells);
+    }
+    let present: Vec<u8> = cells.iter().map(|c| scenario.initial.contains(Cell::new(c[0], c[1], c[2])) as u8).collect();
+    let cfg0 = scenario.configuration();
+    let ids: Vec<u32> = cfg0.robots().iter().map(|r| r.id).collect();
+    let robots: Vec<RobotState> = cfg0.robots().iter().enumerate().map(|(k, r)| state(k, r)).collect();
+    let mut prev: Vec<Robot> = cfg0.robots().to_vec();
+    let mut steps = Vec::new();
+    let mut extra: Vec<(Cell, bool)> = Vec::new();
+    let validation = trellis_core::validate::replay(reader, |rec, cfg| {
+        let mut d = StepDiff::default();
+        let idx = |id: u32| cfg.robot_index(id).unwrap_or(0) as u32;
+        for ra in &rec.actions {
+            let k = idx(ra.robot) as usize;
+            let before = prev[k];
+            match ra.action {
+                Action::Move(_) => d.m += 1,
+                Action::Detach(dir) | Action::Attach(dir) => {
+                    let c = before.pose.foot.step(dir);
+                    let now = cfg.lattice.contains(c);
+                    if matches!(ra.action, Action::Attach(_)) == now {
+                        extra.push((c, now));
+                    }
+                }
+                Action::Take(from) if cfg.robots()[k].carrying && !before.carrying => {
+                    d.h.push([k as u32, idx(from)]);
+                }
+                _ => {}
+            }
+        }
+        for e in &rec.events {
+            match e {
+                Event::RobotFailed { robot } => d.f.push(idx(*robot)),
+                Event::ConnectionFailed { robot } => d.c.push(idx(*robot)),
+                _ => {}
+            }
+        }
+        for (k, r) in cfg.robots().iter().enumerate() {
+            if *r != prev[k] {
+                d.r.push(state(k, r));
+                prev[k] = *r;
+            }
+        }
+        steps.push((d, std::mem::take(&mut extra)));
+    });
+    let validation = validation?;
+    let mut out_steps = Vec::with_capacity(steps.len());
+    for (mut d, changes) in steps {
+        for (c, now) in changes {
+            let k = add(c, 3, &mut cells);
+            if now {
+                d.a.push(k);
+            } else {
+                d.d.push(k);
+            }
+        }
+        out_steps.push(d);
+    }
+    let mut present = present;
+    present.resize(cells.len(), 0);
+    let b = scenario.bounds;
+    Ok(ViewData {
+        name: scenario.name.clone(),
+        algorithm,
+        bounds: [[b.min.x, b.min.y, b.min.z], [b.max.x, b.max.y, b.max.z]],
+        cells,
+        present,
+        ids,
+        robots,
+        steps: out_steps,
+        makespan: validation.recorded.map(|s| s.makespan),
+        complete: validation.recorded.map(|s| s.complete),
+        final_voxels: validation.last.lattice.len(),
+        live,
+    })
+}
