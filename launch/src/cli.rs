@@ -97,6 +97,10 @@ pub struct PlanCmd {
     /// Give up a search after this many seconds.
     #[arg(long, value_name = "SECS")]
     pub time_limit: Option<f64>,
+    /// Bounded mode: do not restrict detaches and attaches to the next voxels
+    /// and cells of the compiler's safe order.
+    #[arg(long)]
+    pub no_order: bool,
     /// Failure rates while executing the plan, e.g. robot=0.001,connection=0.01.
     #[arg(long, default_value = "")]
     pub failures: trellis_core::FailureRates,

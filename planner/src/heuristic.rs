@@ -62,6 +62,8 @@ pub struct Heuristic {
     a_left: Vec<usize>,
     d_front: Vec<Cell>,
     a_front: Vec<Cell>,
+    /// When set, the fronts are these (bounded mode's order guide).
+    pub fronts: Option<(Vec<Cell>, Vec<Cell>)>,
 }
 
 /// A min-cost matching of the smaller side completely into the larger.
@@ -100,6 +102,7 @@ impl Heuristic {
             a_left: Vec::new(),
             d_front: Vec::new(),
             a_front: Vec::new(),
+            fronts: None,
         }
     }
 
@@ -140,6 +143,10 @@ impl Heuristic {
                 }
             }
         }
+        if let Some((d, a)) = &self.fronts {
+            self.d_front.clone_from(d);
+            self.a_front.clone_from(a);
+        }
     }
 
     /// The heuristic value of `cfg`, whose changeable cells hash to `lattice_hash`.
@@ -161,11 +168,29 @@ impl Heuristic {
                 let da = self.voxel_matching(lattice_hash);
                 let carriers: Vec<&Robot> = live().filter(|r| r.carrying).collect();
                 let empties: Vec<&Robot> = live().filter(|r| !r.carrying).collect();
+                // A cell a robot's body stands in needs that robot to step
+                // off first.
+                let bodies: Vec<Cell> = cfg.robots().iter().map(|r| r.body()).collect();
+                let cost_a = |r: &Robot, c: Cell| reach(r, c) + if bodies.contains(&c) { 2 } else { 0 };
                 let (ma, _) =
-                    min_matching(carriers.len(), self.a_front.len(), |r, c| reach(carriers[r], self.a_front[c]));
+                    min_matching(carriers.len(), self.a_front.len(), |r, c| cost_a(carriers[r], self.a_front[c]));
                 let (md, _) =
                     min_matching(empties.len(), self.d_front.len(), |r, c| reach(empties[r], self.d_front[c]));
-                base + wm * (da + ma + md)
+                // Walks back from the assembly to the disassembly front: one
+                // for every voxel still to remove beyond one per empty robot.
+                // Without them an attach looks like a loss (the empty robot's
+                // walk to the front appears from nowhere after it).
+                let gap = self
+                    .a_front
+                    .iter()
+                    .flat_map(|&a| self.d_front.iter().map(move |&d| (l1(a, d) - 1).max(0)))
+                    .min()
+                    .unwrap_or(0);
+                let returns = (nd - empties.len() as i64).max(0) * gap;
+                // Attaches and detaches count four times over: a guide, not
+                // a bound; off-by-one walking estimates must not hide the
+                // progress of a step that moves a voxel.
+                4 * base + wm * (da + ma + md + returns)
             }
             HeuristicKind::Com | HeuristicKind::Gradient => {
                 let transport = if self.kind == HeuristicKind::Com {
@@ -201,9 +226,15 @@ impl Heuristic {
         if let Some(&v) = self.da_cache.get(&lattice_hash) {
             return v;
         }
+        // Into every assembly cell, filled or not: with only the empty
+        // ones, each attach would push the remaining voxels toward farther
+        // cells and look like a loss, which left the search on plateaus in
+        // front of every attach (measured on test4). The carriers' own way
+        // to the cells is counted by their matching to the assembly front.
         let t = &self.table;
-        let (d, a) = (&self.d_left, &self.a_left);
-        let (v, _) = min_matching(d.len(), a.len(), |r, c| t.transport(d[r], a[c]).min(1 << 20) as i64);
+        let d = &self.d_left;
+        let na = t.a_cells.len();
+        let (v, _) = min_matching(d.len(), na, |r, c| t.transport(d[r], c).min(1 << 20) as i64);
         self.da_cache.insert(lattice_hash, v);
         v
     }

@@ -18,6 +18,7 @@ pub mod cost;
 pub mod dist_table;
 pub mod hash;
 pub mod heuristic;
+pub mod order;
 pub mod replan;
 pub mod search;
 pub mod successors;

@@ -55,6 +55,8 @@ pub struct SearchParams {
     /// Give up after this long.
     #[serde(skip)]
     pub time_limit: Option<Duration>,
+    /// Bounded mode: follow the compiler's safe order (see [`crate::order`]).
+    pub ordered: bool,
 }
 
 impl Default for SearchParams {
@@ -67,6 +69,7 @@ impl Default for SearchParams {
             branch: 3,
             weight: 2.0,
             time_limit: None,
+            ordered: true,
         }
     }
 }
@@ -257,6 +260,11 @@ pub fn search(
         Mode::Bounded { .. } => params.branch.max(1),
     };
     let mut expander = Expander::new(scenario, branch);
+    let order =
+        (params.ordered && matches!(params.mode, Mode::Bounded { .. })).then(|| crate::order::Order::new(scenario));
+    // As many next voxels (cells) as robots, so that each can have its own.
+    let k_next = start.robots().iter().filter(|r| !r.failed).count().max(1);
+    let next_of = |l: &trellis_core::Lattice| order.as_ref().map(|o| o.next(l, k_next));
     let config_bytes = start.lattice.words().len() * 8 + start.robots().len() * 40 + 128;
     let mut store = Store {
         robots: ids.len(),
@@ -268,6 +276,7 @@ pub fn search(
         config_bytes,
     };
     let lh0 = zob.lattice_hash(&start.lattice, &changeable);
+    heur.fronts = next_of(&start.lattice);
     let h0 = heur.eval(start, lh0);
     let mut stats = SearchStats { lower_bound: lb.lower_bound(start) as u64, ..Default::default() };
     let root =
@@ -298,6 +307,7 @@ pub fn search(
      -> Vec<u32> {
         let cfg = store.state(id, scenario, &ids);
         let parent = store.nodes[id as usize];
+        expander.allowed = next_of(&cfg.lattice);
         expander.expand(&cfg, children);
         stats.expanded += 1;
         let mut out = Vec::with_capacity(children.len());
@@ -313,6 +323,7 @@ pub fn search(
             }
             closed.insert(hash, g);
             stats.generated += 1;
+            heur.fronts = next_of(&s.next.lattice);
             let h = heur.eval(&s.next, lh).min(u32::MAX as i64 / 2) as u32;
             let child = store.push(Node { parent: id, g, h, lattice_hash: lh }, &s.actions);
             store.cache(child, s.next);

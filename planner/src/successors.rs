@@ -35,12 +35,15 @@ pub struct Expander<'a> {
     stepper: Stepper,
     /// Candidates kept per robot (`usize::MAX`: all).
     pub branch: usize,
+    /// Bounded mode's guide: only these voxels may be detached and these
+    /// cells filled (see [`crate::order`]).
+    pub allowed: Option<(Vec<Cell>, Vec<Cell>)>,
 }
 
 impl<'a> Expander<'a> {
     /// An expander for `scenario`.
     pub fn new(scenario: &'a Scenario, branch: usize) -> Self {
-        Expander { scenario, rules: scenario.rules(), stepper: Stepper::new(), branch }
+        Expander { scenario, rules: scenario.rules(), stepper: Stepper::new(), branch, allowed: None }
     }
 
     fn is_disassembly(&self, c: Cell) -> bool {
@@ -71,10 +74,12 @@ impl<'a> Expander<'a> {
             }
             let c = r.pose.foot.step(d);
             let lift_free = !l.contains(c.step(n));
-            if !r.carrying && lift_free && l.contains(c) && self.is_disassembly(c) {
+            let ok_d = self.allowed.as_ref().is_none_or(|a| a.0.contains(&c));
+            let ok_a = self.allowed.as_ref().is_none_or(|a| a.1.contains(&c));
+            if !r.carrying && lift_free && l.contains(c) && self.is_disassembly(c) && ok_d {
                 out.push(Action::Detach(d));
             }
-            if r.carrying && lift_free && !l.contains(c) && self.is_assembly(c) {
+            if r.carrying && lift_free && !l.contains(c) && self.is_assembly(c) && ok_a {
                 out.push(Action::Attach(d));
             }
         }
@@ -118,14 +123,19 @@ impl<'a> Expander<'a> {
         let l = &cfg.lattice;
         let mut dfront = Vec::new();
         let mut afront = Vec::new();
-        for c in self.scenario.initial.iter() {
-            if l.contains(c) && self.is_disassembly(c) && c.neighbours().any(|n| !l.contains(n)) {
-                dfront.push(c);
+        if let Some((d, a)) = &self.allowed {
+            dfront.clone_from(d);
+            afront.clone_from(a);
+        } else {
+            for c in self.scenario.initial.iter() {
+                if l.contains(c) && self.is_disassembly(c) && c.neighbours().any(|n| !l.contains(n)) {
+                    dfront.push(c);
+                }
             }
-        }
-        for c in self.scenario.target.iter() {
-            if !l.contains(c) && self.is_assembly(c) && c.neighbours().any(|n| l.contains(n)) {
-                afront.push(c);
+            for c in self.scenario.target.iter() {
+                if !l.contains(c) && self.is_assembly(c) && c.neighbours().any(|n| l.contains(n)) {
+                    afront.push(c);
+                }
             }
         }
         let mut taken: Vec<Cell> = Vec::new();

@@ -19,6 +19,7 @@ pub fn run(a: &PlanCmd) -> anyhow::Result<ExitCode> {
         branch: a.branch,
         weight: a.greedy_weight,
         time_limit: a.time_limit.map(Duration::from_secs_f64),
+        ordered: !a.no_order,
     };
     let params = ExecParams { search, failures: a.failures, seed: a.seed, window: a.window, max_steps: a.max_steps };
     let t0 = Instant::now();

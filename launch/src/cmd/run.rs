@@ -291,6 +291,12 @@ async fn launch(a: &RunCmd) -> anyhow::Result<ExitCode> {
     std::fs::write(&summary_path, serde_json::to_string_pretty(&report)? + "\n")
         .with_context(|| summary_path.display().to_string())?;
     print_report(&scenario.name, &report, &summary_path);
+    // The replay page beside the trace, so the run can be watched at once.
+    let html = a.output.with_extension("html");
+    let trace_file = std::fs::File::open(&a.output).with_context(|| a.output.display().to_string())?;
+    let view = crate::view::data::build(std::io::BufReader::new(trace_file), &a.output.display().to_string(), false)?;
+    std::fs::write(&html, crate::view::page(&view)).with_context(|| html.display().to_string())?;
+    println!("viewer: open {} in a browser", html.display());
     Ok(if status.success() { ExitCode::SUCCESS } else { ExitCode::FAILURE })
 }
 
