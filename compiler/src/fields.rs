@@ -29,42 +29,13 @@ pub fn union(s: &Scenario) -> Lattice {
 /// Multi-source BFS over the faces of `u` (moves treated as reversible),
 /// from every face `p` for which `source(p)` holds.
 pub fn face_bfs(u: &Lattice, plane: Option<trellis_core::Plane>, source: impl Fn(Pose) -> bool) -> Vec<u16> {
-    let mut dist = vec![FAR; u.capacity() * 6];
-    let mut q = VecDeque::new();
     let valid =
         |p: Pose| p.is_valid_in(u) && u.bounds().contains(p.body()) && plane.is_none_or(|pl| pl.contains(p.normal));
-    for c in u.iter() {
-        for n in Dir::ALL {
-            let p = Pose::new(c, n);
-            if valid(p) && source(p) {
-                let i = face_index(u, p).expect("in bounds");
-                dist[i] = 0;
-                q.push_back(p);
-            }
-        }
-    }
     // Distances are propagated along forward moves from the sources: the
     // move graph of a fixed lattice is symmetric but at concave corners, so
     // this is the distance to the sources up to those corners, which is all
     // a gradient needs.
-    while let Some(p) = q.pop_front() {
-        let k = dist[face_index(u, p).expect("in bounds")];
-        for d in p.normal.tangents() {
-            if plane.is_some_and(|pl| !pl.contains(d)) {
-                continue;
-            }
-            let (np, _) = p.moved(d, u);
-            if !valid(np) || !u.bounds().contains(np.body()) {
-                continue;
-            }
-            let j = face_index(u, np).expect("in bounds");
-            if dist[j] == FAR {
-                dist[j] = k.saturating_add(1);
-                q.push_back(np);
-            }
-        }
-    }
-    dist
+    bfs(u, plane, &valid, &source, |p, d| vec![p.moved(d, u).0])
 }
 
 /// Multi-source BFS over every face that can exist at some point of the
@@ -80,14 +51,30 @@ pub fn face_bfs_relaxed(
     plane: Option<trellis_core::Plane>,
     source: impl Fn(Pose) -> bool,
 ) -> Vec<u16> {
-    let mut dist = vec![FAR; u.capacity() * 6];
-    let mut q = VecDeque::new();
     let valid = |p: Pose| {
-        u.contains(p.foot)
+        u.bounds().contains(p.foot)
+            && u.contains(p.foot)
             && !fixed.contains(p.body())
             && u.bounds().contains(p.body())
             && plane.is_none_or(|pl| pl.contains(p.normal))
     };
+    bfs(u, plane, &valid, &source, |p, d| {
+        let up_d = p.foot.step(p.normal).step(d);
+        vec![Pose::new(up_d, d.opposite()), Pose::new(p.foot.step(d), p.normal), Pose::new(p.foot, d)]
+    })
+}
+
+/// The BFS both fields share: faces of `u` that are `valid`, from the
+/// `source` faces, along the tangent moves that `next` gives.
+fn bfs(
+    u: &Lattice,
+    plane: Option<trellis_core::Plane>,
+    valid: &dyn Fn(Pose) -> bool,
+    source: &dyn Fn(Pose) -> bool,
+    next: impl Fn(Pose, Dir) -> Vec<Pose>,
+) -> Vec<u16> {
+    let mut dist = vec![FAR; u.capacity() * 6];
+    let mut q = VecDeque::new();
     for c in u.iter() {
         for n in Dir::ALL {
             let p = Pose::new(c, n);
@@ -103,10 +90,8 @@ pub fn face_bfs_relaxed(
             if plane.is_some_and(|pl| !pl.contains(d)) {
                 continue;
             }
-            let up_d = p.foot.step(p.normal).step(d);
-            let next = [Pose::new(up_d, d.opposite()), Pose::new(p.foot.step(d), p.normal), Pose::new(p.foot, d)];
-            for np in next {
-                if !u.bounds().contains(np.foot) || !valid(np) {
+            for np in next(p, d) {
+                if !valid(np) {
                     continue;
                 }
                 let j = face_index(u, np).expect("in bounds");

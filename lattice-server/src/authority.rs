@@ -122,6 +122,22 @@ impl Authority {
         })
     }
 
+    /// Why a run that is not complete must stop now, if it must: the step
+    /// limit, a failure that makes the target unreachable, or no voxel moved
+    /// for `stall_steps` steps (a deadlock). Every runtime stops on the same
+    /// conditions.
+    pub fn stop_reason(&self, max_steps: u64, stall_steps: u64) -> Option<String> {
+        if self.t >= max_steps {
+            Some(format!("stopped at the step limit of {max_steps}"))
+        } else if let Some(why) = self.infeasible() {
+            Some(format!("{why} (at t={})", self.t))
+        } else if self.idle_steps() >= stall_steps {
+            Some(format!("deadlock: no voxel moved for {stall_steps} steps (at t={})", self.t))
+        } else {
+            None
+        }
+    }
+
     /// The run's metrics so far.
     pub fn metrics(&self) -> &Metrics {
         &self.metrics

@@ -176,16 +176,8 @@ pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
     let mut stopped = None;
     let mut finals: FxHashMap<RobotId, Action> = FxHashMap::default();
     while !auth.is_complete() {
-        if auth.t() >= a.max_steps {
-            stopped = Some(format!("stopped at the step limit of {}", a.max_steps));
-            break;
-        }
-        if let Some(why) = auth.infeasible() {
-            stopped = Some(format!("{why} (at t={})", auth.t()));
-            break;
-        }
-        if auth.idle_steps() >= a.stall_steps {
-            stopped = Some(format!("deadlock: no voxel moved for {} steps (at t={})", a.stall_steps, auth.t()));
+        if let Some(why) = auth.stop_reason(a.max_steps, a.stall_steps) {
+            stopped = Some(why);
             break;
         }
         let t0 = Instant::now();

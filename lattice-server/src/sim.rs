@@ -52,16 +52,8 @@ pub fn simulate(
     let mut records = Vec::new();
     let mut stopped = None;
     while !auth.is_complete() {
-        if auth.t() >= p.max_steps {
-            stopped = Some(format!("stopped at the step limit of {}", p.max_steps));
-            break;
-        }
-        if let Some(why) = auth.infeasible() {
-            stopped = Some(format!("{why} (at t={})", auth.t()));
-            break;
-        }
-        if auth.idle_steps() >= p.stall_steps {
-            stopped = Some(format!("deadlock: no voxel moved for {} steps (at t={})", p.stall_steps, auth.t()));
+        if let Some(why) = auth.stop_reason(p.max_steps, p.stall_steps) {
+            stopped = Some(why);
             break;
         }
         let views = auth.views();
