@@ -21,7 +21,7 @@ pub struct ExperimentsCmd {
     #[arg(long, default_value_t = 10)]
     pub seeds: u64,
     /// Seconds per planner search.
-    #[arg(long, default_value_t = 30.0)]
+    #[arg(long, default_value_t = 60.0)]
     pub plan_time_limit: f64,
     /// Steps without progress before a swarm run counts as deadlocked.
     #[arg(long, default_value_t = 3_000)]
