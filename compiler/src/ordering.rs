@@ -17,7 +17,8 @@
 //!   sequence. By construction it never disconnects the structure and never
 //!   seals a cell that is still to be filled.
 //! - `auto`: the first of safe, frontier, skeleton, frep whose dry run
-//!   completes in rank order.
+//!   completes in rank order; above [`DRY_RUN_MAX_CELLS`] moved cells,
+//!   frontier unchecked.
 
 use rustc_hash::FxHashMap;
 use std::collections::VecDeque;
@@ -188,6 +189,10 @@ fn stranded(s: &Scenario, l: &Lattice, e: Cell) -> bool {
     })
 }
 
+/// Above this many moved cells (removed plus added), `auto` takes the
+/// frontier order without a dry run.
+pub const DRY_RUN_MAX_CELLS: usize = 4_000;
+
 /// How many states the dry run may visit before it gives up.
 pub const DRY_RUN_BUDGET: usize = 20_000;
 
@@ -339,6 +344,12 @@ pub fn ranks(s: &Scenario, ordering: Ordering) -> (Ranks, Ordering) {
         Ordering::Skeleton => (skeleton(s), ordering),
         Ordering::Frep => (frep(s), ordering),
         Ordering::Safe => (safe(s), ordering),
+        Ordering::Auto if disassembly(s).len() + assembly(s).len() > DRY_RUN_MAX_CELLS => {
+            // The dry run costs about a scan of the moved cells per state it
+            // visits, which is minutes for 100,000 voxels: large scenarios
+            // get the frontier order unchecked.
+            (frontier(s), Ordering::Frontier)
+        }
         Ordering::Auto => {
             // Safe first: its ranks are a dry run's own sequence, one rank per
             // voxel, which the robots' stage fields can follow one by one; the

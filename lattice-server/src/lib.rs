@@ -13,6 +13,7 @@
 #![warn(missing_docs)]
 
 pub mod authority;
+pub mod parallel;
 pub mod process;
 pub mod sim;
 

@@ -4,7 +4,7 @@
 use crate::authority::Authority;
 use trellis_compiler::GradientMap;
 use trellis_core::{Action, FailureRates, RobotAction, RobotId, Scenario, StepRecord, Summary};
-use trellis_robot_agent::{policy, robot_rng, Memory, Proposal};
+use trellis_robot_agent::{policy, robot_rng, Memory, Proposal, View};
 
 /// Simulation parameters.
 #[derive(Clone, Debug)]
@@ -57,27 +57,21 @@ pub fn simulate(
             break;
         }
         let views = auth.views();
-        let proposals: Vec<Proposal> = views
-            .iter()
-            .zip(minds.iter_mut())
-            .map(|(v, (mem, rng))| {
-                policy::perceive(mem, v, map);
-                policy::propose(v, map, mem, rng)
-            })
-            .collect();
+        let proposals: Vec<Proposal> = crate::parallel::zip_map(&views, &mut minds, |v, (mem, rng)| {
+            policy::perceive(mem, v, map);
+            policy::propose(v, map, mem, rng)
+        });
         let intents: Vec<(RobotId, Action)> = ids.iter().zip(&proposals).map(|(&id, pr)| (id, pr.first())).collect();
-        let finals: Vec<Action> = views
-            .iter()
-            .zip(&proposals)
-            .map(|(v, pr)| {
-                let local: Vec<(RobotId, Action)> = v
-                    .robots
-                    .iter()
-                    .filter_map(|o| intents.binary_search_by_key(&o.id, |x| x.0).ok().map(|k| intents[k]))
-                    .collect();
-                policy::resolve(v, pr, &local)
-            })
-            .collect();
+        let mut scratch: Vec<()> = vec![(); views.len()];
+        let pairs: Vec<(&View, &Proposal)> = views.iter().zip(&proposals).collect();
+        let finals: Vec<Action> = crate::parallel::zip_map(&pairs, &mut scratch, |(v, pr), _| {
+            let local: Vec<(RobotId, Action)> = v
+                .robots
+                .iter()
+                .filter_map(|o| intents.binary_search_by_key(&o.id, |x| x.0).ok().map(|k| intents[k]))
+                .collect();
+            policy::resolve(v, pr, &local)
+        });
         let requested: Vec<RobotAction> = ids
             .iter()
             .zip(&finals)
