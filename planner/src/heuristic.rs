@@ -174,12 +174,8 @@ impl Heuristic {
                 let cost_a = |r: &Robot, c: Cell| reach(r, c) + if bodies.contains(&c) { 2 } else { 0 };
                 let (ma, _) =
                     min_matching(carriers.len(), self.a_front.len(), |r, c| cost_a(carriers[r], self.a_front[c]));
-                // Likewise a voxel a robot stands on cannot be detached
-                // until that robot has stepped off.
-                let feet: Vec<Cell> = cfg.robots().iter().map(|r| r.pose.foot).collect();
-                let cost_d = |r: &Robot, c: Cell| reach(r, c) + if feet.contains(&c) { 2 } else { 0 };
                 let (md, _) =
-                    min_matching(empties.len(), self.d_front.len(), |r, c| cost_d(empties[r], self.d_front[c]));
+                    min_matching(empties.len(), self.d_front.len(), |r, c| reach(empties[r], self.d_front[c]));
                 // Walks back from the assembly to the disassembly front: one
                 // for every voxel still to remove beyond one per empty robot.
                 // Without them an attach looks like a loss (the empty robot's
