@@ -1,8 +1,9 @@
 //! The local policy: propose (round 1), resolve (round 2), observe.
 //!
 //! Robots act as charges on the compiled map: an empty robot descends the
-//! distance field to the disassembly front, a carrying one the field to the
-//! assembly front, with the intersection's potential Φ breaking ties the way
+//! distance field to the voxels of the removal stage it believes under way
+//! ([`perceive`]), a carrying one the field to the cells of its addition
+//! stage, with the intersection's potential Φ breaking ties the way
 //! the study's field lines run. Near its front a robot removes (or fills)
 //! the lowest-ranked voxel (cell) it sees, never one while a lower-ranked
 //! one in view is still to go, so the compiler's order holds locally.
@@ -39,9 +40,10 @@ impl Proposal {
 /// Before proposing: updates the robot's belief of which stage of the
 /// compiler's order is under way from what it sees. A voxel (cell) of an
 /// earlier stage in view sets the belief back to it; with nothing of the
-/// believed stage left in view, standing at its front, or stuck (a filled
-/// cell's faces can be buried, so its front may be out of reach), moves
-/// it on.
+/// believed stage left in view, standing at its front moves it on. For
+/// additions, being stuck does too: a filled cell's faces can be buried, so
+/// its front may be out of reach (doing the same for removals broke test1,
+/// where a voxel of the stage can be out of view but still there).
 pub fn perceive(mem: &mut Memory, view: &View, map: &GradientMap) {
     let l = view.lattice();
     let (mut min_d, mut min_a) = (NO_RANK, NO_RANK);
