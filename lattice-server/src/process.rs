@@ -12,7 +12,7 @@ use rustc_hash::{FxHashMap, FxHashSet};
 use serde::Serialize;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
-use trellis_core::{Action, FailureRates, Header, RobotAction, RobotId, Summary, TraceFile};
+use trellis_core::{Action, Header, RobotAction, RobotId, Summary, TraceFile};
 use trellis_wire::{decode, encode, EndMsg, EventsMsg, IntentMsg, Keys, NetArgs, ScenarioArgs, StateMsg, StepMsg};
 use zenoh::qos::CongestionControl;
 use zenoh::sample::SampleKind;
@@ -29,21 +29,9 @@ pub struct ServerArgs {
     /// Where to write the trace.
     #[arg(short, long, value_name = "TRACE", default_value = "out/run.jsonl")]
     pub output: PathBuf,
-    /// The run's seed (the failure draws; the agents get the same seed).
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
-    /// Simulated failure rates, e.g. robot=0.002,connection=0.01.
-    #[arg(long, default_value = "")]
-    pub failures: FailureRates,
-    /// Stop after this many steps.
-    #[arg(long, value_name = "K", default_value_t = 100_000)]
-    pub max_steps: u64,
-    /// Stop (deadlock) when no voxel moved for this many steps.
-    #[arg(long, value_name = "K", default_value_t = 3_000)]
-    pub stall_steps: u64,
-    /// The robots' view radius.
-    #[arg(long, default_value_t = 2)]
-    pub radius: i32,
+    /// Seed, failures, limits and view radius.
+    #[command(flatten)]
+    pub sim: crate::SimParams,
     /// How long a step waits for intents, in milliseconds.
     #[arg(long, value_name = "MS", default_value_t = 2_000)]
     pub step_timeout_ms: u64,
@@ -96,7 +84,7 @@ pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
     let state_q = session.declare_queryable(keys.state()).await.map_err(z)?;
 
     let ids: Vec<RobotId> = scenario.robots.iter().map(|r| r.id).collect();
-    let mut auth = Authority::new(scenario.clone(), a.failures, a.seed, a.radius);
+    let mut auth = Authority::new(scenario.clone(), a.sim.failures, a.sim.seed, a.sim.radius);
     let mut views = FxHashMap::default();
     for &id in &ids {
         let p =
@@ -159,11 +147,11 @@ pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
 
     crate::ensure_parent(&a.output)?;
     let params = serde_json::json!({
-        "runtime": "zenoh", "ordering": map.ordering, "radius": a.radius, "failures": a.failures,
-        "max_steps": a.max_steps, "stall_steps": a.stall_steps, "map_hash": map.scenario_hash,
+        "runtime": "zenoh", "ordering": map.ordering, "radius": a.sim.radius, "failures": a.sim.failures,
+        "max_steps": a.sim.max_steps, "stall_steps": a.sim.stall_steps, "map_hash": map.scenario_hash,
         "step_timeout_ms": a.step_timeout_ms,
     });
-    let header = Header::new(scenario.to_file(), "gradient", params, a.seed);
+    let header = Header::new(scenario.to_file(), "gradient", params, a.sim.seed);
     let mut trace = TraceFile::create(&a.output, &header).with_context(|| a.output.display().to_string())?;
 
     let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())?;
@@ -176,7 +164,7 @@ pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
     let mut stopped = None;
     let mut finals: FxHashMap<RobotId, Action> = FxHashMap::default();
     while !auth.is_complete() {
-        if let Some(why) = auth.stop_reason(a.max_steps, a.stall_steps) {
+        if let Some(why) = auth.stop_reason(a.sim.max_steps, a.sim.stall_steps) {
             stopped = Some(why);
             break;
         }

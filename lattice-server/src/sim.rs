@@ -6,24 +6,55 @@ use trellis_compiler::GradientMap;
 use trellis_core::{Action, FailureRates, RobotAction, RobotId, Scenario, StepRecord, Summary};
 use trellis_robot_agent::{policy, robot_rng, Memory, Proposal, View};
 
-/// Simulation parameters.
-#[derive(Clone, Debug)]
+/// The parameters of a swarm run, whichever runtime runs it: the options of
+/// `trellis simulate`, `trellis run` and the lattice-server, declared once.
+#[derive(Clone, Debug, clap::Args)]
 pub struct SimParams {
-    /// The run's seed.
+    /// The run's seed (robot generators and failure draws).
+    #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Failure rates.
+    /// Simulated failure rates, e.g. robot=0.002,connection=0.01.
+    #[arg(long, default_value = "")]
     pub failures: FailureRates,
     /// Stop after this many steps.
+    #[arg(long, value_name = "K", default_value_t = 100_000)]
     pub max_steps: u64,
-    /// Stop when nothing was detached, attached or handed over for this many steps.
+    /// Stop (deadlock) when no voxel moved for this many steps.
+    #[arg(long, value_name = "K", default_value_t = 3_000)]
     pub stall_steps: u64,
-    /// The view radius.
+    /// The robots' view radius.
+    #[arg(long, default_value_t = 2)]
     pub radius: i32,
 }
 
 impl Default for SimParams {
     fn default() -> Self {
-        SimParams { seed: 0, failures: FailureRates::none(), max_steps: 100_000, stall_steps: 2_000, radius: 2 }
+        SimParams { seed: 0, failures: FailureRates::none(), max_steps: 100_000, stall_steps: 3_000, radius: 2 }
+    }
+}
+
+impl SimParams {
+    /// The same options as arguments, to hand to a child process.
+    pub fn to_args(&self) -> Vec<String> {
+        let mut v: Vec<String> = [
+            "--seed",
+            &self.seed.to_string(),
+            "--max-steps",
+            &self.max_steps.to_string(),
+            "--stall-steps",
+            &self.stall_steps.to_string(),
+            "--radius",
+            &self.radius.to_string(),
+        ]
+        .map(String::from)
+        .to_vec();
+        if self.failures.any() {
+            v.extend([
+                "--failures".into(),
+                format!("robot={},connection={}", self.failures.robot, self.failures.connection),
+            ]);
+        }
+        v
     }
 }
 

@@ -146,22 +146,10 @@ pub struct SimulateCmd {
     /// Where to write the trace.
     #[arg(short, long, value_name = "TRACE", default_value = "out/simulate.jsonl")]
     pub output: PathBuf,
-    /// The run's seed (robot generators and failure draws).
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
-    /// Failure rates, e.g. robot=0.002,connection=0.01.
-    #[arg(long, default_value = "")]
-    pub failures: trellis_core::FailureRates,
-    /// Stop after this many steps.
-    #[arg(long, value_name = "K", default_value_t = 100_000)]
-    pub max_steps: u64,
-    /// Stop (deadlock) when no voxel moved for this many steps.
-    #[arg(long, value_name = "K", default_value_t = 3_000)]
-    pub stall_steps: u64,
+    /// Seed, failures, limits and view radius.
+    #[command(flatten)]
+    pub sim: trellis_lattice_server::SimParams,
     /// The compiler's ordering: frontier, skeleton, frep, safe or auto.
     #[arg(long, default_value = "auto")]
     pub ordering: trellis_compiler::Ordering,
-    /// The robots' view radius.
-    #[arg(long, default_value_t = 2)]
-    pub radius: i32,
 }

@@ -18,7 +18,7 @@ use std::str::FromStr;
 use std::time::{Duration, Instant};
 use tokio::io::AsyncReadExt;
 use tokio::process::{Child, Command};
-use trellis_core::{FailureRates, RobotId};
+use trellis_core::RobotId;
 use trellis_wire::{decode, EventsMsg, Keys, NetArgs, StepMsg};
 
 /// `trellis run`.
@@ -35,9 +35,6 @@ pub struct RunCmd {
     /// from other hosts (`robot-agent --connect ... --run R --robot ID`).
     #[arg(long, value_name = "K")]
     pub local_agents: Option<usize>,
-    /// The run's seed (robot generators and failure draws).
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
     /// Where to write the trace (the summary goes beside it, as .summary.json).
     #[arg(short, long, value_name = "TRACE", default_value = "out/run.jsonl")]
     pub output: PathBuf,
@@ -57,21 +54,12 @@ pub struct RunCmd {
     /// Where the lattice-server listens as the router (default: a free port on 127.0.0.1).
     #[arg(long, value_name = "ENDPOINT")]
     pub listen: Vec<String>,
-    /// Simulated failure rates, e.g. robot=0.002,connection=0.01 (drawn by the server).
-    #[arg(long, default_value = "")]
-    pub failures: FailureRates,
-    /// Stop after this many steps.
-    #[arg(long, value_name = "K", default_value_t = 100_000)]
-    pub max_steps: u64,
-    /// Stop (deadlock) when no voxel moved for this many steps.
-    #[arg(long, value_name = "K", default_value_t = 3_000)]
-    pub stall_steps: u64,
+    /// Seed, failures (drawn by the server), limits and view radius.
+    #[command(flatten)]
+    pub sim: trellis_lattice_server::SimParams,
     /// The compiler's ordering: frontier, skeleton, frep, safe or auto.
     #[arg(long, default_value = "auto")]
     pub ordering: trellis_compiler::Ordering,
-    /// The robots' view radius.
-    #[arg(long, default_value_t = 2)]
-    pub radius: i32,
     /// How long a step waits for intents, in milliseconds.
     #[arg(long, value_name = "MS", default_value_t = 2_000)]
     pub step_timeout_ms: u64,
@@ -172,26 +160,9 @@ async fn launch(a: &RunCmd) -> anyhow::Result<ExitCode> {
     server_args.extend(scen.iter().cloned());
     server_args.extend(host.to_args());
     server_args.extend(
-        [
-            "-o",
-            &a.output.display().to_string(),
-            "--seed",
-            &a.seed.to_string(),
-            "--max-steps",
-            &a.max_steps.to_string(),
-            "--stall-steps",
-            &a.stall_steps.to_string(),
-            "--radius",
-            &a.radius.to_string(),
-            "--step-timeout-ms",
-            &a.step_timeout_ms.to_string(),
-        ]
-        .map(String::from),
+        ["-o", &a.output.display().to_string(), "--step-timeout-ms", &a.step_timeout_ms.to_string()].map(String::from),
     );
-    if a.failures.any() {
-        server_args
-            .extend(["--failures".into(), format!("robot={},connection={}", a.failures.robot, a.failures.connection)]);
-    }
+    server_args.extend(a.sim.to_args());
     let mut procs = Vec::new();
     let mut server = spawn(&exe, &server_args, &logs.join("server.log"), true)?;
     let mut server_out = server.stdout.take().expect("piped");
@@ -215,7 +186,8 @@ async fn launch(a: &RunCmd) -> anyhow::Result<ExitCode> {
     });
     let local = a.local_agents.unwrap_or(ids.len()).min(ids.len());
     for &id in &ids[..local] {
-        let mut args = vec!["agent".to_string(), "--robot".into(), id.to_string(), "--seed".into(), a.seed.to_string()];
+        let mut args =
+            vec!["agent".to_string(), "--robot".into(), id.to_string(), "--seed".into(), a.sim.seed.to_string()];
         args.extend(join.to_args());
         let c = spawn(&exe, &args, &logs.join(format!("agent-{id}.log")), false)?;
         procs.push(Proc {
@@ -317,7 +289,7 @@ async fn follow(
     let steps = session.declare_subscriber(keys.step()).await.map_err(z)?;
     let events = session.declare_subscriber(keys.events()).await.map_err(z)?;
     let bar = super::spinner(a.quiet);
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(a.seed ^ 0x4B11_0000_0000_0000);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(a.sim.seed ^ 0x4B11_0000_0000_0000);
     let mut kills: Vec<(RobotId, u64, Option<u64>)> = Vec::new();
     let mut killed_at: Vec<(RobotId, Instant)> = Vec::new();
     let interrupted = loop {

@@ -5,7 +5,7 @@ use anyhow::Context;
 use std::process::ExitCode;
 use std::time::Instant;
 use trellis_core::{Header, TraceFile};
-use trellis_lattice_server::{simulate, SimParams};
+use trellis_lattice_server::simulate;
 
 /// Runs the subcommand.
 pub fn run(a: &SimulateCmd) -> anyhow::Result<ExitCode> {
@@ -13,22 +13,16 @@ pub fn run(a: &SimulateCmd) -> anyhow::Result<ExitCode> {
     let t0 = Instant::now();
     let map = trellis_compiler::compile(&s, a.ordering);
     let compile_ms = t0.elapsed().as_millis();
-    let p = SimParams {
-        seed: a.seed,
-        failures: a.failures,
-        max_steps: a.max_steps,
-        stall_steps: a.stall_steps,
-        radius: a.radius,
-    };
+    let p = &a.sim;
     super::ensure_parent(&a.output)?;
     let params = serde_json::json!({
-        "ordering": map.ordering, "radius": a.radius, "failures": a.failures,
-        "max_steps": a.max_steps, "stall_steps": a.stall_steps, "map_hash": map.scenario_hash,
+        "ordering": map.ordering, "radius": p.radius, "failures": p.failures,
+        "max_steps": p.max_steps, "stall_steps": p.stall_steps, "map_hash": map.scenario_hash,
     });
-    let header = Header::new(s.to_file(), "gradient", params, a.seed);
+    let header = Header::new(s.to_file(), "gradient", params, p.seed);
     let mut trace = TraceFile::create(&a.output, &header).with_context(|| a.output.display().to_string())?;
     let mut io_err = None;
-    let out = simulate(&s, &map, &p, &mut |rec| {
+    let out = simulate(&s, &map, p, &mut |rec| {
         if io_err.is_none() {
             io_err = trace.step(rec).err();
         }
