@@ -77,7 +77,7 @@ pub struct PlanCmd {
     #[arg(long)]
     pub exact: bool,
     /// Bounded mode: states explored beyond the greedy frontier before moving on.
-    #[arg(long, value_name = "N", default_value_t = 20000)]
+    #[arg(long, value_name = "N", default_value_t = 2000)]
     pub expand_limit: usize,
     /// Bounded mode: candidate actions kept per robot.
     #[arg(long, value_name = "K", default_value_t = 3)]

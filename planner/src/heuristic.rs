@@ -20,6 +20,7 @@
 
 use crate::cost::Weights;
 use crate::dist_table::{l1, linf, DistTable};
+use crate::reach::{self, Goal, Reach, UNREACHABLE};
 use pathfinding::kuhn_munkres::kuhn_munkres_min;
 use pathfinding::matrix::Matrix;
 use rustc_hash::FxHashMap;
@@ -58,12 +59,18 @@ pub struct Heuristic {
     table: DistTable,
     w: Weights,
     da_cache: FxHashMap<u64, i64>,
+    /// Rank of each assembly cell (index into the table's `a_cells`) in the
+    /// order the cells are to be filled.
+    add_rank: Vec<u32>,
     d_left: Vec<usize>,
     a_left: Vec<usize>,
     d_front: Vec<Cell>,
     a_front: Vec<Cell>,
     /// When set, the fronts are these (bounded mode's order guide).
     pub fronts: Option<(Vec<Cell>, Vec<Cell>)>,
+    /// Pose distances to acting poses (the matching heuristic's robot
+    /// costs; the successor ranking shares them).
+    pub reach: Reach,
 }
 
 /// A min-cost matching of the smaller side completely into the larger.
@@ -86,23 +93,36 @@ fn min_matching(rows: usize, cols: usize, cost: impl Fn(usize, usize) -> i64) ->
 
 /// Moves for a robot to be in position to act on cell `c` (a guiding estimate).
 #[inline]
-fn reach(r: &Robot, c: Cell) -> i64 {
+fn l1_reach(r: &Robot, c: Cell) -> i64 {
     (l1(r.pose.foot, c) - 1).max(0)
 }
 
 impl Heuristic {
-    /// A heuristic of `kind` over `table`.
-    pub fn new(kind: HeuristicKind, table: DistTable, w: Weights) -> Self {
+    /// A heuristic of `kind` over `table`, with pose distances from `reach`.
+    pub fn new(kind: HeuristicKind, table: DistTable, w: Weights, reach: Reach) -> Self {
+        let a_count = table.a_cells.len();
         Heuristic {
+            reach,
             kind,
             table,
             w,
+            add_rank: (0..a_count as u32).collect(),
             da_cache: FxHashMap::default(),
             d_left: Vec::new(),
             a_left: Vec::new(),
             d_front: Vec::new(),
             a_front: Vec::new(),
             fronts: None,
+        }
+    }
+
+    /// The order in which the assembly cells are to be filled (the
+    /// compiler's safe order); without one, the table's order.
+    pub fn set_addition_order(&mut self, additions: &[Cell]) {
+        for (k, c) in additions.iter().enumerate() {
+            if let Some(&i) = self.table.a_index.get(c) {
+                self.add_rank[i] = k as u32;
+            }
         }
     }
 
@@ -116,9 +136,9 @@ impl Heuristic {
         self.kind == HeuristicKind::LowerBound
     }
 
-    /// Bytes held by the voxel-matching cache.
+    /// Bytes held by the voxel-matching cache and the pose distances.
     pub fn cache_bytes(&self) -> usize {
-        self.da_cache.capacity() * 17
+        self.da_cache.capacity() * 17 + self.reach.bytes()
     }
 
     fn scan(&mut self, cfg: &Configuration) {
@@ -165,17 +185,37 @@ impl Heuristic {
         match self.kind {
             HeuristicKind::LowerBound => self.lower_bound(cfg),
             HeuristicKind::Matching => {
-                let da = self.voxel_matching(lattice_hash);
+                let da = self.voxel_matching(lattice_hash, carried_live + carried_failed);
                 let carriers: Vec<&Robot> = live().filter(|r| r.carrying).collect();
                 let empties: Vec<&Robot> = live().filter(|r| !r.carrying).collect();
+                let l = &cfg.lattice;
+                let fields = |reach: &mut Reach, front: &[Cell], goal| -> Vec<_> {
+                    front.iter().map(|&c| reach.field(l, lattice_hash, c, goal)).collect()
+                };
+                let fa = fields(&mut self.reach, &self.a_front, Goal::Attach);
+                let fd = fields(&mut self.reach, &self.d_front, Goal::Detach);
+                // Moves to a pose that can act on the cell; where none is
+                // reachable in this lattice (it opens up later), a detour
+                // estimate.
+                let cost = |f: &[u16], r: &Robot, c: Cell| match reach::at(f, l, r.pose) {
+                    UNREACHABLE => l1_reach(r, c) + 16,
+                    k => k as i64,
+                };
                 // A cell a robot's body stands in needs that robot to step
                 // off first.
                 let bodies: Vec<Cell> = cfg.robots().iter().map(|r| r.body()).collect();
-                let cost_a = |r: &Robot, c: Cell| reach(r, c) + if bodies.contains(&c) { 2 } else { 0 };
-                let (ma, _) =
-                    min_matching(carriers.len(), self.a_front.len(), |r, c| cost_a(carriers[r], self.a_front[c]));
-                let (md, _) =
-                    min_matching(empties.len(), self.d_front.len(), |r, c| reach(empties[r], self.d_front[c]));
+                let cost_a = |r: &Robot, i: usize| {
+                    let c = self.a_front[i];
+                    cost(&fa[i], r, c) + if bodies.contains(&c) { 2 } else { 0 }
+                };
+                let (ma, _) = min_matching(carriers.len(), self.a_front.len(), |r, c| cost_a(carriers[r], c));
+                // Likewise a voxel that another robot stands on.
+                let feet: Vec<Cell> = cfg.robots().iter().map(|r| r.pose.foot).collect();
+                let cost_d = |r: &Robot, i: usize| {
+                    let c = self.d_front[i];
+                    cost(&fd[i], r, c) + if r.pose.foot != c && feet.contains(&c) { 2 } else { 0 }
+                };
+                let (md, _) = min_matching(empties.len(), self.d_front.len(), |r, c| cost_d(empties[r], c));
                 // Walks back from the assembly to the disassembly front: one
                 // for every voxel still to remove beyond one per empty robot.
                 // Without them an attach looks like a loss (the empty robot's
@@ -213,7 +253,7 @@ impl Heuristic {
                         .map(|&d| self.a_left.iter().map(|&a| self.table.transport(d, a) as i64).min().unwrap_or(0))
                         .sum()
                 };
-                let nearest = |r: &Robot, front: &[Cell]| front.iter().map(|&c| reach(r, c)).min().unwrap_or(0);
+                let nearest = |r: &Robot, front: &[Cell]| front.iter().map(|&c| l1_reach(r, c)).min().unwrap_or(0);
                 let robots: i64 = live()
                     .map(|r| if r.carrying { nearest(r, &self.a_front) } else { nearest(r, &self.d_front) })
                     .sum();
@@ -222,20 +262,31 @@ impl Heuristic {
         }
     }
 
-    fn voxel_matching(&mut self, lattice_hash: u64) -> i64 {
-        if let Some(&v) = self.da_cache.get(&lattice_hash) {
+    /// The voxels still to remove, matched at least cost into the cells
+    /// still to fill, less the first `carried` of those in the order (the
+    /// carried voxels' cells).
+    ///
+    /// Why those columns: the carriers' own way is counted by their
+    /// matching to the assembly front, so the voxels must not be matched
+    /// into the cells the carriers take, or each attach would push them
+    /// toward farther cells and look like a loss (measured on test4: the
+    /// search stalled in front of every attach); nor into cells already
+    /// filled, or a voxel next to a filled cell looks nearly delivered and
+    /// its detach, after which its carrier's real walk counts, looks like a
+    /// loss (measured on test5). With the order's first cells set aside, an
+    /// attach into one of them leaves the voxels' columns as they were.
+    fn voxel_matching(&mut self, lattice_hash: u64, carried: i64) -> i64 {
+        let key = lattice_hash ^ crate::hash::mix(carried as u64);
+        if let Some(&v) = self.da_cache.get(&key) {
             return v;
         }
-        // Into every assembly cell, filled or not: with only the empty
-        // ones, each attach would push the remaining voxels toward farther
-        // cells and look like a loss, which left the search on plateaus in
-        // front of every attach (measured on test4). The carriers' own way
-        // to the cells is counted by their matching to the assembly front.
         let t = &self.table;
         let d = &self.d_left;
-        let na = t.a_cells.len();
-        let (v, _) = min_matching(d.len(), na, |r, c| t.transport(d[r], c).min(1 << 20) as i64);
-        self.da_cache.insert(lattice_hash, v);
+        let mut cols = self.a_left.clone();
+        cols.sort_unstable_by_key(|&a| self.add_rank[a]);
+        let cols = &cols[(carried.max(0) as usize).min(cols.len())..];
+        let (v, _) = min_matching(d.len(), cols.len(), |r, c| t.transport(d[r], cols[c]).min(1 << 20) as i64);
+        self.da_cache.insert(key, v);
         v
     }
 

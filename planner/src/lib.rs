@@ -15,10 +15,12 @@
 #![warn(missing_docs)]
 
 pub mod cost;
+pub mod dead_end;
 pub mod dist_table;
 pub mod hash;
 pub mod heuristic;
 pub mod order;
+pub mod reach;
 pub mod replan;
 pub mod search;
 pub mod successors;

@@ -6,14 +6,22 @@
 //! another), which is why bounded mode solved only the two smallest tests
 //! without it. Exact mode never uses it: it would cut optimal plans.
 
+use crate::dead_end::DeadEnds;
+use rustc_hash::FxHashMap;
+use std::cell::RefCell;
 use trellis_compiler::ordering::{ranks, Ordering};
+use trellis_core::connectivity::connected_after_change;
 use trellis_core::{Cell, Lattice, Scenario};
+
+/// The voxels that may go next and the cells that may be filled next.
+pub type Next = (Vec<Cell>, Vec<Cell>);
 
 /// The removal and addition sequences of a scenario.
 #[derive(Clone, Debug)]
 pub struct Order {
     removals: Vec<Cell>,
     additions: Vec<Cell>,
+    next: RefCell<FxHashMap<u64, Next>>,
 }
 
 impl Order {
@@ -27,14 +35,44 @@ impl Order {
         Order {
             removals: removals.into_iter().map(|x| x.1).collect(),
             additions: additions.into_iter().map(|x| x.1).collect(),
+            next: RefCell::new(FxHashMap::default()),
         }
     }
 
-    /// The `k` first voxels still to remove and cells still to fill in `l`.
-    pub fn next(&self, l: &Lattice, k: usize) -> (Vec<Cell>, Vec<Cell>) {
-        (
-            self.removals.iter().copied().filter(|&c| l.contains(c)).take(k).collect(),
+    /// The cells to fill, in order.
+    pub fn additions(&self) -> &[Cell] {
+        &self.additions
+    }
+
+    /// The `k` first voxels still to remove that can go now without
+    /// disconnecting the structure, and the `k` first cells still to fill,
+    /// in `l` (whose changeable cells hash to `lattice_hash`).
+    ///
+    /// Voxels that cannot go yet are left out because they only look like
+    /// work in reach: on test7 five robots stood on a chain of five voxels
+    /// of which only the tip could go, each "next to its voxel", and the
+    /// search found no step that looked like progress.
+    ///
+    /// Nor voxels whose removal now would leave a dead end (`dead`): on
+    /// test7, a row of voxels on a wall can only go from its inner end.
+    pub fn next(&self, l: &Lattice, lattice_hash: u64, k: usize, dead: &DeadEnds) -> Next {
+        if let Some(n) = self.next.borrow().get(&lattice_hash) {
+            return n.clone();
+        }
+        let removable = |c: Cell| {
+            let mut e = l.clone();
+            e.remove(c);
+            connected_after_change(&e, &[c], &[]) && !dead.seals(&e, &[c])
+        };
+        let n = (
+            self.removals.iter().copied().filter(|&c| l.contains(c) && removable(c)).take(k).collect(),
             self.additions.iter().copied().filter(|&c| !l.contains(c)).take(k).collect(),
-        )
+        );
+        let mut cache = self.next.borrow_mut();
+        if cache.len() > 1 << 16 {
+            cache.clear();
+        }
+        cache.insert(lattice_hash, n.clone());
+        n
     }
 }

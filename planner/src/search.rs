@@ -15,6 +15,7 @@ use crate::cost::Weights;
 use crate::dist_table::DistTable;
 use crate::hash::Zobrist;
 use crate::heuristic::{Heuristic, HeuristicKind};
+use crate::reach::Reach;
 use crate::successors::{Expander, Successor};
 use rustc_hash::FxHashMap;
 use std::cmp::Reverse;
@@ -245,8 +246,9 @@ pub fn search(
     let t0 = Instant::now();
     let table = DistTable::new(scenario);
     let kind = if params.mode == Mode::Exact { HeuristicKind::LowerBound } else { params.heuristic };
-    let mut heur = Heuristic::new(kind, table.clone(), params.weights);
-    let mut lb = Heuristic::new(HeuristicKind::LowerBound, table, params.weights);
+    let plane = scenario.rules().plane;
+    let mut heur = Heuristic::new(kind, table.clone(), params.weights, Reach::new(plane, params.memory / 8));
+    let mut lb = Heuristic::new(HeuristicKind::LowerBound, table, params.weights, Reach::new(plane, 0));
     let zob = Zobrist::new(&start.lattice);
     let changeable: Vec<Cell> = scenario
         .initial
@@ -263,8 +265,12 @@ pub fn search(
     let order =
         (params.ordered && matches!(params.mode, Mode::Bounded { .. })).then(|| crate::order::Order::new(scenario));
     // As many next voxels (cells) as robots, so that each can have its own.
+    if let Some(o) = &order {
+        heur.set_addition_order(o.additions());
+    }
     let k_next = start.robots().iter().filter(|r| !r.failed).count().max(1);
-    let next_of = |l: &trellis_core::Lattice| order.as_ref().map(|o| o.next(l, k_next));
+    let dead = crate::dead_end::DeadEnds::new(scenario);
+    let next_of = |l: &trellis_core::Lattice, lh: u64| order.as_ref().map(|o| o.next(l, lh, k_next, &dead));
     let config_bytes = start.lattice.words().len() * 8 + start.robots().len() * 40 + 128;
     let mut store = Store {
         robots: ids.len(),
@@ -276,7 +282,7 @@ pub fn search(
         config_bytes,
     };
     let lh0 = zob.lattice_hash(&start.lattice, &changeable);
-    heur.fronts = next_of(&start.lattice);
+    heur.fronts = next_of(&start.lattice, lh0);
     let h0 = heur.eval(start, lh0);
     let mut stats = SearchStats { lower_bound: lb.lower_bound(start) as u64, ..Default::default() };
     let root =
@@ -307,8 +313,8 @@ pub fn search(
      -> Vec<u32> {
         let cfg = store.state(id, scenario, &ids);
         let parent = store.nodes[id as usize];
-        expander.allowed = next_of(&cfg.lattice);
-        expander.expand(&cfg, children);
+        expander.allowed = next_of(&cfg.lattice, parent.lattice_hash);
+        expander.expand(&cfg, parent.lattice_hash, &mut heur.reach, children);
         stats.expanded += 1;
         let mut out = Vec::with_capacity(children.len());
         for s in children.drain(..) {
@@ -323,7 +329,7 @@ pub fn search(
             }
             closed.insert(hash, g);
             stats.generated += 1;
-            heur.fronts = next_of(&s.next.lattice);
+            heur.fronts = next_of(&s.next.lattice, lh);
             let h = heur.eval(&s.next, lh).min(u32::MAX as i64 / 2) as u32;
             let child = store.push(Node { parent: id, g, h, lattice_hash: lh }, &s.actions);
             store.cache(child, s.next);
@@ -376,6 +382,7 @@ pub fn search(
             let mut open: BinaryHeap<Reverse<(u64, u32, Reverse<u32>)>> = BinaryHeap::new();
             open.push(Reverse((fkey(0, h0 as u32), h0 as u32, Reverse(root))));
             let mut best_h = h0;
+            let mut spill: Vec<Reverse<(u64, u32, Reverse<u32>)>> = Vec::new();
             while let Some(Reverse((_, h, Reverse(id)))) = open.pop() {
                 if h == 0 && goal(&store.state(id, scenario, &ids)) {
                     return Ok(finish(&store, id, stats, false));
@@ -388,11 +395,19 @@ pub fn search(
                 if open.len() > 2 * expand_limit.max(16) {
                     let mut keep = std::mem::take(&mut open).into_sorted_vec();
                     keep.reverse(); // into_sorted_vec of Reverse is worst-first
-                    keep.truncate(expand_limit.max(16));
+                    spill.extend(keep.drain(expand_limit.max(16)..));
                     open = keep.into_iter().collect();
                 }
+                if open.is_empty() && !spill.is_empty() {
+                    // Everything kept was a dead end: go back to the states
+                    // cut off (ids only; they are rebuilt by replay), best
+                    // first, rather than give up on a reachable target.
+                    spill.sort_unstable();
+                    let rest = spill.len().saturating_sub(expand_limit.max(16));
+                    open = spill.drain(rest..).collect();
+                }
                 if stats.expanded.is_multiple_of(1024) {
-                    check_limits(&store, closed.len(), open.len(), heur.cache_bytes(), &mut stats)?;
+                    check_limits(&store, closed.len(), open.len() + spill.len(), heur.cache_bytes(), &mut stats)?;
                     progress(&Progress { expanded: stats.expanded, best: best_h, elapsed: t0.elapsed() });
                 }
             }

@@ -10,7 +10,9 @@
 //! the rest). In bounded mode each robot keeps only its `branch` best
 //! candidates, ranked by how close they bring it to its own target.
 
-use crate::dist_table::l1;
+use crate::dead_end::DeadEnds;
+use crate::reach::{self, Goal, Reach};
+use std::rc::Rc;
 use trellis_core::{Action, Cell, Configuration, RobotAction, Rules, Scenario, Stepper};
 
 /// Above this many joint combinations, bounded mode prunes per robot.
@@ -38,12 +40,24 @@ pub struct Expander<'a> {
     /// Bounded mode's guide: only these voxels may be detached and these
     /// cells filled (see [`crate::order`]).
     pub allowed: Option<(Vec<Cell>, Vec<Cell>)>,
+    /// Whether steps into dead ends are dropped (on by default; a brute
+    /// force that checks the pruning turns it off).
+    pub prune_dead_ends: bool,
+    dead: DeadEnds,
 }
 
 impl<'a> Expander<'a> {
     /// An expander for `scenario`.
     pub fn new(scenario: &'a Scenario, branch: usize) -> Self {
-        Expander { scenario, rules: scenario.rules(), stepper: Stepper::new(), branch, allowed: None }
+        Expander {
+            scenario,
+            rules: scenario.rules(),
+            stepper: Stepper::new(),
+            branch,
+            allowed: None,
+            prune_dead_ends: true,
+            dead: DeadEnds::new(scenario),
+        }
     }
 
     fn is_disassembly(&self, c: Cell) -> bool {
@@ -91,24 +105,20 @@ impl<'a> Expander<'a> {
         out
     }
 
-    /// Ranks robot `i`'s candidates toward `target` and keeps the best `keep`.
-    fn rank(
-        &self,
-        cfg: &Configuration,
-        i: usize,
-        mut cands: Vec<Action>,
-        target: Option<Cell>,
-        keep: usize,
-    ) -> Vec<Action> {
+    /// Ranks robot `i`'s candidates by the moves they leave to a pose
+    /// that can act on its target (`field`), and keeps the best `keep`.
+    fn rank(cfg: &Configuration, i: usize, mut cands: Vec<Action>, field: Option<&[u16]>, keep: usize) -> Vec<Action> {
         if cands.len() <= keep {
             return cands;
         }
         let r = &cfg.robots()[i];
+        let l = &cfg.lattice;
         let score = |a: &Action| -> i64 {
+            let left = |p| field.map_or(0, |f| reach::at(f, l, p) as i64);
             match a {
                 Action::Detach(_) | Action::Attach(_) | Action::Take(_) => -100,
-                Action::Move(d) => target.map_or(0, |t| 2 * l1(r.pose.moved(*d, &cfg.lattice).0.foot, t)),
-                _ => target.map_or(0, |t| 2 * l1(r.pose.foot, t) + 1),
+                Action::Move(d) => 2 * left(r.pose.moved(*d, l).0),
+                _ => 2 * left(r.pose) + 1,
             }
         };
         cands.sort_by_key(score);
@@ -118,8 +128,9 @@ impl<'a> Expander<'a> {
 
     /// Distinct targets for the robots, nearest first in id order: a
     /// disassembly voxel on the front for an empty robot, an empty assembly
-    /// cell next to the structure for a carrying one.
-    fn targets(&self, cfg: &Configuration) -> Vec<Option<Cell>> {
+    /// cell next to the structure for a carrying one; each as the field of
+    /// moves to a pose that can act on it.
+    fn targets(&self, cfg: &Configuration, lattice_hash: u64, reach: &mut Reach) -> Vec<Option<Rc<Vec<u16>>>> {
         let l = &cfg.lattice;
         let mut dfront = Vec::new();
         let mut afront = Vec::new();
@@ -138,27 +149,33 @@ impl<'a> Expander<'a> {
                 }
             }
         }
-        let mut taken: Vec<Cell> = Vec::new();
+        let field = |reach: &mut Reach, front: &[Cell], goal| -> Vec<_> {
+            front.iter().map(|&c| reach.field(l, lattice_hash, c, goal)).collect()
+        };
+        let fd = field(reach, &dfront, Goal::Detach);
+        let fa = field(reach, &afront, Goal::Attach);
+        let mut taken: Vec<(bool, usize)> = Vec::new();
         cfg.robots()
             .iter()
             .map(|r| {
-                let front = if r.carrying { &afront } else { &dfront };
-                let best = front
-                    .iter()
-                    .filter(|c| !taken.contains(c))
-                    .min_by_key(|c| l1(r.pose.foot, **c))
-                    .or_else(|| front.iter().min_by_key(|c| l1(r.pose.foot, **c)))
-                    .copied();
-                if let Some(b) = best {
-                    taken.push(b);
-                }
-                best
+                let fields = if r.carrying { &fa } else { &fd };
+                let d = |k: &usize| reach::at(&fields[*k], l, r.pose);
+                let best = (0..fields.len())
+                    .filter(|k| !taken.contains(&(r.carrying, *k)))
+                    .min_by_key(d)
+                    .or_else(|| (0..fields.len()).min_by_key(d));
+                best.map(|k| {
+                    taken.push((r.carrying, k));
+                    fields[k].clone()
+                })
             })
             .collect()
     }
 
-    /// Every legal joint step out of `cfg` (the all-wait step left out).
-    pub fn expand(&mut self, cfg: &Configuration, out: &mut Vec<Successor>) {
+    /// Every legal joint step out of `cfg` (the all-wait step left out);
+    /// `lattice_hash` is the hash of `cfg`'s changeable cells, the key of
+    /// `reach`'s cache.
+    pub fn expand(&mut self, cfg: &Configuration, lattice_hash: u64, reach: &mut Reach, out: &mut Vec<Successor>) {
         out.clear();
         let n = cfg.robots().len();
         let mut per: Vec<Vec<Action>> = (0..n).map(|i| self.candidates(cfg, i)).collect();
@@ -166,9 +183,13 @@ impl<'a> Expander<'a> {
         // `branch` per robot, but never fewer than the product allows.
         let product: f64 = per.iter().map(|p| p.len() as f64).product();
         if self.branch < usize::MAX && product > MAX_JOINT as f64 {
-            let targets = self.targets(cfg);
+            let targets = self.targets(cfg, lattice_hash, reach);
             let keep = ((MAX_JOINT as f64).powf(1.0 / n as f64).floor() as usize).max(self.branch);
-            per = per.into_iter().enumerate().map(|(i, c)| self.rank(cfg, i, c, targets[i], keep)).collect();
+            per = per
+                .into_iter()
+                .enumerate()
+                .map(|(i, c)| Self::rank(cfg, i, c, targets[i].as_deref().map(|v| v.as_slice()), keep))
+                .collect();
         }
         let mut chosen: Vec<Action> = Vec::with_capacity(n);
         let mut ends: Vec<(Cell, Cell)> = Vec::with_capacity(n); // (start body, end body)
@@ -200,6 +221,11 @@ impl<'a> Expander<'a> {
             let mut next = cfg.clone();
             if self.stepper.apply(&mut next, &self.rules, &acts, &[]).is_ok() {
                 let (removed, added) = self.stepper.last_changes();
+                if self.prune_dead_ends
+                    && (self.dead.seals(&next.lattice, removed) || self.dead.seals(&next.lattice, added))
+                {
+                    return;
+                }
                 out.push(Successor { actions: chosen.clone(), next, removed: removed.to_vec(), added: added.to_vec() });
             }
             return;

@@ -10,12 +10,16 @@ use trellis_core::{Cell, Configuration, Dir, RobotAction, Scenario, Stepper};
 use trellis_planner::dist_table::DistTable;
 use trellis_planner::hash::Zobrist;
 use trellis_planner::heuristic::{Heuristic, HeuristicKind};
+use trellis_planner::reach::Reach;
 use trellis_planner::successors::Expander;
 use trellis_planner::{search, Mode, SearchError, SearchParams};
 
-/// Optimal makespan by breadth-first search over joint states (None: too big to tell).
+/// Optimal makespan by breadth-first search over joint states (None: too
+/// big to tell). It keeps dead ends, so that it also checks that pruning
+/// them never cuts a plan.
 fn brute_force(s: &Scenario, cap: usize) -> Option<Option<u64>> {
     let mut exp = Expander::new(s, usize::MAX);
+    exp.prune_dead_ends = false;
     let mut seen: FxHashSet<Configuration> = FxHashSet::default();
     let mut q = VecDeque::from([(s.configuration(), 0u64)]);
     seen.insert(s.configuration());
@@ -24,7 +28,7 @@ fn brute_force(s: &Scenario, cap: usize) -> Option<Option<u64>> {
         if c.is_complete(&s.target) {
             return Some(Some(d));
         }
-        exp.expand(&c, &mut out);
+        exp.expand(&c, 0, &mut Reach::new(s.rules().plane, 0), &mut out);
         for k in out.drain(..) {
             if seen.insert(k.next.clone()) {
                 if seen.len() > cap {
@@ -100,7 +104,8 @@ fn matching_heuristic_is_zero_exactly_at_the_goal_and_hash_is_stable_under_repla
     let zob = Zobrist::new(&s.initial);
     let table = DistTable::new(&s);
     let changeable: Vec<Cell> = table.d_cells.iter().chain(&table.a_cells).copied().collect();
-    let mut h = Heuristic::new(HeuristicKind::Matching, table, Default::default());
+    let mut h =
+        Heuristic::new(HeuristicKind::Matching, table, Default::default(), Reach::new(s.rules().plane, 1 << 24));
     let mut cfg = s.configuration();
     let mut lh = zob.lattice_hash(&cfg.lattice, &changeable);
     let mut stepper = Stepper::new();

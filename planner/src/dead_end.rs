@@ -1,0 +1,174 @@
+//! Dead ends: states from which some voxel can never be removed or some
+//! cell never filled, whatever the robots do. Pruning them is sound (no
+//! plan passes through them) and is what let bounded search finish tests
+//! 3, 6 and 7, whose searches had spent their whole time under such states.
+
+use trellis_core::{Cell, Dir, Lattice, Plane, Scenario};
+
+/// The dead-end test of one scenario.
+pub struct DeadEnds {
+    initial: Lattice,
+    target: Lattice,
+    plane: Option<Plane>,
+}
+
+impl DeadEnds {
+    /// The test for `s`.
+    pub fn new(s: &Scenario) -> Self {
+        DeadEnds { initial: s.initial.clone(), target: s.target.clone(), plane: s.rules().plane }
+    }
+
+    fn is_disassembly(&self, c: Cell) -> bool {
+        self.initial.contains(c) && !self.target.contains(c)
+    }
+
+    fn is_assembly(&self, c: Cell) -> bool {
+        self.target.contains(c) && !self.initial.contains(c)
+    }
+
+    /// Whether the step that changed `changed` left work that no later
+    /// step can do, so that the state is a dead end however long it is
+    /// searched (on test3 the bounded search spent its whole time under a
+    /// sealed cell; on test6 under a lone voxel stuck to a flat wall; on
+    /// test7 under a pair of them).
+    ///
+    /// The planner detaches only disassembly voxels and fills only assembly
+    /// cells, so any other voxel stays and any other empty cell stays empty.
+    /// Acting on `c` in direction `d` needs a foot voxel at `c - d`, its face
+    /// `n ⊥ d` free (the body) and `c + n` free (the lift). Take a cluster
+    /// of voxels still to remove (adjacent ones); the last of it to go has
+    /// every other gone, so its foot must be outside the cluster; and of a
+    /// cluster of cells still to fill, the last to be filled has every other
+    /// filled, so its body and lift cells must be outside. When no member
+    /// of a cluster can be that last one, the cluster can never be finished.
+    /// Only clusters within two cells of a change can have become so.
+    pub fn seals(&self, l: &Lattice, changed: &[Cell]) -> bool {
+        changed.iter().any(|&x| {
+            (-2..=2i32).any(|dx| {
+                (-2..=2i32).any(|dy| {
+                    (-2..=2i32).any(|dz| {
+                        let c = Cell::new(x.x + dx, x.y + dy, x.z + dz);
+                        dx.abs() + dy.abs() + dz.abs() <= 2 && self.is_dead_cluster(l, c)
+                    })
+                })
+            })
+        })
+    }
+
+    /// Whether `c` is a voxel still to remove or a cell still to fill whose
+    /// cluster (see [`DeadEnds::seals`]) has no member that can be its last.
+    fn is_dead_cluster(&self, l: &Lattice, c: Cell) -> bool {
+        /// Larger clusters are taken to be workable (a bound on the cost).
+        const MAX_CLUSTER: usize = 64;
+        let removing = self.is_disassembly(c) && l.contains(c);
+        let filling = self.is_assembly(c) && !l.contains(c);
+        if !removing && !filling {
+            return false;
+        }
+        let member = |x: Cell| {
+            if removing {
+                self.is_disassembly(x) && l.contains(x)
+            } else {
+                self.is_assembly(x) && !l.contains(x)
+            }
+        };
+        let in_plane = |d: &Dir| self.plane.is_none_or(|p| p.contains(*d));
+        let stays_full = |x: Cell| l.contains(x) && !self.is_disassembly(x);
+        let stays_empty = |x: Cell| !l.contains(x) && !self.is_assembly(x);
+        // `inside(x)`: whether `x` belongs to the cluster. Cells next to a
+        // member are in it exactly when they are members themselves; only
+        // the body cell, two steps away, needs the cluster itself.
+        let can_be_last = |v: Cell, inside: &dyn Fn(Cell) -> bool| {
+            Dir::ALL.iter().filter(|d| in_plane(d)).any(|&d| {
+                let foot = v.step(d.opposite());
+                if stays_empty(foot) || (removing && member(foot)) {
+                    return false;
+                }
+                d.tangents().iter().filter(|n| in_plane(n)).any(|&n| {
+                    let (body, lift) = (foot.step(n), v.step(n));
+                    !stays_full(body) && !stays_full(lift) && (removing || (!member(lift) && !inside(body)))
+                })
+            })
+        };
+        // A flood that stops at the first member that can be last, taking
+        // every other member as inside (which can only say "no" more often).
+        let mut cluster = vec![c];
+        let mut k = 0;
+        while k < cluster.len() {
+            let v = cluster[k];
+            k += 1;
+            if can_be_last(v, &member) {
+                return false;
+            }
+            for n in v.neighbours() {
+                if member(n) && !cluster.contains(&n) {
+                    if cluster.len() >= MAX_CLUSTER {
+                        return false;
+                    }
+                    cluster.push(n);
+                }
+            }
+        }
+        !cluster.iter().any(|&v| can_be_last(v, &|x| cluster.contains(&x)))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cells(v: &[[i32; 3]]) -> String {
+        v.iter().map(|c| format!("[{}, {}, {}]", c[0], c[1], c[2])).collect::<Vec<_>>().join(", ")
+    }
+
+    fn scenario(initial: &[[i32; 3]], target: &[[i32; 3]]) -> Scenario {
+        let src = format!(
+            "name = \"t\"\nrobots = {{ count = 1, seed = 0 }}\nbounds = {{ min = [-3, -3, -3], max = [5, 5, 5] }}\n[initial]\ncells = [{}]\n[target]\ncells = [{}]\n",
+            cells(initial),
+            cells(target)
+        );
+        Scenario::from_toml(&src, "t").expect("a valid scenario")
+    }
+
+    /// A 3 x 3 wall at x = 0 and the cells given.
+    fn wall(extra: &[[i32; 3]]) -> Vec<[i32; 3]> {
+        let mut v: Vec<[i32; 3]> = (0..3).flat_map(|y| (0..3).map(move |z| [0, y, z])).collect();
+        v.extend_from_slice(extra);
+        v
+    }
+
+    fn dead(initial: &[[i32; 3]], target: &[[i32; 3]], changed: [i32; 3]) -> bool {
+        let s = scenario(initial, target);
+        DeadEnds::new(&s).seals(&s.initial, &[Cell::new(changed[0], changed[1], changed[2])])
+    }
+
+    #[test]
+    fn a_lone_voxel_on_the_middle_of_a_wall_can_never_go() {
+        // Standing on the wall beside it, every face next to it is covered.
+        assert!(dead(&wall(&[[-1, 1, 1]]), &wall(&[[1, 1, 1]]), [-1, 1, 1]));
+        // At the wall's corner a robot stands on the wall's edge face.
+        assert!(!dead(&wall(&[[-1, 0, 0]]), &wall(&[[1, 1, 1]]), [-1, 0, 0]));
+    }
+
+    #[test]
+    fn a_pair_on_a_wall_is_dead_but_a_pair_off_its_edge_is_not() {
+        // The outer voxel can go first (its carrier stands on the inner
+        // one), but the inner one is then a lone mid-wall voxel.
+        let target = wall(&[[1, 1, 1], [1, 1, 2]]);
+        assert!(dead(&wall(&[[-1, 1, 1], [-2, 1, 1]]), &target, [-1, 1, 1]));
+        assert!(!dead(&wall(&[[0, 3, 1], [0, 4, 1]]), &target, [0, 3, 1]));
+    }
+
+    #[test]
+    fn a_cell_walled_in_on_every_side_can_never_be_filled() {
+        // A cup: the 3 x 3 floor and four sides around [1, 1, 1].
+        let mut cup: Vec<[i32; 3]> = (0..3).flat_map(|x| (0..3).map(move |y| [x, y, 0])).collect();
+        cup.extend_from_slice(&[[0, 1, 1], [2, 1, 1], [1, 0, 1], [1, 2, 1]]);
+        let with = |extra: &[[i32; 3]]| [cup.clone(), extra.to_vec()].concat();
+        // Open at the top: a robot on a rim voxel attaches into it.
+        assert!(!dead(&with(&[[3, 0, 0]]), &with(&[[1, 1, 1]]), [1, 1, 2]));
+        // With a lid, never.
+        let lid = [[0, 1, 2], [1, 1, 2]];
+        assert!(dead(&with(&[lid[0], lid[1], [3, 0, 0]]), &with(&[lid[0], lid[1], [1, 1, 1]]), [1, 1, 2]));
+    }
+}

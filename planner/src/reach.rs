@@ -1,0 +1,207 @@
+//! How many moves a robot needs before it can act on a cell: breadth-first
+//! distances over the pose graph of one lattice (every face a robot can
+//! stand on, joined by MODEL.md's moves), from the poses that can detach a
+//! given voxel or attach into a given cell.
+//!
+//! The heuristic and the successor ranking used the L1 distance from the
+//! foot to the cell before. That leaves the search on plateaus: a robot next
+//! to the voxel to lift, but on the wrong face of its foot (or on the voxel
+//! itself), is "there" for L1 yet several moves from a pose that can lift it
+//! (measured on test4, where the bounded search never got past such states).
+//!
+//! Every move has a reverse move (flat `d` by flat `-d`; concave `d` from
+//! normal `n` by concave `-n`; convex `d` by convex `n`), with both poses
+//! inside the bounds and in the plane, so the graph is undirected and a
+//! field is one breadth-first search from the acting poses; a test checks
+//! the symmetry. Robots are not obstacles here: the fields depend on the
+//! lattice only, so they are cached per lattice hash and cell, and shared by
+//! every state with that lattice.
+
+use rustc_hash::FxHashMap;
+use std::collections::VecDeque;
+use std::rc::Rc;
+use trellis_core::{Cell, Dir, Lattice, Plane, Pose};
+
+/// Distance of a pose from which no acting pose is reachable.
+pub const UNREACHABLE: u16 = u16::MAX;
+
+/// What a robot is to do to the cell.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub enum Goal {
+    /// Detach the voxel in the cell.
+    Detach,
+    /// Attach a carried voxel into the empty cell.
+    Attach,
+}
+
+/// The cached distance fields of one search.
+pub struct Reach {
+    plane: Option<Plane>,
+    fields: FxHashMap<(u64, Cell, Goal), Rc<Vec<u16>>>,
+    queue: VecDeque<u32>,
+    bytes: usize,
+    cap_bytes: usize,
+}
+
+/// The index of pose `p` in a field over `l`.
+#[inline]
+fn pose_index(l: &Lattice, p: Pose) -> Option<usize> {
+    l.index(p.foot).map(|i| i * 6 + p.normal.index())
+}
+
+/// The poses of `l` (inside its bounds and `plane`) from which `goal` on `c` is possible.
+pub fn acting_poses(l: &Lattice, plane: Option<Plane>, c: Cell, goal: Goal) -> Vec<Pose> {
+    let in_plane = |d: Dir| plane.is_none_or(|p| p.contains(d));
+    let mut out = Vec::new();
+    if l.contains(c) != (goal == Goal::Detach) {
+        return out;
+    }
+    for d in Dir::ALL {
+        if !in_plane(d) {
+            continue;
+        }
+        // The foot is `c - d`; the robot acts in direction `d`.
+        let foot = c.step(d.opposite());
+        if !l.contains(foot) {
+            continue;
+        }
+        for n in d.tangents() {
+            let p = Pose::new(foot, n);
+            if in_plane(n) && p.is_valid_in(l) && l.bounds().contains(p.body()) && !l.contains(c.step(n)) {
+                out.push(p);
+            }
+        }
+    }
+    out
+}
+
+/// The poses one move away from `p` in `l` (inside the bounds and `plane`).
+pub fn neighbours(l: &Lattice, plane: Option<Plane>, p: Pose) -> impl Iterator<Item = Pose> + '_ {
+    p.normal
+        .tangents()
+        .into_iter()
+        .filter(move |d| plane.is_none_or(|pl| pl.contains(*d)))
+        .map(move |d| p.moved(d, l).0)
+        .filter(|q| l.bounds().contains(q.body()))
+}
+
+impl Reach {
+    /// Fields for a scenario with `plane` (2 degrees of freedom) or none,
+    /// holding at most about `cap_bytes` before the cache starts over.
+    pub fn new(plane: Option<Plane>, cap_bytes: usize) -> Self {
+        Reach { plane, fields: FxHashMap::default(), queue: VecDeque::new(), bytes: 0, cap_bytes }
+    }
+
+    /// Bytes held by the cache.
+    pub fn bytes(&self) -> usize {
+        self.bytes
+    }
+
+    /// The field of `goal` on `c` in `l` (whose changeable cells hash to `lattice_hash`).
+    pub fn field(&mut self, l: &Lattice, lattice_hash: u64, c: Cell, goal: Goal) -> Rc<Vec<u16>> {
+        if let Some(f) = self.fields.get(&(lattice_hash, c, goal)) {
+            return f.clone();
+        }
+        let mut dist = vec![UNREACHABLE; l.capacity() * 6];
+        self.queue.clear();
+        for p in acting_poses(l, self.plane, c, goal) {
+            if let Some(i) = pose_index(l, p) {
+                if dist[i] == UNREACHABLE {
+                    dist[i] = 0;
+                    self.queue.push_back(i as u32);
+                }
+            }
+        }
+        while let Some(i) = self.queue.pop_front() {
+            let i = i as usize;
+            let p = Pose::new(l.cell_of(i / 6), Dir::from_index(i % 6));
+            let k = dist[i] + 1;
+            for q in neighbours(l, self.plane, p) {
+                if let Some(j) = pose_index(l, q) {
+                    if dist[j] == UNREACHABLE {
+                        dist[j] = k;
+                        self.queue.push_back(j as u32);
+                    }
+                }
+            }
+        }
+        let size = dist.len() * 2 + 64;
+        if self.bytes + size > self.cap_bytes {
+            self.fields.clear();
+            self.bytes = 0;
+        }
+        self.bytes += size;
+        let f = Rc::new(dist);
+        self.fields.insert((lattice_hash, c, goal), f.clone());
+        f
+    }
+
+    /// Moves from pose `p` until `goal` on `c` is possible in `l`, or [`UNREACHABLE`].
+    pub fn distance(&mut self, l: &Lattice, lattice_hash: u64, p: Pose, c: Cell, goal: Goal) -> u16 {
+        let f = self.field(l, lattice_hash, c, goal);
+        at(&f, l, p)
+    }
+}
+
+/// The value of field `f` (over `l`) at pose `p`.
+#[inline]
+pub fn at(f: &[u16], l: &Lattice, p: Pose) -> u16 {
+    pose_index(l, p).map_or(UNREACHABLE, |i| f[i])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+    use trellis_core::Bounds;
+
+    fn lattice(bits: u64) -> Lattice {
+        // A 4 x 4 x 2 block of cells inside 6 x 6 x 4 bounds.
+        let b = Bounds::new(Cell::new(-1, -1, -1), Cell::new(4, 4, 2));
+        let cells = (0..32).filter(|k| bits >> k & 1 == 1).map(|k| Cell::new(k % 4, (k / 4) % 4, k / 16));
+        Lattice::from_cells(b, cells).expect("inside the bounds")
+    }
+
+    fn valid_poses(l: &Lattice) -> Vec<Pose> {
+        l.iter()
+            .flat_map(|c| Dir::ALL.map(|n| Pose::new(c, n)))
+            .filter(|p| p.is_valid_in(l) && l.bounds().contains(p.body()))
+            .collect()
+    }
+
+    proptest! {
+        // The breadth-first search from the acting poses is only right if
+        // every move can be undone.
+        #[test]
+        fn every_move_has_a_reverse(bits in any::<u32>(), planar in any::<bool>()) {
+            let l = lattice(bits as u64);
+            let plane = planar.then_some(Plane::Xy);
+            for p in valid_poses(&l) {
+                if plane.is_some_and(|pl| !pl.contains(p.normal)) {
+                    continue;
+                }
+                for q in neighbours(&l, plane, p) {
+                    prop_assert!(q.is_valid_in(&l));
+                    prop_assert!(neighbours(&l, plane, q).any(|b| b == p), "{:?} -> {:?} has no way back", p, q);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_robot_on_the_wrong_face_is_not_there() {
+        // A row of three voxels; detach the end one at x = 2.
+        let b = Bounds::new(Cell::new(-1, -1, -1), Cell::new(3, 1, 1));
+        let l = Lattice::from_cells(b, (0..3).map(|x| Cell::new(x, 0, 0))).expect("inside");
+        let mut r = Reach::new(None, 1 << 20);
+        let c = Cell::new(2, 0, 0);
+        // On top of the middle voxel: lifts it at once.
+        assert_eq!(r.distance(&l, 0, Pose::new(Cell::new(1, 0, 0), Dir::PosZ), c, Goal::Detach), 0);
+        // On the voxel itself: one move back onto the middle one.
+        assert_eq!(r.distance(&l, 0, Pose::new(c, Dir::PosZ), c, Goal::Detach), 1);
+        // On the far end's outer face: around the edge, then two flat moves.
+        assert_eq!(r.distance(&l, 0, Pose::new(Cell::new(0, 0, 0), Dir::NegX), c, Goal::Detach), 2);
+        // Nothing to attach into a full cell.
+        assert_eq!(r.distance(&l, 0, Pose::new(Cell::new(1, 0, 0), Dir::PosZ), c, Goal::Attach), UNREACHABLE);
+    }
+}
