@@ -294,13 +294,15 @@ impl Heuristic {
     /// most one cell (L∞) per move, and detaching `d` or attaching at `a`
     /// needs the foot next to it, so carrying a voxel from `d` to `a` takes
     /// at least `L∞(d, a) − 2` moves, and reaching `a` from foot `f` at least
-    /// `L∞(f, a) − 1`. Every remaining voxel needs a detach, an attach and
-    /// such a carry; every pick-up but the first of each empty robot follows
-    /// an attach, so needs a walk back of at least the smallest such gap.
-    /// Robots work in parallel and a step lasts as long as its slowest
-    /// action, so the total work divided by the live robots bounds the cost;
-    /// so does each carrying robot's own remaining work. (The planner uses no
-    /// handoffs between live robots, so none shortens a carry.)
+    /// `L∞(f, a) − 1`. Every voxel still to remove needs a detach, an attach,
+    /// a carry into its own empty cell (a min-cost matching, the carried
+    /// voxels included) and a pick-up walk, from where an empty robot
+    /// stands now or from an attach still to come, each used at most once
+    /// (a second matching). Robots work in parallel and a step lasts as long
+    /// as its slowest action, so the total work divided by the live robots
+    /// bounds the cost; so does each carrying robot's own remaining work.
+    /// (The planner uses no handoffs between live robots, so none shortens
+    /// a carry.)
     pub fn lower_bound(&mut self, cfg: &Configuration) -> i64 {
         self.scan(cfg);
         let w = self.w;
@@ -311,31 +313,39 @@ impl Heuristic {
             return if self.d_left.is_empty() && cfg.carried() == 0 { 0 } else { i64::MAX / 4 };
         }
         let a_cells: Vec<Cell> = self.a_left.iter().map(|&i| t.a_cells[i]).collect();
-        let to_a = |c: Cell, slack: i64| a_cells.iter().map(|&a| (linf(c, a) - slack).max(0)).min().unwrap_or(0);
-        let mut work = 0i64;
-        for &d in &self.d_left {
-            work += wd + wa + wm * to_a(t.d_cells[d], 2);
-        }
-        let mut longest = 0i64;
-        for r in &live {
-            if r.carrying {
-                let own = wa + wm * to_a(r.pose.foot, 1);
-                work += own;
-                longest = longest.max(own);
+        let d_cells: Vec<Cell> = self.d_left.iter().map(|&i| t.d_cells[i]).collect();
+        let carriers: Vec<Cell> = live.iter().filter(|r| r.carrying).map(|r| r.pose.foot).collect();
+        let empties: Vec<Cell> = live.iter().filter(|r| !r.carrying).map(|r| r.pose.foot).collect();
+        let mut work = (wd + wa) * d_cells.len() as i64
+            + wa * carriers.len() as i64
+            + (wt + wa) * cfg.robots().iter().filter(|r| r.failed && r.carrying).count() as i64;
+        // Carries: every voxel still to remove and every carried one goes
+        // into a distinct empty cell.
+        let (carry, _) = min_matching(d_cells.len() + carriers.len(), a_cells.len(), |r, c| {
+            let a = a_cells[c];
+            if r < d_cells.len() {
+                (linf(d_cells[r], a) - 2).max(0)
+            } else {
+                (linf(carriers[r - d_cells.len()], a) - 1).max(0)
             }
-        }
-        work += (wt + wa) * cfg.robots().iter().filter(|r| r.failed && r.carrying).count() as i64;
-        let empties = live.iter().filter(|r| !r.carrying).count() as i64;
-        let returns = (self.d_left.len() as i64 - empties).max(0);
-        if returns > 0 {
-            let gap = t
-                .a_cells
-                .iter()
-                .flat_map(|&a| self.d_left.iter().map(move |&d| (linf(a, t.d_cells[d]) - 2).max(0)))
-                .min()
-                .unwrap_or(0);
-            work += returns * wm * gap;
-        }
+        });
+        // Pick-ups: every voxel still to remove is lifted by a robot coming
+        // either from where an empty robot stands now or from an attach
+        // still to come, each at most once.
+        let (pickup, _) = min_matching(d_cells.len(), empties.len() + a_cells.len(), |r, c| {
+            let d = d_cells[r];
+            if c < empties.len() {
+                (linf(empties[c], d) - 1).max(0)
+            } else {
+                (linf(a_cells[c - empties.len()], d) - 2).max(0)
+            }
+        });
+        work += wm * (carry + pickup);
+        let longest = carriers
+            .iter()
+            .map(|&f| wa + wm * a_cells.iter().map(|&a| (linf(f, a) - 1).max(0)).min().unwrap_or(0))
+            .max()
+            .unwrap_or(0);
         let n = live.len() as i64;
         ((work + n - 1) / n).max(longest)
     }

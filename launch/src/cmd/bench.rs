@@ -51,8 +51,11 @@ pub struct BenchPlanner {
     #[arg(long, default_value_t = 60.0)]
     pub time_limit: f64,
     /// Bounded mode's expansion limit.
-    #[arg(long, default_value_t = 20_000)]
+    #[arg(long, default_value_t = 2_000)]
     pub expand_limit: usize,
+    /// Exact mode (A* with the admissible bound) instead of bounded.
+    #[arg(long)]
+    pub exact: bool,
 }
 
 /// Runs the subcommand.
@@ -112,12 +115,14 @@ fn bench_planner(a: &BenchPlanner) -> anyhow::Result<ExitCode> {
     if files.is_empty() {
         return Err(anyhow!("no scenarios: give some, or run from the repository root"));
     }
-    println!("| scenario | complete | makespan | distance | expanded | nodes/s | peak MiB | wall s | makespan / lower bound |");
-    println!("|---|---|---:|---:|---:|---:|---:|---:|---:|");
+    println!(
+        "| scenario | complete | makespan | distance | expanded | nodes/s | peak MiB | wall s | makespan / lower bound | proven optimal |"
+    );
+    println!("|---|---|---:|---:|---:|---:|---:|---:|---:|---|");
     for f in &files {
         let s = trellis_core::Scenario::load(f)?;
         let search = SearchParams {
-            mode: Mode::Bounded { expand_limit: a.expand_limit },
+            mode: if a.exact { Mode::Exact } else { Mode::Bounded { expand_limit: a.expand_limit } },
             time_limit: Some(Duration::from_secs_f64(a.time_limit)),
             ..SearchParams::default()
         };
@@ -130,7 +135,7 @@ fn bench_planner(a: &BenchPlanner) -> anyhow::Result<ExitCode> {
                 let st = &x.searches[0];
                 let nps = st.expanded as f64 / (st.wall_ms.max(1) as f64 / 1e3);
                 println!(
-                    "| {} | {} | {} | {} | {} | {:.0} | {:.1} | {:.2} | {:.2} |",
+                    "| {} | {} | {} | {} | {} | {:.0} | {:.1} | {:.2} | {:.2} | {} |",
                     s.name,
                     x.summary.complete,
                     x.summary.makespan,
@@ -139,10 +144,11 @@ fn bench_planner(a: &BenchPlanner) -> anyhow::Result<ExitCode> {
                     nps,
                     st.peak_memory as f64 / 1048576.0,
                     wall,
-                    x.summary.makespan as f64 / st.lower_bound.max(1) as f64
+                    x.summary.makespan as f64 / st.lower_bound.max(1) as f64,
+                    if st.proven_optimal { "yes" } else { "no" },
                 );
             }
-            Err(e) => println!("| {} | no plan: {e} | | | | | | {wall:.2} | |", s.name),
+            Err(e) => println!("| {} | no plan: {e} | | | | | | {wall:.2} | | |", s.name),
         }
     }
     Ok(ExitCode::SUCCESS)

@@ -143,7 +143,7 @@ pub fn execute_run(spec: &RunSpec, root: &Path, budget: &Budget) -> Row {
         }
         Algorithm::Centralized => {
             let search = SearchParams {
-                mode: Mode::Bounded { expand_limit: 20_000 },
+                mode: Mode::Bounded { expand_limit: 2_000 },
                 time_limit: Some(Duration::from_secs_f64(budget.plan_time_limit)),
                 ..SearchParams::default()
             };
