@@ -17,8 +17,8 @@
 //!   sequence. By construction it never disconnects the structure and never
 //!   seals a cell that is still to be filled.
 //! - `auto`: the first of safe, frontier, skeleton, frep whose dry run
-//!   completes in rank order; above [`DRY_RUN_MAX_CELLS`] moved cells,
-//!   frontier unchecked.
+//!   completes in rank order; above [`DRY_RUN_MAX_CELLS`] moved cells (a
+//!   bound on memory, far above the bundled scenarios), frontier unchecked.
 
 use rustc_hash::FxHashMap;
 use std::collections::VecDeque;
@@ -191,9 +191,10 @@ fn stranded(s: &Scenario, l: &Lattice, e: Cell) -> bool {
 
 /// Above this many moved cells (removed plus added), `auto` takes the
 /// frontier order without a dry run.
-pub const DRY_RUN_MAX_CELLS: usize = 4_000;
+pub const DRY_RUN_MAX_CELLS: usize = 4_000_000;
 
-/// How many states the dry run may visit before it gives up.
+/// How many states the dry run may visit before it gives up, beyond the
+/// one state per moved cell that a run without backtracking needs.
 pub const DRY_RUN_BUDGET: usize = 20_000;
 
 /// The dry run: a single robot that carries one voxel at a time removes a
@@ -203,7 +204,7 @@ pub const DRY_RUN_BUDGET: usize = 20_000;
 /// keep the structure connected and be liftable; choices that strand a
 /// voxel still to remove or seal a cell still to fill are never taken
 /// (both are dead for good). Returns the removal and addition sequences,
-/// or why none was found within [`DRY_RUN_BUDGET`] states.
+/// or why none was found within [`DRY_RUN_BUDGET`] states more than cells to move.
 pub fn dry_run(s: &Scenario, r: &Ranks) -> Result<(Vec<Cell>, Vec<Cell>), String> {
     let mut d_all: Vec<Cell> = disassembly(s);
     let mut a_all: Vec<Cell> = assembly(s);
@@ -211,8 +212,11 @@ pub fn dry_run(s: &Scenario, r: &Ranks) -> Result<(Vec<Cell>, Vec<Cell>), String
     a_all.sort_by_key(|c| (r.add[c], *c));
     let carried = s.robots.iter().filter(|x| x.carrying).count();
     let mut l = s.initial.clone();
-    // The path: (is a removal, index into d_all/a_all, the choices left after it).
-    let mut path: Vec<(bool, usize, Vec<usize>)> = Vec::new();
+    // The path: (is a removal, index into d_all/a_all). Choices are tried
+    // lowest rank first and found lazily, so a state costs about the cells
+    // skipped to reach its first possible choice, and backtracking resumes
+    // after the choice undone.
+    let mut path: Vec<(bool, usize)> = Vec::new();
     let mut seen: rustc_hash::FxHashSet<u64> = Default::default();
     let hash = |l: &Lattice| {
         use std::hash::{Hash, Hasher};
@@ -220,45 +224,54 @@ pub fn dry_run(s: &Scenario, r: &Ranks) -> Result<(Vec<Cell>, Vec<Cell>), String
         l.hash(&mut h);
         h.finish()
     };
+    let (mut removed, mut added) = (0usize, 0usize);
+    let budget = DRY_RUN_BUDGET + d_all.len() + a_all.len();
     let mut visited = 0;
     let mut best = (0, 0);
-    let mut pending = choices(s, &mut l, &d_all, &a_all, carried);
+    let mut from = 0;
+    let (mut d_lo, mut a_lo) = (0usize, 0usize);
     loop {
-        let removed = path.iter().filter(|p| p.0).count();
-        let added = path.len() - removed;
         best = best.max((removed + added, removed));
         if removed == d_all.len() && added == a_all.len() {
             let seq = |rem: bool, all: &[Cell]| path.iter().filter(|p| p.0 == rem).map(|p| all[p.1]).collect();
             return Ok((seq(true, &d_all), seq(false, &a_all)));
         }
         visited += 1;
-        if visited > DRY_RUN_BUDGET {
+        if visited > budget {
             return Err(format!(
-                "dry run gave up after {DRY_RUN_BUDGET} states (got as far as {} removals and {} additions)",
+                "dry run gave up after {budget} states (got as far as {} removals and {} additions)",
                 best.1,
                 best.0 - best.1
             ));
         }
-        // Take the next untried choice here, or backtrack.
-        let next = pending.pop();
-        match next {
-            Some((rem, k)) => {
+        // Fill a cell when a voxel is held, else remove one.
+        let rem = !(carried + removed > added && added < a_all.len());
+        // Every cell before these indices is done (removed, filled).
+        while d_lo < d_all.len() && !l.contains(d_all[d_lo]) {
+            d_lo += 1;
+        }
+        while a_lo < a_all.len() && l.contains(a_all[a_lo]) {
+            a_lo += 1;
+        }
+        match next_choice(s, &mut l, (&d_all, d_lo), (&a_all, a_lo), rem, from) {
+            Some(k) => {
                 let c = if rem { d_all[k] } else { a_all[k] };
-                if rem {
-                    l.remove(c);
-                } else {
-                    l.insert(c);
-                }
+                apply(&mut l, rem, c);
                 if !seen.insert(hash(&l)) {
                     undo(&mut l, rem, c);
+                    from = k + 1;
                     continue;
                 }
-                let rest = std::mem::take(&mut pending).into_iter().map(|(_, k)| k).collect();
-                path.push((rem, k, rest));
-                pending = choices(s, &mut l, &d_all, &a_all, carried);
+                path.push((rem, k));
+                if rem {
+                    removed += 1;
+                } else {
+                    added += 1;
+                }
+                from = 0;
             }
             None => {
-                let Some((rem, k, rest)) = path.pop() else {
+                let Some((rem, k)) = path.pop() else {
                     return Err(format!(
                         "no sequence for one robot: every choice dead-ends (got as far as {} removals and {} additions)",
                         best.1,
@@ -266,62 +279,101 @@ pub fn dry_run(s: &Scenario, r: &Ranks) -> Result<(Vec<Cell>, Vec<Cell>), String
                     ));
                 };
                 undo(&mut l, rem, if rem { d_all[k] } else { a_all[k] });
-                pending = rest.into_iter().map(|k| (rem, k)).collect();
+                if rem {
+                    removed -= 1;
+                    d_lo = d_lo.min(k);
+                } else {
+                    added -= 1;
+                    a_lo = a_lo.min(k);
+                }
+                from = k + 1;
             }
         }
+    }
+}
+
+fn apply(l: &mut Lattice, removal: bool, c: Cell) {
+    if removal {
+        l.remove(c);
+    } else {
+        l.insert(c);
     }
 }
 
 fn undo(l: &mut Lattice, removal: bool, c: Cell) {
-    if removal {
-        l.insert(c);
-    } else {
-        l.remove(c);
-    }
+    apply(l, !removal, c);
 }
 
-/// The possible next choices in `l`, the best last (they are popped):
-/// fill a cell when a voxel is held, else remove one.
-fn choices(s: &Scenario, l: &mut Lattice, d_all: &[Cell], a_all: &[Cell], carried: usize) -> Vec<(bool, usize)> {
-    let d_left: Vec<usize> = (0..d_all.len()).filter(|&k| l.contains(d_all[k])).collect();
-    let a_left: Vec<usize> = (0..a_all.len()).filter(|&k| !l.contains(a_all[k])).collect();
-    let holding = carried + (d_all.len() - d_left.len()) - (a_all.len() - a_left.len());
-    let mut out = Vec::new();
-    if holding > 0 && !a_left.is_empty() {
-        for &k in &a_left {
-            let a = a_all[k];
-            if !fillable(l, a, s.plane) {
-                continue;
-            }
-            l.insert(a);
-            let dead = a_left.iter().any(|&j| j != k && sealed(s, l, a_all[j]))
-                || d_left.iter().any(|&j| stranded(s, l, d_all[j]));
-            l.remove(a);
-            if !dead {
-                out.push((false, k));
-            }
-        }
-    } else {
-        for &k in &d_left {
+/// The cells within two steps (L1) of `c`: the only ones whose `sealed` or
+/// `stranded` can change when `c` does (both look at most two cells away),
+/// so a choice is checked there instead of over every cell still to move,
+/// which made the dry run cubic (100 s for 3,200 moved cells).
+fn near(c: Cell) -> impl Iterator<Item = Cell> {
+    (-2..=2i32).flat_map(move |dx| {
+        (-2..=2i32).flat_map(move |dy| {
+            (-2..=2i32)
+                .filter(move |dz| dx.abs() + dy.abs() + dz.abs() <= 2)
+                .map(move |dz| Cell::new(c.x + dx, c.y + dy, c.z + dz))
+        })
+    })
+}
+
+fn is_present_disassembly(s: &Scenario, l: &Lattice, c: Cell) -> bool {
+    l.contains(c) && s.initial.contains(c) && !s.target.contains(c)
+}
+
+fn is_empty_assembly(s: &Scenario, l: &Lattice, c: Cell) -> bool {
+    !l.contains(c) && s.target.contains(c) && !s.initial.contains(c)
+}
+
+/// The first possible choice in `l` from index `from` on, in rank order: a
+/// removal (index into `d_all`) when `removal`, else a fill (into `a_all`).
+/// Every cell of `d_all` before `d_lo` is removed, every cell of `a_all`
+/// before `a_lo` filled.
+fn next_choice(
+    s: &Scenario,
+    l: &mut Lattice,
+    (d_all, d_lo): (&[Cell], usize),
+    (a_all, a_lo): (&[Cell], usize),
+    removal: bool,
+    from: usize,
+) -> Option<usize> {
+    if removal {
+        // After a removal some cell must still be fillable, if any is left.
+        let any_fillable = |l: &mut Lattice| {
+            a_lo == a_all.len() || a_all[a_lo..].iter().any(|&a| !l.contains(a) && fillable(l, a, s.plane))
+        };
+        (from.max(d_lo)..d_all.len()).find(|&k| {
             let d = d_all[k];
+            if !l.contains(d) {
+                return false;
+            }
             l.remove(d);
             let ok = connected_after_change(l, &[d], &[]);
             l.insert(d);
             if !(ok && liftable(l, d, s.plane)) {
-                continue;
+                return false;
             }
             l.remove(d);
-            let dead = d_left.iter().any(|&j| j != k && stranded(s, l, d_all[j]))
-                || a_left.iter().any(|&j| sealed(s, l, a_all[j]))
-                || (!a_left.is_empty() && !a_left.iter().any(|&j| fillable(l, a_all[j], s.plane)));
+            let dead = near(d).any(|c| is_present_disassembly(s, l, c) && stranded(s, l, c))
+                || near(d).any(|c| is_empty_assembly(s, l, c) && sealed(s, l, c))
+                || !any_fillable(l);
             l.insert(d);
-            if !dead {
-                out.push((true, k));
+            !dead
+        })
+    } else {
+        (from.max(a_lo)..a_all.len()).find(|&k| {
+            let a = a_all[k];
+            if l.contains(a) || !fillable(l, a, s.plane) {
+                return false;
             }
-        }
+            l.insert(a);
+            let dead = near(a).any(|c| c != a && is_empty_assembly(s, l, c) && sealed(s, l, c))
+                || near(a).any(|c| is_present_disassembly(s, l, c) && stranded(s, l, c));
+            l.remove(a);
+            !dead
+        })
     }
-    out.reverse();
-    out
 }
 
 /// Whether the dry run under ranks `r` respects them: every step took the

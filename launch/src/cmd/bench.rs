@@ -23,6 +23,19 @@ pub enum BenchWhat {
     Run(BenchRun),
     /// The centralized planner on the test scenarios.
     Planner(BenchPlanner),
+    /// The in-process swarm at scale: compile time, steps/s and robot actions/s.
+    Simulate(BenchSimulate),
+}
+
+/// `trellis bench simulate`.
+#[derive(clap::Args, Debug)]
+pub struct BenchSimulate {
+    /// Steps of the 40 x 40 x 4 slab translation with 200 robots.
+    #[arg(long, default_value_t = 1_000)]
+    pub slab_steps: u64,
+    /// Steps of the 100,000-voxel box translation with 2,000 robots.
+    #[arg(long, default_value_t = 200)]
+    pub large_steps: u64,
 }
 
 /// `trellis bench run`.
@@ -63,6 +76,7 @@ pub fn run(a: &BenchCmd) -> anyhow::Result<ExitCode> {
     match &a.what {
         BenchWhat::Run(r) => bench_run(r),
         BenchWhat::Planner(p) => bench_planner(p),
+        BenchWhat::Simulate(p) => bench_simulate(p),
     }
 }
 
@@ -150,6 +164,53 @@ fn bench_planner(a: &BenchPlanner) -> anyhow::Result<ExitCode> {
             }
             Err(e) => println!("| {} | no plan: {e} | | | | | | {wall:.2} | | |", s.name),
         }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// A box of `size` cells translated by `by` along x, with `robots` robots
+/// placed at random (placement seed 0).
+fn translation(name: &str, size: [i32; 3], by: i32, robots: usize) -> anyhow::Result<trellis_core::Scenario> {
+    let [x, y, z] = size.map(|v| v - 1);
+    let src = format!(
+        "name = \"{name}\"\nrobots = {{ count = {robots}, seed = 0 }}\n[initial]\nbox = {{ min = [0, 0, 0], max = [{x}, {y}, {z}] }}\n\
+         [target]\ntranslate = {{ by = [{by}, 0, 0], shape = {{ box = {{ min = [0, 0, 0], max = [{x}, {y}, {z}] }} }} }}\n"
+    );
+    Ok(trellis_core::Scenario::from_toml(&src, name)?)
+}
+
+fn bench_simulate(a: &BenchSimulate) -> anyhow::Result<ExitCode> {
+    let cases = [
+        (translation("slab-40x40x4-200robots", [40, 40, 4], 10, 200)?, a.slab_steps),
+        (translation("box-100x100x10-2000robots", [100, 100, 10], 10, 2000)?, a.large_steps),
+    ];
+    println!(
+        "| scenario | voxels | robots | ordering | compile ms | steps | complete | steps/s | robot decisions/s | robot actions/s |"
+    );
+    println!("|---|---:|---:|---|---:|---:|---|---:|---:|---:|");
+    for (s, steps) in cases {
+        let t0 = Instant::now();
+        let map = trellis_compiler::compile(&s, trellis_compiler::Ordering::Auto);
+        let compile_ms = t0.elapsed().as_secs_f64() * 1e3;
+        let p = trellis_lattice_server::SimParams { max_steps: steps, ..Default::default() };
+        let mut actions = 0u64;
+        let t1 = Instant::now();
+        let out = trellis_lattice_server::simulate(&s, &map, &p, &mut |rec| actions += rec.actions.len() as u64);
+        let secs = t1.elapsed().as_secs_f64().max(1e-9);
+        let done = out.records.len() as f64;
+        println!(
+            "| {} | {} | {} | {:?} | {:.0} | {} | {} | {:.1} | {:.0} | {:.0} |",
+            s.name,
+            s.initial.len(),
+            s.robots.len(),
+            map.ordering,
+            compile_ms,
+            out.records.len(),
+            out.summary.complete,
+            done / secs,
+            done * s.robots.len() as f64 / secs,
+            actions as f64 / secs,
+        );
     }
     Ok(ExitCode::SUCCESS)
 }
