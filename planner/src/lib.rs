@@ -20,6 +20,7 @@ pub mod dist_table;
 pub mod hash;
 pub mod heuristic;
 pub mod order;
+pub mod post_processing;
 pub mod reach;
 pub mod replan;
 pub mod search;

@@ -385,7 +385,18 @@ pub fn search(
             let mut spill: Vec<Reverse<(u64, u32, Reverse<u32>)>> = Vec::new();
             while let Some(Reverse((_, h, Reverse(id)))) = open.pop() {
                 if h == 0 && goal(&store.state(id, scenario, &ids)) {
-                    return Ok(finish(&store, id, stats, false));
+                    let (plan, mut stats) = finish(&store, id, stats, false);
+                    // With unit weights every step costs 1, so compaction
+                    // never costs more; with others a fuller step can.
+                    let plan = if params.weights.is_unit() {
+                        crate::post_processing::compact(scenario, start, plan)
+                    } else {
+                        plan
+                    };
+                    stats.cost =
+                        plan.steps.iter().map(|s| params.weights.step_cost(s.iter().map(|a| a.action)) as u64).sum();
+                    stats.wall_ms = t0.elapsed().as_millis() as u64;
+                    return Ok((plan, stats));
                 }
                 best_h = best_h.min(h as i64);
                 for c in generate(&mut store, &mut closed, &mut heur, &mut expander, &mut children, &mut stats, id) {

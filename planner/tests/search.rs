@@ -10,9 +10,10 @@ use trellis_core::{Cell, Configuration, Dir, RobotAction, Scenario, Stepper};
 use trellis_planner::dist_table::DistTable;
 use trellis_planner::hash::Zobrist;
 use trellis_planner::heuristic::{Heuristic, HeuristicKind};
+use trellis_planner::post_processing::compact;
 use trellis_planner::reach::Reach;
 use trellis_planner::successors::Expander;
-use trellis_planner::{search, Mode, SearchError, SearchParams};
+use trellis_planner::{search, Mode, Plan, SearchError, SearchParams};
 
 /// Optimal makespan by breadth-first search over joint states (None: too
 /// big to tell). It keeps dead ends, so that it also checks that pruning
@@ -147,4 +148,38 @@ fn tiny_scenarios_are_mostly_decided() {
     // Guards the brute-force property against passing vacuously.
     let decided = (0..40u64).filter_map(tiny).filter(|s| matches!(brute_force(s, 60_000), Some(Some(_)))).count();
     assert!(decided >= 10, "only {decided} of 40 tiny scenarios were solved by brute force");
+}
+
+#[test]
+fn compaction_keeps_plans_valid_and_takes_out_the_waits() {
+    let s = bundled("test2-rotation-2robots-3dof.toml");
+    let plan = bounded_plan(&s);
+    let rules = s.rules();
+    let mut stepper = Stepper::new();
+    // The same plan with every joint step taken one robot at a time, where
+    // that is still legal and ends in the same configuration.
+    let mut spread: Vec<Vec<RobotAction>> = Vec::new();
+    let mut cfg = s.configuration();
+    for step in &plan {
+        let mut joint = cfg.clone();
+        stepper.apply(&mut joint, &rules, step, &[]).unwrap();
+        let mut one = cfg.clone();
+        let singles = step.iter().all(|ra| stepper.apply(&mut one, &rules, &[*ra], &[]).is_ok()) && one == joint;
+        if singles {
+            spread.extend(step.iter().map(|ra| vec![*ra]));
+        } else {
+            spread.push(step.clone());
+        }
+        cfg = joint;
+    }
+    assert!(spread.len() > plan.len(), "the test needs a spread-out plan");
+    let start = s.configuration();
+    let compacted = compact(&s, &start, Plan { steps: spread.clone() }).steps;
+    let mut c = start.clone();
+    for step in &compacted {
+        stepper.apply(&mut c, &rules, step, &[]).expect("every compacted step is legal");
+    }
+    assert!(c.is_complete(&s.target), "the compacted plan still reaches the target");
+    assert!(compacted.len() < spread.len(), "{} steps, spread {}", compacted.len(), spread.len());
+    assert!(compacted.len() <= plan.len() + 2, "{} steps, the search's plan {}", compacted.len(), plan.len());
 }
