@@ -7,6 +7,7 @@
 
 use crate::action::{Action, Event, RobotAction};
 use crate::config::Configuration;
+use crate::scenario::Scenario;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::str::FromStr;
@@ -90,5 +91,71 @@ impl FailureDraw {
         }
         failed.extend(conn);
         failed
+    }
+}
+
+/// Why `cfg` can no longer reach the target of `s`, if it cannot: a failed
+/// robot never moves again, so one standing on a voxel still to remove
+/// (rule 6 forbids detaching a foot) or with its body in a cell still to
+/// fill (rule 5) blocks completion for good. MODEL.md does not say so;
+/// every runtime stops such runs early and says why.
+/// So does the failure of every robot.
+pub fn infeasibility(s: &Scenario, cfg: &Configuration) -> Option<String> {
+    if cfg.is_complete(&s.target) {
+        return None;
+    }
+    if cfg.robots().iter().all(|r| r.failed) {
+        return Some("infeasible: every robot has failed".into());
+    }
+    cfg.robots().iter().filter(|r| r.failed).find_map(|r| {
+        let f = r.pose.foot;
+        let b = r.body();
+        if cfg.lattice.contains(f) && s.initial.contains(f) && !s.target.contains(f) {
+            Some(format!("infeasible: robot {} failed standing on {:?}, a voxel still to remove", r.id, f))
+        } else if s.target.contains(b) && !s.initial.contains(b) && !cfg.lattice.contains(b) {
+            Some(format!("infeasible: robot {} failed in {:?}, a cell still to fill", r.id, b))
+        } else {
+            None
+        }
+    })
+}
+
+#[cfg(test)]
+mod infeasibility_tests {
+    use super::*;
+
+    /// A row x = 0..=3 moved one cell along x: [0, 0, 0] is to remove, [4, 0, 0] to fill.
+    fn row() -> Scenario {
+        let src = "name = \"row\"\n[initial]\nbox = { min = [0, 0, 0], max = [3, 0, 0] }\n\
+                   [target]\nbox = { min = [1, 0, 0], max = [4, 0, 0] }\n\
+                   [[robots]]\nid = 0\nfoot = [0, 0, 0]\nnormal = \"+z\"\n\
+                   [[robots]]\nid = 1\nfoot = [2, 0, 0]\nnormal = \"+z\"\n";
+        Scenario::from_toml(src, "row").expect("a valid scenario")
+    }
+
+    #[test]
+    fn a_robot_failed_on_a_voxel_to_remove_ends_the_run_one_elsewhere_does_not() {
+        let s = row();
+        let mut cfg = s.configuration();
+        assert_eq!(infeasibility(&s, &cfg), None);
+        cfg.robots_mut()[1].failed = true; // on [2, 0, 0], which stays
+        assert_eq!(infeasibility(&s, &cfg), None);
+        cfg.robots_mut()[0].failed = true; // on [0, 0, 0], still to remove
+        let why = infeasibility(&s, &cfg).expect("infeasible");
+        assert!(why.contains("every robot has failed"), "{why}");
+        cfg.robots_mut()[1].failed = false;
+        let why = infeasibility(&s, &cfg).expect("infeasible");
+        assert!(why.contains("robot 0 failed standing on [0, 0, 0]"), "{why}");
+    }
+
+    #[test]
+    fn a_robot_failed_in_a_cell_to_fill_ends_the_run() {
+        let s = row();
+        let mut cfg = s.configuration();
+        // Robot 1 on the end voxel's +x face: its body is in [4, 0, 0].
+        cfg.robots_mut()[1].pose = crate::robot::Pose::new(crate::cell::Cell::new(3, 0, 0), crate::cell::Dir::PosX);
+        cfg.robots_mut()[1].failed = true;
+        let why = infeasibility(&s, &cfg).expect("infeasible");
+        assert!(why.contains("robot 1 failed in [4, 0, 0], a cell still to fill"), "{why}");
     }
 }

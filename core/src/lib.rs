@@ -31,7 +31,7 @@ pub mod validate;
 pub use action::{Action, Event, RobotAction};
 pub use cell::{Cell, Dir, Plane};
 pub use config::Configuration;
-pub use failures::{FailureDraw, FailureRates};
+pub use failures::{infeasibility, FailureDraw, FailureRates};
 pub use lattice::{Bounds, Lattice};
 pub use metrics::Metrics;
 pub use region::{Region, RegionCounts};

@@ -102,24 +102,10 @@ impl Authority {
         (StepRecord { t: self.t, actions: arb.accepted, events }, arb.rejected)
     }
 
-    /// Why the target can no longer be reached, if it cannot: a failed
-    /// robot never moves again, so one standing on a voxel still to remove
-    /// (rule 6 forbids detaching a foot) or with its body in a cell still
-    /// to fill (rule 5) blocks completion for good. MODEL.md does not say
-    /// so; runtimes stop such runs early and say why.
+    /// Why the target can no longer be reached, if it cannot (see
+    /// [`trellis_core::infeasibility`]).
     pub fn infeasible(&self) -> Option<String> {
-        let s = &self.scenario;
-        self.cfg.robots().iter().filter(|r| r.failed).find_map(|r| {
-            let f = r.pose.foot;
-            let b = r.body();
-            if self.cfg.lattice.contains(f) && s.initial.contains(f) && !s.target.contains(f) {
-                Some(format!("infeasible: robot {} failed standing on {:?}, a voxel still to remove", r.id, f))
-            } else if s.target.contains(b) && !s.initial.contains(b) {
-                Some(format!("infeasible: robot {} failed in {:?}, a cell still to fill", r.id, b))
-            } else {
-                None
-            }
-        })
+        trellis_core::infeasibility(&self.scenario, &self.cfg)
     }
 
     /// Why a run that is not complete must stop now, if it must: the step

@@ -3,7 +3,8 @@
 //! - `matching` (the study's, the default): action counts plus a min-cost
 //!   matching of remaining disassembly voxels to empty assembly cells
 //!   (transport), plus min-cost matchings of carrying robots to the assembly
-//!   front and of empty robots to the disassembly front. The study solves one
+//!   front and of empty robots to the disassembly front, in moves to a pose
+//!   that can act on the cell ([`crate::reach`]). The study solves one
 //!   matching over B(U, V); splitting it in three keeps the large
 //!   voxel-to-cell part independent of the robots, so it is solved once per
 //!   lattice (cached by the lattice's hash) while robots move, and only the

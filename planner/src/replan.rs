@@ -73,6 +73,12 @@ pub fn execute(
                     "plan exhausted".into()
                 }
             });
+            // A failure that pins a voxel or a cell leaves nothing to plan
+            // for; the search would only run into its limits.
+            if let Some(why) = trellis_core::infeasibility(scenario, &cfg) {
+                stopped = Some(format!("{why} (at t={t})"));
+                break;
+            }
             match search(scenario, &cfg, &params.search, progress) {
                 Ok((plan, st)) => {
                     searches.push(st);

@@ -31,7 +31,9 @@ pub enum Mode {
     Exact,
     /// A* order with the guiding (inadmissible) heuristic, keeping at most
     /// about `expand_limit` states open beyond the best: the study's
-    /// approximation, neither complete nor optimal, but bounded.
+    /// approximation, not optimal. States cut off are set aside and come
+    /// back only when the kept ones are all dead ends; then the plan is
+    /// compacted ([`crate::post_processing`]).
     Bounded {
         /// The cap on open states kept beyond the greedy frontier.
         expand_limit: usize,
@@ -376,7 +378,8 @@ pub fn search(
         Mode::Bounded { expand_limit } => {
             // A* order with the (inadmissible) guiding heuristic, the open
             // list cut back to its best `expand_limit` states whenever it
-            // doubles: the study's bound on extra states explored.
+            // doubles: the study's bound on extra states explored. The
+            // states cut off wait aside (as ids) until the kept ones run dry.
             let wq = (params.weight.max(0.0) * 16.0).round() as u64;
             let fkey = |g: u32, h: u32| g as u64 * 16 + wq * h as u64;
             let mut open: BinaryHeap<Reverse<(u64, u32, Reverse<u32>)>> = BinaryHeap::new();

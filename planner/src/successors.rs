@@ -8,7 +8,9 @@
 //! checked as each robot is added, so the full product is never built; the
 //! survivors are checked whole by the core's step rules (connectivity and
 //! the rest). In bounded mode each robot keeps only its `branch` best
-//! candidates, ranked by how close they bring it to its own target.
+//! candidates, ranked by how many moves they leave it from a pose that can
+//! act on its own target ([`crate::reach`]). Steps into dead ends
+//! ([`crate::dead_end`]) are dropped.
 
 use crate::dead_end::DeadEnds;
 use crate::reach::{self, Goal, Reach};

@@ -155,6 +155,7 @@ pub fn execute_run(spec: &RunSpec, root: &Path, budget: &Budget) -> Row {
                     row.distance = x.summary.distance;
                     row.handoffs = x.summary.handoffs;
                     if let Some(why) = x.stopped {
+                        row.infeasible = why.starts_with("infeasible");
                         row.note = why;
                     }
                 }
@@ -223,9 +224,10 @@ pub fn plan_runs(seeds: u64) -> Vec<RunSpec> {
                 v.push(run("failures", t, None, seed, Algorithm::Distributed, rate));
             }
         }
-        // The planner with replanning, on the tests it plans within the
-        // budget without failures (the others would only repeat "no plan").
-        for t in &TESTS[..2] {
+        // The planner with replanning, on the tests it plans in a few
+        // seconds (each failure costs a search; tests 5 to 7 take 13 to
+        // 21 s a search, which would make the experiments take an hour).
+        for t in &TESTS[..4] {
             for seed in 0..seeds {
                 v.push(run("failures", t, None, seed, Algorithm::Centralized, rate));
             }
