@@ -7,14 +7,15 @@
 //! Pulling robot `r`'s action from step `t` into step `t - 1` (where `r`
 //! waited) is kept only when both new steps are legal and the configuration
 //! after them is exactly the one the plan had, so the rest of the plan
-//! stays valid unchanged. Exact plans are already of minimum cost and are
-//! left alone.
+//! stays valid unchanged; the plan is then cut where the target is first
+//! reached. Exact plans are already of minimum cost and are left alone.
 
 use crate::search::Plan;
 use trellis_core::{Configuration, RobotAction, Scenario, Stepper};
 
-/// At most this many passes over the plan (each moves actions one step).
-pub const MAX_PASSES: usize = 256;
+/// At most this many passes over the plan (each moves actions one step);
+/// on the bundled tests it settles well before.
+pub const MAX_PASSES: usize = 100_000;
 
 /// `plan` from `start`, compacted.
 pub fn compact(scenario: &Scenario, start: &Configuration, plan: Plan) -> Plan {
@@ -74,6 +75,11 @@ pub fn compact(scenario: &Scenario, start: &Configuration, plan: Plan) -> Plan {
         if !changed {
             break;
         }
+    }
+    // Pulled forward, the last attach can come before robots' last moves,
+    // which are then of no use: the plan ends where the target is reached.
+    if let Some(end) = states.iter().position(|c| c.is_complete(&scenario.target)) {
+        steps.truncate(end);
     }
     Plan { steps }
 }

@@ -181,5 +181,7 @@ fn compaction_keeps_plans_valid_and_takes_out_the_waits() {
     }
     assert!(c.is_complete(&s.target), "the compacted plan still reaches the target");
     assert!(compacted.len() < spread.len(), "{} steps, spread {}", compacted.len(), spread.len());
+    let count = |p: &[Vec<RobotAction>]| p.iter().map(|s| s.len()).sum::<usize>();
+    assert_eq!(count(&compacted), count(&spread), "every action is kept");
     assert!(compacted.len() <= plan.len() + 2, "{} steps, the search's plan {}", compacted.len(), plan.len());
 }
