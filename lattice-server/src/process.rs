@@ -155,6 +155,9 @@ pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
     let mut trace = TraceFile::create(&a.output, &header).with_context(|| a.output.display().to_string())?;
 
     let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())?;
+    // Held for the whole run: a fresh `ctrl_c()` per turn of the loop misses
+    // a signal that comes between two turns.
+    let mut int = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::interrupt())?;
     let deadline = Duration::from_millis(a.step_timeout_ms);
     let mut missed: FxHashMap<RobotId, u32> = FxHashMap::default();
     let mut step_ms: Vec<f64> = Vec::new();
@@ -215,7 +218,7 @@ pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
                     }
                 }
                 _ = tokio::time::sleep_until(due) => break,
-                _ = tokio::signal::ctrl_c() => { interrupted = true; break }
+                _ = int.recv() => { interrupted = true; break }
                 _ = term.recv() => { interrupted = true; break }
             }
         }

@@ -92,6 +92,9 @@ pub async fn run(a: &AgentArgs) -> anyhow::Result<Exit> {
     let mut last: Option<(View, Action)> = None;
     let mut round_wait = Duration::from_millis(1_000);
     let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())?;
+    // Held for the whole run: a fresh `ctrl_c()` per turn of the loop misses
+    // a signal that comes between two turns.
+    let mut int = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::interrupt())?;
     let mut server_seen = false;
     let mut gone: Vec<RobotId> = Vec::new();
     let exit = loop {
@@ -174,7 +177,7 @@ pub async fn run(a: &AgentArgs) -> anyhow::Result<Exit> {
                     SampleKind::Delete => {}
                 }
             }
-            _ = tokio::signal::ctrl_c() => break Exit::Signalled,
+            _ = int.recv() => break Exit::Signalled,
             _ = term.recv() => break Exit::Signalled,
         }
     };

@@ -188,7 +188,8 @@ fn a_late_agent_fetches_the_map_from_the_queryable() {
 fn ctrl_c_on_the_launcher_leaves_no_child_behind() {
     let dir = scratch("ctrlc");
     let run = dir.join("run.jsonl");
-    // Shape d deadlocks with 5 robots: the run goes on until interrupted.
+    // Shape d with 5 robots takes about 2,000 steps, seconds with five agent
+    // processes; the interruption comes as soon as they all run.
     let mut launcher = trellis()
         .args([
             "run",

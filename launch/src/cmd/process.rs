@@ -50,8 +50,11 @@ pub fn router(a: &RouterArgs) -> anyhow::Result<ExitCode> {
             .map_err(|e| anyhow::anyhow!("listening on {}: {e}", a.listen.join(", ")))?;
         eprintln!("zenoh router listening on {}", a.listen.join(", "));
         let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())?;
+        // Held for the whole run: a fresh `ctrl_c()` per turn of the loop misses
+        // a signal that comes between two turns.
+        let mut int = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::interrupt())?;
         tokio::select! {
-            _ = tokio::signal::ctrl_c() => {}
+            _ = int.recv() => {}
             _ = term.recv() => {}
         }
         session.close().await.map_err(|e| anyhow::anyhow!("zenoh: {e}"))?;

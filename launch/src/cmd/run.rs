@@ -122,6 +122,11 @@ pub fn run(a: &RunCmd) -> anyhow::Result<ExitCode> {
 }
 
 async fn launch(a: &RunCmd) -> anyhow::Result<ExitCode> {
+    // Listening from the start: a SIGINT that comes while children are
+    // being started, or between two messages, is kept for the loop below
+    // (a fresh `ctrl_c()` per loop turn missed those, and the run went on).
+    let mut sigint =
+        tokio::signal::unix::signal(tokio::signal::unix::SignalKind::interrupt()).context("listening for Ctrl-C")?;
     let mut scenario_args = a.scenario.clone();
     let base = scenario_args.load()?;
     if let Some(n) = a.agents.filter(|&n| n != base.robots.len() || scenario_args.robots.is_some()) {
@@ -210,7 +215,7 @@ async fn launch(a: &RunCmd) -> anyhow::Result<ExitCode> {
         );
     }
 
-    let outcome = follow(a, &keys, &join, &ids, &mut server, &mut procs).await;
+    let outcome = follow(a, &keys, &join, &ids, &mut server, &mut procs, &mut sigint).await;
     // Every way out reaps every child.
     let (kills, interrupted) = match outcome {
         Ok(x) => x,
@@ -281,6 +286,7 @@ async fn follow(
     ids: &[RobotId],
     server: &mut Child,
     procs: &mut [Proc],
+    sigint: &mut tokio::signal::unix::Signal,
 ) -> anyhow::Result<(Vec<(RobotId, u64, Option<u64>)>, bool)> {
     let session = trellis_wire::open(&join.joining(), Duration::from_secs(30))
         .await
@@ -295,7 +301,7 @@ async fn follow(
     let interrupted = loop {
         tokio::select! {
             _ = server.wait() => break false,
-            _ = tokio::signal::ctrl_c() => break true,
+            _ = sigint.recv() => break true,
             s = steps.recv_async() => {
                 let Ok(s) = s else { continue };
                 let Ok(StepMsg::Begin { t, .. }) = decode::<StepMsg>(&s.payload().to_bytes(), "step") else { continue };

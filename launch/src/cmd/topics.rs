@@ -31,6 +31,9 @@ pub fn run(a: &TopicsCmd) -> anyhow::Result<ExitCode> {
 }
 
 async fn watch(a: &TopicsCmd) -> anyhow::Result<ExitCode> {
+    // Held for the whole watch: a fresh `ctrl_c()` per line misses a signal
+    // that comes between two lines.
+    let mut int = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::interrupt())?;
     let pattern = match &a.run {
         Some(r) => format!("trellis/{}/**", Keys::new(r).map_err(|e| anyhow!("--run: {e}"))?.run()),
         None => "trellis/**".to_string(),
@@ -58,7 +61,7 @@ async fn watch(a: &TopicsCmd) -> anyhow::Result<ExitCode> {
                 let what = if s.kind() == SampleKind::Put { "alive" } else { "GONE" };
                 format!("{} liveliness {what}", s.key_expr())
             }
-            _ = tokio::signal::ctrl_c() => break,
+            _ = int.recv() => break,
         };
         println!("{line}");
         n += 1;
