@@ -83,8 +83,12 @@ pub struct PlanCmd {
     #[arg(long, value_name = "K", default_value_t = 3)]
     pub branch: usize,
     /// Bounded mode: order states by g + W * h (1 is A* order; larger is greedier).
-    #[arg(long, value_name = "W", default_value_t = 2.0)]
+    #[arg(long, value_name = "W", default_value_t = 3.0)]
     pub greedy_weight: f64,
+    /// Bounded mode: no second search with half the greedy weight (by default
+    /// it runs within twice the first one's time, and the shorter plan wins).
+    #[arg(long)]
+    pub no_refine: bool,
     /// The memory budget of the search (e.g. 2GiB, 512MiB).
     #[arg(long, value_name = "SIZE", default_value = "2GiB", value_parser = parse_size)]
     pub memory: usize,

@@ -79,7 +79,9 @@ pub fn execute(
                 stopped = Some(format!("{why} (at t={t})"));
                 break;
             }
-            match search(scenario, &cfg, &params.search, progress) {
+            // A replan takes the first plan it finds: the run is waiting.
+            let quick = SearchParams { refine: false, ..params.search.clone() };
+            match search(scenario, &cfg, &quick, progress) {
                 Ok((plan, st)) => {
                     searches.push(st);
                     steps = plan.steps.into_iter();

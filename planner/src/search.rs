@@ -60,6 +60,9 @@ pub struct SearchParams {
     pub time_limit: Option<Duration>,
     /// Bounded mode: follow the compiler's safe order (see [`crate::order`]).
     pub ordered: bool,
+    /// Bounded mode: search again with half the greedy weight and keep the
+    /// shorter plan (see [`search`]).
+    pub refine: bool,
 }
 
 impl Default for SearchParams {
@@ -70,9 +73,10 @@ impl Default for SearchParams {
             weights: Weights::default(),
             memory: 2 << 30,
             branch: 3,
-            weight: 2.0,
+            weight: 3.0,
             time_limit: None,
             ordered: true,
+            refine: true,
         }
     }
 }
@@ -239,7 +243,54 @@ impl Store {
 /// Plans from `start` (a configuration of `scenario`, possibly with failed
 /// robots) to the scenario's target. `progress` is called every few thousand
 /// expansions.
+///
+/// Bounded mode with `refine` searches a second time, greedier weight
+/// halved, within twice the first search's time (and the time limit), and
+/// keeps the shorter plan: restarting weighted A*. One weight does not suit
+/// every test: 1.5 plans test7 in 707 steps where 3 takes 1066, but runs
+/// out of time on test6, which 3 plans.
 pub fn search(
+    scenario: &Scenario,
+    start: &Configuration,
+    params: &SearchParams,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<(Plan, SearchStats), SearchError> {
+    let t0 = Instant::now();
+    let first = search_once(scenario, start, params, progress)?;
+    if !params.refine || !matches!(params.mode, Mode::Bounded { .. }) || params.weight <= 1.0 {
+        return Ok(first);
+    }
+    let spent = t0.elapsed();
+    let mut budget = spent * 2;
+    if let Some(limit) = params.time_limit {
+        budget = budget.min(limit.saturating_sub(spent));
+    }
+    let second_params =
+        SearchParams { weight: (params.weight / 2.0).max(1.0), time_limit: Some(budget), ..params.clone() };
+    let (plan, mut stats) = first;
+    match search_once(scenario, start, &second_params, progress) {
+        Ok((p2, s2)) => {
+            let mut total = if s2.cost < stats.cost { (p2, s2.clone()) } else { (plan, stats.clone()) };
+            total.1.expanded = stats.expanded + s2.expanded;
+            total.1.generated = stats.generated + s2.generated;
+            total.1.peak_memory = stats.peak_memory.max(s2.peak_memory);
+            total.1.wall_ms = t0.elapsed().as_millis() as u64;
+            Ok(total)
+        }
+        // The first plan stands; the second search's work is counted.
+        Err(
+            SearchError::Time { expanded }
+            | SearchError::Memory { expanded, .. }
+            | SearchError::Unreachable { expanded },
+        ) => {
+            stats.expanded += expanded;
+            stats.wall_ms = t0.elapsed().as_millis() as u64;
+            Ok((plan, stats))
+        }
+    }
+}
+
+fn search_once(
     scenario: &Scenario,
     start: &Configuration,
     params: &SearchParams,

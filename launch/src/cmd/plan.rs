@@ -20,6 +20,7 @@ pub fn run(a: &PlanCmd) -> anyhow::Result<ExitCode> {
         weight: a.greedy_weight,
         time_limit: a.time_limit.map(Duration::from_secs_f64),
         ordered: !a.no_order,
+        refine: !a.no_refine,
     };
     let params = ExecParams { search, failures: a.failures, seed: a.seed, window: a.window, max_steps: a.max_steps };
     let t0 = Instant::now();
