@@ -84,6 +84,20 @@ pub struct Row {
     pub note: String,
 }
 
+impl Row {
+    /// Takes in a finished run's summary and why it stopped short, if it did.
+    fn record(&mut self, summary: &trellis_core::Summary, stopped: Option<String>) {
+        self.complete = summary.complete;
+        self.makespan = summary.makespan;
+        self.distance = summary.distance;
+        self.handoffs = summary.handoffs;
+        if let Some(why) = stopped {
+            self.infeasible = why.starts_with("infeasible");
+            self.note = why;
+        }
+    }
+}
+
 /// Options common to every run.
 #[derive(Clone, Debug)]
 pub struct Budget {
@@ -132,14 +146,7 @@ pub fn execute_run(spec: &RunSpec, root: &Path, budget: &Budget) -> Row {
             let map = trellis_compiler::compile(&s, trellis_compiler::Ordering::Auto);
             let p = SimParams { seed: spec.seed, failures, stall_steps: budget.stall_steps, ..SimParams::default() };
             let out = simulate(&s, &map, &p, &mut |_| {});
-            row.complete = out.summary.complete;
-            row.makespan = out.summary.makespan;
-            row.distance = out.summary.distance;
-            row.handoffs = out.summary.handoffs;
-            if let Some(why) = out.stopped {
-                row.infeasible = why.starts_with("infeasible");
-                row.note = why;
-            }
+            row.record(&out.summary, out.stopped);
         }
         Algorithm::Centralized => {
             let search = SearchParams {
@@ -149,16 +156,7 @@ pub fn execute_run(spec: &RunSpec, root: &Path, budget: &Budget) -> Row {
             };
             let params = ExecParams { search, failures, seed: spec.seed, window: None, max_steps: 100_000 };
             match execute(&s, &params, &mut |_| {}) {
-                Ok(x) => {
-                    row.complete = x.summary.complete;
-                    row.makespan = x.summary.makespan;
-                    row.distance = x.summary.distance;
-                    row.handoffs = x.summary.handoffs;
-                    if let Some(why) = x.stopped {
-                        row.infeasible = why.starts_with("infeasible");
-                        row.note = why;
-                    }
-                }
+                Ok(x) => row.record(&x.summary, x.stopped),
                 Err(e) => row.note = format!("no plan: {e}"),
             }
         }
