@@ -322,8 +322,10 @@ fn search_once(
         heur.set_addition_order(o.additions());
     }
     let k_next = start.robots().iter().filter(|r| !r.failed).count().max(1);
-    let dead = crate::dead_end::DeadEnds::new(scenario);
-    let next_of = |l: &trellis_core::Lattice, lh: u64| order.as_ref().map(|o| o.next(l, lh, k_next, &dead));
+    // The expander's dead-end test also decides which voxels may go next.
+    let next_of = |l: &trellis_core::Lattice, lh: u64, dead: &crate::dead_end::DeadEnds| {
+        order.as_ref().map(|o| o.next(l, lh, k_next, dead))
+    };
     let config_bytes = start.lattice.words().len() * 8 + start.robots().len() * 40 + 128;
     let mut store = Store {
         robots: ids.len(),
@@ -335,7 +337,7 @@ fn search_once(
         config_bytes,
     };
     let lh0 = zob.lattice_hash(&start.lattice, &changeable);
-    heur.fronts = next_of(&start.lattice, lh0);
+    heur.fronts = next_of(&start.lattice, lh0, &expander.dead);
     let h0 = heur.eval(start, lh0);
     let mut stats = SearchStats { lower_bound: lb.lower_bound(start) as u64, ..Default::default() };
     let root =
@@ -366,7 +368,8 @@ fn search_once(
      -> Vec<u32> {
         let cfg = store.state(id, scenario, &ids);
         let parent = store.nodes[id as usize];
-        expander.allowed = next_of(&cfg.lattice, parent.lattice_hash);
+        let allowed = next_of(&cfg.lattice, parent.lattice_hash, &expander.dead);
+        expander.allowed = allowed;
         expander.expand(&cfg, parent.lattice_hash, &mut heur.reach, children);
         stats.expanded += 1;
         let mut out = Vec::with_capacity(children.len());
@@ -382,7 +385,7 @@ fn search_once(
             }
             closed.insert(hash, g);
             stats.generated += 1;
-            heur.fronts = next_of(&s.next.lattice, lh);
+            heur.fronts = next_of(&s.next.lattice, lh, &expander.dead);
             let h = heur.eval(&s.next, lh).min(u32::MAX as i64 / 2) as u32;
             let child = store.push(Node { parent: id, g, h, lattice_hash: lh }, &s.actions);
             store.cache(child, s.next);

@@ -45,7 +45,8 @@ pub struct Expander<'a> {
     /// Whether steps into dead ends are dropped (on by default; a brute
     /// force that checks the pruning turns it off).
     pub prune_dead_ends: bool,
-    dead: DeadEnds,
+    /// The scenario's dead-end test.
+    pub dead: DeadEnds,
 }
 
 impl<'a> Expander<'a> {
