@@ -14,10 +14,12 @@
 #![warn(missing_docs)]
 
 pub mod fields;
+pub mod guide;
 pub mod map;
 pub mod ordering;
 pub mod potential;
 pub mod process;
+pub mod safety;
 
 pub use map::{GradientMap, MAP_VERSION};
 pub use ordering::Ordering;

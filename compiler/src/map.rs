@@ -201,6 +201,25 @@ impl GradientMap {
         }
     }
 
+    /// The removal stage that rank `k` belongs to ([`GradientMap::stages`]'s
+    /// count, "all done", for [`NO_RANK`] or beyond the last).
+    pub fn remove_stage_of(&self, k: u32) -> u32 {
+        if k == NO_RANK {
+            self.stages().0
+        } else {
+            (k / self.d_stage_width).min(self.stages().0)
+        }
+    }
+
+    /// The addition stage that rank `k` belongs to (as [`GradientMap::remove_stage_of`]).
+    pub fn add_stage_of(&self, k: u32) -> u32 {
+        if k == NO_RANK {
+            self.stages().1
+        } else {
+            (k / self.a_stage_width).min(self.stages().1)
+        }
+    }
+
     /// Removal and addition stages.
     pub fn stages(&self) -> (u32, u32) {
         (self.to_d_stage.len() as u32, self.to_a_stage.len() as u32)
@@ -254,6 +273,11 @@ impl GradientMap {
     /// Whether `c` is to be removed.
     pub fn is_disassembly(&self, c: Cell) -> bool {
         self.cell_index(c).is_some_and(|i| self.region[i] == 2)
+    }
+
+    /// Whether `c` is in both the initial and the target shape.
+    pub fn is_intersection(&self, c: Cell) -> bool {
+        self.cell_index(c).is_some_and(|i| self.region[i] == 3)
     }
 
     /// Whether `c` is to be filled.

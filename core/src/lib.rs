@@ -16,6 +16,7 @@ pub mod action;
 pub mod cell;
 pub mod config;
 pub mod connectivity;
+pub mod dead_end;
 pub mod failures;
 pub mod lattice;
 pub mod metrics;

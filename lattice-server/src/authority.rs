@@ -1,9 +1,12 @@
 //! The authoritative state and the step clock.
 
+use crate::progress::Progress;
 use rustc_hash::FxHashMap;
+use trellis_compiler::guide::Guide;
+use trellis_compiler::GradientMap;
 use trellis_core::{
-    Configuration, Event, FailureDraw, FailureRates, Metrics, Rejection, RobotAction, RobotId, Scenario, StepRecord,
-    Stepper,
+    Action, Cell, Configuration, Event, FailureDraw, FailureRates, Metrics, Pose, Rejection, RobotAction, RobotId,
+    Scenario, StepRecord, Stepper,
 };
 use trellis_robot_agent::View;
 
@@ -19,7 +22,20 @@ pub struct Authority {
     radius: i32,
     last_change: u64,
     bodies: FxHashMap<trellis_core::Cell, usize>,
+    progress: Option<Progress>,
+    guided: Option<Guided>,
 }
+
+/// The map the authority follows and the guide it keeps up to date.
+struct Guided {
+    map: GradientMap,
+    guide: Option<Guide>,
+    /// The order's window now (see `trellis_compiler::guide::Front`).
+    window: u32,
+}
+
+/// Steps without a voxel moving after which the order's window doubles.
+pub const WIDEN_AFTER: u64 = 500;
 
 impl Authority {
     /// The authority over `scenario`'s initial configuration.
@@ -36,7 +52,16 @@ impl Authority {
             radius,
             last_change: 0,
             bodies: FxHashMap::default(),
+            progress: None,
+            guided: None,
         }
+    }
+
+    /// From now on, announces in every view where `map`'s order stands.
+    pub fn follow(&mut self, map: &GradientMap) {
+        self.progress = Some(Progress::new(map, &self.cfg.lattice));
+        let window = (self.cfg.robots().len() as u32).max(1);
+        self.guided = Some(Guided { map: map.clone(), guide: None, window });
     }
 
     /// The current configuration.
@@ -66,7 +91,42 @@ impl Authority {
         for (i, r) in self.cfg.robots().iter().enumerate() {
             self.bodies.insert(r.body(), i);
         }
-        (0..self.cfg.robots().len()).map(|i| View::of(&self.cfg, i, self.radius, self.t + 1, &self.bodies)).collect()
+        let window = self.guided.as_ref().map_or(u32::MAX, |g| g.window);
+        let front = self.progress.as_ref().map(|p| p.front(window));
+        let cfg = &self.cfg;
+        let guide = match (&mut self.guided, front) {
+            (Some(g), Some(front)) => {
+                let map = &g.map;
+                Some(&*g.guide.get_or_insert_with(|| {
+                    let stranded: Vec<Cell> =
+                        cfg.robots().iter().filter(|r| r.failed && r.carrying).map(|r| r.body()).collect();
+                    Guide::build(map, &cfg.lattice, front, &stranded)
+                }))
+            }
+            _ => None,
+        };
+        let plane = self.scenario.plane;
+        (0..cfg.robots().len())
+            .map(|i| {
+                let here = cfg.robots()[i].pose;
+                let values = guide.map_or_else(Vec::new, |g| {
+                    let at = |p: Pose| {
+                        let (d, a) = g.at(p);
+                        (p, d, a)
+                    };
+                    std::iter::once(at(here))
+                        .chain(
+                            here.normal
+                                .tangents()
+                                .into_iter()
+                                .filter(|d| plane.is_none_or(|pl| pl.contains(*d)))
+                                .map(|d| at(here.moved(d, &cfg.lattice).0)),
+                        )
+                        .collect()
+                });
+                View::of(cfg, i, self.radius, self.t + 1, &self.bodies, front, values)
+            })
+            .collect()
     }
 
     /// Commits the next step: draws its failures, arbitrates the requests
@@ -89,6 +149,21 @@ impl Authority {
             }
         }
         let carried_before: Vec<bool> = self.cfg.robots().iter().map(|r| r.carrying).collect();
+        let touched: Vec<(Cell, bool)> = if self.progress.is_some() {
+            requested
+                .iter()
+                .filter_map(|ra| match ra.action {
+                    Action::Detach(d) | Action::Attach(d) => {
+                        let r = self.cfg.robot_index(ra.robot).map(|k| self.cfg.robots()[k])?;
+                        let c = r.pose.foot.step(d);
+                        Some((c, self.cfg.lattice.contains(c)))
+                    }
+                    _ => None,
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
         let arb = self
             .stepper
             .arbitrate(&mut self.cfg, &self.scenario.rules(), requested, &events)
@@ -97,6 +172,24 @@ impl Authority {
             || self.cfg.robots().iter().zip(&carried_before).any(|(r, c)| r.carrying != *c);
         if changed {
             self.last_change = self.t;
+        }
+        let idle = self.idle_steps();
+        if let Some(g) = &mut self.guided {
+            let widen = idle > 0 && idle.is_multiple_of(WIDEN_AFTER);
+            if widen {
+                g.window = g.window.saturating_mul(2);
+            }
+            if changed || widen || !events.is_empty() {
+                g.guide = None;
+            }
+        }
+        if let Some(p) = &mut self.progress {
+            for (c, was) in touched {
+                let now = self.cfg.lattice.contains(c);
+                if now != was {
+                    p.changed(c, now);
+                }
+            }
         }
         self.metrics.record(self.t, &arb.stats, self.is_complete());
         (StepRecord { t: self.t, actions: arb.accepted, events }, arb.rejected)

@@ -15,6 +15,7 @@
 pub mod authority;
 pub mod parallel;
 pub mod process;
+pub mod progress;
 pub mod sim;
 
 pub use authority::Authority;

@@ -117,6 +117,8 @@ pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
         tokio::time::sleep(Duration::from_millis(100)).await;
     };
 
+    auth.follow(&map);
+
     // Every robot's agent must be up (its token declared once it has the
     // map and its subscriptions) before step 1, or the seeded run would not
     // be the simulator's.

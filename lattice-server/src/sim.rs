@@ -77,6 +77,7 @@ pub fn simulate(
     each: &mut dyn FnMut(&StepRecord),
 ) -> SimOutcome {
     let mut auth = Authority::new(scenario.clone(), p.failures, p.seed, p.radius);
+    auth.follow(map);
     let ids: Vec<RobotId> = auth.configuration().robots().iter().map(|r| r.id).collect();
     let mut minds: Vec<(Memory, rand_chacha::ChaCha8Rng)> =
         ids.iter().map(|&id| (Memory::default(), robot_rng(p.seed, id))).collect();

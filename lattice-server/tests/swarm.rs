@@ -67,7 +67,15 @@ fn right_of_pass_lets_the_lower_id_go_first_on_a_head_on_conflict() {
     let cells: Vec<Cell> = (0..5).map(|x| Cell::new(x, 0, 0)).collect();
     let r0 = robot(0, Cell::new(1, 0, 0), Dir::PosZ);
     let r1 = robot(1, Cell::new(3, 0, 0), Dir::PosZ);
-    let view = |me: Robot, other: Robot| View { t: 1, me, radius: 2, cells: cells.clone(), robots: vec![other] };
+    let view = |me: Robot, other: Robot| View {
+        t: 1,
+        me,
+        radius: 2,
+        cells: cells.clone(),
+        robots: vec![other],
+        front: None,
+        guide: vec![],
+    };
     let p0 = Proposal { ranked: vec![Action::Move(Dir::PosX), Action::Wait] };
     let p1 = Proposal { ranked: vec![Action::Move(Dir::NegX), Action::Move(Dir::PosY), Action::Wait] };
     let intents = [(0, p0.first()), (1, p1.first())];

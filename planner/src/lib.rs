@@ -15,7 +15,7 @@
 #![warn(missing_docs)]
 
 pub mod cost;
-pub mod dead_end;
+pub use trellis_core::dead_end;
 pub mod dist_table;
 pub mod hash;
 pub mod heuristic;

@@ -25,7 +25,7 @@ pub use policy::{observe, perceive};
 
 pub use memory::Memory;
 pub use policy::{propose, resolve, Proposal};
-pub use view::View;
+pub use view::{Front, View};
 
 /// The generator of robot `id` in a run seeded by `seed`.
 pub fn robot_rng(seed: u64, id: trellis_core::RobotId) -> rand_chacha::ChaCha8Rng {

@@ -1,10 +1,17 @@
 //! The local policy: propose (round 1), resolve (round 2), observe.
 //!
-//! Robots act as charges on the compiled map: an empty robot descends the
-//! distance field to the voxels of the removal stage it believes under way
-//! ([`perceive`]), a carrying one the field to the cells of its addition
-//! stage, with the intersection's potential Φ breaking ties the way
-//! the study's field lines run. Near its front a robot removes (or fills)
+//! Robots act as charges: an empty robot descends the live guide toward
+//! the voxels still to remove in the order's window (the lattice-server
+//! announces the window's front and the guide's values at the faces the
+//! robot can reach, see `trellis_compiler::guide`), a carrying one the
+//! guide toward the cells still to fill, with the intersection's potential
+//! Φ breaking ties the way the study's field lines run. A removal (filling)
+//! that would leave some other work of the window undoable is not proposed
+//! (`trellis_compiler::safety`), and two close ones of the same kind are
+//! not made in one step (right-of-pass). An empty robot with nothing left
+//! to remove parks away from the cells still to fill. (A view without the
+//! server's front falls back on the robot's own guess of the stage under
+//! way, [`perceive`], and the map's static stage fields.) Near its front a robot removes (or fills)
 //! the lowest-ranked voxel (cell) it sees, never one while a lower-ranked
 //! one in view is still to go, so the compiler's order holds locally.
 //! Without a direction from the field it picks at random; its memory of
@@ -20,8 +27,17 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use trellis_compiler::fields::FAR;
 use trellis_compiler::map::NO_RANK;
+use trellis_compiler::safety;
 use trellis_compiler::GradientMap;
 use trellis_core::{Action, Cell, Lattice, Pose, Robot, RobotId};
+
+/// The ranking keys of handoffs (less the partner's id) and of attaches and
+/// detaches (plus the rank): below every move's value, whatever the number
+/// of robots and ranks. (They were -2000 and -1000: past rank 1,000 a
+/// detach ranked below moving, so on large structures robots next to
+/// removable voxels walked on.)
+const HANDOFF: i64 = -(1 << 42);
+const ACT: i64 = -(1 << 40);
 
 /// A robot's round-1 proposal: its actions, best first (the last is `Wait`).
 #[derive(Clone, PartialEq, Eq, Debug, serde::Serialize, serde::Deserialize)]
@@ -74,6 +90,13 @@ pub fn perceive(mem: &mut Memory, view: &View, map: &GradientMap) {
             mem.stage_a += 1;
         }
     }
+}
+
+/// Whether the view carries the server's front and live guide (both
+/// runtimes' views do); without them (a view made by hand) a robot falls
+/// back on its stage beliefs and the map's static fields.
+fn is_guided(view: &View) -> bool {
+    view.front.is_some() && !view.guide.is_empty()
 }
 
 /// The field a robot descends: the one of its believed stage where that
@@ -147,10 +170,10 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
             continue;
         }
         if me.carrying && !o.carrying && !o.failed && map.to_assembly(o.pose) < map.to_assembly(me.pose) {
-            ranked.push((-2000 - o.id as i64, Action::Give(o.id)));
+            ranked.push((HANDOFF - o.id as i64, Action::Give(o.id)));
         }
         if !me.carrying && o.carrying && (o.failed || map.to_assembly(me.pose) < map.to_assembly(o.pose)) {
-            ranked.push((-2000 - o.id as i64, Action::Take(o.id)));
+            ranked.push((HANDOFF - o.id as i64, Action::Take(o.id)));
         }
     }
     // Only the lowest-id partner of each kind is proposed, so that both
@@ -158,14 +181,28 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
     ranked.sort_by_key(|(k, _)| std::cmp::Reverse(*k));
     ranked.truncate(1);
 
+    let guided = is_guided(view);
     let ((rmin, rcell), (amin, acell)) = local_fronts(view, &l, map, foot);
     // A failed robot's voxel is already detached: an empty robot that sees
     // one heads for it before anything else (it takes it when adjacent).
     let stranded_voxel = view.robots.iter().filter(|o| o.failed && o.carrying).map(|o| o.body()).next();
     let goal = if me.carrying { acell } else { stranded_voxel.or(rcell) };
-    // With every removal done as far as it knows and nothing in sight, an
-    // empty robot explores (a failed robot may hold a voxel somewhere).
-    let exploring = !me.carrying && goal.is_none() && mem.stage_d >= map.stages().0;
+    let live =
+        |p: Pose| -> Option<u16> { view.guide.iter().find(|g| g.0 == p).map(|g| if me.carrying { g.2 } else { g.1 }) };
+    let exploring = !guided && !me.carrying && goal.is_none() && mem.stage_d >= map.stages().0;
+    // With nothing left to remove that the guide knows of, an empty robot
+    // only gets in the carriers' way: it parks, away from the cells still
+    // to fill.
+    let parking = guided && !me.carrying && goal.is_none() && live(me.pose) == Some(FAR);
+    let to_fill = |p: Pose| view.guide.iter().find(|g| g.0 == p).map_or(FAR, |g| g.2);
+    let may_remove = |c: Cell| match view.front {
+        Some(f) if guided => f.may_remove(map.remove_rank(c)) && !safety::strands(map, f, &l, view.window(), c),
+        _ => map.remove_stage(c) <= mem.stage_d,
+    };
+    let may_add = |c: Cell| match view.front {
+        Some(f) if guided => f.may_add(map.add_rank(c)) && !safety::seals(map, f, &l, view.window(), c),
+        _ => map.add_stage(c) <= mem.stage_a,
+    };
     let plane_ok = |d: trellis_core::Dir| map.plane.is_none_or(|p| p.contains(d));
     for d in n.tangents() {
         if !plane_ok(d) {
@@ -176,38 +213,42 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
         if l.contains(lift) || occupied(lift) || mem.avoids(c, view.t) {
             continue;
         }
-        if !me.carrying
-            && l.contains(c)
-            && map.is_disassembly(c)
-            && map.remove_rank(c) <= rmin
-            && map.remove_stage(c) <= mem.stage_d
-        {
-            ranked.push((-1000 + map.remove_rank(c) as i64, Action::Detach(d)));
+        if !me.carrying && l.contains(c) && map.is_disassembly(c) && map.remove_rank(c) <= rmin && may_remove(c) {
+            ranked.push((ACT + map.remove_rank(c) as i64, Action::Detach(d)));
         }
-        if me.carrying
-            && !l.contains(c)
-            && !occupied(c)
-            && map.is_assembly(c)
-            && map.add_rank(c) <= amin
-            && map.add_stage(c) <= mem.stage_a
+        if me.carrying && !l.contains(c) && !occupied(c) && map.is_assembly(c) && map.add_rank(c) <= amin && may_add(c)
         {
-            ranked.push((-1000 + map.add_rank(c) as i64, Action::Attach(d)));
+            ranked.push((ACT + map.add_rank(c) as i64, Action::Attach(d)));
         }
     }
 
     let flip = mem.flipped > 0;
     let fieldf = field_of(map, mem, me.pose, me.carrying);
     let value = |p: Pose| -> i64 {
-        let f = fieldf(p);
+        let f = if guided { live(p).unwrap_or(FAR) } else { fieldf(p) };
         let f = if f == u16::MAX { 4000 } else { f as i64 * 4 };
         let f = if flip { -f } else { f };
         // Φ: positive toward assembly, negative toward disassembly.
         let phi = map.potential(p);
         let phi = if me.carrying { -phi } else { phi };
+        // Φ is defined on the intersection only (0 elsewhere): with the live
+        // guide it only breaks ties, or its step at the region's border
+        // outweighs a step of the guide and holds carriers back.
+        let phi = if guided { phi.clamp(-1.5, 1.5) } else { phi };
         // In sight of its front, a robot heads for the voxel (cell) next in order.
         let pull = goal.map_or(0, |g| 3 * (p.foot - g).manhattan() as i64);
         if exploring {
             return 6 * mem.visits(p.foot) as i64;
+        }
+        if parking {
+            // Unknown counts as next to the work: the faces the guide does not
+            // reach include the pits that are still to be filled.
+            let away = match to_fill(p) {
+                FAR => 0,
+                f => f.min(1000) as i64,
+            };
+            let in_the_way = if map.is_assembly(p.body()) { 8000 } else { 0 };
+            return in_the_way - 4 * away;
         }
         f + pull + (phi * 2.0) as i64 + 3 * mem.visits(p.foot) as i64
     };
@@ -222,7 +263,7 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
         let v = value(np) + (noise[k] * if exploring { 12.0 } else { 3.0 }) as i64;
         ranked.push((v, Action::Move(d)));
     }
-    let stay = value(me.pose) + 1;
+    let stay = value(me.pose) + if parking { -2 } else { 1 };
     ranked.push((stay, Action::Wait));
     ranked.sort_by_key(|(k, _)| *k);
     let mut out: Vec<Action> = ranked.into_iter().map(|(_, a)| a).collect();
@@ -255,6 +296,7 @@ pub fn resolve(view: &View, mine: &Proposal, intents: &[(RobotId, Action)]) -> A
         return Action::Wait;
     }
     let l = view.lattice();
+    let guided = is_guided(view);
     let intent_of = |id: RobotId| intents.iter().find(|(r, _)| *r == id).map(|(_, a)| *a).unwrap_or(Action::Wait);
     'candidates: for &a in &mine.ranked {
         let paired = match a {
@@ -283,7 +325,8 @@ pub fn resolve(view: &View, mine: &Proposal, intents: &[(RobotId, Action)]) -> A
             let clash = oend.body() == end.body()
                 || (oend.body() == me.body() && end.body() == o.body())
                 || target.is_some_and(|t| t == oend.body() || t == oend.foot || t == o.pose.foot || Some(t) == otarget)
-                || otarget.is_some_and(|t| t == end.body() || t == end.foot);
+                || otarget.is_some_and(|t| t == end.body() || t == end.foot)
+                || (guided && close_work(a, oa, target, otarget));
             if clash {
                 continue 'candidates;
             }
@@ -291,6 +334,14 @@ pub fn resolve(view: &View, mine: &Proposal, intents: &[(RobotId, Action)]) -> A
         return a;
     }
     Action::Wait
+}
+
+/// Whether two removals (or two fillings) are close enough that the local
+/// check of each ([`safety::strands`], [`safety::seals`]), made as if the
+/// other did not happen, may not hold for both together.
+fn close_work(a: Action, b: Action, ta: Option<Cell>, tb: Option<Cell>) -> bool {
+    let same = matches!((a, b), (Action::Detach(_), Action::Detach(_)) | (Action::Attach(_), Action::Attach(_)));
+    same && matches!((ta, tb), (Some(x), Some(y)) if (x - y).manhattan() <= 3)
 }
 
 /// After the step: updates the memory from the robot's new state.

@@ -1,7 +1,8 @@
 //! What one robot knows of the world in one step.
 
 use serde::{Deserialize, Serialize};
-use trellis_core::{Bounds, Cell, Configuration, Lattice, Robot};
+pub use trellis_compiler::guide::Front;
+use trellis_core::{Bounds, Cell, Configuration, Lattice, Pose, Robot};
 
 /// The default view radius (L∞, around the body cell).
 pub const DEFAULT_RADIUS: i32 = 2;
@@ -19,6 +20,22 @@ pub struct View {
     pub cells: Vec<Cell>,
     /// The other robots whose body cells are within the radius, by id.
     pub robots: Vec<Robot>,
+    /// Where the compiler's order stands globally, when the server says.
+    ///
+    /// The one thing in a view that is not local, with [`View::guide`]. The
+    /// lattice-server has it (it holds the whole configuration) and it costs
+    /// two numbers. Without it a robot can only guess the part of the order
+    /// under way from its neighbourhood, and on large structures the
+    /// guesses run ahead: robots whose surroundings look done move on, and
+    /// the rest, out of everyone's sight, is left with no field leading
+    /// anybody to it (measured on a 40 x 40 x 4 slab with 200 robots: the
+    /// first of six stages still unfinished after 12,000 steps while most
+    /// robots worked on stages 1 to 4).
+    pub front: Option<Front>,
+    /// The live guide (`trellis_compiler::guide`) at the robot's pose and at
+    /// the pose each of its moves leads to: (pose, moves to removal work,
+    /// moves to addition work).
+    pub guide: Vec<(Pose, u16, u16)>,
 }
 
 impl View {
@@ -41,7 +58,15 @@ impl View {
 
     /// Builds the view of robot number `i` of `cfg`; `bodies` maps body cells
     /// to robot indices (one map serves every view of a step).
-    pub fn of(cfg: &Configuration, i: usize, radius: i32, t: u64, bodies: &rustc_hash::FxHashMap<Cell, usize>) -> View {
+    pub fn of(
+        cfg: &Configuration,
+        i: usize,
+        radius: i32,
+        t: u64,
+        bodies: &rustc_hash::FxHashMap<Cell, usize>,
+        front: Option<Front>,
+        guide: Vec<(Pose, u16, u16)>,
+    ) -> View {
         let me = cfg.robots()[i];
         let b = me.body();
         let r = radius;
@@ -58,6 +83,6 @@ impl View {
             }
         }
         robots.sort_by_key(|r| r.id);
-        View { t, me, radius, cells, robots }
+        View { t, me, radius, cells, robots, front, guide }
     }
 }

@@ -1,0 +1,143 @@
+//! Local checks that keep the order's guarantees when robots depart from
+//! it: a robot may remove (fill) any voxel (cell) of the order's window,
+//! but not one after which some voxel still to go can never be lifted out,
+//! or some cell still to fill never be filled: the dead-end test of
+//! `trellis_core::dead_end`, which the planner prunes by, over what a
+//! robot sees.
+
+use crate::guide::Front;
+use crate::GradientMap;
+use trellis_core::dead_end::{dead_near, Regions, Sight};
+use trellis_core::{Bounds, Cell, Lattice, Plane};
+
+impl Regions for GradientMap {
+    fn is_disassembly(&self, c: Cell) -> bool {
+        GradientMap::is_disassembly(self, c)
+    }
+
+    fn is_assembly(&self, c: Cell) -> bool {
+        GradientMap::is_assembly(self, c)
+    }
+
+    fn plane(&self) -> Option<Plane> {
+        self.plane
+    }
+}
+
+/// The map's regions as the robots may work on them now: a voxel (cell)
+/// whose rank is past the window stays (stays empty) until the front
+/// comes near, so the dead-end test must take it as fixed. Without this,
+/// robots that removed voxels of the window out of order left others of
+/// the window that only voxels past it could free (a lone voxel on a wall
+/// still to be removed), and the window never moved again.
+struct InWindow<'a> {
+    map: &'a GradientMap,
+    front: Front,
+}
+
+impl Regions for InWindow<'_> {
+    fn is_disassembly(&self, c: Cell) -> bool {
+        self.map.is_disassembly(c) && self.front.may_remove(self.map.remove_rank(c))
+    }
+
+    fn is_assembly(&self, c: Cell) -> bool {
+        self.map.is_assembly(c) && self.front.may_add(self.map.add_rank(c))
+    }
+
+    fn plane(&self) -> Option<Plane> {
+        self.map.plane
+    }
+}
+
+/// Whether turning cell `c` of `l` (a robot's view over `window`) to
+/// `now` leaves a dead end near it. Past the window the intersection's
+/// voxels are known to be there and the void's cells to be empty (a check
+/// that read the cells past the view as empty once let a robot strand a
+/// voxel on a wall, seeing a way out through the wall); only the cells
+/// still to move are unknown there.
+fn dead_after(map: &GradientMap, front: Front, l: &Lattice, window: Bounds, c: Cell, now: bool) -> bool {
+    let filled = |x: Cell| {
+        if x == c {
+            now
+        } else if window.contains(x) {
+            l.contains(x)
+        } else {
+            map.is_intersection(x)
+        }
+    };
+    let known = |x: Cell| window.contains(x) || !(map.is_disassembly(x) || map.is_assembly(x));
+    let regions = InWindow { map, front };
+    dead_near(&regions, &Sight { filled: &filled, known: &known }, &[c])
+}
+
+/// Whether removing voxel `c` leaves some voxel still to go that can never
+/// be lifted out, as far as the view (`l` over `window`) shows, with the
+/// order's window as `front` says.
+pub fn strands(map: &GradientMap, front: Front, l: &Lattice, window: Bounds, c: Cell) -> bool {
+    dead_after(map, front, l, window, c, false)
+}
+
+/// Whether filling cell `c` leaves some cell still to fill that can never
+/// be filled, as far as the view shows (as [`strands`]).
+pub fn seals(map: &GradientMap, front: Front, l: &Lattice, window: Bounds, c: Cell) -> bool {
+    dead_after(map, front, l, window, c, true)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Ordering;
+
+    const ALL: Front = Front { remove: 0, add: 0, window: u32::MAX };
+
+    fn scenario(initial: &str, target: &str, foot: [i32; 3]) -> trellis_core::Scenario {
+        let src = format!(
+            "name = \"t\"\n[initial]\n{initial}\n[target]\n{target}\n[[robots]]\nid = 0\nfoot = {foot:?}\nnormal = \"+z\"\n"
+        );
+        trellis_core::Scenario::from_toml(&src, "t").expect("scenario")
+    }
+
+    #[test]
+    fn a_removal_that_leaves_a_lone_voxel_on_a_wall_strands_it() {
+        // A 3 x 3 x 3 cube to keep, with two voxels in a row on its -x wall
+        // to remove, the outer one at the wall's edge: it can always be
+        // lifted from the cube's side face, the inner one only from the
+        // outer one (the wall's faces beside it are all cube).
+        let s = scenario(
+            "cells = [[0,0,0],[1,0,0],[2,0,0],[0,1,0],[1,1,0],[2,1,0],[0,2,0],[1,2,0],[2,2,0],\
+             [0,0,1],[1,0,1],[2,0,1],[0,1,1],[1,1,1],[2,1,1],[0,2,1],[1,2,1],[2,2,1],\
+             [0,0,2],[1,0,2],[2,0,2],[0,1,2],[1,1,2],[2,1,2],[0,2,2],[1,2,2],[2,2,2],[-1,1,1],[-1,2,1]]",
+            "cells = [[0,0,0],[1,0,0],[2,0,0],[0,1,0],[1,1,0],[2,1,0],[0,2,0],[1,2,0],[2,2,0],\
+             [0,0,1],[1,0,1],[2,0,1],[0,1,1],[1,1,1],[2,1,1],[0,2,1],[1,2,1],[2,2,1],\
+             [0,0,2],[1,0,2],[2,0,2],[0,1,2],[1,1,2],[2,1,2],[0,2,2],[1,2,2],[2,2,2],[3,0,0],[4,0,0]]",
+            [1, 1, 2],
+        );
+        let map = GradientMap::build(&s, Ordering::Frontier);
+        let l = &s.initial;
+        assert!(!strands(&map, ALL, l, s.bounds, Cell::new(-1, 1, 1)), "the inner one goes first safely");
+        assert!(strands(&map, ALL, l, s.bounds, Cell::new(-1, 2, 1)), "the outer one first strands the inner one");
+    }
+
+    #[test]
+    fn a_filling_that_takes_the_last_way_into_a_cell_seals_it() {
+        // A 3 x 3 x 3 cube built on the end of a 9 x 3 plate, all filled but the centre
+        // b and the two cells over b and over its -x neighbour: the only way
+        // into b left is from that neighbour, standing in the cell over it
+        // and lowering the voxel through the cell over b.
+        let s = scenario(
+            "box = { min = [0, 0, 0], max = [8, 2, 0] }",
+            "box = { min = [0, 0, 0], max = [2, 2, 2] }",
+            [5, 1, 0],
+        );
+        let map = GradientMap::build(&s, Ordering::Frontier);
+        let b = Cell::new(1, 1, 1);
+        let open = [b, Cell::new(0, 1, 2), Cell::new(1, 1, 2)];
+        let mut l = s.target.clone();
+        for c in open {
+            l.remove(c);
+        }
+        assert!(seals(&map, ALL, &l, s.bounds, Cell::new(0, 1, 2)), "filling over the neighbour seals b");
+        assert!(seals(&map, ALL, &l, s.bounds, Cell::new(1, 1, 2)), "filling over b seals it");
+        assert!(!seals(&map, ALL, &l, s.bounds, b), "filling b itself seals nothing");
+    }
+}

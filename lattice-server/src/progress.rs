@@ -1,0 +1,104 @@
+//! How far the compiler's order has come: the lowest rank still to remove
+//! and still to fill, kept up to date step by step from the voxels that
+//! change, and announced in every view (see `trellis_robot_agent::Front`).
+
+use rustc_hash::FxHashMap;
+use std::collections::BTreeMap;
+use trellis_compiler::guide::Front;
+use trellis_compiler::map::NO_RANK;
+use trellis_compiler::GradientMap;
+use trellis_core::{Cell, Lattice};
+
+/// Cells left per rank, for removals and additions.
+#[derive(Clone, Debug, Default)]
+pub struct Progress {
+    /// Per moved cell: whether it is a removal, and its rank.
+    ranks: FxHashMap<Cell, (bool, u32)>,
+    /// Removal rank -> disassembly voxels of that rank still there.
+    remove: BTreeMap<u32, u32>,
+    /// Addition rank -> assembly cells of that rank still empty.
+    add: BTreeMap<u32, u32>,
+}
+
+impl Progress {
+    /// The progress of `lattice` along `map`'s order.
+    pub fn new(map: &GradientMap, lattice: &Lattice) -> Self {
+        let mut p = Progress::default();
+        for c in map.bounds.cells() {
+            if map.is_disassembly(c) {
+                p.ranks.insert(c, (true, map.remove_rank(c)));
+            } else if map.is_assembly(c) {
+                p.ranks.insert(c, (false, map.add_rank(c)));
+            }
+        }
+        for (&c, &(removal, rank)) in &p.ranks {
+            let left = if removal { lattice.contains(c) } else { !lattice.contains(c) };
+            if left && rank != NO_RANK {
+                *(if removal { &mut p.remove } else { &mut p.add }).entry(rank).or_default() += 1;
+            }
+        }
+        p
+    }
+
+    /// Notes that `c` is now filled (`filled`) or empty.
+    pub fn changed(&mut self, c: Cell, filled: bool) {
+        let Some(&(removal, rank)) = self.ranks.get(&c) else { return };
+        if rank == NO_RANK {
+            return;
+        }
+        let counts = if removal { &mut self.remove } else { &mut self.add };
+        // A removal is left while filled, an addition while empty.
+        if filled == removal {
+            *counts.entry(rank).or_default() += 1;
+        } else if let Some(n) = counts.get_mut(&rank) {
+            *n -= 1;
+            if *n == 0 {
+                counts.remove(&rank);
+            }
+        }
+    }
+
+    /// The lowest ranks left, with a window of `window` ranks.
+    pub fn front(&self, window: u32) -> Front {
+        let first = |m: &BTreeMap<u32, u32>| m.keys().next().copied().unwrap_or(NO_RANK);
+        Front { remove: first(&self.remove), add: first(&self.add), window }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use trellis_compiler::Ordering;
+
+    #[test]
+    fn the_front_follows_the_voxels_that_change() {
+        let src = "name = \"line\"\n[initial]\nbox = { min = [0, 0, 0], max = [3, 0, 0] }\n\
+                   [target]\nbox = { min = [0, 0, 0], max = [1, 1, 0] }\n\
+                   [[robots]]\nid = 0\nfoot = [0, 0, 0]\nnormal = \"+z\"\n";
+        let s = trellis_core::Scenario::from_toml(src, "line").expect("scenario");
+        let map = GradientMap::build(&s, Ordering::Safe);
+        let mut p = Progress::new(&map, &s.initial);
+        assert_eq!(p.front(1), Front { remove: 0, add: 0, window: 1 });
+        let first = |removal: bool| {
+            map.bounds
+                .cells()
+                .find(|&c| if removal { map.remove_rank(c) == 0 } else { map.add_rank(c) == 0 })
+                .expect("rank 0")
+        };
+        let (d0, a0) = (first(true), first(false));
+        p.changed(d0, false);
+        assert_eq!(p.front(1).remove, 1);
+        p.changed(a0, true);
+        assert_eq!(p.front(1).add, 1);
+        // A voxel put back sets the front back.
+        p.changed(d0, true);
+        assert_eq!(p.front(1).remove, 0);
+        p.changed(d0, false);
+        for c in map.bounds.cells() {
+            if map.is_disassembly(c) && c != d0 {
+                p.changed(c, false);
+            }
+        }
+        assert_eq!(p.front(1).remove, NO_RANK);
+    }
+}
