@@ -1,8 +1,8 @@
 //! The live guide: the map's distance fields recomputed over the current
 //! lattice, toward the work that is left in a window of the order.
 //!
-//! The map's fields are compiled once, toward every voxel of the order (or
-//! of a stage of it), including the ones already moved: on a large
+//! The map's fields are compiled once, toward every voxel still to move at
+//! the start, including the ones already moved later: on a large
 //! structure a robot following them arrives where the work was, sees
 //! nothing left in its small view, and has no direction. The authority
 //! holds the whole configuration, so it recomputes the fields toward what

@@ -6,14 +6,9 @@ use crate::potential::{potential, DEFAULT_RADIUS};
 use serde::{Deserialize, Serialize};
 use trellis_core::{Bounds, Cell, Lattice, Pose, Scenario};
 
-/// The map format version.
-pub const MAP_VERSION: u32 = 2;
-
-/// The stage fields of a map take at most about this many bytes (in
-/// memory; the wire form is smaller): as many stages as fit, up to one per
-/// rank, because a robot that sees only its neighbourhood follows a strict
-/// order only when each rank has a field of its own.
-pub const STAGE_BYTES: usize = 4 << 20;
+/// The map format version (3: the stage fields are gone; the server's
+/// live guide, `crate::guide`, took their place).
+pub const MAP_VERSION: u32 = 3;
 
 /// "No rank": the cell neither is removed nor added.
 pub const NO_RANK: u32 = u32::MAX;
@@ -45,17 +40,6 @@ pub struct GradientMap {
     pub add_rank: Vec<u32>,
     /// Per cell: 0 void, 1 assembly, 2 disassembly, 3 intersection.
     pub region: Vec<u8>,
-    /// Per removal stage (consecutive ranks, as many as [`STAGE_BYTES`] allows): per
-    /// face, moves to the nearest face next to a voxel of that stage. A
-    /// robot's view is too small to see the global order; the stage fields
-    /// lead it to where the order says the work is.
-    pub to_d_stage: Vec<Vec<u16>>,
-    /// Per addition stage: the same toward the cells of that stage.
-    pub to_a_stage: Vec<Vec<u16>>,
-    /// Ranks per removal stage (stage = rank / this).
-    pub d_stage_width: u32,
-    /// Ranks per addition stage.
-    pub a_stage_width: u32,
 }
 
 /// FNV-1a over the resolved scenario's JSON: the map's version tag.
@@ -122,21 +106,6 @@ impl GradientMap {
             // 0 void, 1 assembly, 2 disassembly, 3 intersection.
             *slot = s.initial.contains(c) as u8 * 2 + s.target.contains(c) as u8;
         }
-        let max_stages = (STAGE_BYTES / (u.capacity() * 6 * 2 * 2)).clamp(1, 4096) as u32;
-        let width = |m: Option<u32>| m.map_or(1, |m| (m + 1).div_ceil(max_stages).max(1));
-        let d_stage_width = width(r.remove.values().copied().max());
-        let a_stage_width = width(r.add.values().copied().max());
-        let stage_fields = |ranks: &rustc_hash::FxHashMap<Cell, u32>, w: u32, f: &dyn Fn(Cell) -> bool| {
-            let stages = ranks.values().map(|k| k / w + 1).max().unwrap_or(0);
-            (0..stages)
-                .map(|st| {
-                    let of = |c: Cell| f(c) && ranks.get(&c).is_some_and(|k| k / w == st);
-                    field(&of)
-                })
-                .collect::<Vec<_>>()
-        };
-        let to_d_stage = stage_fields(&r.remove, d_stage_width, &is_d);
-        let to_a_stage = stage_fields(&r.add, a_stage_width, &is_a);
         for (c, k) in r.remove {
             remove_rank[grid.index(c).expect("in bounds")] = k;
         }
@@ -156,73 +125,7 @@ impl GradientMap {
             remove_rank,
             add_rank,
             region,
-            to_d_stage,
-            to_a_stage,
-            d_stage_width,
-            a_stage_width,
         }
-    }
-
-    /// Moves from face `p` to the voxels of removal stage `k` (`FAR` past the last stage).
-    #[inline]
-    pub fn to_disassembly_stage(&self, p: Pose, k: u32) -> u16 {
-        match (self.face(p), self.to_d_stage.get(k as usize)) {
-            (Some(i), Some(f)) => f[i],
-            _ => FAR,
-        }
-    }
-
-    /// Moves from face `p` to the cells of addition stage `k`.
-    #[inline]
-    pub fn to_assembly_stage(&self, p: Pose, k: u32) -> u16 {
-        match (self.face(p), self.to_a_stage.get(k as usize)) {
-            (Some(i), Some(f)) => f[i],
-            _ => FAR,
-        }
-    }
-
-    /// The removal stage of `c` (`NO_RANK` if it is not removed).
-    pub fn remove_stage(&self, c: Cell) -> u32 {
-        let k = self.remove_rank(c);
-        if k == NO_RANK {
-            NO_RANK
-        } else {
-            k / self.d_stage_width
-        }
-    }
-
-    /// The addition stage of `c` (`NO_RANK` if it is not added).
-    pub fn add_stage(&self, c: Cell) -> u32 {
-        let k = self.add_rank(c);
-        if k == NO_RANK {
-            NO_RANK
-        } else {
-            k / self.a_stage_width
-        }
-    }
-
-    /// The removal stage that rank `k` belongs to ([`GradientMap::stages`]'s
-    /// count, "all done", for [`NO_RANK`] or beyond the last).
-    pub fn remove_stage_of(&self, k: u32) -> u32 {
-        if k == NO_RANK {
-            self.stages().0
-        } else {
-            (k / self.d_stage_width).min(self.stages().0)
-        }
-    }
-
-    /// The addition stage that rank `k` belongs to (as [`GradientMap::remove_stage_of`]).
-    pub fn add_stage_of(&self, k: u32) -> u32 {
-        if k == NO_RANK {
-            self.stages().1
-        } else {
-            (k / self.a_stage_width).min(self.stages().1)
-        }
-    }
-
-    /// Removal and addition stages.
-    pub fn stages(&self) -> (u32, u32) {
-        (self.to_d_stage.len() as u32, self.to_a_stage.len() as u32)
     }
 
     #[inline]

@@ -404,9 +404,10 @@ pub fn ranks(s: &Scenario, ordering: Ordering) -> (Ranks, Ordering) {
         }
         Ordering::Auto => {
             // Safe first: its ranks are a dry run's own sequence, one rank per
-            // voxel, which the robots' stage fields can follow one by one; the
-            // coarser orders leave ties a local view resolves badly (measured:
-            // frontier deadlocks tests 3, 6 and 7, safe completes all seven).
+            // voxel, which a single robot with a window of one rank follows
+            // exactly; the coarser orders leave ties a local view resolves
+            // badly (measured with the earlier stage fields: frontier
+            // deadlocked tests 3, 6 and 7, safe completed all seven).
             for o in [Ordering::Safe, Ordering::Frontier, Ordering::Skeleton, Ordering::Frep] {
                 let (r, _) = ranks(s, o);
                 if let Ok((rm, ad)) = dry_run(s, &r) {

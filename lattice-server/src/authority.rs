@@ -22,8 +22,8 @@ pub struct Authority {
     radius: i32,
     last_change: u64,
     bodies: FxHashMap<trellis_core::Cell, usize>,
-    progress: Option<Progress>,
-    guided: Option<Guided>,
+    progress: Progress,
+    guided: Guided,
 }
 
 /// The map the authority follows and the guide it keeps up to date.
@@ -38,11 +38,15 @@ struct Guided {
 pub const WIDEN_AFTER: u64 = 500;
 
 impl Authority {
-    /// The authority over `scenario`'s initial configuration.
-    pub fn new(scenario: Scenario, failures: FailureRates, seed: u64, radius: i32) -> Self {
+    /// The authority over `scenario`'s initial configuration, announcing
+    /// in every view where `map`'s order stands.
+    pub fn new(scenario: Scenario, map: &GradientMap, failures: FailureRates, seed: u64, radius: i32) -> Self {
         let cfg = scenario.configuration();
         let metrics = Metrics::new(cfg.is_complete(&scenario.target));
+        let window = (cfg.robots().len() as u32).max(1);
         Authority {
+            progress: Progress::new(map, &cfg.lattice),
+            guided: Guided { map: map.clone(), guide: None, window },
             scenario,
             cfg,
             stepper: Stepper::new(),
@@ -52,16 +56,7 @@ impl Authority {
             radius,
             last_change: 0,
             bodies: FxHashMap::default(),
-            progress: None,
-            guided: None,
         }
-    }
-
-    /// From now on, announces in every view where `map`'s order stands.
-    pub fn follow(&mut self, map: &GradientMap) {
-        self.progress = Some(Progress::new(map, &self.cfg.lattice));
-        let window = (self.cfg.robots().len() as u32).max(1);
-        self.guided = Some(Guided { map: map.clone(), guide: None, window });
     }
 
     /// The current configuration.
@@ -91,39 +86,32 @@ impl Authority {
         for (i, r) in self.cfg.robots().iter().enumerate() {
             self.bodies.insert(r.body(), i);
         }
-        let window = self.guided.as_ref().map_or(u32::MAX, |g| g.window);
-        let front = self.progress.as_ref().map(|p| p.front(window));
+        let front = self.progress.front(self.guided.window);
         let cfg = &self.cfg;
-        let guide = match (&mut self.guided, front) {
-            (Some(g), Some(front)) => {
-                let map = &g.map;
-                Some(&*g.guide.get_or_insert_with(|| {
-                    let stranded: Vec<Cell> =
-                        cfg.robots().iter().filter(|r| r.failed && r.carrying).map(|r| r.body()).collect();
-                    Guide::build(map, &cfg.lattice, front, &stranded)
-                }))
-            }
-            _ => None,
-        };
+        let g = &mut self.guided;
+        let map = &g.map;
+        let guide = &*g.guide.get_or_insert_with(|| {
+            let stranded: Vec<Cell> =
+                cfg.robots().iter().filter(|r| r.failed && r.carrying).map(|r| r.body()).collect();
+            Guide::build(map, &cfg.lattice, front, &stranded)
+        });
         let plane = self.scenario.plane;
         (0..cfg.robots().len())
             .map(|i| {
                 let here = cfg.robots()[i].pose;
-                let values = guide.map_or_else(Vec::new, |g| {
-                    let at = |p: Pose| {
-                        let (d, a) = g.at(p);
-                        (p, d, a)
-                    };
-                    std::iter::once(at(here))
-                        .chain(
-                            here.normal
-                                .tangents()
-                                .into_iter()
-                                .filter(|d| plane.is_none_or(|pl| pl.contains(*d)))
-                                .map(|d| at(here.moved(d, &cfg.lattice).0)),
-                        )
-                        .collect()
-                });
+                let at = |p: Pose| {
+                    let (d, a) = guide.at(p);
+                    (p, d, a)
+                };
+                let values = std::iter::once(at(here))
+                    .chain(
+                        here.normal
+                            .tangents()
+                            .into_iter()
+                            .filter(|d| plane.is_none_or(|pl| pl.contains(*d)))
+                            .map(|d| at(here.moved(d, &cfg.lattice).0)),
+                    )
+                    .collect();
                 View::of(cfg, i, self.radius, self.t + 1, &self.bodies, front, values)
             })
             .collect()
@@ -149,21 +137,17 @@ impl Authority {
             }
         }
         let carried_before: Vec<bool> = self.cfg.robots().iter().map(|r| r.carrying).collect();
-        let touched: Vec<(Cell, bool)> = if self.progress.is_some() {
-            requested
-                .iter()
-                .filter_map(|ra| match ra.action {
-                    Action::Detach(d) | Action::Attach(d) => {
-                        let r = self.cfg.robot_index(ra.robot).map(|k| self.cfg.robots()[k])?;
-                        let c = r.pose.foot.step(d);
-                        Some((c, self.cfg.lattice.contains(c)))
-                    }
-                    _ => None,
-                })
-                .collect()
-        } else {
-            Vec::new()
-        };
+        let touched: Vec<(Cell, bool)> = requested
+            .iter()
+            .filter_map(|ra| match ra.action {
+                Action::Detach(d) | Action::Attach(d) => {
+                    let r = self.cfg.robot_index(ra.robot).map(|k| self.cfg.robots()[k])?;
+                    let c = r.pose.foot.step(d);
+                    Some((c, self.cfg.lattice.contains(c)))
+                }
+                _ => None,
+            })
+            .collect();
         let arb = self
             .stepper
             .arbitrate(&mut self.cfg, &self.scenario.rules(), requested, &events)
@@ -174,21 +158,18 @@ impl Authority {
             self.last_change = self.t;
         }
         let idle = self.idle_steps();
-        if let Some(g) = &mut self.guided {
-            let widen = idle > 0 && idle.is_multiple_of(WIDEN_AFTER);
-            if widen {
-                g.window = g.window.saturating_mul(2);
-            }
-            if changed || widen || !events.is_empty() {
-                g.guide = None;
-            }
+        let widen = idle > 0 && idle.is_multiple_of(WIDEN_AFTER);
+        let g = &mut self.guided;
+        if widen {
+            g.window = g.window.saturating_mul(2);
         }
-        if let Some(p) = &mut self.progress {
-            for (c, was) in touched {
-                let now = self.cfg.lattice.contains(c);
-                if now != was {
-                    p.changed(c, now);
-                }
+        if changed || widen || !events.is_empty() {
+            g.guide = None;
+        }
+        for (c, was) in touched {
+            let now = self.cfg.lattice.contains(c);
+            if now != was {
+                self.progress.changed(c, now);
             }
         }
         self.metrics.record(self.t, &arb.stats, self.is_complete());

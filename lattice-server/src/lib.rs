@@ -2,8 +2,10 @@
 //!
 //! The authority of the distributed swarm: it holds the configuration, runs
 //! the synchronous step clock (views out, intents in, failures drawn,
-//! requests arbitrated by `trellis_core::step`, the step recorded), and
-//! decides nothing about where robots go. [`sim`] drives it with the robot
+//! requests arbitrated by `trellis_core::step`, the step recorded), keeps
+//! track of how far the compiler's order has come ([`progress`]) and hands
+//! every view the order's front and the live guide's values
+//! (`trellis_compiler::guide`), and decides nothing about where robots go. [`sim`] drives it with the robot
 //! policies in one process (`trellis simulate`); [`process`] puts it behind
 //! zenoh for the multi-process swarm (`lattice-server`, `trellis server`).
 //!

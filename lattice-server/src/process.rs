@@ -84,7 +84,6 @@ pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
     let state_q = session.declare_queryable(keys.state()).await.map_err(z)?;
 
     let ids: Vec<RobotId> = scenario.robots.iter().map(|r| r.id).collect();
-    let mut auth = Authority::new(scenario.clone(), a.sim.failures, a.sim.seed, a.sim.radius);
     let mut views = FxHashMap::default();
     for &id in &ids {
         let p =
@@ -117,7 +116,7 @@ pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
         tokio::time::sleep(Duration::from_millis(100)).await;
     };
 
-    auth.follow(&map);
+    let mut auth = Authority::new(scenario.clone(), &map, a.sim.failures, a.sim.seed, a.sim.radius);
 
     // Every robot's agent must be up (its token declared once it has the
     // map and its subscriptions) before step 1, or the seeded run would not

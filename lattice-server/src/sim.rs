@@ -76,8 +76,7 @@ pub fn simulate(
     p: &SimParams,
     each: &mut dyn FnMut(&StepRecord),
 ) -> SimOutcome {
-    let mut auth = Authority::new(scenario.clone(), p.failures, p.seed, p.radius);
-    auth.follow(map);
+    let mut auth = Authority::new(scenario.clone(), map, p.failures, p.seed, p.radius);
     let ids: Vec<RobotId> = auth.configuration().robots().iter().map(|r| r.id).collect();
     let mut minds: Vec<(Memory, rand_chacha::ChaCha8Rng)> =
         ids.iter().map(|&id| (Memory::default(), robot_rng(p.seed, id))).collect();
@@ -89,10 +88,8 @@ pub fn simulate(
             break;
         }
         let views = auth.views();
-        let proposals: Vec<Proposal> = crate::parallel::zip_map(&views, &mut minds, |v, (mem, rng)| {
-            policy::perceive(mem, v, map);
-            policy::propose(v, map, mem, rng)
-        });
+        let proposals: Vec<Proposal> =
+            crate::parallel::zip_map(&views, &mut minds, |v, (mem, rng)| policy::propose(v, map, mem, rng));
         let intents: Vec<(RobotId, Action)> = ids.iter().zip(&proposals).map(|(&id, pr)| (id, pr.first())).collect();
         let mut scratch: Vec<()> = vec![(); views.len()];
         let pairs: Vec<(&View, &Proposal)> = views.iter().zip(&proposals).collect();

@@ -6,7 +6,7 @@ use trellis_compiler::potential::potential;
 use trellis_compiler::{compile, Ordering};
 use trellis_core::{Action, Cell, Dir, Lattice, Pose, Robot, Scenario};
 use trellis_lattice_server::{simulate, SimParams};
-use trellis_robot_agent::{policy, Proposal, View};
+use trellis_robot_agent::{policy, Front, Proposal, View};
 
 fn bundled(name: &str) -> Scenario {
     Scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios").join(name)).unwrap()
@@ -57,6 +57,9 @@ fn a_carrier_and_an_empty_robot_meeting_in_a_corridor_hand_over() {
     assert!(out.summary.handoffs >= 1);
 }
 
+/// A front that lets every rank be worked on.
+const FRONT: Front = Front { remove: 0, add: 0, window: u32::MAX };
+
 fn robot(id: u32, foot: Cell, n: Dir) -> Robot {
     Robot::new(id, Pose::new(foot, n), false)
 }
@@ -73,7 +76,7 @@ fn right_of_pass_lets_the_lower_id_go_first_on_a_head_on_conflict() {
         radius: 2,
         cells: cells.clone(),
         robots: vec![other],
-        front: None,
+        front: FRONT,
         guide: vec![],
     };
     let p0 = Proposal { ranked: vec![Action::Move(Dir::PosX), Action::Wait] };

@@ -21,7 +21,7 @@ pub mod process;
 pub mod view;
 pub mod zones;
 
-pub use policy::{observe, perceive};
+pub use policy::observe;
 
 pub use memory::Memory;
 pub use policy::{propose, resolve, Proposal};

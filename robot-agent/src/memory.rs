@@ -26,10 +26,6 @@ pub struct Memory {
     pub avoid: Vec<(Cell, u64)>,
     /// The action it last chose.
     pub last: Action,
-    /// The removal stage it believes is under way (see `policy::perceive`).
-    pub stage_d: u32,
-    /// The addition stage it believes is under way.
-    pub stage_a: u32,
 }
 
 impl Memory {

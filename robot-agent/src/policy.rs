@@ -9,9 +9,7 @@
 //! that would leave some other work of the window undoable is not proposed
 //! (`trellis_compiler::safety`), and two close ones of the same kind are
 //! not made in one step (right-of-pass). An empty robot with nothing left
-//! to remove parks away from the cells still to fill. (A view without the
-//! server's front falls back on the robot's own guess of the stage under
-//! way, [`perceive`], and the map's static stage fields.) Near its front a robot removes (or fills)
+//! to remove parks away from the cells still to fill. Near its front a robot removes (or fills)
 //! the lowest-ranked voxel (cell) it sees, never one while a lower-ranked
 //! one in view is still to go, so the compiler's order holds locally.
 //! Without a direction from the field it picks at random; its memory of
@@ -53,68 +51,8 @@ impl Proposal {
     }
 }
 
-/// Before proposing: updates the robot's belief of which stage of the
-/// compiler's order is under way from what it sees. A voxel (cell) of an
-/// earlier stage in view sets the belief back to it; with nothing of the
-/// believed stage left in view, standing at its front moves it on. For
-/// additions, being stuck does too: a filled cell's faces can be buried, so
-/// its front may be out of reach (doing the same for removals broke test1,
-/// where a voxel of the stage can be out of view but still there).
-pub fn perceive(mem: &mut Memory, view: &View, map: &GradientMap) {
-    let l = view.lattice();
-    let (mut min_d, mut min_a) = (NO_RANK, NO_RANK);
-    for c in view.window().cells() {
-        if l.contains(c) {
-            if map.is_disassembly(c) {
-                min_d = min_d.min(map.remove_stage(c));
-            }
-        } else if map.is_assembly(c) {
-            min_a = min_a.min(map.add_stage(c));
-        }
-    }
-    let (nd, na) = map.stages();
-    let p = view.me.pose;
-    if min_d < mem.stage_d {
-        mem.stage_d = min_d;
-    } else if mem.stage_d < nd && min_d > mem.stage_d {
-        let f = map.to_disassembly_stage(p, mem.stage_d);
-        if f <= 1 || f == FAR {
-            mem.stage_d += 1;
-        }
-    }
-    if min_a < mem.stage_a {
-        mem.stage_a = min_a;
-    } else if mem.stage_a < na && min_a > mem.stage_a {
-        let f = map.to_assembly_stage(p, mem.stage_a);
-        if f <= 1 || f == FAR || mem.flipped > 0 {
-            mem.stage_a += 1;
-        }
-    }
-}
-
-/// Whether the view carries the server's front and live guide (both
-/// runtimes' views do); without them (a view made by hand) a robot falls
-/// back on its stage beliefs and the map's static fields.
-fn is_guided(view: &View) -> bool {
-    view.front.is_some() && !view.guide.is_empty()
-}
-
-/// The field a robot descends: the one of its believed stage where that
-/// reaches it, else the whole front's.
-fn field_of<'a>(map: &'a GradientMap, mem: &Memory, here: Pose, carrying: bool) -> impl Fn(Pose) -> u16 + 'a {
-    let staged = if carrying {
-        map.to_assembly_stage(here, mem.stage_a) != FAR
-    } else {
-        map.to_disassembly_stage(here, mem.stage_d) != FAR
-    };
-    let (sd, sa) = (mem.stage_d, mem.stage_a);
-    move |p: Pose| match (staged, carrying) {
-        (true, true) => map.to_assembly_stage(p, sa),
-        (true, false) => map.to_disassembly_stage(p, sd),
-        (false, _) => field(map, p, carrying),
-    }
-}
-
+/// The map's static field toward the work of one kind (the robot's own
+/// yardstick of progress, see [`observe`]).
 fn field(map: &GradientMap, p: Pose, carrying: bool) -> u16 {
     if carrying {
         map.to_assembly(p)
@@ -181,7 +119,6 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
     ranked.sort_by_key(|(k, _)| std::cmp::Reverse(*k));
     ranked.truncate(1);
 
-    let guided = is_guided(view);
     let ((rmin, rcell), (amin, acell)) = local_fronts(view, &l, map, foot);
     // A failed robot's voxel is already detached: an empty robot that sees
     // one heads for it before anything else (it takes it when adjacent).
@@ -189,20 +126,15 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
     let goal = if me.carrying { acell } else { stranded_voxel.or(rcell) };
     let live =
         |p: Pose| -> Option<u16> { view.guide.iter().find(|g| g.0 == p).map(|g| if me.carrying { g.2 } else { g.1 }) };
-    let exploring = !guided && !me.carrying && goal.is_none() && mem.stage_d >= map.stages().0;
     // With nothing left to remove that the guide knows of, an empty robot
     // only gets in the carriers' way: it parks, away from the cells still
     // to fill.
-    let parking = guided && !me.carrying && goal.is_none() && live(me.pose) == Some(FAR);
+    let parking = !me.carrying && goal.is_none() && live(me.pose) == Some(FAR);
     let to_fill = |p: Pose| view.guide.iter().find(|g| g.0 == p).map_or(FAR, |g| g.2);
-    let may_remove = |c: Cell| match view.front {
-        Some(f) if guided => f.may_remove(map.remove_rank(c)) && !safety::strands(map, f, &l, view.window(), c),
-        _ => map.remove_stage(c) <= mem.stage_d,
-    };
-    let may_add = |c: Cell| match view.front {
-        Some(f) if guided => f.may_add(map.add_rank(c)) && !safety::seals(map, f, &l, view.window(), c),
-        _ => map.add_stage(c) <= mem.stage_a,
-    };
+    let front = view.front;
+    let may_remove =
+        |c: Cell| front.may_remove(map.remove_rank(c)) && !safety::strands(map, front, &l, view.window(), c);
+    let may_add = |c: Cell| front.may_add(map.add_rank(c)) && !safety::seals(map, front, &l, view.window(), c);
     let plane_ok = |d: trellis_core::Dir| map.plane.is_none_or(|p| p.contains(d));
     for d in n.tangents() {
         if !plane_ok(d) {
@@ -223,23 +155,19 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
     }
 
     let flip = mem.flipped > 0;
-    let fieldf = field_of(map, mem, me.pose, me.carrying);
     let value = |p: Pose| -> i64 {
-        let f = if guided { live(p).unwrap_or(FAR) } else { fieldf(p) };
+        let f = live(p).unwrap_or(FAR);
         let f = if f == u16::MAX { 4000 } else { f as i64 * 4 };
         let f = if flip { -f } else { f };
         // Φ: positive toward assembly, negative toward disassembly.
         let phi = map.potential(p);
         let phi = if me.carrying { -phi } else { phi };
-        // Φ is defined on the intersection only (0 elsewhere): with the live
-        // guide it only breaks ties, or its step at the region's border
-        // outweighs a step of the guide and holds carriers back.
-        let phi = if guided { phi.clamp(-1.5, 1.5) } else { phi };
+        // Φ is defined on the intersection only (0 elsewhere): it only breaks
+        // ties, or its step at the region's border outweighs a step of the
+        // guide and holds carriers back.
+        let phi = phi.clamp(-1.5, 1.5);
         // In sight of its front, a robot heads for the voxel (cell) next in order.
         let pull = goal.map_or(0, |g| 3 * (p.foot - g).manhattan() as i64);
-        if exploring {
-            return 6 * mem.visits(p.foot) as i64;
-        }
         if parking {
             // Unknown counts as next to the work: the faces the guide does not
             // reach include the pits that are still to be filled.
@@ -260,7 +188,7 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
         if occupied(np.body()) || !map.bounds.contains(np.body()) || !l.contains(np.foot) {
             continue;
         }
-        let v = value(np) + (noise[k] * if exploring { 12.0 } else { 3.0 }) as i64;
+        let v = value(np) + (noise[k] * 3.0) as i64;
         ranked.push((v, Action::Move(d)));
     }
     let stay = value(me.pose) + if parking { -2 } else { 1 };
@@ -296,7 +224,6 @@ pub fn resolve(view: &View, mine: &Proposal, intents: &[(RobotId, Action)]) -> A
         return Action::Wait;
     }
     let l = view.lattice();
-    let guided = is_guided(view);
     let intent_of = |id: RobotId| intents.iter().find(|(r, _)| *r == id).map(|(_, a)| *a).unwrap_or(Action::Wait);
     'candidates: for &a in &mine.ranked {
         let paired = match a {
@@ -326,7 +253,7 @@ pub fn resolve(view: &View, mine: &Proposal, intents: &[(RobotId, Action)]) -> A
                 || (oend.body() == me.body() && end.body() == o.body())
                 || target.is_some_and(|t| t == oend.body() || t == oend.foot || t == o.pose.foot || Some(t) == otarget)
                 || otarget.is_some_and(|t| t == end.body() || t == end.foot)
-                || (guided && close_work(a, oa, target, otarget));
+                || close_work(a, oa, target, otarget);
             if clash {
                 continue 'candidates;
             }

@@ -110,7 +110,6 @@ pub async fn run(a: &AgentArgs) -> anyhow::Result<Exit> {
                     let chose = if prev.t + 1 == view.t { chose } else { Action::Wait };
                     policy::observe(&mut mem, &prev.me, &view.me, chose, &map, prev.t);
                 }
-                policy::perceive(&mut mem, &view, &map);
                 let proposal = policy::propose(&view, &map, &mem, &mut rng);
                 let t = view.t;
                 let first = IntentMsg { t, round: 1, robot: me, action: proposal.first() };

@@ -20,7 +20,7 @@ pub struct View {
     pub cells: Vec<Cell>,
     /// The other robots whose body cells are within the radius, by id.
     pub robots: Vec<Robot>,
-    /// Where the compiler's order stands globally, when the server says.
+    /// Where the compiler's order stands globally, as the server says.
     ///
     /// The one thing in a view that is not local, with [`View::guide`]. The
     /// lattice-server has it (it holds the whole configuration) and it costs
@@ -31,7 +31,7 @@ pub struct View {
     /// anybody to it (measured on a 40 x 40 x 4 slab with 200 robots: the
     /// first of six stages still unfinished after 12,000 steps while most
     /// robots worked on stages 1 to 4).
-    pub front: Option<Front>,
+    pub front: Front,
     /// The live guide (`trellis_compiler::guide`) at the robot's pose and at
     /// the pose each of its moves leads to: (pose, moves to removal work,
     /// moves to addition work).
@@ -64,7 +64,7 @@ impl View {
         radius: i32,
         t: u64,
         bodies: &rustc_hash::FxHashMap<Cell, usize>,
-        front: Option<Front>,
+        front: Front,
         guide: Vec<(Pose, u16, u16)>,
     ) -> View {
         let me = cfg.robots()[i];
