@@ -49,38 +49,38 @@ impl Regions for InWindow<'_> {
     }
 }
 
-/// Whether turning cell `c` of `l` (a robot's view over `window`) to
-/// `now` leaves a dead end near it. Past the window the intersection's
+/// Whether turning cell `c` of `l` (a robot's view over `seen`) to
+/// `now` leaves a dead end near it. Past the view the intersection's
 /// voxels are known to be there and the void's cells to be empty (a check
 /// that read the cells past the view as empty once let a robot strand a
 /// voxel on a wall, seeing a way out through the wall); only the cells
 /// still to move are unknown there.
-fn dead_after(map: &GradientMap, front: Front, l: &Lattice, window: Bounds, c: Cell, now: bool) -> bool {
+fn dead_after(map: &GradientMap, front: Front, l: &Lattice, seen: Bounds, c: Cell, now: bool) -> bool {
     let filled = |x: Cell| {
         if x == c {
             now
-        } else if window.contains(x) {
+        } else if seen.contains(x) {
             l.contains(x)
         } else {
             map.is_intersection(x)
         }
     };
-    let known = |x: Cell| window.contains(x) || !(map.is_disassembly(x) || map.is_assembly(x));
+    let known = |x: Cell| seen.contains(x) || !(map.is_disassembly(x) || map.is_assembly(x));
     let regions = InWindow { map, front };
     dead_near(&regions, &Sight { filled: &filled, known: &known }, &[c])
 }
 
 /// Whether removing voxel `c` leaves some voxel still to go that can never
-/// be lifted out, as far as the view (`l` over `window`) shows, with the
+/// be lifted out, as far as the view (`l` over `seen`) shows, with the
 /// order's window as `front` says.
-pub fn strands(map: &GradientMap, front: Front, l: &Lattice, window: Bounds, c: Cell) -> bool {
-    dead_after(map, front, l, window, c, false)
+pub fn strands(map: &GradientMap, front: Front, l: &Lattice, seen: Bounds, c: Cell) -> bool {
+    dead_after(map, front, l, seen, c, false)
 }
 
 /// Whether filling cell `c` leaves some cell still to fill that can never
 /// be filled, as far as the view shows (as [`strands`]).
-pub fn seals(map: &GradientMap, front: Front, l: &Lattice, window: Bounds, c: Cell) -> bool {
-    dead_after(map, front, l, window, c, true)
+pub fn seals(map: &GradientMap, front: Front, l: &Lattice, seen: Bounds, c: Cell) -> bool {
+    dead_after(map, front, l, seen, c, true)
 }
 
 #[cfg(test)]

@@ -9,9 +9,10 @@
 //! that would leave some other work of the window undoable is not proposed
 //! (`trellis_compiler::safety`), and two close ones of the same kind are
 //! not made in one step (right-of-pass). An empty robot with nothing left
-//! to remove parks away from the cells still to fill. Near its front a robot removes (or fills)
-//! the lowest-ranked voxel (cell) it sees, never one while a lower-ranked
-//! one in view is still to go, so the compiler's order holds locally.
+//! to remove parks away from the cells still to fill. Near its front a
+//! robot removes (or fills) the lowest-ranked voxel (cell) it sees, never
+//! one while a lower-ranked one in view is still to go, so the compiler's
+//! order holds locally.
 //! Without a direction from the field it picks at random; its memory of
 //! visited faces keeps it from circling; when it has made no progress for a
 //! while it flips its charge for a few steps to get out of local deadlocks.
