@@ -169,7 +169,7 @@ impl Authority {
         for (c, was) in touched {
             let now = self.cfg.lattice.contains(c);
             if now != was {
-                self.progress.changed(c, now);
+                self.progress.changed(&self.guided.map, c, now);
             }
         }
         self.metrics.record(self.t, &arb.stats, self.is_complete());

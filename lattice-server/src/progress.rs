@@ -2,7 +2,6 @@
 //! and still to fill, kept up to date step by step from the voxels that
 //! change, and announced in every view (see `trellis_robot_agent::Front`).
 
-use rustc_hash::FxHashMap;
 use std::collections::BTreeMap;
 use trellis_compiler::guide::Front;
 use trellis_compiler::map::NO_RANK;
@@ -12,8 +11,6 @@ use trellis_core::{Cell, Lattice};
 /// Cells left per rank, for removals and additions.
 #[derive(Clone, Debug, Default)]
 pub struct Progress {
-    /// Per moved cell: whether it is a removal, and its rank.
-    ranks: FxHashMap<Cell, (bool, u32)>,
     /// Removal rank -> disassembly voxels of that rank still there.
     remove: BTreeMap<u32, u32>,
     /// Addition rank -> assembly cells of that rank still empty.
@@ -25,27 +22,31 @@ impl Progress {
     pub fn new(map: &GradientMap, lattice: &Lattice) -> Self {
         let mut p = Progress::default();
         for c in map.bounds.cells() {
-            if map.is_disassembly(c) {
-                p.ranks.insert(c, (true, map.remove_rank(c)));
-            } else if map.is_assembly(c) {
-                p.ranks.insert(c, (false, map.add_rank(c)));
-            }
-        }
-        for (&c, &(removal, rank)) in &p.ranks {
-            let left = if removal { lattice.contains(c) } else { !lattice.contains(c) };
-            if left && rank != NO_RANK {
-                *(if removal { &mut p.remove } else { &mut p.add }).entry(rank).or_default() += 1;
+            if let Some((removal, rank)) = Self::rank_of(map, c) {
+                let left = if removal { lattice.contains(c) } else { !lattice.contains(c) };
+                if left {
+                    *(if removal { &mut p.remove } else { &mut p.add }).entry(rank).or_default() += 1;
+                }
             }
         }
         p
     }
 
-    /// Notes that `c` is now filled (`filled`) or empty.
-    pub fn changed(&mut self, c: Cell, filled: bool) {
-        let Some(&(removal, rank)) = self.ranks.get(&c) else { return };
-        if rank == NO_RANK {
-            return;
-        }
+    /// Whether `c` is to be removed (or filled), and its rank, if it moves.
+    fn rank_of(map: &GradientMap, c: Cell) -> Option<(bool, u32)> {
+        let (removal, rank) = if map.is_disassembly(c) {
+            (true, map.remove_rank(c))
+        } else if map.is_assembly(c) {
+            (false, map.add_rank(c))
+        } else {
+            return None;
+        };
+        (rank != NO_RANK).then_some((removal, rank))
+    }
+
+    /// Notes that `c` of `map` is now filled (`filled`) or empty.
+    pub fn changed(&mut self, map: &GradientMap, c: Cell, filled: bool) {
+        let Some((removal, rank)) = Self::rank_of(map, c) else { return };
         let counts = if removal { &mut self.remove } else { &mut self.add };
         // A removal is left while filled, an addition while empty.
         if filled == removal {
@@ -86,17 +87,17 @@ mod tests {
                 .expect("rank 0")
         };
         let (d0, a0) = (first(true), first(false));
-        p.changed(d0, false);
+        p.changed(&map, d0, false);
         assert_eq!(p.front(1).remove, 1);
-        p.changed(a0, true);
+        p.changed(&map, a0, true);
         assert_eq!(p.front(1).add, 1);
         // A voxel put back sets the front back.
-        p.changed(d0, true);
+        p.changed(&map, d0, true);
         assert_eq!(p.front(1).remove, 0);
-        p.changed(d0, false);
+        p.changed(&map, d0, false);
         for c in map.bounds.cells() {
             if map.is_disassembly(c) && c != d0 {
-                p.changed(c, false);
+                p.changed(&map, c, false);
             }
         }
         assert_eq!(p.front(1).remove, NO_RANK);
