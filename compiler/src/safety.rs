@@ -24,9 +24,9 @@ impl Regions for GradientMap {
     }
 }
 
-/// The map's regions as the robots may work on them now: a voxel (cell)
-/// whose rank is past the window stays (stays empty) until the front
-/// comes near, so the dead-end test must take it as fixed. Without this,
+/// The map's regions as the robots may remove voxels now: a voxel whose
+/// rank is past the window stays until the front comes near, so the
+/// dead-end test of a removal must take it as fixed. Without this,
 /// robots that removed voxels of the window out of order left others of
 /// the window that only voxels past it could free (a lone voxel on a wall
 /// still to be removed), and the window never moved again.
@@ -41,7 +41,7 @@ impl Regions for InWindow<'_> {
     }
 
     fn is_assembly(&self, c: Cell) -> bool {
-        self.map.is_assembly(c) && self.front.may_add(self.map.add_rank(c))
+        self.map.is_assembly(c)
     }
 
     fn plane(&self) -> Option<Plane> {
@@ -66,8 +66,16 @@ fn dead_after(map: &GradientMap, front: Front, l: &Lattice, seen: Bounds, c: Cel
         }
     };
     let known = |x: Cell| seen.contains(x) || !(map.is_disassembly(x) || map.is_assembly(x));
-    let regions = InWindow { map, front };
-    dead_near(&regions, &Sight { filled: &filled, known: &known }, &[c])
+    let sight = Sight { filled: &filled, known: &known };
+    if now {
+        // A cell past the window is still to be filled, not a free place to
+        // stand for good: fillings are checked against every cell still to
+        // fill (taking those as empty for good would let a filling close a
+        // pit whose cells the window has not reached yet).
+        dead_near(map, &sight, &[c])
+    } else {
+        dead_near(&InWindow { map, front }, &sight, &[c])
+    }
 }
 
 /// Whether removing voxel `c` leaves some voxel still to go that can never
