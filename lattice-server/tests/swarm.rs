@@ -1,5 +1,5 @@
-//! The swarm in one process: determinism, the handoff, right-of-pass, and
-//! the compiler's potential against brute force.
+//! The swarm in one process: determinism, the handoff, right-of-pass, the
+//! compiler's potential against brute force, and a detach of a high rank.
 
 use std::path::Path;
 use trellis_compiler::potential::potential;
@@ -133,4 +133,28 @@ fn potential_matches_a_brute_force_sum() {
         let got = fast[walk.index(p.foot).unwrap() * 6 + p.normal.index()];
         assert!((got - want).abs() < 1e-5, "face {:?}: {got} vs {want}", p);
     }
+}
+
+#[test]
+fn a_robot_next_to_a_removable_voxel_detaches_it_whatever_its_rank() {
+    // Three voxels in a row, the last to go; the robot stands on the middle
+    // one. With the order's ranks moved past 1,000 (as on any structure of
+    // that many voxels) the detach must still come before walking: the
+    // ranking once keyed it -1000 + rank, and robots walked past.
+    let src = "name = \"row\"\n[initial]\ncells = [[0, 0, 0], [1, 0, 0], [2, 0, 0]]\n\
+               [target]\ncells = [[0, 0, 0], [1, 0, 0], [0, 1, 0]]\n\
+               [[robots]]\nid = 0\nfoot = [1, 0, 0]\nnormal = \"+z\"\n";
+    let s = Scenario::from_toml(src, "row").unwrap();
+    let mut map = compile(&s, Ordering::Auto);
+    for k in map.remove_rank.iter_mut().chain(map.add_rank.iter_mut()) {
+        if *k != trellis_compiler::map::NO_RANK {
+            *k += 5000;
+        }
+    }
+    let mut auth = trellis_lattice_server::Authority::new(s.clone(), &map, Default::default(), 0, 2);
+    let views = auth.views();
+    assert_eq!(views[0].front.remove, 5000, "the front follows the map's ranks");
+    let mem = trellis_robot_agent::Memory::default();
+    let p = policy::propose(&views[0], &map, &mem, &mut trellis_robot_agent::robot_rng(0, 0));
+    assert_eq!(p.first(), Action::Detach(Dir::PosX), "{:?}", p.ranked);
 }
