@@ -22,13 +22,10 @@ pub struct Authority {
     radius: i32,
     last_change: u64,
     bodies: FxHashMap<trellis_core::Cell, usize>,
-    progress: Progress,
-    guided: Guided,
-}
-
-/// The map the authority follows and the guide it keeps up to date.
-struct Guided {
+    /// The map whose order the views announce.
     map: GradientMap,
+    progress: Progress,
+    /// The live guide over the current lattice, until the lattice changes.
     guide: Option<Guide>,
     /// The order's window now (see `trellis_compiler::guide::Front`).
     window: u32,
@@ -46,7 +43,9 @@ impl Authority {
         let window = (cfg.robots().len() as u32).max(1);
         Authority {
             progress: Progress::new(map, &cfg.lattice),
-            guided: Guided { map: map.clone(), guide: None, window },
+            map: map.clone(),
+            guide: None,
+            window,
             scenario,
             cfg,
             stepper: Stepper::new(),
@@ -86,11 +85,9 @@ impl Authority {
         for (i, r) in self.cfg.robots().iter().enumerate() {
             self.bodies.insert(r.body(), i);
         }
-        let front = self.progress.front(self.guided.window);
-        let cfg = &self.cfg;
-        let g = &mut self.guided;
-        let map = &g.map;
-        let guide = &*g.guide.get_or_insert_with(|| {
+        let front = self.progress.front(self.window);
+        let (cfg, map) = (&self.cfg, &self.map);
+        let guide = &*self.guide.get_or_insert_with(|| {
             let stranded: Vec<Cell> =
                 cfg.robots().iter().filter(|r| r.failed && r.carrying).map(|r| r.body()).collect();
             Guide::build(map, &cfg.lattice, front, &stranded)
@@ -159,17 +156,16 @@ impl Authority {
         }
         let idle = self.idle_steps();
         let widen = idle > 0 && idle.is_multiple_of(WIDEN_AFTER);
-        let g = &mut self.guided;
         if widen {
-            g.window = g.window.saturating_mul(2);
+            self.window = self.window.saturating_mul(2);
         }
         if changed || widen || !events.is_empty() {
-            g.guide = None;
+            self.guide = None;
         }
         for (c, was) in touched {
             let now = self.cfg.lattice.contains(c);
             if now != was {
-                self.progress.changed(&self.guided.map, c, now);
+                self.progress.changed(&self.map, c, now);
             }
         }
         self.metrics.record(self.t, &arb.stats, self.is_complete());

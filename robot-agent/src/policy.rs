@@ -125,13 +125,13 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
     // one heads for it before anything else (it takes it when adjacent).
     let stranded_voxel = view.robots.iter().filter(|o| o.failed && o.carrying).map(|o| o.body()).next();
     let goal = if me.carrying { acell } else { stranded_voxel.or(rcell) };
-    let live =
-        |p: Pose| -> Option<u16> { view.guide.iter().find(|g| g.0 == p).map(|g| if me.carrying { g.2 } else { g.1 }) };
+    // The live guide at `p`: (moves to removal work, moves to filling work).
+    let guide_at = |p: Pose| view.guide.iter().find(|g| g.0 == p).map_or((FAR, FAR), |g| (g.1, g.2));
+    let live = |p: Pose| if me.carrying { guide_at(p).1 } else { guide_at(p).0 };
     // With nothing left to remove that the guide knows of, an empty robot
     // only gets in the carriers' way: it parks, away from the cells still
     // to fill.
-    let parking = !me.carrying && goal.is_none() && live(me.pose) == Some(FAR);
-    let to_fill = |p: Pose| view.guide.iter().find(|g| g.0 == p).map_or(FAR, |g| g.2);
+    let parking = !me.carrying && goal.is_none() && live(me.pose) == FAR;
     let front = view.front;
     let may_remove =
         |c: Cell| front.may_remove(map.remove_rank(c)) && !safety::strands(map, front, &l, view.window(), c);
@@ -157,7 +157,7 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
 
     let flip = mem.flipped > 0;
     let value = |p: Pose| -> i64 {
-        let f = live(p).unwrap_or(FAR);
+        let f = live(p);
         let f = if f == u16::MAX { 4000 } else { f as i64 * 4 };
         let f = if flip { -f } else { f };
         // Φ: positive toward assembly, negative toward disassembly.
@@ -172,7 +172,7 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
         if parking {
             // Unknown counts as next to the work: the faces the guide does not
             // reach include the pits that are still to be filled.
-            let away = match to_fill(p) {
+            let away = match guide_at(p).1 {
                 FAR => 0,
                 f => f.min(1000) as i64,
             };

@@ -24,7 +24,7 @@ pub struct View {
     ///
     /// The one thing in a view that is not local, with [`View::guide`]. The
     /// lattice-server has it (it holds the whole configuration) and it costs
-    /// two numbers. Without it a robot can only guess the part of the order
+    /// three numbers. Without it a robot can only guess the part of the order
     /// under way from its neighbourhood, and on large structures the
     /// guesses run ahead: robots whose surroundings look done move on, and
     /// the rest, out of everyone's sight, is left with no field leading
