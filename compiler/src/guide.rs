@@ -1,5 +1,5 @@
 //! The live guide: the map's distance fields recomputed over the current
-//! lattice, toward the work that is left in a window of the order.
+//! lattice, toward the work that is next in a window of the order.
 //!
 //! The map's fields are compiled once, toward every voxel still to move at
 //! the start, including the ones already moved later: on a large
@@ -18,35 +18,91 @@ use trellis_core::{Cell, Lattice, Pose};
 
 /// Where the compiler's order stands globally: the lowest rank still to
 /// remove and the lowest still to fill ([`NO_RANK`] when none is left),
-/// and how many ranks from them robots may work on.
+/// and, for each, the rank past the window of work robots may do now:
+/// the first `window` voxels (cells) still to do in rank order.
 ///
 /// The window starts at the number of robots: one robot then follows the
 /// compiler's checked sequence exactly, and a swarm has about one piece of
-/// work each. The authority widens it when no voxel has moved for a while:
-/// robots that worked out of order can leave work in the window that only
-/// work past it can free (measured: the 40 x 40 x 4 slab with 200 robots
-/// and a fixed window of 200 did not finish in 30,000 steps; with none it
-/// did, but a single robot with a window of 8 then deadlocked test1).
+/// work each. It counts the work still to do, not ranks from the front: a
+/// window of ranks from the lowest left held 2,000 robots on the
+/// 100,000-voxel box to the few voxels near one straggler, which they then
+/// crowded around. The authority widens it when no voxel has moved for a
+/// while: robots that worked out of order can leave work in the window
+/// that only work past it can free (measured: the 40 x 40 x 4 slab with
+/// 200 robots and a fixed window of 200 did not finish in 30,000 steps;
+/// with none it did, but a single robot with a window of 8 then
+/// deadlocked test1).
 #[derive(Clone, Copy, PartialEq, Eq, Debug, Serialize, Deserialize)]
 pub struct Front {
     /// The lowest removal rank whose voxel is still there.
     pub remove: u32,
     /// The lowest addition rank whose cell is still empty.
     pub add: u32,
-    /// Ranks from the front that robots may work on.
-    pub window: u32,
+    /// The first removal rank past the window.
+    pub remove_end: u32,
+    /// The first addition rank past the window.
+    pub add_end: u32,
 }
 
 impl Front {
+    /// Every rank in the window.
+    pub const ALL: Front = Front { remove: 0, add: 0, remove_end: NO_RANK, add_end: NO_RANK };
+
     /// Whether removal rank `k` is within the window.
     pub fn may_remove(&self, k: u32) -> bool {
-        k != NO_RANK && k >= self.remove && k - self.remove < self.window
+        k != NO_RANK && k >= self.remove && k < self.remove_end
     }
 
     /// Whether addition rank `k` is within the window.
     pub fn may_add(&self, k: u32) -> bool {
-        k != NO_RANK && k >= self.add && k - self.add < self.window
+        k != NO_RANK && k >= self.add && k < self.add_end
     }
+}
+
+/// How far (L1) the order binds: a voxel (cell) waits only for the
+/// lower-ranked ones this close to it. The whole view was too far: the
+/// dry run's sequence runs along the structure, so every voxel of a view
+/// but the one next in sequence waited, and 2,000 robots on the
+/// 100,000-voxel box removed one voxel at a time (296 in 36,000 steps).
+/// Within two cells is what the dead-end test looks at (see
+/// `trellis_core::dead_end::dead_near`), so work farther apart does not
+/// interact through it.
+pub const ORDER_REACH: i32 = 2;
+
+/// Whether `c` is next in the order where it is: a voxel still to remove
+/// (`removal`) or a cell still to fill, in the front's window, with no
+/// lower-ranked one of its kind still to do within [`ORDER_REACH`].
+/// `filled` reads the lattice as far as it is known (`None` past a
+/// robot's view: unknown cells hold nothing back).
+pub fn next_in_order(
+    map: &GradientMap,
+    front: Front,
+    filled: &dyn Fn(Cell) -> Option<bool>,
+    c: Cell,
+    removal: bool,
+) -> bool {
+    let todo = |x: Cell| -> Option<u32> {
+        let f = filled(x)?;
+        if removal && f && map.is_disassembly(x) {
+            Some(map.remove_rank(x))
+        } else if !removal && !f && map.is_assembly(x) {
+            Some(map.add_rank(x))
+        } else {
+            None
+        }
+    };
+    let Some(k) = todo(c) else { return false };
+    let in_window = if removal { front.may_remove(k) } else { front.may_add(k) };
+    if !in_window {
+        return false;
+    }
+    let r = ORDER_REACH;
+    !(-r..=r).any(|dx| {
+        (-r..=r).any(|dy| {
+            let rz = r - dx.abs() - dy.abs();
+            rz >= 0 && (-rz..=rz).any(|dz| todo(Cell::new(c.x + dx, c.y + dy, c.z + dz)).is_some_and(|j| j < k))
+        })
+    })
 }
 
 /// The live fields over one lattice.
@@ -54,19 +110,21 @@ impl Front {
 pub struct Guide {
     /// The lattice the fields were computed over (for face indices).
     lattice: Lattice,
-    /// Per face: moves to the nearest face from which a voxel of the removal
-    /// window can be detached (or a failed robot's voxel taken).
+    /// Per face: moves to the nearest face from which a voxel next in the
+    /// removal order can be detached (or a failed robot's voxel taken).
     to_d: Vec<u16>,
-    /// Per face: moves to the nearest face from which a cell of the addition
-    /// window can be filled.
+    /// Per face: moves to the nearest face from which a cell next in the
+    /// addition order can be filled.
     to_a: Vec<u16>,
 }
 
 impl Guide {
-    /// The fields over `l`, toward the voxels with removal ranks in the
-    /// front's window, the bodies next to the cells in `stranded` (voxels
-    /// held by failed robots), and the empty cells with addition ranks in
-    /// the window.
+    /// The fields over `l`, toward the voxels and the empty cells that are
+    /// next in the order ([`next_in_order`]: in the front's window, none
+    /// lower-ranked left near them) and the bodies next to the cells in
+    /// `stranded` (voxels held by failed robots). Leading robots to work
+    /// of the window that must still wait brought them where they could do
+    /// nothing (and on test1 the single robot took 405 steps, now 149).
     pub fn build(map: &GradientMap, l: &Lattice, front: Front, stranded: &[Cell]) -> Self {
         let acting = |p: Pose, pick: &dyn Fn(Cell) -> bool| {
             p.normal.tangents().into_iter().any(|d| {
@@ -76,8 +134,9 @@ impl Guide {
                 }
             })
         };
-        let removable = |c: Cell| l.contains(c) && map.is_disassembly(c) && front.may_remove(map.remove_rank(c));
-        let fillable = |c: Cell| !l.contains(c) && map.is_assembly(c) && front.may_add(map.add_rank(c));
+        let filled = |c: Cell| Some(l.contains(c));
+        let removable = |c: Cell| next_in_order(map, front, &filled, c, true);
+        let fillable = |c: Cell| next_in_order(map, front, &filled, c, false);
         let to_d =
             face_bfs(l, map.plane, |p| acting(p, &removable) || stranded.iter().any(|s| s.is_adjacent(p.body())));
         let to_a = face_bfs(l, map.plane, |p| acting(p, &fillable));

@@ -203,19 +203,22 @@ pub const DRY_RUN_BUDGET: usize = 20_000;
 /// when a choice leads to a state where nothing is possible. A removal must
 /// keep the structure connected and be liftable; choices that strand a
 /// voxel still to remove or seal a cell still to fill are never taken
-/// (both are dead for good). Returns the removal and addition sequences,
+/// (both are dead for good; `trellis_core::dead_end`, the planner's and the
+/// robots' test, decides it together with the one-cell tests here). Among
+/// cells of one base rank it prefers them [`interleaved`]. Returns the removal and addition sequences,
 /// or why none was found within [`DRY_RUN_BUDGET`] states more than cells to move.
 pub fn dry_run(s: &Scenario, r: &Ranks) -> Result<(Vec<Cell>, Vec<Cell>), String> {
     let mut d_all: Vec<Cell> = disassembly(s);
     let mut a_all: Vec<Cell> = assembly(s);
-    d_all.sort_by_key(|c| (r.remove[c], *c));
-    a_all.sort_by_key(|c| (r.add[c], *c));
+    d_all.sort_by_key(|c| (r.remove[c], interleaved(*c), *c));
+    a_all.sort_by_key(|c| (r.add[c], interleaved(*c), *c));
     let carried = s.robots.iter().filter(|x| x.carrying).count();
     let mut l = s.initial.clone();
     // The path: (is a removal, index into d_all/a_all). Choices are tried
     // lowest rank first and found lazily, so a state costs about the cells
     // skipped to reach its first possible choice, and backtracking resumes
     // after the choice undone.
+    let dead_ends = trellis_core::dead_end::DeadEnds::new(s);
     let mut path: Vec<(bool, usize)> = Vec::new();
     let mut seen: rustc_hash::FxHashSet<u64> = Default::default();
     let hash = |l: &Lattice| {
@@ -253,7 +256,7 @@ pub fn dry_run(s: &Scenario, r: &Ranks) -> Result<(Vec<Cell>, Vec<Cell>), String
         while a_lo < a_all.len() && l.contains(a_all[a_lo]) {
             a_lo += 1;
         }
-        match next_choice(s, &mut l, (&d_all, d_lo), (&a_all, a_lo), rem, from) {
+        match next_choice(s, &dead_ends, &mut l, (&d_all, d_lo), (&a_all, a_lo), rem, from) {
             Some(k) => {
                 let c = if rem { d_all[k] } else { a_all[k] };
                 apply(&mut l, rem, c);
@@ -290,6 +293,21 @@ pub fn dry_run(s: &Scenario, r: &Ranks) -> Result<(Vec<Cell>, Vec<Cell>), String
             }
         }
     }
+}
+
+/// The stride of the dry run's tie-break (see [`interleaved`]).
+pub const INTERLEAVE: i32 = 5;
+
+/// The dry run's preference among cells of one base rank: by their place
+/// in a block of [`INTERLEAVE`]³ cells first, so that the sequence visits
+/// one cell of every block, then the next, and so on. Robots keep the order
+/// only among cells within [`crate::guide::ORDER_REACH`] of each other, so
+/// consecutive ranks far apart are work that many robots can do at once;
+/// by plain cell order the sequence ran along rows, every voxel waited for
+/// its neighbour, and 2,000 robots on the 100,000-voxel box had about ten
+/// voxels they could take (measured: 296 of 10,000 moved in 36,000 steps).
+fn interleaved(c: Cell) -> (i32, i32, i32) {
+    (c.x.rem_euclid(INTERLEAVE), c.y.rem_euclid(INTERLEAVE), c.z.rem_euclid(INTERLEAVE))
 }
 
 fn apply(l: &mut Lattice, removal: bool, c: Cell) {
@@ -332,6 +350,7 @@ fn is_empty_assembly(s: &Scenario, l: &Lattice, c: Cell) -> bool {
 /// before `a_lo` filled.
 fn next_choice(
     s: &Scenario,
+    dead_ends: &trellis_core::dead_end::DeadEnds,
     l: &mut Lattice,
     (d_all, d_lo): (&[Cell], usize),
     (a_all, a_lo): (&[Cell], usize),
@@ -357,6 +376,11 @@ fn next_choice(
             l.remove(d);
             let dead = near(d).any(|c| is_present_disassembly(s, l, c) && stranded(s, l, c))
                 || near(d).any(|c| is_empty_assembly(s, l, c) && sealed(s, l, c))
+                // The cluster test as well: the one-cell tests above missed a
+                // pair of voxels left on the intersection's wall, which
+                // stopped the interleaved dry run of the 100,000-voxel box 32
+                // voxels short of the end.
+                || dead_ends.seals(l, &[d])
                 || !any_fillable(l);
             l.insert(d);
             !dead
@@ -369,7 +393,8 @@ fn next_choice(
             }
             l.insert(a);
             let dead = near(a).any(|c| c != a && is_empty_assembly(s, l, c) && sealed(s, l, c))
-                || near(a).any(|c| is_present_disassembly(s, l, c) && stranded(s, l, c));
+                || near(a).any(|c| is_present_disassembly(s, l, c) && stranded(s, l, c))
+                || dead_ends.seals(l, &[a]);
             l.remove(a);
             !dead
         })

@@ -96,7 +96,7 @@ mod tests {
     use super::*;
     use crate::Ordering;
 
-    const ALL: Front = Front { remove: 0, add: 0, window: u32::MAX };
+    const ALL: Front = Front::ALL;
 
     fn scenario(initial: &str, target: &str, foot: [i32; 3]) -> trellis_core::Scenario {
         let src = format!(

@@ -6,6 +6,7 @@
 //! they remove or fill out of the compiler's order.
 
 use crate::{Cell, Dir, Lattice, Plane, Scenario};
+use rustc_hash::FxHashSet;
 
 /// What the dead-end test needs to know of a scenario: which cells are
 /// still to be emptied or filled, and the plane robots keep to.
@@ -85,12 +86,18 @@ impl DeadEnds {
 /// within two cells of a change can have become so. Where the sight ends,
 /// a cluster is taken to be workable (the test only says "dead" for sure).
 pub fn dead_near(r: &impl Regions, sight: &Sight<'_>, changed: &[Cell]) -> bool {
+    // The members of clusters already found workable: the cells near a
+    // change mostly share one cluster, and flooding it again for each of
+    // them made the compiler's dry run four times slower.
+    let mut workable = FxHashSet::default();
     changed.iter().any(|&x| {
         (-2..=2i32).any(|dx| {
             (-2..=2i32).any(|dy| {
                 (-2..=2i32).any(|dz| {
                     let c = Cell::new(x.x + dx, x.y + dy, x.z + dz);
-                    dx.abs() + dy.abs() + dz.abs() <= 2 && (is_dead_cluster(r, sight, c) || has_no_way(r, sight, c))
+                    dx.abs() + dy.abs() + dz.abs() <= 2
+                        && (has_no_way(r, sight, c)
+                            || (!workable.contains(&c) && is_dead_cluster(r, sight, c, &mut workable)))
                 })
             })
         })
@@ -121,8 +128,10 @@ fn has_no_way(r: &impl Regions, sight: &Sight<'_>, c: Cell) -> bool {
 }
 
 /// Whether `c` is a voxel still to remove or a cell still to fill whose
-/// cluster (see [`dead_near`]) has no member that can be its last.
-fn is_dead_cluster(r: &impl Regions, sight: &Sight<'_>, c: Cell) -> bool {
+/// cluster (see [`dead_near`]) has no member that can be its last; when it
+/// is not, the members it looked at go into `workable` (their clusters are
+/// the same one).
+fn is_dead_cluster(r: &impl Regions, sight: &Sight<'_>, c: Cell, workable: &mut FxHashSet<Cell>) -> bool {
     /// Larger clusters are taken to be workable (a bound on the cost).
     const MAX_CLUSTER: usize = 64;
     let filled = sight.filled;
@@ -170,27 +179,35 @@ fn is_dead_cluster(r: &impl Regions, sight: &Sight<'_>, c: Cell) -> bool {
     // A flood that stops at the first member that can be last, taking
     // every other member as inside (which can only say "no" more often).
     let mut cluster = vec![c];
+    let mut inside: FxHashSet<Cell> = std::iter::once(c).collect();
     let mut k = 0;
-    while k < cluster.len() {
-        let v = cluster[k];
-        k += 1;
-        if can_be_last(v, &member) {
-            return false;
-        }
-        for n in v.neighbours() {
-            if !known(n) {
-                // The cluster may go on beyond the sight.
-                return false;
+    let alive = 'flood: {
+        while k < cluster.len() {
+            let v = cluster[k];
+            k += 1;
+            if can_be_last(v, &member) {
+                break 'flood true;
             }
-            if member(n) && !cluster.contains(&n) {
-                if cluster.len() >= MAX_CLUSTER {
-                    return false;
+            for n in v.neighbours() {
+                if !known(n) {
+                    // The cluster may go on beyond the sight.
+                    break 'flood true;
                 }
-                cluster.push(n);
+                if member(n) && !inside.contains(&n) {
+                    if cluster.len() >= MAX_CLUSTER {
+                        break 'flood true;
+                    }
+                    cluster.push(n);
+                    inside.insert(n);
+                }
             }
         }
+        cluster.iter().any(|&v| can_be_last(v, &|x| inside.contains(&x)))
+    };
+    if alive {
+        workable.extend(cluster);
     }
-    !cluster.iter().any(|&v| can_be_last(v, &|x| cluster.contains(&x)))
+    !alive
 }
 
 #[cfg(test)]

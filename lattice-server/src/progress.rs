@@ -59,10 +59,26 @@ impl Progress {
         }
     }
 
-    /// The lowest ranks left, with a window of `window` ranks.
+    /// The lowest ranks left, with a window of the first `window` cells
+    /// still to do of each kind.
     pub fn front(&self, window: u32) -> Front {
         let first = |m: &BTreeMap<u32, u32>| m.keys().next().copied().unwrap_or(NO_RANK);
-        Front { remove: first(&self.remove), add: first(&self.add), window }
+        let end = |m: &BTreeMap<u32, u32>| {
+            let mut left = window;
+            for (&rank, &n) in m {
+                if n >= left {
+                    return rank.saturating_add(1);
+                }
+                left -= n;
+            }
+            NO_RANK
+        };
+        Front {
+            remove: first(&self.remove),
+            add: first(&self.add),
+            remove_end: end(&self.remove),
+            add_end: end(&self.add),
+        }
     }
 }
 
@@ -79,7 +95,7 @@ mod tests {
         let s = trellis_core::Scenario::from_toml(src, "line").expect("scenario");
         let map = GradientMap::build(&s, Ordering::Safe);
         let mut p = Progress::new(&map, &s.initial);
-        assert_eq!(p.front(1), Front { remove: 0, add: 0, window: 1 });
+        assert_eq!(p.front(1), Front { remove: 0, add: 0, remove_end: 1, add_end: 1 });
         let first = |removal: bool| {
             map.bounds
                 .cells()
@@ -101,5 +117,24 @@ mod tests {
             }
         }
         assert_eq!(p.front(1).remove, NO_RANK);
+    }
+
+    #[test]
+    fn the_window_counts_the_work_left_not_ranks_from_the_front() {
+        // Removal ranks 0 to 2 along a row; rank 1 goes first, out of order.
+        let src = "name = \"row\"\n[initial]\nbox = { min = [0, 0, 0], max = [5, 0, 0] }\n\
+                   [target]\nbox = { min = [0, 0, 0], max = [2, 1, 0] }\n\
+                   [[robots]]\nid = 0\nfoot = [0, 0, 0]\nnormal = \"-z\"\n";
+        let s = trellis_core::Scenario::from_toml(src, "row").expect("scenario");
+        let map = GradientMap::build(&s, Ordering::Safe);
+        let mut p = Progress::new(&map, &s.initial);
+        let rank1 = map.bounds.cells().find(|&c| map.is_disassembly(c) && map.remove_rank(c) == 1).expect("rank 1");
+        assert_eq!((p.front(2).remove, p.front(2).remove_end), (0, 2));
+        p.changed(&map, rank1, false);
+        // The two voxels left first are ranks 0 and 2: a straggler at rank 0
+        // does not narrow the window.
+        assert_eq!((p.front(2).remove, p.front(2).remove_end), (0, 3));
+        assert!(p.front(2).may_remove(2) && !p.front(2).may_remove(3));
+        assert_eq!(p.front(u32::MAX).remove_end, NO_RANK);
     }
 }

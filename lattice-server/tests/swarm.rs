@@ -58,7 +58,7 @@ fn a_carrier_and_an_empty_robot_meeting_in_a_corridor_hand_over() {
 }
 
 /// A front that lets every rank be worked on.
-const FRONT: Front = Front { remove: 0, add: 0, window: u32::MAX };
+const FRONT: Front = Front::ALL;
 
 fn robot(id: u32, foot: Cell, n: Dir) -> Robot {
     Robot::new(id, Pose::new(foot, n), false)

@@ -10,9 +10,11 @@
 //! (`trellis_compiler::safety`), and two close ones of the same kind are
 //! not made in one step (right-of-pass). An empty robot with nothing left
 //! to remove parks away from the cells still to fill. Near its front a
-//! robot removes (or fills) the lowest-ranked voxel (cell) it sees, never
-//! one while a lower-ranked one in view is still to go, so the compiler's
-//! order holds locally.
+//! robot removes (or fills) only a voxel (cell) that is next in the order
+//! where it is: none lower-ranked is still to go within
+//! `trellis_compiler::guide::ORDER_REACH` of it (the guide leads to those
+//! only), so the compiler's order holds locally and robots far apart work
+//! at once.
 //! Without a direction from the field it picks at random; its memory of
 //! visited faces keeps it from circling; when it has made no progress for a
 //! while it flips its charge for a few steps to get out of local deadlocks.
@@ -26,8 +28,8 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use trellis_compiler::fields::FAR;
 use trellis_compiler::map::NO_RANK;
-use trellis_compiler::safety;
 use trellis_compiler::GradientMap;
+use trellis_compiler::{guide, safety};
 use trellis_core::{Action, Cell, Lattice, Pose, Robot, RobotId};
 
 /// The ranking keys of handoffs (less the partner's id) and of attaches and
@@ -62,29 +64,31 @@ fn field(map: &GradientMap, p: Pose, carrying: bool) -> u16 {
     }
 }
 
-/// The lowest removal rank among the disassembly voxels in view and the
-/// lowest addition rank among the empty assembly cells in view, each with
-/// the cell that has it (the nearest to `from` on a tie).
-fn local_fronts(view: &View, l: &Lattice, map: &GradientMap, from: Cell) -> ((u32, Option<Cell>), (u32, Option<Cell>)) {
+/// The voxel still to remove and the cell still to fill in view that are
+/// next in the order ([`guide::next_in_order`]) with the lowest rank, the
+/// nearest to `from` on a tie.
+fn local_fronts(view: &View, l: &Lattice, map: &GradientMap, from: Cell) -> (Option<Cell>, Option<Cell>) {
+    let seen = view.window();
+    let filled = |x: Cell| seen.contains(x).then(|| l.contains(x));
     let mut r = (NO_RANK, None, i32::MAX);
     let mut a = (NO_RANK, None, i32::MAX);
-    for c in view.window().cells() {
+    for c in seen.cells() {
         let dist = (c - from).manhattan();
         if l.contains(c) {
-            if map.is_disassembly(c) {
+            if map.is_disassembly(c) && guide::next_in_order(map, view.front, &filled, c, true) {
                 let k = map.remove_rank(c);
                 if (k, dist) < (r.0, r.2) {
                     r = (k, Some(c), dist);
                 }
             }
-        } else if map.is_assembly(c) {
+        } else if map.is_assembly(c) && guide::next_in_order(map, view.front, &filled, c, false) {
             let k = map.add_rank(c);
             if (k, dist) < (a.0, a.2) {
                 a = (k, Some(c), dist);
             }
         }
     }
-    ((r.0, r.1), (a.0, a.1))
+    (r.1, a.1)
 }
 
 /// Round 1: the robot's ranked actions from its view alone.
@@ -120,7 +124,7 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
     ranked.sort_by_key(|(k, _)| std::cmp::Reverse(*k));
     ranked.truncate(1);
 
-    let ((rmin, rcell), (amin, acell)) = local_fronts(view, &l, map, foot);
+    let (rcell, acell) = local_fronts(view, &l, map, foot);
     // A failed robot's voxel is already detached: an empty robot that sees
     // one heads for it before anything else (it takes it when adjacent).
     let stranded_voxel = view.robots.iter().filter(|o| o.failed && o.carrying).map(|o| o.body()).next();
@@ -133,9 +137,11 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
     // to fill.
     let parking = !me.carrying && goal.is_none() && live(me.pose) == FAR;
     let front = view.front;
-    let may_remove =
-        |c: Cell| front.may_remove(map.remove_rank(c)) && !safety::strands(map, front, &l, view.window(), c);
-    let may_add = |c: Cell| front.may_add(map.add_rank(c)) && !safety::seals(map, front, &l, view.window(), c);
+    let seen = view.window();
+    let filled = |x: Cell| seen.contains(x).then(|| l.contains(x));
+    let next = |c: Cell, removal: bool| guide::next_in_order(map, front, &filled, c, removal);
+    let may_remove = |c: Cell| !safety::strands(map, front, &l, seen, c);
+    let may_add = |c: Cell| !safety::seals(map, front, &l, seen, c);
     let plane_ok = |d: trellis_core::Dir| map.plane.is_none_or(|p| p.contains(d));
     for d in n.tangents() {
         if !plane_ok(d) {
@@ -146,11 +152,10 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
         if l.contains(lift) || occupied(lift) || mem.avoids(c, view.t) {
             continue;
         }
-        if !me.carrying && l.contains(c) && map.is_disassembly(c) && map.remove_rank(c) <= rmin && may_remove(c) {
+        if !me.carrying && l.contains(c) && map.is_disassembly(c) && next(c, true) && may_remove(c) {
             ranked.push((ACT + map.remove_rank(c) as i64, Action::Detach(d)));
         }
-        if me.carrying && !l.contains(c) && !occupied(c) && map.is_assembly(c) && map.add_rank(c) <= amin && may_add(c)
-        {
+        if me.carrying && !l.contains(c) && !occupied(c) && map.is_assembly(c) && next(c, false) && may_add(c) {
             ranked.push((ACT + map.add_rank(c) as i64, Action::Attach(d)));
         }
     }
