@@ -71,7 +71,8 @@ pub const ORDER_REACH: i32 = 2;
 
 /// Whether `c` is next in the order where it is: a voxel still to remove
 /// (`removal`) or a cell still to fill, in the front's window, with no
-/// lower-ranked one of its kind still to do within [`ORDER_REACH`].
+/// lower-ranked one of its kind within [`ORDER_REACH`] that could be
+/// done now.
 /// `filled` reads the lattice as far as it is known (`None` past a
 /// robot's view: unknown cells hold nothing back).
 pub fn next_in_order(
@@ -97,11 +98,36 @@ pub fn next_in_order(
         return false;
     }
     let r = ORDER_REACH;
+    // Only work that could be done now holds work near it back: a voxel
+    // that waits for one that must itself wait for it (a lone voxel on a
+    // wall still to go, freed only by the wall's voxels after it) would
+    // wait for good (on the box 2,000 robots were down to 21 voxels they
+    // could take, with 4,500 left).
+    let waits_for = |x: Cell| can_act_on(map, filled, x);
     !(-r..=r).any(|dx| {
         (-r..=r).any(|dy| {
             let rz = r - dx.abs() - dy.abs();
-            rz >= 0 && (-rz..=rz).any(|dz| todo(Cell::new(c.x + dx, c.y + dy, c.z + dz)).is_some_and(|j| j < k))
+            rz >= 0
+                && (-rz..=rz).any(|dz| {
+                    let x = Cell::new(c.x + dx, c.y + dy, c.z + dz);
+                    todo(x).is_some_and(|j| j < k) && waits_for(x)
+                })
         })
+    })
+}
+
+/// Whether some robot pose could act on cell `x` now (detach the voxel
+/// there, or fill it): a foot voxel next to it, with its body cell and
+/// `x`'s lifting cell free, as far as `filled` knows.
+fn can_act_on(map: &GradientMap, filled: &dyn Fn(Cell) -> Option<bool>, x: Cell) -> bool {
+    let in_plane = |d: &trellis_core::Dir| map.plane.is_none_or(|p| p.contains(*d));
+    trellis_core::Dir::ALL.iter().filter(|d| in_plane(d)).any(|&d| {
+        let foot = x.step(d.opposite());
+        filled(foot) == Some(true)
+            && d.tangents()
+                .iter()
+                .filter(|n| in_plane(n))
+                .any(|&n| filled(foot.step(n)) == Some(false) && filled(x.step(n)) == Some(false))
     })
 }
 

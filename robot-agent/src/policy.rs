@@ -14,7 +14,8 @@
 //! where it is: none lower-ranked is still to go within
 //! `trellis_compiler::guide::ORDER_REACH` of it (the guide leads to those
 //! only), so the compiler's order holds locally and robots far apart work
-//! at once.
+//! at once. A robot keeps its body out of the lifting cells of such work
+//! when another robot is next to it.
 //! Without a direction from the field it picks at random; its memory of
 //! visited faces keeps it from circling; when it has made no progress for a
 //! while it flips its charge for a few steps to get out of local deadlocks.
@@ -40,6 +41,10 @@ use trellis_core::{Action, Cell, Lattice, Pose, Robot, RobotId};
 const HANDOFF: i64 = -(1 << 42);
 const ACT: i64 = -(1 << 40);
 
+/// What standing in the way of work next in order costs a pose: as much as
+/// four moves farther along the guide.
+const BLOCKING: i64 = 16;
+
 /// A robot's round-1 proposal: its actions, best first (the last is `Wait`).
 #[derive(Clone, PartialEq, Eq, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Proposal {
@@ -64,31 +69,40 @@ fn field(map: &GradientMap, p: Pose, carrying: bool) -> u16 {
     }
 }
 
-/// The voxel still to remove and the cell still to fill in view that are
-/// next in the order ([`guide::next_in_order`]) with the lowest rank, the
-/// nearest to `from` on a tie.
-fn local_fronts(view: &View, l: &Lattice, map: &GradientMap, from: Cell) -> (Option<Cell>, Option<Cell>) {
+/// The work in view next in the order ([`guide::next_in_order`]): the
+/// voxel still to remove and the cell still to fill with the lowest rank
+/// (the nearest to `from` on a tie), and every such voxel and cell.
+struct LocalFronts {
+    remove: Option<Cell>,
+    add: Option<Cell>,
+    next: Vec<Cell>,
+}
+
+fn local_fronts(view: &View, l: &Lattice, map: &GradientMap, from: Cell) -> LocalFronts {
     let seen = view.window();
     let filled = |x: Cell| seen.contains(x).then(|| l.contains(x));
     let mut r = (NO_RANK, None, i32::MAX);
     let mut a = (NO_RANK, None, i32::MAX);
+    let mut next = Vec::new();
     for c in seen.cells() {
         let dist = (c - from).manhattan();
         if l.contains(c) {
             if map.is_disassembly(c) && guide::next_in_order(map, view.front, &filled, c, true) {
+                next.push(c);
                 let k = map.remove_rank(c);
                 if (k, dist) < (r.0, r.2) {
                     r = (k, Some(c), dist);
                 }
             }
         } else if map.is_assembly(c) && guide::next_in_order(map, view.front, &filled, c, false) {
+            next.push(c);
             let k = map.add_rank(c);
             if (k, dist) < (a.0, a.2) {
                 a = (k, Some(c), dist);
             }
         }
     }
-    (r.1, a.1)
+    LocalFronts { remove: r.1, add: a.1, next }
 }
 
 /// Round 1: the robot's ranked actions from its view alone.
@@ -124,7 +138,16 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
     ranked.sort_by_key(|(k, _)| std::cmp::Reverse(*k));
     ranked.truncate(1);
 
-    let (rcell, acell) = local_fronts(view, &l, map, foot);
+    let fronts = local_fronts(view, &l, map, foot);
+    let (rcell, acell) = (fronts.remove, fronts.add);
+    // A body next to work that is next in order stands in its lifting cell
+    // (or on the voxel itself): on the 100,000-voxel box most of the robots
+    // in place to act found their lifting cell taken by one waiting there.
+    // Only work another robot is next to counts: alone, a robot is in no
+    // one's way (test1's single robot took 265 steps, not 163, avoiding
+    // such cells on its path).
+    let others_near = |c: &Cell| view.robots.iter().any(|o| (o.pose.foot - *c).manhattan() <= 2);
+    let in_the_way_of_work = |p: Pose| fronts.next.iter().any(|c| c.is_adjacent(p.body()) && others_near(c));
     // A failed robot's voxel is already detached: an empty robot that sees
     // one heads for it before anything else (it takes it when adjacent).
     let stranded_voxel = view.robots.iter().filter(|o| o.failed && o.carrying).map(|o| o.body()).next();
@@ -184,7 +207,8 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
             let in_the_way = if map.is_assembly(p.body()) { 8000 } else { 0 };
             return in_the_way - 4 * away;
         }
-        f + pull + (phi * 2.0) as i64 + 3 * mem.visits(p.foot) as i64
+        let blocking = if in_the_way_of_work(p) { BLOCKING } else { 0 };
+        f + pull + blocking + (phi * 2.0) as i64 + 3 * mem.visits(p.foot) as i64
     };
     for (k, d) in n.tangents().into_iter().enumerate() {
         if !plane_ok(d) {
