@@ -205,13 +205,27 @@ pub const DRY_RUN_BUDGET: usize = 20_000;
 /// voxel still to remove or seal a cell still to fill are never taken
 /// (both are dead for good; `trellis_core::dead_end`, the planner's and the
 /// robots' test, decides it together with the one-cell tests here). Among
-/// cells of one base rank it prefers them [`interleaved`]. Returns the removal and addition sequences,
-/// or why none was found within [`DRY_RUN_BUDGET`] states more than cells to move.
+/// cells of one base rank it prefers them [`interleaved`] (the swarm's
+/// order; see [`dry_run_along_rows`] for the planner's). Returns the
+/// removal and addition sequences, or why none was found within
+/// [`DRY_RUN_BUDGET`] states more than cells to move.
 pub fn dry_run(s: &Scenario, r: &Ranks) -> Result<(Vec<Cell>, Vec<Cell>), String> {
+    dry_run_by(s, r, interleaved)
+}
+
+/// [`dry_run`] taking the cells of one base rank in plain cell order, so
+/// that consecutive ranks are neighbours: the planner's bounded search
+/// takes the next few in the sequence, and with the interleaved order
+/// those were far apart (test7 found no plan in 60 s; 707 steps along rows).
+pub fn dry_run_along_rows(s: &Scenario, r: &Ranks) -> Result<(Vec<Cell>, Vec<Cell>), String> {
+    dry_run_by(s, r, |_| (0, 0, 0))
+}
+
+fn dry_run_by(s: &Scenario, r: &Ranks, tie: fn(Cell) -> (i32, i32, i32)) -> Result<(Vec<Cell>, Vec<Cell>), String> {
     let mut d_all: Vec<Cell> = disassembly(s);
     let mut a_all: Vec<Cell> = assembly(s);
-    d_all.sort_by_key(|c| (r.remove[c], interleaved(*c), *c));
-    a_all.sort_by_key(|c| (r.add[c], interleaved(*c), *c));
+    d_all.sort_by_key(|c| (r.remove[c], tie(*c), *c));
+    a_all.sort_by_key(|c| (r.add[c], tie(*c), *c));
     let carried = s.robots.iter().filter(|x| x.carrying).count();
     let mut l = s.initial.clone();
     // The path: (is a removal, index into d_all/a_all). Choices are tried
@@ -297,8 +311,9 @@ pub fn dry_run(s: &Scenario, r: &Ranks) -> Result<(Vec<Cell>, Vec<Cell>), String
 
 /// The stride of the dry run's tie-break (see [`interleaved`]): cells of
 /// one pass are this far apart, just past [`crate::guide::ORDER_REACH`],
-/// so none waits for another (measured on the box, 2,500 steps: 9,480
-/// voxels moved with 3, about 2,000 with 5).
+/// so none waits for another (measured on the box, before robots kept
+/// out of the lifting cells: 5,485 voxels filled in 2,000 steps with 3,
+/// 2,039 with 5).
 pub const INTERLEAVE: i32 = 3;
 
 /// The dry run's preference among cells of one base rank: by their place
@@ -453,8 +468,19 @@ pub fn ranks(s: &Scenario, ordering: Ordering) -> (Ranks, Ordering) {
 pub const GROUP: usize = 1;
 
 fn safe(s: &Scenario) -> Ranks {
+    safe_by(s, dry_run)
+}
+
+/// The `safe` ranks from the dry run along rows (see [`dry_run_along_rows`]).
+pub fn safe_along_rows(s: &Scenario) -> Ranks {
+    safe_by(s, dry_run_along_rows)
+}
+
+type DryRun = fn(&Scenario, &Ranks) -> Result<(Vec<Cell>, Vec<Cell>), String>;
+
+fn safe_by(s: &Scenario, run: DryRun) -> Ranks {
     let base = frontier(s);
-    match dry_run(s, &base) {
+    match run(s, &base) {
         Ok((removed, added)) => Ranks {
             remove: removed.iter().enumerate().map(|(i, c)| (*c, (i / GROUP) as u32)).collect(),
             add: added.iter().enumerate().map(|(i, c)| (*c, (i / GROUP) as u32)).collect(),

@@ -9,7 +9,7 @@
 use crate::dead_end::DeadEnds;
 use rustc_hash::FxHashMap;
 use std::cell::RefCell;
-use trellis_compiler::ordering::{ranks, Ordering};
+use trellis_compiler::ordering::safe_along_rows;
 use trellis_core::connectivity::connected_after_change;
 use trellis_core::{Cell, Lattice, Scenario};
 
@@ -25,9 +25,9 @@ pub struct Order {
 }
 
 impl Order {
-    /// The safe order of `s`.
+    /// The safe order of `s`, along rows.
     pub fn new(s: &Scenario) -> Self {
-        let (r, _) = ranks(s, Ordering::Safe);
+        let r = safe_along_rows(s);
         let mut removals: Vec<(u32, Cell)> = r.remove.into_iter().map(|(c, k)| (k, c)).collect();
         let mut additions: Vec<(u32, Cell)> = r.add.into_iter().map(|(c, k)| (k, c)).collect();
         removals.sort_unstable();

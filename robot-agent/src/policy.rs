@@ -42,8 +42,11 @@ const HANDOFF: i64 = -(1 << 42);
 const ACT: i64 = -(1 << 40);
 
 /// What standing in the way of work next in order costs a pose: as much as
-/// four moves farther along the guide.
-const BLOCKING: i64 = 16;
+/// two moves farther along the guide (measured: with four, the two robots
+/// of test3, seed 3, kept giving way to each other in 2 DOF and
+/// deadlocked; with two the box moved more, 9,958 voxels in 2,500 steps
+/// against 9,480).
+const BLOCKING: i64 = 8;
 
 /// A robot's round-1 proposal: its actions, best first (the last is `Wait`).
 #[derive(Clone, PartialEq, Eq, Debug, serde::Serialize, serde::Deserialize)]
