@@ -5,10 +5,10 @@
 //! structure that every robot reads but nobody changes: distance fields to
 //! the disassembly and assembly fronts, the study's potential in the
 //! intersection, and the order in which voxels are to be removed and added;
-//! and the two things computed from the map during a run: the live guide
-//! toward the work left ([`guide`], which the lattice-server recomputes)
-//! and the local dead-end checks a robot makes before it works out of
-//! order ([`safety`]).
+//! and the things computed from the map during a run: where the order
+//! stands and what is next in it ([`front`]), the live guide toward that
+//! work ([`guide`], which the lattice-server recomputes) and the local
+//! dead-end checks a robot makes before it works out of order ([`safety`]).
 //!
 //! It owns the map and its wire form. It must not decide a robot's action
 //! (the policy in `robot-agent` does). Only [`process`], the thin shell of
@@ -18,6 +18,7 @@
 #![warn(missing_docs)]
 
 pub mod fields;
+pub mod front;
 pub mod guide;
 pub mod map;
 pub mod ordering;

@@ -310,7 +310,7 @@ fn dry_run_by(s: &Scenario, r: &Ranks, tie: fn(Cell) -> (i32, i32, i32)) -> Resu
 }
 
 /// The stride of the dry run's tie-break (see [`interleaved`]): cells of
-/// one pass are this far apart, just past [`crate::guide::ORDER_REACH`],
+/// one pass are this far apart, just past [`crate::front::ORDER_REACH`],
 /// so none waits for another (measured on the box, before robots kept
 /// out of the lifting cells: 5,485 voxels filled in 2,000 steps with 3,
 /// 2,039 with 5).
@@ -319,7 +319,7 @@ pub const INTERLEAVE: i32 = 3;
 /// The dry run's preference among cells of one base rank: by their place
 /// in a block of [`INTERLEAVE`]³ cells first, so that the sequence visits
 /// one cell of every block, then the next, and so on. Robots keep the order
-/// only among cells within [`crate::guide::ORDER_REACH`] of each other, so
+/// only among cells within [`crate::front::ORDER_REACH`] of each other, so
 /// consecutive ranks far apart are work that many robots can do at once;
 /// by plain cell order the sequence ran along rows, every voxel waited for
 /// its neighbour, and 2,000 robots on the 100,000-voxel box had about ten

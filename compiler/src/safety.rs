@@ -5,7 +5,7 @@
 //! `trellis_core::dead_end`, which the planner prunes by, over what a
 //! robot sees.
 
-use crate::guide::Front;
+use crate::front::Front;
 use crate::GradientMap;
 use trellis_core::dead_end::{dead_near, Regions, Sight};
 use trellis_core::{Bounds, Cell, Lattice, Plane};
@@ -74,7 +74,11 @@ fn dead_after(map: &GradientMap, front: Front, l: &Lattice, seen: Bounds, c: Cel
         // pit whose cells the window has not reached yet).
         dead_near(map, &sight, &[c])
     } else {
-        dead_near(&InWindow { map, front }, &sight, &[c])
+        if std::env::var_os("FULLD").is_some() {
+            dead_near(map, &sight, &[c])
+        } else {
+            dead_near(&InWindow { map, front }, &sight, &[c])
+        }
     }
 }
 

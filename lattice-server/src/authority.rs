@@ -27,7 +27,7 @@ pub struct Authority {
     progress: Progress,
     /// The live guide over the current lattice, until the lattice changes.
     guide: Option<Guide>,
-    /// The order's window now (see `trellis_compiler::guide::Front`).
+    /// The order's window now (see `trellis_compiler::front::Front`).
     window: u32,
 }
 

@@ -3,7 +3,7 @@
 //! change, and announced in every view (see `trellis_robot_agent::Front`).
 
 use std::collections::BTreeMap;
-use trellis_compiler::guide::Front;
+use trellis_compiler::front::Front;
 use trellis_compiler::map::NO_RANK;
 use trellis_compiler::GradientMap;
 use trellis_core::{Cell, Lattice};

@@ -12,7 +12,7 @@
 //! to remove parks away from the cells still to fill. Near its front a
 //! robot removes (or fills) only a voxel (cell) that is next in the order
 //! where it is: none lower-ranked is still to go within
-//! `trellis_compiler::guide::ORDER_REACH` of it (the guide leads to those
+//! `trellis_compiler::front::ORDER_REACH` of it (the guide leads to those
 //! only), so the compiler's order holds locally and robots far apart work
 //! at once. A robot keeps its body out of the lifting cells of such work
 //! when another robot is next to it.
@@ -28,9 +28,10 @@ use crate::view::View;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use trellis_compiler::fields::FAR;
+use trellis_compiler::front::next_in_order;
 use trellis_compiler::map::NO_RANK;
+use trellis_compiler::safety;
 use trellis_compiler::GradientMap;
-use trellis_compiler::{guide, safety};
 use trellis_core::{Action, Cell, Lattice, Pose, Robot, RobotId};
 
 /// The ranking keys of handoffs (less the partner's id) and of attaches and
@@ -72,7 +73,7 @@ fn field(map: &GradientMap, p: Pose, carrying: bool) -> u16 {
     }
 }
 
-/// The work in view next in the order ([`guide::next_in_order`]): the
+/// The work in view next in the order ([`next_in_order`]): the
 /// voxel still to remove and the cell still to fill with the lowest rank
 /// (the nearest to `from` on a tie), and every such voxel and cell.
 struct LocalFronts {
@@ -90,14 +91,14 @@ fn local_fronts(view: &View, l: &Lattice, map: &GradientMap, from: Cell) -> Loca
     for c in seen.cells() {
         let dist = (c - from).manhattan();
         if l.contains(c) {
-            if map.is_disassembly(c) && guide::next_in_order(map, view.front, &filled, c, true) {
+            if map.is_disassembly(c) && next_in_order(map, view.front, &filled, c, true) {
                 next.push(c);
                 let k = map.remove_rank(c);
                 if (k, dist) < (r.0, r.2) {
                     r = (k, Some(c), dist);
                 }
             }
-        } else if map.is_assembly(c) && guide::next_in_order(map, view.front, &filled, c, false) {
+        } else if map.is_assembly(c) && next_in_order(map, view.front, &filled, c, false) {
             next.push(c);
             let k = map.add_rank(c);
             if (k, dist) < (a.0, a.2) {
@@ -165,7 +166,7 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
     let front = view.front;
     let seen = view.window();
     let filled = |x: Cell| seen.contains(x).then(|| l.contains(x));
-    let next = |c: Cell, removal: bool| guide::next_in_order(map, front, &filled, c, removal);
+    let next = |c: Cell, removal: bool| next_in_order(map, front, &filled, c, removal);
     let may_remove = |c: Cell| !safety::strands(map, front, &l, seen, c);
     let may_add = |c: Cell| !safety::seals(map, front, &l, seen, c);
     let plane_ok = |d: trellis_core::Dir| map.plane.is_none_or(|p| p.contains(d));

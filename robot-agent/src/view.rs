@@ -1,7 +1,7 @@
 //! What one robot knows of the world in one step.
 
 use serde::{Deserialize, Serialize};
-pub use trellis_compiler::guide::Front;
+pub use trellis_compiler::front::Front;
 use trellis_core::{Bounds, Cell, Configuration, Lattice, Pose, Robot};
 
 /// The default view radius (L∞, around the body cell).

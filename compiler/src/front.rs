@@ -1,0 +1,124 @@
+//! Where the order stands and what is next in it: the front the
+//! lattice-server announces (the lowest ranks left and the window of work
+//! robots may do), and the one rule, [`next_in_order`], by which the robots
+//! keep the compiler's order locally and the live guide picks its targets.
+
+use crate::map::NO_RANK;
+use crate::GradientMap;
+use serde::{Deserialize, Serialize};
+use trellis_core::Cell;
+
+/// Where the compiler's order stands globally: the lowest rank still to
+/// remove and the lowest still to fill ([`NO_RANK`] when none is left),
+/// and, for each, the rank past the window of work robots may do now:
+/// the first `window` voxels (cells) still to do in rank order.
+///
+/// The window starts at the number of robots: one robot then follows the
+/// compiler's checked sequence exactly, and a swarm has about one piece of
+/// work each. It counts the work still to do, not ranks from the front: a
+/// window of ranks from the lowest left held 2,000 robots on the
+/// 100,000-voxel box to the few voxels near one straggler, which they then
+/// crowded around. The authority widens it when no voxel has moved for a
+/// while: robots that worked out of order can leave work in the window
+/// that only work past it can free (measured: the 40 x 40 x 4 slab with
+/// 200 robots and a fixed window of 200 did not finish in 30,000 steps;
+/// with none it did, but a single robot with a window of 8 then
+/// deadlocked test1).
+#[derive(Clone, Copy, PartialEq, Eq, Debug, Serialize, Deserialize)]
+pub struct Front {
+    /// The lowest removal rank whose voxel is still there.
+    pub remove: u32,
+    /// The lowest addition rank whose cell is still empty.
+    pub add: u32,
+    /// The first removal rank past the window.
+    pub remove_end: u32,
+    /// The first addition rank past the window.
+    pub add_end: u32,
+}
+
+impl Front {
+    /// Every rank in the window.
+    pub const ALL: Front = Front { remove: 0, add: 0, remove_end: NO_RANK, add_end: NO_RANK };
+
+    /// Whether removal rank `k` is within the window.
+    pub fn may_remove(&self, k: u32) -> bool {
+        k != NO_RANK && k >= self.remove && k < self.remove_end
+    }
+
+    /// Whether addition rank `k` is within the window.
+    pub fn may_add(&self, k: u32) -> bool {
+        k != NO_RANK && k >= self.add && k < self.add_end
+    }
+}
+
+/// How far (L1) the order binds: a voxel (cell) waits only for the
+/// lower-ranked ones this close to it. The whole view was too far: the
+/// dry run's sequence runs along the structure, so every voxel of a view
+/// but the one next in sequence waited, and 2,000 robots on the
+/// 100,000-voxel box removed one voxel at a time (296 in 36,000 steps).
+/// Within two cells is what the dead-end test looks at (see
+/// `trellis_core::dead_end::dead_near`), so work farther apart does not
+/// interact through it.
+pub const ORDER_REACH: i32 = 2;
+
+/// Whether `c` is next in the order where it is: a voxel still to remove
+/// (`removal`) or a cell still to fill, in the front's window, with no
+/// lower-ranked one of its kind within [`ORDER_REACH`] that could be
+/// done now.
+/// `filled` reads the lattice as far as it is known (`None` past a
+/// robot's view: unknown cells hold nothing back).
+pub fn next_in_order(
+    map: &GradientMap,
+    front: Front,
+    filled: &dyn Fn(Cell) -> Option<bool>,
+    c: Cell,
+    removal: bool,
+) -> bool {
+    let todo = |x: Cell| -> Option<u32> {
+        let f = filled(x)?;
+        if removal && f && map.is_disassembly(x) {
+            Some(map.remove_rank(x))
+        } else if !removal && !f && map.is_assembly(x) {
+            Some(map.add_rank(x))
+        } else {
+            None
+        }
+    };
+    let Some(k) = todo(c) else { return false };
+    let in_window = if removal { front.may_remove(k) } else { front.may_add(k) };
+    if !in_window {
+        return false;
+    }
+    let r = ORDER_REACH;
+    // Only work that could be done now holds work near it back: a voxel
+    // that waits for one that must itself wait for it (a lone voxel on a
+    // wall still to go, freed only by the wall's voxels after it) would
+    // wait for good (on the box 2,000 robots were down to 21 voxels they
+    // could take, with 4,500 left).
+    let waits_for = |x: Cell| can_act_on(map, filled, x);
+    !(-r..=r).any(|dx| {
+        (-r..=r).any(|dy| {
+            let rz = r - dx.abs() - dy.abs();
+            rz >= 0
+                && (-rz..=rz).any(|dz| {
+                    let x = Cell::new(c.x + dx, c.y + dy, c.z + dz);
+                    todo(x).is_some_and(|j| j < k) && waits_for(x)
+                })
+        })
+    })
+}
+
+/// Whether some robot pose could act on cell `x` now (detach the voxel
+/// there, or fill it): a foot voxel next to it, with its body cell and
+/// `x`'s lifting cell free, as far as `filled` knows.
+fn can_act_on(map: &GradientMap, filled: &dyn Fn(Cell) -> Option<bool>, x: Cell) -> bool {
+    let in_plane = |d: &trellis_core::Dir| map.plane.is_none_or(|p| p.contains(*d));
+    trellis_core::Dir::ALL.iter().filter(|d| in_plane(d)).any(|&d| {
+        let foot = x.step(d.opposite());
+        filled(foot) == Some(true)
+            && d.tangents()
+                .iter()
+                .filter(|n| in_plane(n))
+                .any(|&n| filled(foot.step(n)) == Some(false) && filled(x.step(n)) == Some(false))
+    })
+}
