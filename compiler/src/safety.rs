@@ -74,11 +74,7 @@ fn dead_after(map: &GradientMap, front: Front, l: &Lattice, seen: Bounds, c: Cel
         // pit whose cells the window has not reached yet).
         dead_near(map, &sight, &[c])
     } else {
-        if std::env::var_os("FULLD").is_some() {
-            dead_near(map, &sight, &[c])
-        } else {
-            dead_near(&InWindow { map, front }, &sight, &[c])
-        }
+        dead_near(&InWindow { map, front }, &sight, &[c])
     }
 }
 
