@@ -451,7 +451,13 @@ pub fn ranks(s: &Scenario, ordering: Ordering) -> (Ranks, Ordering) {
             // exactly; the coarser orders leave ties a local view resolves
             // badly (measured with the earlier stage fields: frontier
             // deadlocked tests 3, 6 and 7, safe completed all seven).
-            for o in [Ordering::Safe, Ordering::Frontier, Ordering::Skeleton, Ordering::Frep] {
+            // Safe's ranks are its dry run's own sequence, so when that dry
+            // run succeeds they pass the check by construction (checking
+            // them again doubled the compile time of the 100,000-voxel box).
+            if let Some(r) = safe_sequence(s, dry_run) {
+                return (r, Ordering::Safe);
+            }
+            for o in [Ordering::Frontier, Ordering::Skeleton, Ordering::Frep] {
                 let (r, _) = ranks(s, o);
                 if let Ok((rm, ad)) = dry_run(s, &r) {
                     if respects(&r, &rm, &ad) {
@@ -479,12 +485,14 @@ pub fn safe_along_rows(s: &Scenario) -> Ranks {
 type DryRun = fn(&Scenario, &Ranks) -> Result<(Vec<Cell>, Vec<Cell>), String>;
 
 fn safe_by(s: &Scenario, run: DryRun) -> Ranks {
-    let base = frontier(s);
-    match run(s, &base) {
-        Ok((removed, added)) => Ranks {
-            remove: removed.iter().enumerate().map(|(i, c)| (*c, (i / GROUP) as u32)).collect(),
-            add: added.iter().enumerate().map(|(i, c)| (*c, (i / GROUP) as u32)).collect(),
-        },
-        Err(_) => base,
-    }
+    safe_sequence(s, run).unwrap_or_else(|| frontier(s))
+}
+
+/// The ranks of `run`'s sequence from the frontier order, if it finds one.
+fn safe_sequence(s: &Scenario, run: DryRun) -> Option<Ranks> {
+    let (removed, added) = run(s, &frontier(s)).ok()?;
+    Some(Ranks {
+        remove: removed.iter().enumerate().map(|(i, c)| (*c, (i / GROUP) as u32)).collect(),
+        add: added.iter().enumerate().map(|(i, c)| (*c, (i / GROUP) as u32)).collect(),
+    })
 }
