@@ -165,8 +165,8 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
     let parking = !me.carrying && goal.is_none() && live(me.pose) == FAR;
     let front = view.front;
     let seen = view.window();
-    let filled = |x: Cell| seen.contains(x).then(|| l.contains(x));
-    let next = |c: Cell, removal: bool| next_in_order(map, front, &filled, c, removal);
+    // The cells a robot can act on are in its view: `fronts` has them.
+    let next = |c: Cell| fronts.next.contains(&c);
     let may_remove = |c: Cell| !safety::strands(map, front, &l, seen, c);
     let may_add = |c: Cell| !safety::seals(map, front, &l, seen, c);
     let plane_ok = |d: trellis_core::Dir| map.plane.is_none_or(|p| p.contains(d));
@@ -179,10 +179,10 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
         if l.contains(lift) || occupied(lift) || mem.avoids(c, view.t) {
             continue;
         }
-        if !me.carrying && l.contains(c) && map.is_disassembly(c) && next(c, true) && may_remove(c) {
+        if !me.carrying && l.contains(c) && map.is_disassembly(c) && next(c) && may_remove(c) {
             ranked.push((ACT + map.remove_rank(c) as i64, Action::Detach(d)));
         }
-        if me.carrying && !l.contains(c) && !occupied(c) && map.is_assembly(c) && next(c, false) && may_add(c) {
+        if me.carrying && !l.contains(c) && !occupied(c) && map.is_assembly(c) && next(c) && may_add(c) {
             ranked.push((ACT + map.add_rank(c) as i64, Action::Attach(d)));
         }
     }
