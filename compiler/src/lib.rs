@@ -8,7 +8,8 @@
 //! and the things computed from the map during a run: where the order
 //! stands and what is next in it ([`front`]), the live guide toward that
 //! work ([`guide`], which the lattice-server recomputes) and the local
-//! dead-end checks a robot makes before it works out of order ([`safety`]).
+//! dead-end checks a robot makes before it works out of order ([`safety`],
+//! which keeps the dry run's ways open, [`way`]).
 //!
 //! It owns the map and its wire form. It must not decide a robot's action
 //! (the policy in `robot-agent` does). Only [`process`], the thin shell of
@@ -25,6 +26,7 @@ pub mod ordering;
 pub mod potential;
 pub mod process;
 pub mod safety;
+pub mod way;
 
 pub use map::{GradientMap, MAP_VERSION};
 pub use ordering::Ordering;

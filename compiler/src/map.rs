@@ -3,12 +3,14 @@
 use crate::fields::{face_bfs, face_bfs_relaxed, union, FAR};
 use crate::ordering::{ranks, Ordering};
 use crate::potential::{potential, DEFAULT_RADIUS};
+use crate::way::Way;
 use serde::{Deserialize, Serialize};
 use trellis_core::{Bounds, Cell, Lattice, Pose, Scenario};
 
-/// The map format version (3: the stage fields are gone; the server's
-/// live guide, `crate::guide`, took their place).
-pub const MAP_VERSION: u32 = 3;
+/// The map format version (4: the dry run's ways, `crate::way`; 3: the
+/// stage fields are gone, the server's live guide, `crate::guide`, took
+/// their place).
+pub const MAP_VERSION: u32 = 4;
 
 /// "No rank": the cell neither is removed nor added.
 pub const NO_RANK: u32 = u32::MAX;
@@ -40,6 +42,12 @@ pub struct GradientMap {
     pub add_rank: Vec<u32>,
     /// Per cell: 0 void, 1 assembly, 2 disassembly, 3 intersection.
     pub region: Vec<u8>,
+    /// Per cell: the dry run's way of acting on it ([`Way::encode`]); all
+    /// 0 when the order was not checked by a dry run.
+    pub via: Vec<u8>,
+    /// Whether the order comes with the dry run's ways (every moved cell
+    /// has one then; see [`crate::way`]).
+    pub ways: bool,
 }
 
 /// FNV-1a over the resolved scenario's JSON: the map's version tag.
@@ -112,6 +120,11 @@ impl GradientMap {
         for (c, k) in r.add {
             add_rank[grid.index(c).expect("in bounds")] = k;
         }
+        let ways = !r.via.is_empty();
+        let mut via = vec![0u8; cells];
+        for (c, w) in r.via {
+            via[grid.index(c).expect("in bounds")] = Way::encode(Some(w));
+        }
         GradientMap {
             version: MAP_VERSION,
             scenario_hash: scenario_hash(s),
@@ -125,6 +138,8 @@ impl GradientMap {
             remove_rank,
             add_rank,
             region,
+            via,
+            ways,
         }
     }
 
@@ -171,6 +186,12 @@ impl GradientMap {
     #[inline]
     pub fn add_rank(&self, c: Cell) -> u32 {
         self.cell_index(c).map_or(NO_RANK, |i| self.add_rank[i])
+    }
+
+    /// The dry run's way of acting on `c`, if the order was checked by one.
+    #[inline]
+    pub fn way(&self, c: Cell) -> Option<Way> {
+        self.cell_index(c).and_then(|i| Way::decode(self.via[i]))
     }
 
     /// Whether `c` is to be removed.

@@ -20,6 +20,7 @@
 //!   completes in rank order; above [`DRY_RUN_MAX_CELLS`] moved cells (a
 //!   bound on memory, far above the bundled scenarios), frontier unchecked.
 
+use crate::way::Way;
 use rustc_hash::FxHashMap;
 use std::collections::VecDeque;
 use trellis_core::connectivity::connected_after_change;
@@ -62,6 +63,21 @@ pub struct Ranks {
     pub remove: FxHashMap<Cell, u32>,
     /// Addition rank of each assembly cell.
     pub add: FxHashMap<Cell, u32>,
+    /// The dry run's way of acting on each cell it moved (empty when the
+    /// ranks were not checked by one; see [`crate::way`]).
+    pub via: FxHashMap<Cell, Way>,
+}
+
+/// A dry run's sequence: the removals and the additions in the order made,
+/// and the way each was made.
+#[derive(Clone, Debug, Default)]
+pub struct Sequence {
+    /// The voxels removed, in order.
+    pub removed: Vec<Cell>,
+    /// The cells filled, in order.
+    pub added: Vec<Cell>,
+    /// How each was acted on.
+    pub via: FxHashMap<Cell, Way>,
 }
 
 fn bfs_from(seeds: impl Iterator<Item = Cell>, inside: impl Fn(Cell) -> bool) -> FxHashMap<Cell, u32> {
@@ -99,6 +115,7 @@ fn frontier(s: &Scenario) -> Ranks {
     Ranks {
         remove: disassembly(s).into_iter().map(|c| (c, max - d0.get(&c).copied().unwrap_or(max))).collect(),
         add: assembly(s).into_iter().map(|c| (c, df.get(&c).copied().unwrap_or(0))).collect(),
+        via: FxHashMap::default(),
     }
 }
 
@@ -111,6 +128,7 @@ fn skeleton(s: &Scenario) -> Ranks {
     Ranks {
         remove: disassembly(s).into_iter().map(|c| (c, d0[&c])).collect(),
         add: assembly(s).into_iter().map(|c| (c, max - df[&c])).collect(),
+        via: FxHashMap::default(),
     }
 }
 
@@ -129,7 +147,7 @@ fn frep(s: &Scenario) -> Ranks {
         v.iter().map(|c| (*c, (sign * proj(c) - lo).round().max(0.0) as u32)).collect()
     };
     // Remove first what is farthest from the assembly side; add first what is nearest the disassembly side.
-    Ranks { remove: rank(&dv, 1.0), add: rank(&av, 1.0) }
+    Ranks { remove: rank(&dv, 1.0), add: rank(&av, 1.0), via: FxHashMap::default() }
 }
 
 /// Whether some robot pose could lift `d` out of `l` (a neighbour voxel to
@@ -145,6 +163,36 @@ fn liftable(l: &Lattice, d: Cell, plane: Option<trellis_core::Plane>) -> bool {
                     && l.bounds().contains(foot.step(n))
             })
     })
+}
+
+/// The way a robot could lift `x` out of `l` now (or lower it into `l`, if
+/// `x` is already in it), the one that holds the least up: a foot that
+/// stays rather than one still to remove, and body and lifting cells that
+/// are never filled rather than cells still to fill (see [`crate::way`]:
+/// the swarm keeps each way open until its work is done).
+fn best_way(s: &Scenario, l: &Lattice, x: Cell) -> Option<Way> {
+    let is_d = |c: Cell| s.initial.contains(c) && !s.target.contains(c);
+    let is_a = |c: Cell| s.target.contains(c) && !s.initial.contains(c);
+    let mut best: Option<(u8, Way)> = None;
+    for toward in Dir::ALL {
+        let foot = x.step(toward.opposite());
+        if !l.contains(foot) {
+            continue;
+        }
+        for normal in toward.tangents() {
+            let w = Way { toward, normal };
+            let (body, lift) = (w.body(x), w.lift(x));
+            let in_plane = s.plane.is_none_or(|p| p.contains(normal) && p.contains(toward));
+            if !in_plane || l.contains(body) || l.contains(lift) || !l.bounds().contains(body) {
+                continue;
+            }
+            let cost = 4 * is_d(foot) as u8 + is_a(body) as u8 + is_a(lift) as u8;
+            if best.is_none_or(|(b, _)| cost < b) {
+                best = Some((cost, w));
+            }
+        }
+    }
+    best.map(|(_, w)| w)
 }
 
 /// Whether a robot could fill the empty cell `a` of `l` now.
@@ -209,7 +257,7 @@ pub const DRY_RUN_BUDGET: usize = 20_000;
 /// order; see [`dry_run_along_rows`] for the planner's). Returns the
 /// removal and addition sequences, or why none was found within
 /// [`DRY_RUN_BUDGET`] states more than cells to move.
-pub fn dry_run(s: &Scenario, r: &Ranks) -> Result<(Vec<Cell>, Vec<Cell>), String> {
+pub fn dry_run(s: &Scenario, r: &Ranks) -> Result<Sequence, String> {
     dry_run_by(s, r, interleaved)
 }
 
@@ -217,23 +265,23 @@ pub fn dry_run(s: &Scenario, r: &Ranks) -> Result<(Vec<Cell>, Vec<Cell>), String
 /// that consecutive ranks are neighbours: the planner's bounded search
 /// takes the next few in the sequence, and with the interleaved order
 /// those were far apart (test7 found no plan in 60 s; 707 steps along rows).
-pub fn dry_run_along_rows(s: &Scenario, r: &Ranks) -> Result<(Vec<Cell>, Vec<Cell>), String> {
+pub fn dry_run_along_rows(s: &Scenario, r: &Ranks) -> Result<Sequence, String> {
     dry_run_by(s, r, |_| (0, 0, 0))
 }
 
-fn dry_run_by(s: &Scenario, r: &Ranks, tie: fn(Cell) -> (i32, i32, i32)) -> Result<(Vec<Cell>, Vec<Cell>), String> {
+fn dry_run_by(s: &Scenario, r: &Ranks, tie: fn(Cell) -> (i32, i32, i32)) -> Result<Sequence, String> {
     let mut d_all: Vec<Cell> = disassembly(s);
     let mut a_all: Vec<Cell> = assembly(s);
     d_all.sort_by_key(|c| (r.remove[c], tie(*c), *c));
     a_all.sort_by_key(|c| (r.add[c], tie(*c), *c));
     let carried = s.robots.iter().filter(|x| x.carrying).count();
     let mut l = s.initial.clone();
-    // The path: (is a removal, index into d_all/a_all). Choices are tried
+    // The path: (is a removal, index into d_all/a_all, the way). Choices are tried
     // lowest rank first and found lazily, so a state costs about the cells
     // skipped to reach its first possible choice, and backtracking resumes
     // after the choice undone.
     let dead_ends = trellis_core::dead_end::DeadEnds::new(s);
-    let mut path: Vec<(bool, usize)> = Vec::new();
+    let mut path: Vec<(bool, usize, Way)> = Vec::new();
     let mut seen: rustc_hash::FxHashSet<u64> = Default::default();
     let hash = |l: &Lattice| {
         use std::hash::{Hash, Hasher};
@@ -251,7 +299,8 @@ fn dry_run_by(s: &Scenario, r: &Ranks, tie: fn(Cell) -> (i32, i32, i32)) -> Resu
         best = best.max((removed + added, removed));
         if removed == d_all.len() && added == a_all.len() {
             let seq = |rem: bool, all: &[Cell]| path.iter().filter(|p| p.0 == rem).map(|p| all[p.1]).collect();
-            return Ok((seq(true, &d_all), seq(false, &a_all)));
+            let via = path.iter().map(|&(rem, k, w)| (if rem { d_all[k] } else { a_all[k] }, w)).collect();
+            return Ok(Sequence { removed: seq(true, &d_all), added: seq(false, &a_all), via });
         }
         visited += 1;
         if visited > budget {
@@ -273,13 +322,18 @@ fn dry_run_by(s: &Scenario, r: &Ranks, tie: fn(Cell) -> (i32, i32, i32)) -> Resu
         match next_choice(s, &dead_ends, &mut l, (&d_all, d_lo), (&a_all, a_lo), rem, from) {
             Some(k) => {
                 let c = if rem { d_all[k] } else { a_all[k] };
+                // A removal's way in the lattice before it, a filling's after.
+                let before = if rem { best_way(s, &l, c) } else { None };
                 apply(&mut l, rem, c);
                 if !seen.insert(hash(&l)) {
                     undo(&mut l, rem, c);
                     from = k + 1;
                     continue;
                 }
-                path.push((rem, k));
+                let Some(w) = before.or_else(|| best_way(s, &l, c)) else {
+                    unreachable!("a choice is only made when some way to act on it exists")
+                };
+                path.push((rem, k, w));
                 if rem {
                     removed += 1;
                 } else {
@@ -288,7 +342,7 @@ fn dry_run_by(s: &Scenario, r: &Ranks, tie: fn(Cell) -> (i32, i32, i32)) -> Resu
                 from = 0;
             }
             None => {
-                let Some((rem, k)) = path.pop() else {
+                let Some((rem, k, _)) = path.pop() else {
                     return Err(format!(
                         "no sequence for one robot: every choice dead-ends (got as far as {} removals and {} additions)",
                         best.1,
@@ -421,7 +475,8 @@ fn next_choice(
 
 /// Whether the dry run under ranks `r` respects them: every step took the
 /// lowest remaining rank (then the order itself is deadlock-free for one robot).
-fn respects(r: &Ranks, removed: &[Cell], added: &[Cell]) -> bool {
+fn respects(r: &Ranks, seq: &Sequence) -> bool {
+    let (removed, added) = (&seq.removed, &seq.added);
     let mono = |seq: &[Cell], rank: &FxHashMap<Cell, u32>| {
         let mut min_left: Vec<u32> = seq.iter().map(|c| rank[c]).collect();
         for i in (0..min_left.len().saturating_sub(1)).rev() {
@@ -459,9 +514,9 @@ pub fn ranks(s: &Scenario, ordering: Ordering) -> (Ranks, Ordering) {
             }
             for o in [Ordering::Frontier, Ordering::Skeleton, Ordering::Frep] {
                 let (r, _) = ranks(s, o);
-                if let Ok((rm, ad)) = dry_run(s, &r) {
-                    if respects(&r, &rm, &ad) {
-                        return (r, o);
+                if let Ok(seq) = dry_run(s, &r) {
+                    if respects(&r, &seq) {
+                        return (Ranks { via: seq.via, ..r }, o);
                     }
                 }
             }
@@ -482,7 +537,7 @@ pub fn safe_along_rows(s: &Scenario) -> Ranks {
     safe_by(s, dry_run_along_rows)
 }
 
-type DryRun = fn(&Scenario, &Ranks) -> Result<(Vec<Cell>, Vec<Cell>), String>;
+type DryRun = fn(&Scenario, &Ranks) -> Result<Sequence, String>;
 
 fn safe_by(s: &Scenario, run: DryRun) -> Ranks {
     safe_sequence(s, run).unwrap_or_else(|| frontier(s))
@@ -490,9 +545,10 @@ fn safe_by(s: &Scenario, run: DryRun) -> Ranks {
 
 /// The ranks of `run`'s sequence from the frontier order, if it finds one.
 fn safe_sequence(s: &Scenario, run: DryRun) -> Option<Ranks> {
-    let (removed, added) = run(s, &frontier(s)).ok()?;
+    let seq = run(s, &frontier(s)).ok()?;
     Some(Ranks {
-        remove: removed.iter().enumerate().map(|(i, c)| (*c, (i / GROUP) as u32)).collect(),
-        add: added.iter().enumerate().map(|(i, c)| (*c, (i / GROUP) as u32)).collect(),
+        remove: seq.removed.iter().enumerate().map(|(i, c)| (*c, (i / GROUP) as u32)).collect(),
+        add: seq.added.iter().enumerate().map(|(i, c)| (*c, (i / GROUP) as u32)).collect(),
+        via: seq.via,
     })
 }

@@ -6,6 +6,7 @@
 //! robot sees.
 
 use crate::front::Front;
+use crate::way::{blocks, holds_up};
 use crate::GradientMap;
 use trellis_core::dead_end::{dead_near, Regions, Sight};
 use trellis_core::{Bounds, Cell, Lattice, Plane};
@@ -78,16 +79,32 @@ fn dead_after(map: &GradientMap, front: Front, l: &Lattice, seen: Bounds, c: Cel
     }
 }
 
-/// Whether removing voxel `c` leaves some voxel still to go that can never
-/// be lifted out, as far as the view (`l` over `seen`) shows, with the
-/// order's window as `front` says.
+/// Whether `x` is, as far as the view shows, work still to do (what the
+/// view does not show counts as still to do).
+fn pending(map: &GradientMap, l: &Lattice, seen: Bounds, x: Cell) -> bool {
+    !seen.contains(x) || (map.is_disassembly(x) && l.contains(x)) || (map.is_assembly(x) && !l.contains(x))
+}
+
+/// Whether removing voxel `c` may leave some voxel still to go that can
+/// never be lifted out, or some cell never filled. With the dry run's ways
+/// (`crate::way`): whether `c` holds up the way of work still to do, which
+/// proves the rest can always be finished. Without them: whether the view
+/// (`l` over `seen`) shows such a dead end, with the order's window as
+/// `front` says (a check that can miss dead ends past the view).
 pub fn strands(map: &GradientMap, front: Front, l: &Lattice, seen: Bounds, c: Cell) -> bool {
+    if map.ways {
+        return holds_up(c, &|x| pending(map, l, seen, x), &|x| map.way(x));
+    }
     dead_after(map, front, l, seen, c, false)
 }
 
-/// Whether filling cell `c` leaves some cell still to fill that can never
-/// be filled, as far as the view shows (as [`strands`]).
+/// Whether filling cell `c` may leave some cell still to fill that can
+/// never be filled, or some voxel never lifted out: with the dry run's
+/// ways, whether `c` blocks the way of work still to do (as [`strands`]).
 pub fn seals(map: &GradientMap, front: Front, l: &Lattice, seen: Bounds, c: Cell) -> bool {
+    if map.ways {
+        return blocks(c, &|x| pending(map, l, seen, x), &|x| map.way(x));
+    }
     dead_after(map, front, l, seen, c, true)
 }
 
