@@ -75,11 +75,36 @@ fn field(map: &GradientMap, p: Pose, carrying: bool) -> u16 {
 
 /// The work in view next in the order ([`next_in_order`]): the
 /// voxel still to remove and the cell still to fill with the lowest rank
-/// (the nearest to `from` on a tie), and every such voxel and cell.
+/// (the nearest to `from` on a tie) that no other robot has taken (see
+/// [`taken_by_another`]), and every such voxel and cell.
 struct LocalFronts {
     remove: Option<Cell>,
     add: Option<Cell>,
     next: Vec<Cell>,
+}
+
+/// How near (L1, from its foot) a robot must be to work to have taken it.
+const TAKING: i32 = 2;
+
+/// What a pose next to work another robot has taken costs a robot that has
+/// no work of its own in view: ten moves. Without it, every empty robot
+/// descended the live guide to the last voxels still to remove on the
+/// 100,000-voxel box, and sixteen of them around the last one stood on it
+/// and in its lifting cell, boxed in, for 3,000 steps.
+const CROWDING: i64 = 40;
+
+/// Whether work `c` (for a robot carrying or not as `me` is) is taken by
+/// another robot of the same kind in view: one within [`TAKING`] of it
+/// and nearer than `me` (the lower id on a tie). Distances are the robots'
+/// own, so the nearest robot of those in view is the same for all of them
+/// and never gives way.
+fn taken_by_another(view: &View, c: Cell) -> bool {
+    let me = view.me;
+    let mine = ((me.pose.foot - c).manhattan(), me.id);
+    view.robots.iter().any(|o| {
+        let theirs = ((o.pose.foot - c).manhattan(), o.id);
+        !o.failed && o.carrying == me.carrying && theirs.0 <= TAKING && theirs < mine
+    })
 }
 
 fn local_fronts(view: &View, l: &Lattice, map: &GradientMap, from: Cell) -> LocalFronts {
@@ -94,14 +119,14 @@ fn local_fronts(view: &View, l: &Lattice, map: &GradientMap, from: Cell) -> Loca
             if map.is_disassembly(c) && next_in_order(map, view.front, &filled, c, true) {
                 next.push(c);
                 let k = map.remove_rank(c);
-                if (k, dist) < (r.0, r.2) {
+                if (k, dist) < (r.0, r.2) && (view.me.carrying || !taken_by_another(view, c)) {
                     r = (k, Some(c), dist);
                 }
             }
         } else if map.is_assembly(c) && next_in_order(map, view.front, &filled, c, false) {
             next.push(c);
             let k = map.add_rank(c);
-            if (k, dist) < (a.0, a.2) {
+            if (k, dist) < (a.0, a.2) && (!view.me.carrying || !taken_by_another(view, c)) {
                 a = (k, Some(c), dist);
             }
         }
@@ -156,6 +181,11 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
     // one heads for it before anything else (it takes it when adjacent).
     let stranded_voxel = view.robots.iter().filter(|o| o.failed && o.carrying).map(|o| o.body()).next();
     let goal = if me.carrying { acell } else { stranded_voxel.or(rcell) };
+    // Work of my kind that another robot has taken: with none of its own in
+    // view, a robot keeps away from it (see [`CROWDING`]).
+    let taken: Vec<Cell> =
+        fronts.next.iter().copied().filter(|&c| l.contains(c) != me.carrying && taken_by_another(view, c)).collect();
+    let near_taken = |p: Pose| taken.iter().any(|c| (p.foot - *c).manhattan() <= TAKING);
     // The live guide at `p`: (moves to removal work, moves to filling work).
     let guide_at = |p: Pose| view.guide.iter().find(|g| g.0 == p).map_or((FAR, FAR), |g| (g.1, g.2));
     let live = |p: Pose| if me.carrying { guide_at(p).1 } else { guide_at(p).0 };
@@ -212,7 +242,8 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
             return in_the_way - 4 * away;
         }
         let blocking = if in_the_way_of_work(p) { BLOCKING } else { 0 };
-        f + pull + blocking + (phi * 2.0) as i64 + 3 * mem.visits(p.foot) as i64
+        let crowding = if goal.is_none() && near_taken(p) { CROWDING } else { 0 };
+        f + pull + blocking + crowding + (phi * 2.0) as i64 + 3 * mem.visits(p.foot) as i64
     };
     for (k, d) in n.tangents().into_iter().enumerate() {
         if !plane_ok(d) {
