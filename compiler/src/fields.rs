@@ -29,13 +29,27 @@ pub fn union(s: &Scenario) -> Lattice {
 /// Multi-source BFS over the faces of `u` (moves treated as reversible),
 /// from every face `p` for which `source(p)` holds.
 pub fn face_bfs(u: &Lattice, plane: Option<trellis_core::Plane>, source: impl Fn(Pose) -> bool) -> Vec<u16> {
+    let sources = every_face(u).filter(|&p| source(p));
+    face_bfs_from(u, plane, sources)
+}
+
+/// [`face_bfs`] from the faces `sources` (those not valid in `u` are
+/// skipped): when the sources are few and known, as the live guide's are,
+/// finding them by testing every face of the lattice cost more than the
+/// search itself.
+pub fn face_bfs_from(u: &Lattice, plane: Option<trellis_core::Plane>, sources: impl Iterator<Item = Pose>) -> Vec<u16> {
     let valid =
         |p: Pose| p.is_valid_in(u) && u.bounds().contains(p.body()) && plane.is_none_or(|pl| pl.contains(p.normal));
     // Distances are propagated along forward moves from the sources: the
     // move graph of a fixed lattice is symmetric but at concave corners, so
     // this is the distance to the sources up to those corners, which is all
     // a gradient needs.
-    bfs(u, plane, &valid, &source, |p, d| vec![p.moved(d, u).0])
+    bfs(u, plane, &valid, sources, |p, d, out| out(p.moved(d, u).0))
+}
+
+/// Every face of `u`'s voxels.
+fn every_face(u: &Lattice) -> impl Iterator<Item = Pose> + '_ {
+    u.iter().flat_map(|c| Dir::ALL.into_iter().map(move |n| Pose::new(c, n)))
 }
 
 /// Multi-source BFS over every face that can exist at some point of the
@@ -58,28 +72,32 @@ pub fn face_bfs_relaxed(
             && u.bounds().contains(p.body())
             && plane.is_none_or(|pl| pl.contains(p.normal))
     };
-    bfs(u, plane, &valid, &source, |p, d| {
+    let sources = every_face(u).filter(|&p| source(p));
+    bfs(u, plane, &valid, sources, |p, d, out| {
         let up_d = p.foot.step(p.normal).step(d);
-        vec![Pose::new(up_d, d.opposite()), Pose::new(p.foot.step(d), p.normal), Pose::new(p.foot, d)]
+        out(Pose::new(up_d, d.opposite()));
+        out(Pose::new(p.foot.step(d), p.normal));
+        out(Pose::new(p.foot, d));
     })
 }
 
 /// The BFS both fields share: faces of `u` that are `valid`, from the
-/// `source` faces, along the tangent moves that `next` gives.
+/// `sources`, along the tangent moves that `next` hands to its callback
+/// (not in a `Vec`: an allocation per move was a tenth of a swarm step).
 fn bfs(
     u: &Lattice,
     plane: Option<trellis_core::Plane>,
     valid: &dyn Fn(Pose) -> bool,
-    source: &dyn Fn(Pose) -> bool,
-    next: impl Fn(Pose, Dir) -> Vec<Pose>,
+    sources: impl Iterator<Item = Pose>,
+    next: impl Fn(Pose, Dir, &mut dyn FnMut(Pose)),
 ) -> Vec<u16> {
     let mut dist = vec![FAR; u.capacity() * 6];
     let mut q = VecDeque::new();
-    for c in u.iter() {
-        for n in Dir::ALL {
-            let p = Pose::new(c, n);
-            if valid(p) && source(p) {
-                dist[face_index(u, p).expect("in bounds")] = 0;
+    for p in sources {
+        if valid(p) {
+            let i = face_index(u, p).expect("in bounds");
+            if dist[i] == FAR {
+                dist[i] = 0;
                 q.push_back(p);
             }
         }
@@ -90,16 +108,15 @@ fn bfs(
             if plane.is_some_and(|pl| !pl.contains(d)) {
                 continue;
             }
-            for np in next(p, d) {
-                if !valid(np) {
-                    continue;
+            next(p, d, &mut |np| {
+                if valid(np) {
+                    let j = face_index(u, np).expect("in bounds");
+                    if dist[j] == FAR {
+                        dist[j] = k.saturating_add(1);
+                        q.push_back(np);
+                    }
                 }
-                let j = face_index(u, np).expect("in bounds");
-                if dist[j] == FAR {
-                    dist[j] = k.saturating_add(1);
-                    q.push_back(np);
-                }
-            }
+            });
         }
     }
     dist

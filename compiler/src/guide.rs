@@ -10,10 +10,10 @@
 //! can reach next: information like the map, computed from the same
 //! rules, never a decision.
 
-use crate::fields::{face_bfs, face_index, FAR};
+use crate::fields::{face_bfs_from, face_index, FAR};
 use crate::front::{next_in_order, Front};
 use crate::GradientMap;
-use trellis_core::{Cell, Lattice, Pose};
+use trellis_core::{Cell, Dir, Lattice, Pose};
 
 /// The live fields over one lattice.
 #[derive(Clone, Debug)]
@@ -35,21 +35,34 @@ impl Guide {
     /// `stranded` (voxels held by failed robots). Leading robots to work
     /// of the window that must still wait brought them where they could do
     /// nothing (and on test1 the single robot took 405 steps, now 149).
-    pub fn build(map: &GradientMap, l: &Lattice, front: Front, stranded: &[Cell]) -> Self {
-        let acting = |p: Pose, pick: &dyn Fn(Cell) -> bool| {
-            p.normal.tangents().into_iter().any(|d| {
-                map.plane.is_none_or(|pl| pl.contains(d)) && {
-                    let c = p.foot.step(d);
-                    pick(c) && !l.contains(c.step(p.normal))
-                }
+    /// `work`: the window's voxels still to remove and cells still to fill
+    /// (no other cell is next in the order), from which the sources are
+    /// found; testing every face of the lattice for being one took most of
+    /// a step on the 100,000-voxel box.
+    pub fn build(map: &GradientMap, l: &Lattice, front: Front, stranded: &[Cell], work: &[Cell]) -> Self {
+        let in_plane = |d: Dir| map.plane.is_none_or(|pl| pl.contains(d));
+        let filled = |c: Cell| Some(l.contains(c));
+        // The faces from which `c` can be acted on (the foot and the body
+        // are checked by the search).
+        let acting = |c: Cell| {
+            Dir::ALL.into_iter().filter(move |&d| in_plane(d)).flat_map(move |d| {
+                let foot = c.step(d.opposite());
+                d.tangents().into_iter().filter(move |&n| in_plane(n) && !l.contains(c.step(n))).map(move |n| Pose::new(foot, n))
             })
         };
-        let filled = |c: Cell| Some(l.contains(c));
-        let removable = |c: Cell| next_in_order(map, front, &filled, c, true);
-        let fillable = |c: Cell| next_in_order(map, front, &filled, c, false);
-        let to_d =
-            face_bfs(l, map.plane, |p| acting(p, &removable) || stranded.iter().any(|s| s.is_adjacent(p.body())));
-        let to_a = face_bfs(l, map.plane, |p| acting(p, &fillable));
+        let next = |removal: bool| {
+            work.iter().copied().filter(move |&c| l.contains(c) == removal && next_in_order(map, front, &filled, c, removal))
+        };
+        let beside = stranded
+            .iter()
+            .flat_map(|s| s.neighbours())
+            .flat_map(|b| Dir::ALL.into_iter().map(move |n| Pose::new(b.step(n.opposite()), n)));
+        // The two searches are independent: one core each.
+        let (to_d, to_a) = std::thread::scope(|scope| {
+            let to_a = scope.spawn(|| face_bfs_from(l, map.plane, next(false).flat_map(acting)));
+            let to_d = face_bfs_from(l, map.plane, next(true).flat_map(acting).chain(beside));
+            (to_d, to_a.join().expect("the guide's search does not panic"))
+        });
         Guide { lattice: Lattice::new(*l.bounds()), to_d, to_a }
     }
 

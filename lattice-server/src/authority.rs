@@ -86,11 +86,11 @@ impl Authority {
             self.bodies.insert(r.body(), i);
         }
         let front = self.progress.front(self.window);
-        let (cfg, map) = (&self.cfg, &self.map);
+        let (cfg, map, progress) = (&self.cfg, &self.map, &self.progress);
         let guide = &*self.guide.get_or_insert_with(|| {
             let stranded: Vec<Cell> =
                 cfg.robots().iter().filter(|r| r.failed && r.carrying).map(|r| r.body()).collect();
-            Guide::build(map, &cfg.lattice, front, &stranded)
+            Guide::build(map, &cfg.lattice, front, &stranded, &progress.window(front, &cfg.lattice))
         });
         let plane = self.scenario.plane;
         (0..cfg.robots().len())

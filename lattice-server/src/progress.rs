@@ -15,6 +15,8 @@ pub struct Progress {
     remove: BTreeMap<u32, u32>,
     /// Addition rank -> assembly cells of that rank still empty.
     add: BTreeMap<u32, u32>,
+    /// Every disassembly voxel and every assembly cell, by rank.
+    by_rank: [Vec<(u32, Cell)>; 2],
 }
 
 impl Progress {
@@ -27,9 +29,27 @@ impl Progress {
                 if left {
                     *(if removal { &mut p.remove } else { &mut p.add }).entry(rank).or_default() += 1;
                 }
+                p.by_rank[removal as usize].push((rank, c));
             }
         }
+        for v in &mut p.by_rank {
+            v.sort_unstable();
+        }
         p
+    }
+
+    /// The voxels still to remove and the cells still to fill in `lattice`
+    /// whose ranks are in `front`'s window.
+    pub fn window(&self, front: Front, lattice: &Lattice) -> Vec<Cell> {
+        let mut out = Vec::new();
+        for (removal, lo, hi) in [(true, front.remove, front.remove_end), (false, front.add, front.add_end)] {
+            let all = &self.by_rank[removal as usize];
+            let from = all.partition_point(|&(k, _)| k < lo);
+            out.extend(
+                all[from..].iter().take_while(|&&(k, _)| k < hi).map(|&(_, c)| c).filter(|&c| lattice.contains(c) == removal),
+            );
+        }
+        out
     }
 
     /// Whether `c` is to be removed (or filled), and its rank, if it moves.

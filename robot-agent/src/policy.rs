@@ -49,6 +49,17 @@ const ACT: i64 = -(1 << 40);
 /// against 9,480).
 const BLOCKING: i64 = 8;
 
+/// How many moves from the fill work a parked robot is far enough away.
+/// Without a bound, all of them made for the one region farthest from it,
+/// packed it, and on the 100,000-voxel box the carrier of the last voxel,
+/// handed over there, could not move for 3,000 steps.
+const PARKED_AWAY: u16 = 12;
+
+/// What a pose with its body within two cells of a carrier's costs a parked
+/// robot: more than the distance from the fill work is worth, so that
+/// parked robots step aside for carriers.
+const YIELD_TO_CARRIER: i64 = 4 * PARKED_AWAY as i64 + 8;
+
 /// A robot's round-1 proposal: its actions, best first (the last is `Wait`).
 #[derive(Clone, PartialEq, Eq, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Proposal {
@@ -83,19 +94,28 @@ struct LocalFronts {
     next: Vec<Cell>,
 }
 
-/// How near (L1, from its foot) a robot must be to work to have taken it.
-const TAKING: i32 = 2;
+/// How far (L1) from its foot a robot has taken work: next to it, where it
+/// can act on it (from the right face) or reach a face that can in a move.
+/// (A robot standing on the voxel, which cannot act on it, taking it kept
+/// others waiting behind it.)
+const TAKING: i32 = 1;
 
-/// What a pose next to work another robot has taken costs a robot that has
-/// no work of its own in view: ten moves. Without it, every empty robot
+/// How far (L1) from work another robot has taken a robot without work of
+/// its own keeps.
+const KEEP_OFF: i32 = 2;
+
+/// What a pose near work another robot has taken costs a robot that has no
+/// work of its own in view, per cell nearer than [`KEEP_OFF`] + 1: five
+/// moves, so that it keeps stepping away. Without it, every empty robot
 /// descended the live guide to the last voxels still to remove on the
 /// 100,000-voxel box, and sixteen of them around the last one stood on it
-/// and in its lifting cell, boxed in, for 3,000 steps.
-const CROWDING: i64 = 40;
+/// and in its lifting cell, boxed in, for 3,000 steps; with one flat cost,
+/// the five standing on it had no reason to step off.
+const CROWDING: i64 = 20;
 
 /// Whether work `c` (for a robot carrying or not as `me` is) is taken by
-/// another robot of the same kind in view: one within [`TAKING`] of it
-/// and nearer than `me` (the lower id on a tie). Distances are the robots'
+/// another robot of the same kind in view: one [`TAKING`] from it and
+/// nearer than `me` (the lower id on a tie). Distances are the robots'
 /// own, so the nearest robot of those in view is the same for all of them
 /// and never gives way.
 fn taken_by_another(view: &View, c: Cell) -> bool {
@@ -103,7 +123,7 @@ fn taken_by_another(view: &View, c: Cell) -> bool {
     let mine = ((me.pose.foot - c).manhattan(), me.id);
     view.robots.iter().any(|o| {
         let theirs = ((o.pose.foot - c).manhattan(), o.id);
-        !o.failed && o.carrying == me.carrying && theirs.0 <= TAKING && theirs < mine
+        !o.failed && o.carrying == me.carrying && theirs.0 == TAKING && theirs < mine
     })
 }
 
@@ -185,7 +205,8 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
     // view, a robot keeps away from it (see [`CROWDING`]).
     let taken: Vec<Cell> =
         fronts.next.iter().copied().filter(|&c| l.contains(c) != me.carrying && taken_by_another(view, c)).collect();
-    let near_taken = |p: Pose| taken.iter().any(|c| (p.foot - *c).manhattan() <= TAKING);
+    let crowding_at =
+        |p: Pose| taken.iter().map(|c| (KEEP_OFF + 1 - (p.foot - *c).manhattan()).max(0) as i64).max().unwrap_or(0);
     // The live guide at `p`: (moves to removal work, moves to filling work).
     let guide_at = |p: Pose| view.guide.iter().find(|g| g.0 == p).map_or((FAR, FAR), |g| (g.1, g.2));
     let live = |p: Pose| if me.carrying { guide_at(p).1 } else { guide_at(p).0 };
@@ -236,13 +257,15 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
             // reach include the pits that are still to be filled.
             let away = match guide_at(p).1 {
                 FAR => 0,
-                f => f.min(1000) as i64,
+                f => f.min(PARKED_AWAY) as i64,
             };
             let in_the_way = if map.is_assembly(p.body()) { 8000 } else { 0 };
-            return in_the_way - 4 * away;
+            let carrier_near =
+                view.robots.iter().any(|o| o.carrying && !o.failed && (o.body() - p.body()).manhattan() <= 2);
+            return in_the_way + if carrier_near { YIELD_TO_CARRIER } else { 0 } - 4 * away;
         }
         let blocking = if in_the_way_of_work(p) { BLOCKING } else { 0 };
-        let crowding = if goal.is_none() && near_taken(p) { CROWDING } else { 0 };
+        let crowding = if goal.is_none() { CROWDING * crowding_at(p) } else { 0 };
         f + pull + blocking + crowding + (phi * 2.0) as i64 + 3 * mem.visits(p.foot) as i64
     };
     for (k, d) in n.tangents().into_iter().enumerate() {
