@@ -47,11 +47,16 @@ impl Guide {
         let acting = |c: Cell| {
             Dir::ALL.into_iter().filter(move |&d| in_plane(d)).flat_map(move |d| {
                 let foot = c.step(d.opposite());
-                d.tangents().into_iter().filter(move |&n| in_plane(n) && !l.contains(c.step(n))).map(move |n| Pose::new(foot, n))
+                d.tangents()
+                    .into_iter()
+                    .filter(move |&n| in_plane(n) && !l.contains(c.step(n)))
+                    .map(move |n| Pose::new(foot, n))
             })
         };
         let next = |removal: bool| {
-            work.iter().copied().filter(move |&c| l.contains(c) == removal && next_in_order(map, front, &filled, c, removal))
+            work.iter()
+                .copied()
+                .filter(move |&c| l.contains(c) == removal && next_in_order(map, front, &filled, c, removal))
         };
         let beside = stranded
             .iter()

@@ -46,7 +46,11 @@ impl Progress {
             let all = &self.by_rank[removal as usize];
             let from = all.partition_point(|&(k, _)| k < lo);
             out.extend(
-                all[from..].iter().take_while(|&&(k, _)| k < hi).map(|&(_, c)| c).filter(|&c| lattice.contains(c) == removal),
+                all[from..]
+                    .iter()
+                    .take_while(|&&(k, _)| k < hi)
+                    .map(|&(_, c)| c)
+                    .filter(|&c| lattice.contains(c) == removal),
             );
         }
         out
