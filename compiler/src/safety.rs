@@ -144,6 +144,28 @@ mod tests {
     }
 
     #[test]
+    fn with_the_dry_runs_ways_a_voxel_holding_up_a_way_stays_until_its_work_is_done() {
+        // A row of three to remove off a cube's edge: the dry run lifts the
+        // outer ones standing on the inner ones.
+        let s = scenario(
+            "cells = [[0,0,0],[1,0,0],[0,1,0],[1,1,0],[2,0,0],[3,0,0],[4,0,0]]",
+            "cells = [[0,0,0],[1,0,0],[0,1,0],[1,1,0],[0,2,0],[1,2,0],[0,3,0]]",
+            [0, 0, 0],
+        );
+        let map = GradientMap::build(&s, Ordering::Safe);
+        assert!(map.ways);
+        let (x, u) = [2, 3, 4]
+            .into_iter()
+            .map(|k| Cell::new(k, 0, 0))
+            .find_map(|x| map.way(x).map(|w| (x, w.foot(x))).filter(|(_, u)| map.is_disassembly(*u)))
+            .expect("some removal stands on a voxel still to remove");
+        let mut l = s.initial.clone();
+        assert!(strands(&map, ALL, &l, s.bounds, u), "{u:?} holds up the way to {x:?}");
+        l.remove(x);
+        assert!(!strands(&map, ALL, &l, s.bounds, u), "once {x:?} is gone, {u:?} may go");
+    }
+
+    #[test]
     fn a_filling_that_takes_the_last_way_into_a_cell_seals_it() {
         // A 3 x 3 x 3 cube built on the end of a 9 x 3 plate, all filled but the centre
         // b and the two cells over b and over its -x neighbour: the only way

@@ -102,7 +102,7 @@ const TAKING: i32 = 1;
 
 /// How far (L1) from work another robot has taken a robot without work of
 /// its own keeps.
-const KEEP_OFF: i32 = 2;
+const KEEP_OFF: i32 = 3;
 
 /// What a pose near work another robot has taken costs a robot that has no
 /// work of its own in view, per cell nearer than [`KEEP_OFF`] + 1: five
