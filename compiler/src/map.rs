@@ -59,6 +59,18 @@ pub fn scenario_hash(s: &Scenario) -> u64 {
 impl GradientMap {
     /// Compiles `s`.
     pub fn build(s: &Scenario, ordering: Ordering) -> Self {
+        // The order (its dry run) and the fields do not depend on each
+        // other: one core each (the 100,000-voxel box compiled in about 1 s
+        // one after the other, 0.5 s of it the dry run).
+        std::thread::scope(|scope| {
+            let order = scope.spawn(|| ranks(s, ordering));
+            Self::build_with(s, move || order.join().expect("the order's dry run does not panic"))
+        })
+    }
+
+    /// [`GradientMap::build`], the order coming from `order` once the
+    /// fields are done.
+    fn build_with(s: &Scenario, order: impl FnOnce() -> (crate::ordering::Ranks, Ordering)) -> Self {
         let u = union(s);
         let is_d = |c: Cell| s.initial.contains(c) && !s.target.contains(c);
         let is_a = |c: Cell| s.target.contains(c) && !s.initial.contains(c);
@@ -103,7 +115,7 @@ impl GradientMap {
             .collect();
         let inter = |c: Cell| s.initial.contains(c) && s.target.contains(c);
         let phi = potential(&u, &charges, inter, DEFAULT_RADIUS);
-        let (r, used) = ranks(s, ordering);
+        let (r, used) = order();
         let grid = Lattice::new(s.bounds);
         let cells = grid.capacity();
         let mut remove_rank = vec![NO_RANK; cells];

@@ -3,7 +3,10 @@
 //! but not one after which some voxel still to go can never be lifted out,
 //! or some cell still to fill never be filled: the dead-end test of
 //! `trellis_core::dead_end`, which the planner prunes by, over what a
-//! robot sees.
+//! robot sees. When the map has the dry run's ways (`crate::way`), the
+//! checks are that module's instead: they prove that the rest can always
+//! be finished, where the view's dead-end test could miss a dead end
+//! reaching past the view; the test is kept for orders no dry run checked.
 
 use crate::front::Front;
 use crate::way::{blocks, holds_up};

@@ -158,3 +158,41 @@ fn a_robot_next_to_a_removable_voxel_detaches_it_whatever_its_rank() {
     let p = policy::propose(&views[0], &map, &mem, &mut trellis_robot_agent::robot_rng(0, 0));
     assert_eq!(p.first(), Action::Detach(Dir::PosX), "{:?}", p.ranked);
 }
+
+#[test]
+fn a_robot_without_work_of_its_own_keeps_off_work_another_has_taken() {
+    // A 7 x 3 plate, the voxel at its +x edge's middle to go. Robot 0 stands
+    // next to it; robot 1, three cells from it, sees it and has nothing else
+    // to do: the live guide leads it in, but the voxel is robot 0's, and on
+    // the 100,000-voxel box robots led in so boxed in the last voxel.
+    let plate: Vec<String> = (0..7).flat_map(|x| (0..3).map(move |y| format!("[{x}, {y}, 0]"))).collect();
+    let target: Vec<&String> = plate.iter().filter(|c| c.as_str() != "[6, 1, 0]").collect();
+    let src = format!(
+        "name = \"plate\"\n[initial]\ncells = [{}]\n[target]\ncells = [{}, [0, 3, 0]]\n\
+         [[robots]]\nid = 0\nfoot = [5, 1, 0]\nnormal = \"+z\"\n\
+         [[robots]]\nid = 1\nfoot = [4, 0, 0]\nnormal = \"+z\"\n",
+        plate.join(", "),
+        target.iter().map(|c| c.as_str()).collect::<Vec<_>>().join(", ")
+    );
+    let s = Scenario::from_toml(&src, "plate").unwrap();
+    let map = compile(&s, Ordering::Auto);
+    let mut auth = trellis_lattice_server::Authority::new(s.clone(), &map, Default::default(), 0, 2);
+    let views = auth.views();
+    let propose = |i: usize| {
+        let mem = trellis_robot_agent::Memory::default();
+        policy::propose(&views[i], &map, &mem, &mut trellis_robot_agent::robot_rng(0, i as u32))
+    };
+    assert_eq!(propose(0).first(), Action::Detach(Dir::PosX));
+    let voxel = Cell::new(6, 1, 0);
+    let (here, guide_here) = (views[1].me.pose, views[1].guide[0].1);
+    assert!(views[1].guide.iter().any(|g| g.1 < guide_here), "the guide leads robot 1 in");
+    let first = propose(1).first();
+    let end = match first {
+        Action::Move(d) => here.moved(d, &s.initial).0,
+        _ => here,
+    };
+    assert!(
+        (end.foot - voxel).manhattan() >= (here.foot - voxel).manhattan(),
+        "robot 1 went for the taken voxel: {first:?}"
+    );
+}

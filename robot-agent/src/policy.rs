@@ -6,10 +6,14 @@
 //! robot can reach, see `trellis_compiler::guide`), a carrying one the
 //! guide toward the cells still to fill, with the intersection's potential
 //! Φ breaking ties the way the study's field lines run. A removal (filling)
-//! that would leave some other work of the window undoable is not proposed
-//! (`trellis_compiler::safety`), and two close ones of the same kind are
-//! not made in one step (right-of-pass). An empty robot with nothing left
-//! to remove parks away from the cells still to fill. Near its front a
+//! that could leave some other work undoable is not proposed
+//! (`trellis_compiler::safety`: with the dry run's ways, a voxel that is
+//! the foot of the way of work still to do, or a cell on such a way, is
+//! left as it is), and two close ones of the same kind are not made in one
+//! step (right-of-pass). Work is taken by the nearest robot next to it; a
+//! robot with no untaken work in view keeps away from taken work. An empty
+//! robot with nothing left to remove parks away from the cells still to
+//! fill, and steps aside for carriers. Near its front a
 //! robot removes (or fills) only a voxel (cell) that is next in the order
 //! where it is: none lower-ranked is still to go within
 //! `trellis_compiler::front::ORDER_REACH` of it (the guide leads to those
