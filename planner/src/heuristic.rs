@@ -22,10 +22,11 @@
 use crate::cost::Weights;
 use crate::dist_table::{l1, linf, DistTable};
 use crate::reach::{self, Goal, Reach, UNREACHABLE};
+use crate::relaxed::Relaxed;
 use pathfinding::kuhn_munkres::kuhn_munkres_min;
 use pathfinding::matrix::Matrix;
 use rustc_hash::FxHashMap;
-use trellis_core::{Cell, Configuration, Robot};
+use trellis_core::{Cell, Configuration, Pose, Robot};
 
 /// Which heuristic guides the search.
 #[derive(Clone, Copy, PartialEq, Eq, Debug, serde::Serialize)]
@@ -72,6 +73,9 @@ pub struct Heuristic {
     /// Pose distances to acting poses (the matching heuristic's robot
     /// costs; the successor ranking shares them).
     pub reach: Reach,
+    /// Moves every lattice of the run needs (the admissible bound's; built
+    /// only for it).
+    relaxed: Option<std::rc::Rc<Relaxed>>,
 }
 
 /// A min-cost matching of the smaller side completely into the larger.
@@ -114,7 +118,14 @@ impl Heuristic {
             d_front: Vec::new(),
             a_front: Vec::new(),
             fronts: None,
+            relaxed: None,
         }
+    }
+
+    /// Gives the admissible bound the relaxed move distances of its
+    /// scenario (without them it uses L∞ distances, which are far weaker).
+    pub fn set_relaxed(&mut self, r: std::rc::Rc<Relaxed>) {
+        self.relaxed = Some(r);
     }
 
     /// The order in which the assembly cells are to be filled (the
@@ -315,36 +326,50 @@ impl Heuristic {
         }
         let a_cells: Vec<Cell> = self.a_left.iter().map(|&i| t.a_cells[i]).collect();
         let d_cells: Vec<Cell> = self.d_left.iter().map(|&i| t.d_cells[i]).collect();
-        let carriers: Vec<Cell> = live.iter().filter(|r| r.carrying).map(|r| r.pose.foot).collect();
-        let empties: Vec<Cell> = live.iter().filter(|r| !r.carrying).map(|r| r.pose.foot).collect();
+        let carriers: Vec<Pose> = live.iter().filter(|r| r.carrying).map(|r| r.pose).collect();
+        let empties: Vec<Pose> = live.iter().filter(|r| !r.carrying).map(|r| r.pose).collect();
+        // Moves: between a lift of voxel `d` and a filling of cell `a`
+        // (indices into d_left, a_left), and from a robot's pose to either.
+        let relaxed = self.relaxed.as_deref();
+        let (d_left, a_left) = (&self.d_left, &self.a_left);
+        let carry_da = |d: usize, a: usize| match relaxed {
+            Some(x) => x.carry(d_left[d], a_left[a]),
+            None => (linf(d_cells[d], a_cells[a]) - 2).max(0),
+        };
+        let to_a = |p: Pose, a: usize| match relaxed {
+            Some(x) => x.to_assembly(a_left[a], p),
+            None => (linf(p.foot, a_cells[a]) - 1).max(0),
+        };
+        let to_d = |p: Pose, d: usize| match relaxed {
+            Some(x) => x.to_disassembly(d_left[d], p),
+            None => (linf(p.foot, d_cells[d]) - 1).max(0),
+        };
         let mut work = (wd + wa) * d_cells.len() as i64
             + wa * carriers.len() as i64
             + (wt + wa) * cfg.robots().iter().filter(|r| r.failed && r.carrying).count() as i64;
         // Carries: every voxel still to remove and every carried one goes
         // into a distinct empty cell.
         let (carry, _) = min_matching(d_cells.len() + carriers.len(), a_cells.len(), |r, c| {
-            let a = a_cells[c];
             if r < d_cells.len() {
-                (linf(d_cells[r], a) - 2).max(0)
+                carry_da(r, c)
             } else {
-                (linf(carriers[r - d_cells.len()], a) - 1).max(0)
+                to_a(carriers[r - d_cells.len()], c)
             }
         });
         // Pick-ups: every voxel still to remove is lifted by a robot coming
         // either from where an empty robot stands now or from an attach
         // still to come, each at most once.
         let (pickup, _) = min_matching(d_cells.len(), empties.len() + a_cells.len(), |r, c| {
-            let d = d_cells[r];
             if c < empties.len() {
-                (linf(empties[c], d) - 1).max(0)
+                to_d(empties[c], r)
             } else {
-                (linf(a_cells[c - empties.len()], d) - 2).max(0)
+                carry_da(r, c - empties.len())
             }
         });
         work += wm * (carry + pickup);
         let longest = carriers
             .iter()
-            .map(|&f| wa + wm * a_cells.iter().map(|&a| (linf(f, a) - 1).max(0)).min().unwrap_or(0))
+            .map(|&p| wa + wm * (0..a_cells.len()).map(|a| to_a(p, a)).min().unwrap_or(0))
             .max()
             .unwrap_or(0);
         let n = live.len() as i64;

@@ -22,6 +22,7 @@ pub mod heuristic;
 pub mod order;
 pub mod post_processing;
 pub mod reach;
+pub mod relaxed;
 pub mod replan;
 pub mod search;
 pub mod successors;

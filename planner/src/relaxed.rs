@@ -1,0 +1,115 @@
+//! Moves that every lattice of a run needs at least: breadth-first
+//! distances over the relaxed move graph (`trellis_compiler::fields::
+//! face_bfs_relaxed`: a foot on any cell of Γ0 ∪ Γf, a body on any cell
+//! outside the intersection, every concave, flat and convex move), which
+//! holds every move of every lattice the run can pass through. So they are
+//! lower bounds on the moves between two poses whatever is built or taken
+//! away meanwhile, which exact mode's admissible bound needs; the L∞
+//! distances it used before (less two for the reach of a foot) called most
+//! of test2's carries free, and its bound at the start was 12 steps
+//! against plans of 48.
+//!
+//! The graph is undirected (every relaxed move has its reverse, as in
+//! [`crate::reach`]), so one search from the poses that can act on a cell
+//! gives the distance of every pose to them.
+
+use trellis_compiler::fields::{face_bfs_relaxed, face_index, union, FAR};
+use trellis_core::{Cell, Dir, Lattice, Pose, Scenario};
+
+/// Stands for "no way at all" in the bound (far above any real distance,
+/// far below an overflow when summed).
+const NONE: i64 = 1 << 20;
+
+/// The relaxed distances of one scenario.
+#[derive(Clone, Debug)]
+pub struct Relaxed {
+    union: Lattice,
+    /// Per assembly cell (the distance table's order): moves from each face
+    /// to a pose that can fill it.
+    to_a: Vec<Vec<u16>>,
+    /// Per disassembly cell: moves from each face to a pose that can lift it.
+    to_d: Vec<Vec<u16>>,
+    /// `carry[d * a_count + a]`: moves from a pose that can lift `d` to one
+    /// that can fill `a`.
+    carry: Vec<i64>,
+    a_count: usize,
+}
+
+impl Relaxed {
+    /// The distances for `s`, over its disassembly cells `d_cells` and
+    /// assembly cells `a_cells`.
+    pub fn new(s: &Scenario, d_cells: &[Cell], a_cells: &[Cell]) -> Self {
+        let u = union(s);
+        let mut fixed = s.initial.clone();
+        for &c in d_cells {
+            fixed.remove(c);
+        }
+        let plane = s.rules().plane;
+        let in_plane = |d: Dir| plane.is_none_or(|p| p.contains(d));
+        // A pose acts on `c` from a foot next to it, lifting through a cell
+        // that is not filled for good.
+        let field = |c: Cell| {
+            face_bfs_relaxed(&u, &fixed, plane, |p: Pose| {
+                !fixed.contains(c.step(p.normal))
+                    && p.normal.tangents().into_iter().any(|t| in_plane(t) && p.foot.step(t) == c)
+            })
+        };
+        let to_a: Vec<Vec<u16>> = a_cells.iter().map(|&a| field(a)).collect();
+        let to_d: Vec<Vec<u16>> = d_cells.iter().map(|&d| field(d)).collect();
+        let acting = |c: Cell| {
+            Dir::ALL.into_iter().filter(move |&t| in_plane(t)).flat_map(move |t| {
+                t.tangents().into_iter().filter(move |&n| in_plane(n)).map(move |n| Pose::new(c.step(t.opposite()), n))
+            })
+        };
+        let mut carry = Vec::with_capacity(d_cells.len() * a_cells.len());
+        for &d in d_cells {
+            for f in &to_a {
+                carry.push(acting(d).map(|p| at(&u, f, p)).min().unwrap_or(NONE));
+            }
+        }
+        Relaxed { union: u, to_a, to_d, carry, a_count: a_cells.len() }
+    }
+
+    /// Moves from `p` to a pose that can fill assembly cell number `a`.
+    pub fn to_assembly(&self, a: usize, p: Pose) -> i64 {
+        at(&self.union, &self.to_a[a], p)
+    }
+
+    /// Moves from `p` to a pose that can lift disassembly voxel number `d`.
+    pub fn to_disassembly(&self, d: usize, p: Pose) -> i64 {
+        at(&self.union, &self.to_d[d], p)
+    }
+
+    /// Moves between a pose that can lift voxel `d` and one that can fill
+    /// cell `a` (either way).
+    pub fn carry(&self, d: usize, a: usize) -> i64 {
+        self.carry[d * self.a_count + a]
+    }
+}
+
+fn at(u: &Lattice, field: &[u16], p: Pose) -> i64 {
+    match face_index(u, p).map(|i| field[i]) {
+        Some(FAR) | None => NONE,
+        Some(k) => k as i64,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_carry_along_a_row_costs_at_least_the_moves_between_its_ends() {
+        // A row of five: the voxel at x = 0 goes to x = 5. A robot lifting
+        // it stands on x = 1 and filling x = 5 it stands on x = 4, three
+        // flat moves apart, which no lattice on the way can shorten.
+        let src = "name = \"row\"\n[initial]\ncells = [[0, 0, 0], [1, 0, 0], [2, 0, 0], [3, 0, 0], [4, 0, 0]]\n\
+                   [target]\ncells = [[1, 0, 0], [2, 0, 0], [3, 0, 0], [4, 0, 0], [5, 0, 0]]\n\
+                   [[robots]]\nid = 0\nfoot = [2, 0, 0]\nnormal = \"+z\"\n";
+        let s = Scenario::from_toml(src, "row").expect("a valid scenario");
+        let r = Relaxed::new(&s, &[Cell::new(0, 0, 0)], &[Cell::new(5, 0, 0)]);
+        assert_eq!(r.carry(0, 0), 3);
+        assert_eq!(r.to_assembly(0, Pose::new(Cell::new(2, 0, 0), Dir::PosZ)), 2);
+        assert_eq!(r.to_disassembly(0, Pose::new(Cell::new(2, 0, 0), Dir::PosZ)), 1);
+    }
+}
