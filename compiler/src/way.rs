@@ -17,8 +17,13 @@
 //! body and lifting cells are free (voxels removed before it in the
 //! sequence are gone, cells filled after it are kept empty by the second
 //! rule, the void stays empty). So no interleaving of the robots' work,
-//! parallel or not, reaches a dead end; robots in the way only delay. Both
-//! rules read the cells next to the one acted on, which a robot sees, and
+//! parallel or not, reaches a dead end; robots in the way only delay. (One
+//! gap: when that first work is a filling, some robot must hold a voxel,
+//! and fillings made early may have used them all; the first removal left
+//! is then doable too unless its foot is a cell still to fill, which the
+//! dry run only uses where additions and removals meet.
+//! `tests/ways_finish.rs` runs random robots with the voxels in hand
+//! counted on every test scenario.) Both rules read the cells next to the one acted on, which a robot sees, and
 //! the state before the step, so two robots acting in one step keep them
 //! too. (The dead-end test of `trellis_core::dead_end` over a robot's view
 //! could not: it took clusters reaching past the view for workable, and on

@@ -105,7 +105,8 @@ struct LocalFronts {
 const TAKING: i32 = 1;
 
 /// How far (L1) from work another robot has taken a robot without work of
-/// its own keeps.
+/// its own keeps: past the cells where the robots that must step off it
+/// step to (with two, robots waiting at three packed them in on the box).
 const KEEP_OFF: i32 = 3;
 
 /// What a pose near work another robot has taken costs a robot that has no
