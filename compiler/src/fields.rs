@@ -26,6 +26,17 @@ pub fn union(s: &Scenario) -> Lattice {
     u
 }
 
+/// The intersection of a scenario (the voxels that stay for good).
+pub fn intersection(s: &Scenario) -> Lattice {
+    let mut l = s.initial.clone();
+    for c in s.initial.iter() {
+        if !s.target.contains(c) {
+            l.remove(c);
+        }
+    }
+    l
+}
+
 /// Multi-source BFS over the faces of `u` (moves treated as reversible),
 /// from every face `p` for which `source(p)` holds.
 pub fn face_bfs(u: &Lattice, plane: Option<trellis_core::Plane>, source: impl Fn(Pose) -> bool) -> Vec<u16> {

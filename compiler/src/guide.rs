@@ -40,19 +40,11 @@ impl Guide {
     /// found; testing every face of the lattice for being one took most of
     /// a step on the 100,000-voxel box.
     pub fn build(map: &GradientMap, l: &Lattice, front: Front, stranded: &[Cell], work: &[Cell]) -> Self {
-        let in_plane = |d: Dir| map.plane.is_none_or(|pl| pl.contains(d));
         let filled = |c: Cell| Some(l.contains(c));
-        // The faces from which `c` can be acted on (the foot and the body
-        // are checked by the search).
-        let acting = |c: Cell| {
-            Dir::ALL.into_iter().filter(move |&d| in_plane(d)).flat_map(move |d| {
-                let foot = c.step(d.opposite());
-                d.tangents()
-                    .into_iter()
-                    .filter(move |&n| in_plane(n) && !l.contains(c.step(n)))
-                    .map(move |n| Pose::new(foot, n))
-            })
-        };
+        // The faces from which `c` can be acted on, lifting through a free
+        // cell (the foot and the body are checked by the search).
+        let acting =
+            |c: Cell| Pose::acting_on(c, map.plane).map(|(_, p)| p).filter(move |p| !l.contains(c.step(p.normal)));
         let next = |removal: bool| {
             work.iter()
                 .copied()

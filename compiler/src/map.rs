@@ -1,6 +1,6 @@
 //! The gradient-field map: plain data, versioned, with a compact wire form.
 
-use crate::fields::{face_bfs, face_bfs_relaxed, union, FAR};
+use crate::fields::{face_bfs, face_bfs_relaxed, intersection, union, FAR};
 use crate::ordering::{ranks, Ordering};
 use crate::potential::{potential, DEFAULT_RADIUS};
 use crate::way::Way;
@@ -77,12 +77,7 @@ impl GradientMap {
         let near = |p: Pose, f: &dyn Fn(Cell) -> bool| p.normal.tangents().into_iter().any(|d| f(p.foot.step(d)));
         // Fields over the start, the end and the union, whichever is shorter:
         // a robot may stand on faces that exist in only one of them.
-        let mut fixed = s.initial.clone();
-        for c in s.initial.iter() {
-            if !s.target.contains(c) {
-                fixed.remove(c);
-            }
-        }
+        let fixed = intersection(s);
         let field = |f: &dyn Fn(Cell) -> bool| {
             let mut best = face_bfs(&u, s.plane, |p| near(p, f));
             for l in [&s.initial, &s.target] {

@@ -24,7 +24,7 @@ use crate::way::Way;
 use rustc_hash::FxHashMap;
 use std::collections::VecDeque;
 use trellis_core::connectivity::connected_after_change;
-use trellis_core::{Cell, Dir, Lattice, Scenario};
+use trellis_core::{Cell, Dir, Lattice, Pose, Scenario};
 
 /// How ranks are computed.
 #[derive(Clone, Copy, PartialEq, Eq, Debug, serde::Serialize, serde::Deserialize)]
@@ -174,22 +174,15 @@ fn best_way(s: &Scenario, l: &Lattice, x: Cell) -> Option<Way> {
     let is_d = |c: Cell| s.initial.contains(c) && !s.target.contains(c);
     let is_a = |c: Cell| s.target.contains(c) && !s.initial.contains(c);
     let mut best: Option<(u8, Way)> = None;
-    for toward in Dir::ALL {
-        let foot = x.step(toward.opposite());
-        if !l.contains(foot) {
+    for (toward, p) in Pose::acting_on(x, s.plane) {
+        let w = Way { toward, normal: p.normal };
+        let (foot, body, lift) = (p.foot, w.body(x), w.lift(x));
+        if !l.contains(foot) || l.contains(body) || l.contains(lift) || !l.bounds().contains(body) {
             continue;
         }
-        for normal in toward.tangents() {
-            let w = Way { toward, normal };
-            let (body, lift) = (w.body(x), w.lift(x));
-            let in_plane = s.plane.is_none_or(|p| p.contains(normal) && p.contains(toward));
-            if !in_plane || l.contains(body) || l.contains(lift) || !l.bounds().contains(body) {
-                continue;
-            }
-            let cost = 4 * is_d(foot) as u8 + is_a(body) as u8 + is_a(lift) as u8;
-            if best.is_none_or(|(b, _)| cost < b) {
-                best = Some((cost, w));
-            }
+        let cost = 4 * is_d(foot) as u8 + is_a(body) as u8 + is_a(lift) as u8;
+        if best.is_none_or(|(b, _)| cost < b) {
+            best = Some((cost, w));
         }
     }
     best.map(|(_, w)| w)

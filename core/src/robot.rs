@@ -22,6 +22,19 @@ impl Pose {
         Pose { foot, normal }
     }
 
+    /// Every pose from which a robot could act on cell `c` (detach the
+    /// voxel there, or attach into it) by MODEL.md's geometry, with the
+    /// direction `d` of the action: the foot `c - d`, the normal `⊥ d`,
+    /// both in `plane`. Whether the foot, the body and the lifting cell
+    /// `c + normal` are as the action needs is the caller's to check.
+    pub fn acting_on(c: Cell, plane: Option<crate::Plane>) -> impl Iterator<Item = (Dir, Pose)> {
+        let in_plane = move |d: Dir| plane.is_none_or(|p| p.contains(d));
+        Dir::ALL.into_iter().filter(move |&d| in_plane(d)).flat_map(move |d| {
+            let foot = c.step(d.opposite());
+            d.tangents().into_iter().filter(move |&n| in_plane(n)).map(move |n| (d, Pose::new(foot, n)))
+        })
+    }
+
     /// The cell the robot's body occupies, `foot + normal`.
     #[inline]
     pub fn body(&self) -> Cell {

@@ -5,8 +5,10 @@
 //! disassembly cell to every assembly cell. They never change during a
 //! search, so one table serves every state.
 
+use crate::relaxed::Relaxed;
 use rustc_hash::FxHashMap;
 use std::collections::VecDeque;
+use std::rc::Rc;
 use trellis_core::{Cell, Scenario};
 
 /// The distance tables of one scenario.
@@ -22,6 +24,9 @@ pub struct DistTable {
     pub a_index: FxHashMap<Cell, usize>,
     /// `transport[d * a_cells.len() + a]`: BFS distance from `d_cells[d]` to `a_cells[a]`.
     pub transport: Vec<u32>,
+    /// Robot moves that every lattice of the run needs (the admissible
+    /// bound's distances), over the same cells.
+    pub relaxed: Rc<Relaxed>,
 }
 
 impl DistTable {
@@ -64,7 +69,8 @@ impl DistTable {
                 }
             }
         }
-        DistTable { d_cells, a_cells, d_index, a_index, transport }
+        let relaxed = Rc::new(Relaxed::new(s, &d_cells, &a_cells));
+        DistTable { d_cells, a_cells, d_index, a_index, transport, relaxed }
     }
 
     /// Transport distance between disassembly cell `d` and assembly cell `a` (indices).
@@ -72,13 +78,6 @@ impl DistTable {
     pub fn transport(&self, d: usize, a: usize) -> u32 {
         self.transport[d * self.a_cells.len() + a]
     }
-}
-
-/// Chebyshev (L∞) distance.
-#[inline]
-pub fn linf(a: Cell, b: Cell) -> i64 {
-    let d = a - b;
-    d.x.abs().max(d.y.abs()).max(d.z.abs()) as i64
 }
 
 /// L1 distance.

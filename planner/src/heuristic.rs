@@ -20,9 +20,8 @@
 //! All are zero exactly at the goal.
 
 use crate::cost::Weights;
-use crate::dist_table::{l1, linf, DistTable};
+use crate::dist_table::{l1, DistTable};
 use crate::reach::{self, Goal, Reach, UNREACHABLE};
-use crate::relaxed::Relaxed;
 use pathfinding::kuhn_munkres::kuhn_munkres_min;
 use pathfinding::matrix::Matrix;
 use rustc_hash::FxHashMap;
@@ -73,9 +72,6 @@ pub struct Heuristic {
     /// Pose distances to acting poses (the matching heuristic's robot
     /// costs; the successor ranking shares them).
     pub reach: Reach,
-    /// Moves every lattice of the run needs (the admissible bound's; built
-    /// only for it).
-    relaxed: Option<std::rc::Rc<Relaxed>>,
 }
 
 /// A min-cost matching of the smaller side completely into the larger.
@@ -118,14 +114,7 @@ impl Heuristic {
             d_front: Vec::new(),
             a_front: Vec::new(),
             fronts: None,
-            relaxed: None,
         }
-    }
-
-    /// Gives the admissible bound the relaxed move distances of its
-    /// scenario (without them it uses L∞ distances, which are far weaker).
-    pub fn set_relaxed(&mut self, r: std::rc::Rc<Relaxed>) {
-        self.relaxed = Some(r);
     }
 
     /// The order in which the assembly cells are to be filled (the
@@ -302,11 +291,12 @@ impl Heuristic {
         v
     }
 
-    /// An admissible bound on the remaining cost. A robot's foot moves at
-    /// most one cell (L∞) per move, and detaching `d` or attaching at `a`
-    /// needs the foot next to it, so carrying a voxel from `d` to `a` takes
-    /// at least `L∞(d, a) − 2` moves, and reaching `a` from foot `f` at least
-    /// `L∞(f, a) − 1`. Every voxel still to remove needs a detach, an attach,
+    /// An admissible bound on the remaining cost. Moves are counted over the
+    /// relaxed move graph ([`crate::relaxed`]), which no lattice of the run
+    /// can shorten: carrying a voxel from `d` to `a` takes at least the
+    /// moves from a pose that can lift `d` to one that can fill `a`, and
+    /// reaching work from a pose at least the moves to a pose that can do
+    /// it. Every voxel still to remove needs a detach, an attach,
     /// a carry into its own empty cell (a min-cost matching, the carried
     /// voxels included) and a pick-up walk, from where an empty robot
     /// stands now or from an attach still to come, each used at most once
@@ -324,42 +314,37 @@ impl Heuristic {
         if live.is_empty() {
             return if self.d_left.is_empty() && cfg.carried() == 0 { 0 } else { i64::MAX / 4 };
         }
-        let a_cells: Vec<Cell> = self.a_left.iter().map(|&i| t.a_cells[i]).collect();
-        let d_cells: Vec<Cell> = self.d_left.iter().map(|&i| t.d_cells[i]).collect();
+        let (na, nd) = (self.a_left.len(), self.d_left.len());
         let carriers: Vec<Pose> = live.iter().filter(|r| r.carrying).map(|r| r.pose).collect();
         let empties: Vec<Pose> = live.iter().filter(|r| !r.carrying).map(|r| r.pose).collect();
         // Moves: between a lift of voxel `d` and a filling of cell `a`
         // (indices into d_left, a_left), and from a robot's pose to either.
-        let relaxed = self.relaxed.as_deref();
+        let relaxed = &*t.relaxed;
         let (d_left, a_left) = (&self.d_left, &self.a_left);
-        let carry_da = |d: usize, a: usize| match relaxed {
-            Some(x) => x.carry(d_left[d], a_left[a]),
-            None => (linf(d_cells[d], a_cells[a]) - 2).max(0),
-        };
-        let to_a = |p: Pose, a: usize| match relaxed {
-            Some(x) => x.to_assembly(a_left[a], p),
-            None => (linf(p.foot, a_cells[a]) - 1).max(0),
-        };
-        let to_d = |p: Pose, d: usize| match relaxed {
-            Some(x) => x.to_disassembly(d_left[d], p),
-            None => (linf(p.foot, d_cells[d]) - 1).max(0),
-        };
-        let mut work = (wd + wa) * d_cells.len() as i64
+        let carry_da = |d: usize, a: usize| relaxed.carry(d_left[d], a_left[a]);
+        let to_a = |p: Pose, a: usize| relaxed.to_assembly(a_left[a], p);
+        let to_d = |p: Pose, d: usize| relaxed.to_disassembly(d_left[d], p);
+        let mut work = (wd + wa) * nd as i64
             + wa * carriers.len() as i64
             + (wt + wa) * cfg.robots().iter().filter(|r| r.failed && r.carrying).count() as i64;
         // Carries: every voxel still to remove and every carried one goes
         // into a distinct empty cell.
-        let (carry, _) = min_matching(d_cells.len() + carriers.len(), a_cells.len(), |r, c| {
-            if r < d_cells.len() {
-                carry_da(r, c)
-            } else {
-                to_a(carriers[r - d_cells.len()], c)
-            }
-        });
+        let (carry, _) =
+            min_matching(
+                nd + carriers.len(),
+                na,
+                |r, c| {
+                    if r < nd {
+                        carry_da(r, c)
+                    } else {
+                        to_a(carriers[r - nd], c)
+                    }
+                },
+            );
         // Pick-ups: every voxel still to remove is lifted by a robot coming
         // either from where an empty robot stands now or from an attach
         // still to come, each at most once.
-        let (pickup, _) = min_matching(d_cells.len(), empties.len() + a_cells.len(), |r, c| {
+        let (pickup, _) = min_matching(nd, empties.len() + na, |r, c| {
             if c < empties.len() {
                 to_d(empties[c], r)
             } else {
@@ -367,11 +352,8 @@ impl Heuristic {
             }
         });
         work += wm * (carry + pickup);
-        let longest = carriers
-            .iter()
-            .map(|&p| wa + wm * (0..a_cells.len()).map(|a| to_a(p, a)).min().unwrap_or(0))
-            .max()
-            .unwrap_or(0);
+        let longest =
+            carriers.iter().map(|&p| wa + wm * (0..na).map(|a| to_a(p, a)).min().unwrap_or(0)).max().unwrap_or(0);
         let n = live.len() as i64;
         ((work + n - 1) / n).max(longest)
     }

@@ -51,28 +51,13 @@ fn pose_index(l: &Lattice, p: Pose) -> Option<usize> {
 
 /// The poses of `l` (inside its bounds and `plane`) from which `goal` on `c` is possible.
 pub fn acting_poses(l: &Lattice, plane: Option<Plane>, c: Cell, goal: Goal) -> Vec<Pose> {
-    let in_plane = |d: Dir| plane.is_none_or(|p| p.contains(d));
-    let mut out = Vec::new();
     if l.contains(c) != (goal == Goal::Detach) {
-        return out;
+        return Vec::new();
     }
-    for d in Dir::ALL {
-        if !in_plane(d) {
-            continue;
-        }
-        // The foot is `c - d`; the robot acts in direction `d`.
-        let foot = c.step(d.opposite());
-        if !l.contains(foot) {
-            continue;
-        }
-        for n in d.tangents() {
-            let p = Pose::new(foot, n);
-            if in_plane(n) && p.is_valid_in(l) && l.bounds().contains(p.body()) && !l.contains(c.step(n)) {
-                out.push(p);
-            }
-        }
-    }
-    out
+    Pose::acting_on(c, plane)
+        .map(|(_, p)| p)
+        .filter(|p| p.is_valid_in(l) && l.bounds().contains(p.body()) && !l.contains(c.step(p.normal)))
+        .collect()
 }
 
 /// The poses one move away from `p` in `l` (inside the bounds and `plane`).

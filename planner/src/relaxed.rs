@@ -13,7 +13,7 @@
 //! [`crate::reach`]), so one search from the poses that can act on a cell
 //! gives the distance of every pose to them.
 
-use trellis_compiler::fields::{face_bfs_relaxed, face_index, union, FAR};
+use trellis_compiler::fields::{face_bfs_relaxed, face_index, intersection, union, FAR};
 use trellis_core::{Cell, Dir, Lattice, Pose, Scenario};
 
 /// Stands for "no way at all" in the bound (far above any real distance,
@@ -39,11 +39,7 @@ impl Relaxed {
     /// The distances for `s`, over its disassembly cells `d_cells` and
     /// assembly cells `a_cells`.
     pub fn new(s: &Scenario, d_cells: &[Cell], a_cells: &[Cell]) -> Self {
-        let u = union(s);
-        let mut fixed = s.initial.clone();
-        for &c in d_cells {
-            fixed.remove(c);
-        }
+        let (u, fixed) = (union(s), intersection(s));
         let plane = s.rules().plane;
         let in_plane = |d: Dir| plane.is_none_or(|p| p.contains(d));
         // A pose acts on `c` from a foot next to it, lifting through a cell
@@ -56,15 +52,10 @@ impl Relaxed {
         };
         let to_a: Vec<Vec<u16>> = a_cells.iter().map(|&a| field(a)).collect();
         let to_d: Vec<Vec<u16>> = d_cells.iter().map(|&d| field(d)).collect();
-        let acting = |c: Cell| {
-            Dir::ALL.into_iter().filter(move |&t| in_plane(t)).flat_map(move |t| {
-                t.tangents().into_iter().filter(move |&n| in_plane(n)).map(move |n| Pose::new(c.step(t.opposite()), n))
-            })
-        };
         let mut carry = Vec::with_capacity(d_cells.len() * a_cells.len());
         for &d in d_cells {
             for f in &to_a {
-                carry.push(acting(d).map(|p| at(&u, f, p)).min().unwrap_or(NONE));
+                carry.push(Pose::acting_on(d, plane).map(|(_, p)| at(&u, f, p)).min().unwrap_or(NONE));
             }
         }
         Relaxed { union: u, to_a, to_d, carry, a_count: a_cells.len() }

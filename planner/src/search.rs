@@ -301,12 +301,7 @@ fn search_once(
     let kind = if params.mode == Mode::Exact { HeuristicKind::LowerBound } else { params.heuristic };
     let plane = scenario.rules().plane;
     let mut heur = Heuristic::new(kind, table.clone(), params.weights, Reach::new(plane, params.memory / 8));
-    let relaxed = std::rc::Rc::new(crate::relaxed::Relaxed::new(scenario, &table.d_cells, &table.a_cells));
-    if kind == HeuristicKind::LowerBound {
-        heur.set_relaxed(relaxed.clone());
-    }
     let mut lb = Heuristic::new(HeuristicKind::LowerBound, table, params.weights, Reach::new(plane, 0));
-    lb.set_relaxed(relaxed);
     let zob = Zobrist::new(&start.lattice);
     let changeable: Vec<Cell> = scenario
         .initial
