@@ -19,12 +19,14 @@
 //!
 //! All are zero exactly at the goal.
 
+use crate::assignment::Assignment;
 use crate::cost::Weights;
 use crate::dist_table::{l1, DistTable};
 use crate::reach::{self, Goal, Reach, UNREACHABLE};
 use pathfinding::kuhn_munkres::kuhn_munkres_min;
 use pathfinding::matrix::Matrix;
 use rustc_hash::FxHashMap;
+use std::rc::Rc;
 use trellis_core::{Cell, Configuration, Pose, Robot};
 
 /// Which heuristic guides the search.
@@ -60,6 +62,9 @@ pub struct Heuristic {
     table: DistTable,
     w: Weights,
     da_cache: FxHashMap<u64, i64>,
+    bound_cache: FxHashMap<u64, Rc<BoundBase>>,
+    scratch: Assignment,
+    bound_bytes: usize,
     /// Rank of each assembly cell (index into the table's `a_cells`) in the
     /// order the cells are to be filled.
     add_rank: Vec<u32>,
@@ -109,6 +114,9 @@ impl Heuristic {
             w,
             add_rank: (0..a_count as u32).collect(),
             da_cache: FxHashMap::default(),
+            bound_cache: FxHashMap::default(),
+            scratch: Assignment::default(),
+            bound_bytes: 0,
             d_left: Vec::new(),
             a_left: Vec::new(),
             d_front: Vec::new(),
@@ -139,7 +147,7 @@ impl Heuristic {
 
     /// Bytes held by the voxel-matching cache and the pose distances.
     pub fn cache_bytes(&self) -> usize {
-        self.da_cache.capacity() * 17 + self.reach.bytes()
+        self.da_cache.capacity() * 17 + self.reach.bytes() + self.bound_bytes
     }
 
     fn scan(&mut self, cfg: &Configuration) {
@@ -172,6 +180,9 @@ impl Heuristic {
 
     /// The heuristic value of `cfg`, whose changeable cells hash to `lattice_hash`.
     pub fn eval(&mut self, cfg: &Configuration, lattice_hash: u64) -> i64 {
+        if self.kind == HeuristicKind::LowerBound {
+            return self.lower_bound(cfg, lattice_hash);
+        }
         self.scan(cfg);
         let live = || cfg.robots().iter().filter(|r| !r.failed);
         let carried_live = live().filter(|r| r.carrying).count() as i64;
@@ -184,7 +195,7 @@ impl Heuristic {
         }
         let base = (wd + wa) * nd + wa * carried_live + (wt + wa) * carried_failed;
         match self.kind {
-            HeuristicKind::LowerBound => self.lower_bound(cfg),
+            HeuristicKind::LowerBound => self.lower_bound(cfg, lattice_hash),
             HeuristicKind::Matching => {
                 let da = self.voxel_matching(lattice_hash, carried_live + carried_failed);
                 let carriers: Vec<&Robot> = live().filter(|r| r.carrying).collect();
@@ -305,22 +316,21 @@ impl Heuristic {
     /// bounds the cost; so does each carrying robot's own remaining work.
     /// (The planner uses no handoffs between live robots, so none shortens
     /// a carry.)
-    pub fn lower_bound(&mut self, cfg: &Configuration) -> i64 {
-        self.scan(cfg);
+    pub fn lower_bound(&mut self, cfg: &Configuration, lattice_hash: u64) -> i64 {
         let w = self.w;
         let (wm, wd, wa, wt) = (w.moves as i64, w.detach as i64, w.attach as i64, w.take as i64);
-        let t = &self.table;
         let live: Vec<&Robot> = cfg.robots().iter().filter(|r| !r.failed).collect();
+        let base = self.bound_base(cfg, lattice_hash, live.len());
+        let relaxed = &*self.table.relaxed;
+        let (d_left, a_left) = (&base.d_left, &base.a_left);
         if live.is_empty() {
-            return if self.d_left.is_empty() && cfg.carried() == 0 { 0 } else { i64::MAX / 4 };
+            return if d_left.is_empty() && cfg.carried() == 0 { 0 } else { i64::MAX / 4 };
         }
-        let (na, nd) = (self.a_left.len(), self.d_left.len());
+        let (na, nd) = (a_left.len(), d_left.len());
         let carriers: Vec<Pose> = live.iter().filter(|r| r.carrying).map(|r| r.pose).collect();
         let empties: Vec<Pose> = live.iter().filter(|r| !r.carrying).map(|r| r.pose).collect();
         // Moves: between a lift of voxel `d` and a filling of cell `a`
         // (indices into d_left, a_left), and from a robot's pose to either.
-        let relaxed = &*t.relaxed;
-        let (d_left, a_left) = (&self.d_left, &self.a_left);
         let carry_da = |d: usize, a: usize| relaxed.carry(d_left[d], a_left[a]);
         let to_a = |p: Pose, a: usize| relaxed.to_assembly(a_left[a], p);
         let to_d = |p: Pose, d: usize| relaxed.to_disassembly(d_left[d], p);
@@ -328,33 +338,108 @@ impl Heuristic {
             + wa * carriers.len() as i64
             + (wt + wa) * cfg.robots().iter().filter(|r| r.failed && r.carrying).count() as i64;
         // Carries: every voxel still to remove and every carried one goes
-        // into a distinct empty cell.
-        let (carry, _) =
-            min_matching(
-                nd + carriers.len(),
-                na,
-                |r, c| {
-                    if r < nd {
-                        carry_da(r, c)
-                    } else {
-                        to_a(carriers[r - nd], c)
-                    }
-                },
-            );
+        // into a distinct empty cell. Rows: the voxels (kept per lattice),
+        // then the carriers.
+        let carry_cost = |r: usize, c: usize| if r < nd { carry_da(r, c) } else { to_a(carriers[r - nd], c) };
+        let carry = if nd + carriers.len() <= na {
+            let a = &mut self.scratch;
+            a.clone_from(&base.carry);
+            while a.rows() < nd + carriers.len() {
+                a.add_row(&carry_cost);
+            }
+            a.cost(&carry_cost)
+        } else {
+            min_matching(nd + carriers.len(), na, carry_cost).0
+        };
         // Pick-ups: every voxel still to remove is lifted by a robot coming
         // either from where an empty robot stands now or from an attach
-        // still to come, each at most once.
-        let (pickup, _) = min_matching(nd, empties.len() + na, |r, c| {
-            if c < empties.len() {
-                to_d(empties[c], r)
-            } else {
-                carry_da(r, c - empties.len())
+        // still to come, each at most once. Solved square, the other way
+        // round: rows are the attaches (kept per lattice), then the live
+        // robots; columns the voxels, then as many free columns as leave
+        // it square. A carrier (not yet free to pick up) takes a free one.
+        let pickup = if nd <= empties.len() + na {
+            let live_poses: Vec<Option<Pose>> = live.iter().map(|r| (!r.carrying).then_some(r.pose)).collect();
+            let pickup_cost = |r: usize, c: usize| match (r.checked_sub(na), c < nd) {
+                (_, false) => 0,
+                (None, true) => carry_da(c, r),
+                (Some(k), true) => live_poses[k].map_or(NONE, |p| to_d(p, c)),
+            };
+            let a = &mut self.scratch;
+            a.clone_from(&base.pickup);
+            while a.rows() < na + live.len() {
+                a.add_row(&pickup_cost);
             }
-        });
+            a.cost(&pickup_cost)
+        } else {
+            let cost = |r: usize, c: usize| {
+                if c < empties.len() {
+                    to_d(empties[c], r)
+                } else {
+                    carry_da(r, c - empties.len())
+                }
+            };
+            min_matching(nd, empties.len() + na, cost).0
+        };
         work += wm * (carry + pickup);
         let longest =
             carriers.iter().map(|&p| wa + wm * (0..na).map(|a| to_a(p, a)).min().unwrap_or(0)).max().unwrap_or(0);
         let n = live.len() as i64;
         ((work + n - 1) / n).max(longest)
     }
+
+    /// The lattice's part of the bound: the voxels and cells left, and
+    /// their rows of the two matchings solved, kept per lattice.
+    fn bound_base(&mut self, cfg: &Configuration, lattice_hash: u64, live: usize) -> Rc<BoundBase> {
+        let key = lattice_hash ^ crate::hash::mix(0xB0_0000 | live as u64);
+        if let Some(b) = self.bound_cache.get(&key) {
+            return b.clone();
+        }
+        let l = &cfg.lattice;
+        let t = &self.table;
+        let d_left: Vec<usize> = (0..t.d_cells.len()).filter(|&i| l.contains(t.d_cells[i])).collect();
+        let a_left: Vec<usize> = (0..t.a_cells.len()).filter(|&i| !l.contains(t.a_cells[i])).collect();
+        let (na, nd) = (a_left.len(), d_left.len());
+        let relaxed = &*t.relaxed;
+        let carry_da = |d: usize, a: usize| relaxed.carry(d_left[d], a_left[a]);
+        let mut carry = Assignment::new(na);
+        if nd <= na {
+            for _ in 0..nd {
+                carry.add_row(&carry_da);
+            }
+        }
+        let mut pickup = Assignment::new(na + live);
+        if nd <= na + live {
+            let cost = |r: usize, c: usize| if c < nd { carry_da(c, r) } else { 0 };
+            for _ in 0..na {
+                pickup.add_row(&cost);
+            }
+        }
+        if self.bound_cache.len() >= BOUND_CACHE {
+            self.bound_cache.clear();
+            self.bound_bytes = 0;
+        }
+        self.bound_bytes += 64 + 8 * (nd + na) + carry.bytes() + pickup.bytes();
+        let b = Rc::new(BoundBase { d_left, a_left, carry, pickup });
+        self.bound_cache.insert(key, b.clone());
+        b
+    }
+}
+
+/// Kept bound bases before the cache starts over (a few hundred bytes each).
+const BOUND_CACHE: usize = 1 << 16;
+
+/// Stands for "no way" in the pick-up matching (as in [`crate::relaxed`]).
+const NONE: i64 = 1 << 20;
+
+/// What the admissible bound keeps per lattice.
+#[derive(Debug)]
+struct BoundBase {
+    /// The disassembly voxels left (indices into the table's `d_cells`).
+    d_left: Vec<usize>,
+    /// The assembly cells left empty (indices into `a_cells`).
+    a_left: Vec<usize>,
+    /// The carry matching with the voxels' rows solved.
+    carry: Assignment,
+    /// The pick-up matching with the attaches' rows solved.
+    pickup: Assignment,
 }

@@ -14,6 +14,7 @@
 
 #![warn(missing_docs)]
 
+pub mod assignment;
 pub mod cost;
 pub use trellis_core::dead_end;
 pub mod dist_table;

@@ -199,6 +199,23 @@ impl Store {
             .collect()
     }
 
+    /// The configuration of node `id` taken out of the cache for its
+    /// expansion (replayed when not there), and whether it was there: give
+    /// it back with [`Store::put_back`]. Saves a copy per expansion.
+    fn take_state(&mut self, id: u32, scenario: &Scenario, ids: &[trellis_core::RobotId]) -> (Configuration, bool) {
+        match self.cache.remove(&id) {
+            Some(c) => (c, true),
+            None => (self.state(id, scenario, ids), false),
+        }
+    }
+
+    fn put_back(&mut self, id: u32, cfg: Configuration, was_cached: bool) {
+        // A replayed one was cached by `state` already.
+        if was_cached {
+            self.cache.insert(id, cfg);
+        }
+    }
+
     /// The configuration of node `id`, replayed from its nearest cached ancestor.
     fn state(&mut self, id: u32, scenario: &Scenario, ids: &[trellis_core::RobotId]) -> Configuration {
         if let Some(c) = self.cache.get(&id) {
@@ -290,6 +307,31 @@ pub fn search(
     }
 }
 
+/// The state hash of the step `acts` out of `cfg` (whose lattice part is
+/// `lattice_hash`) without applying it, or `None` for a step with a
+/// hand-over (a taken voxel changes the giver too).
+fn predicted_hash(zob: &Zobrist, lattice_hash: u64, cfg: &Configuration, acts: &[Action]) -> Option<u64> {
+    let mut h = lattice_hash;
+    for (i, (r, a)) in cfg.robots().iter().zip(acts).enumerate() {
+        let mut next = *r;
+        match *a {
+            Action::Wait => {}
+            Action::Move(d) => next.pose = r.pose.moved(d, &cfg.lattice).0,
+            Action::Detach(d) => {
+                next.carrying = true;
+                h ^= zob.cell_key(r.pose.foot.step(d));
+            }
+            Action::Attach(d) => {
+                next.carrying = false;
+                h ^= zob.cell_key(r.pose.foot.step(d));
+            }
+            Action::Give(_) | Action::Take(_) => return None,
+        }
+        h ^= zob.robot_key(i, &next);
+    }
+    Some(h)
+}
+
 fn search_once(
     scenario: &Scenario,
     start: &Configuration,
@@ -339,7 +381,7 @@ fn search_once(
     let lh0 = zob.lattice_hash(&start.lattice, &changeable);
     heur.fronts = next_of(&start.lattice, lh0, &expander.dead);
     let h0 = heur.eval(start, lh0);
-    let mut stats = SearchStats { lower_bound: lb.lower_bound(start) as u64, ..Default::default() };
+    let mut stats = SearchStats { lower_bound: lb.lower_bound(start, lh0) as u64, ..Default::default() };
     let root =
         store.push(Node { parent: NO_PARENT, g: 0, h: h0 as u32, lattice_hash: lh0 }, &vec![Action::Wait; ids.len()]);
     store.cache.insert(root, start.clone());
@@ -366,11 +408,19 @@ fn search_once(
                     stats: &mut SearchStats,
                     id: u32|
      -> Vec<u32> {
-        let cfg = store.state(id, scenario, &ids);
+        let (cfg, was_cached) = store.take_state(id, scenario, &ids);
         let parent = store.nodes[id as usize];
         let allowed = next_of(&cfg.lattice, parent.lattice_hash, &expander.dead);
         expander.allowed = allowed;
-        expander.expand(&cfg, parent.lattice_hash, &mut heur.reach, children);
+        // Seen states are told by the hash their step would give, before
+        // the step is applied and checked.
+        let mut seen = |cfg: &Configuration, acts: &[Action]| {
+            predicted_hash(&zob, parent.lattice_hash, cfg, acts).is_some_and(|hash| {
+                let g = parent.g + params.weights.step_cost(acts.iter().copied());
+                closed.get(&hash).is_some_and(|&old| old <= g)
+            })
+        };
+        expander.expand(&cfg, parent.lattice_hash, &mut heur.reach, &mut seen, children);
         stats.expanded += 1;
         let mut out = Vec::with_capacity(children.len());
         for s in children.drain(..) {
@@ -379,6 +429,7 @@ fn search_once(
                 lh ^= zob.cell_key(*c);
             }
             let hash = zob.state_hash(lh, s.next.robots());
+            debug_assert!(predicted_hash(&zob, parent.lattice_hash, &cfg, &s.actions).is_none_or(|p| p == hash));
             let g = parent.g + params.weights.step_cost(s.actions.iter().copied());
             if closed.get(&hash).is_some_and(|&old| old <= g) {
                 continue;
@@ -391,6 +442,7 @@ fn search_once(
             store.cache(child, s.next);
             out.push(child);
         }
+        store.put_back(id, cfg, was_cached);
         out
     };
     let check_limits = |store: &Store, closed: usize, open: usize, extra: usize, stats: &mut SearchStats| {

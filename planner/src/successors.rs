@@ -177,8 +177,18 @@ impl<'a> Expander<'a> {
 
     /// Every legal joint step out of `cfg` (the all-wait step left out);
     /// `lattice_hash` is the hash of `cfg`'s changeable cells, the key of
-    /// `reach`'s cache.
-    pub fn expand(&mut self, cfg: &Configuration, lattice_hash: u64, reach: &mut Reach, out: &mut Vec<Successor>) {
+    /// `reach`'s cache. Joint steps for which `skip` says yes (given `cfg`
+    /// and one action per robot) are left out before they are applied and
+    /// checked: the search's test for states it has seen, which most
+    /// children are.
+    pub fn expand(
+        &mut self,
+        cfg: &Configuration,
+        lattice_hash: u64,
+        reach: &mut Reach,
+        skip: &mut dyn FnMut(&Configuration, &[Action]) -> bool,
+        out: &mut Vec<Successor>,
+    ) {
         out.clear();
         let n = cfg.robots().len();
         let mut per: Vec<Vec<Action>> = (0..n).map(|i| self.candidates(cfg, i)).collect();
@@ -197,7 +207,7 @@ impl<'a> Expander<'a> {
         let mut chosen: Vec<Action> = Vec::with_capacity(n);
         let mut ends: Vec<(Cell, Cell)> = Vec::with_capacity(n); // (start body, end body)
         let mut touched: Vec<Cell> = Vec::new();
-        self.dfs(cfg, &per, &mut chosen, &mut ends, &mut touched, out);
+        self.dfs(cfg, &per, &mut chosen, &mut ends, &mut touched, skip, out);
     }
 
     fn dfs(
@@ -207,11 +217,12 @@ impl<'a> Expander<'a> {
         chosen: &mut Vec<Action>,
         ends: &mut Vec<(Cell, Cell)>,
         touched: &mut Vec<Cell>,
+        skip: &mut dyn FnMut(&Configuration, &[Action]) -> bool,
         out: &mut Vec<Successor>,
     ) {
         let k = chosen.len();
         if k == per.len() {
-            if chosen.iter().all(|a| *a == Action::Wait) {
+            if chosen.iter().all(|a| *a == Action::Wait) || skip(cfg, chosen) {
                 return;
             }
             let acts: Vec<RobotAction> = cfg
@@ -255,7 +266,7 @@ impl<'a> Expander<'a> {
             }
             chosen.push(a);
             ends.push((r.body(), end));
-            self.dfs(cfg, per, chosen, ends, touched, out);
+            self.dfs(cfg, per, chosen, ends, touched, skip, out);
             chosen.pop();
             ends.pop();
             if target.is_some() {

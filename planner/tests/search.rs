@@ -29,7 +29,7 @@ fn brute_force(s: &Scenario, cap: usize) -> Option<Option<u64>> {
         if c.is_complete(&s.target) {
             return Some(Some(d));
         }
-        exp.expand(&c, 0, &mut Reach::new(s.rules().plane, 0), &mut out);
+        exp.expand(&c, 0, &mut Reach::new(s.rules().plane, 0), &mut |_, _| false, &mut out);
         for k in out.drain(..) {
             if seen.insert(k.next.clone()) {
                 if seen.len() > cap {

@@ -49,11 +49,12 @@ pub fn run(a: &PlanCmd) -> anyhow::Result<ExitCode> {
     trace.commit(&summary).with_context(|| a.output.display().to_string())?;
     let first = &exec.searches[0];
     let expanded: u64 = exec.searches.iter().map(|s| s.expanded).sum();
+    let generated: u64 = exec.searches.iter().map(|s| s.generated).sum();
     let search_ms: u64 = exec.searches.iter().map(|s| s.wall_ms).sum::<u64>().max(1);
     let peak = exec.searches.iter().map(|s| s.peak_memory).max().unwrap_or(0);
     println!(
         "{}: {} in {} steps (distance {}, {} detaches, {} attaches, {} waits); {} search{} ({} replan{}), {} nodes expanded \
-         at {:.0} nodes/s, peak search memory {:.1} MiB; first plan cost {} against a lower bound of {} ({}); trace {}",
+         ({} generated) at {:.0} nodes/s, peak search memory {:.1} MiB; first plan cost {} against a lower bound of {} ({}); trace {}",
         s.name,
         if summary.complete { "complete" } else { "NOT complete" },
         summary.makespan,
@@ -66,6 +67,7 @@ pub fn run(a: &PlanCmd) -> anyhow::Result<ExitCode> {
         exec.searches.len() - 1,
         if exec.searches.len() == 2 { "" } else { "s" },
         expanded,
+        generated,
         expanded as f64 * 1000.0 / search_ms as f64,
         peak as f64 / (1024.0 * 1024.0),
         first.cost,
