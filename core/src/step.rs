@@ -310,16 +310,18 @@ impl Stepper {
                 }
             }
         }
-        let pre = |ok: bool, why: &str| {
+        // The reason is written only for a request that breaks the rule:
+        // most requests are legal, and the planner checks thousands a second.
+        let pre = |ok: bool, why: &dyn Fn() -> String| {
             if ok {
                 None
             } else {
-                Some(violation(1, vec![i], format!("robot {}: {a}: {why}", r.id)))
+                Some(violation(1, vec![i], format!("robot {}: {a}: {}", r.id, why())))
             }
         };
         let foot = r.pose.foot;
         if let Some(d) = a.dir() {
-            if let Some(v) = pre(d.is_perpendicular(n), &format!("{d} is not tangent to the normal {n}")) {
+            if let Some(v) = pre(d.is_perpendicular(n), &|| format!("{d} is not tangent to the normal {n}")) {
                 return Some(v);
             }
         }
@@ -337,26 +339,24 @@ impl Stepper {
                 }
             }
             Action::Detach(d) => {
-                let v = pre(!r.carrying, "already carrying")
-                    .or_else(|| pre(l.contains(foot.step(d)), &format!("no voxel at {}", foot.step(d))))
+                let v = pre(!r.carrying, &|| "already carrying".to_string())
+                    .or_else(|| pre(l.contains(foot.step(d)), &|| format!("no voxel at {}", foot.step(d))))
                     .or_else(|| {
-                        pre(
-                            !l.contains(foot.step(d).step(n)),
-                            &format!("{} above the voxel is not free", foot.step(d).step(n)),
-                        )
+                        pre(!l.contains(foot.step(d).step(n)), &|| {
+                            format!("{} above the voxel is not free", foot.step(d).step(n))
+                        })
                     });
                 if v.is_some() {
                     return v;
                 }
             }
             Action::Attach(d) => {
-                let v = pre(r.carrying, "not carrying")
-                    .or_else(|| pre(!l.contains(foot.step(d)), &format!("{} already holds a voxel", foot.step(d))))
+                let v = pre(r.carrying, &|| "not carrying".to_string())
+                    .or_else(|| pre(!l.contains(foot.step(d)), &|| format!("{} already holds a voxel", foot.step(d))))
                     .or_else(|| {
-                        pre(
-                            !l.contains(foot.step(d).step(n)),
-                            &format!("{} above the cell is not free", foot.step(d).step(n)),
-                        )
+                        pre(!l.contains(foot.step(d).step(n)), &|| {
+                            format!("{} above the cell is not free", foot.step(d).step(n))
+                        })
                     });
                 if v.is_some() {
                     return v;
@@ -372,23 +372,24 @@ impl Stepper {
             Action::Give(to) | Action::Take(to) => {
                 let give = matches!(a, Action::Give(_));
                 let Some(j) = cfg.robot_index(to).filter(|&j| j != i) else {
-                    return pre(false, &format!("no other robot {to}"));
+                    return pre(false, &|| format!("no other robot {to}"));
                 };
                 let o = &robots[j];
                 let v = if give {
-                    pre(r.carrying, "not carrying")
-                        .or_else(|| pre(!o.carrying, &format!("robot {to} is carrying")))
+                    pre(r.carrying, &|| "not carrying".to_string())
+                        .or_else(|| pre(!o.carrying, &|| format!("robot {to} is carrying")))
                         .or_else(|| {
-                            pre(self.acts[j] == Action::Take(r.id), &format!("robot {to} does not take from {}", r.id))
+                            pre(self.acts[j] == Action::Take(r.id), &|| {
+                                format!("robot {to} does not take from {}", r.id)
+                            })
                         })
                 } else {
-                    pre(!r.carrying, "already carrying")
-                        .or_else(|| pre(o.carrying, &format!("robot {to} is not carrying")))
+                    pre(!r.carrying, &|| "already carrying".to_string())
+                        .or_else(|| pre(o.carrying, &|| format!("robot {to} is not carrying")))
                         .or_else(|| {
-                            pre(
-                                self.acts[j] == Action::Give(r.id) || self.failed[j],
-                                &format!("robot {to} does not give to {} and has not failed", r.id),
-                            )
+                            pre(self.acts[j] == Action::Give(r.id) || self.failed[j], &|| {
+                                format!("robot {to} does not give to {} and has not failed", r.id)
+                            })
                         })
                 };
                 if let Some(mut v) = v {

@@ -64,6 +64,8 @@ pub struct Heuristic {
     da_cache: FxHashMap<u64, i64>,
     bound_cache: FxHashMap<u64, Rc<BoundBase>>,
     scratch: Assignment,
+    /// The robots' rows of the bound's matchings (scratch).
+    rows: Vec<i64>,
     bound_bytes: usize,
     /// Rank of each assembly cell (index into the table's `a_cells`) in the
     /// order the cells are to be filled.
@@ -116,6 +118,7 @@ impl Heuristic {
             da_cache: FxHashMap::default(),
             bound_cache: FxHashMap::default(),
             scratch: Assignment::default(),
+            rows: Vec::new(),
             bound_bytes: 0,
             d_left: Vec::new(),
             a_left: Vec::new(),
@@ -340,7 +343,12 @@ impl Heuristic {
         // Carries: every voxel still to remove and every carried one goes
         // into a distinct empty cell. Rows: the voxels (kept per lattice),
         // then the carriers.
-        let carry_cost = |r: usize, c: usize| if r < nd { carry_da(r, c) } else { to_a(carriers[r - nd], c) };
+        // The robots' rows are looked up once each (a pose's distances
+        // cost more than the table's), then read as often as the solve needs.
+        let mut rows = std::mem::take(&mut self.rows);
+        rows.clear();
+        rows.extend(carriers.iter().flat_map(|&p| (0..na).map(move |c| to_a(p, c))));
+        let carry_cost = |r: usize, c: usize| if r < nd { carry_da(r, c) } else { rows[(r - nd) * na + c] };
         let carry = if nd + carriers.len() <= na {
             let a = &mut self.scratch;
             a.clone_from(&base.carry);
@@ -358,11 +366,14 @@ impl Heuristic {
         // robots; columns the voxels, then as many free columns as leave
         // it square. A carrier (not yet free to pick up) takes a free one.
         let pickup = if nd <= empties.len() + na {
-            let live_poses: Vec<Option<Pose>> = live.iter().map(|r| (!r.carrying).then_some(r.pose)).collect();
+            let at = rows.len();
+            rows.extend(
+                live.iter().flat_map(|r| (0..nd).map(move |c| if r.carrying { NONE } else { to_d(r.pose, c) })),
+            );
             let pickup_cost = |r: usize, c: usize| match (r.checked_sub(na), c < nd) {
                 (_, false) => 0,
                 (None, true) => carry_da(c, r),
-                (Some(k), true) => live_poses[k].map_or(NONE, |p| to_d(p, c)),
+                (Some(k), true) => rows[at + k * nd + c],
             };
             let a = &mut self.scratch;
             a.clone_from(&base.pickup);
@@ -381,8 +392,11 @@ impl Heuristic {
             min_matching(nd, empties.len() + na, cost).0
         };
         work += wm * (carry + pickup);
-        let longest =
-            carriers.iter().map(|&p| wa + wm * (0..na).map(|a| to_a(p, a)).min().unwrap_or(0)).max().unwrap_or(0);
+        let longest = (0..carriers.len())
+            .map(|k| wa + wm * rows[k * na..(k + 1) * na].iter().copied().min().unwrap_or(0))
+            .max()
+            .unwrap_or(0);
+        self.rows = rows;
         let n = live.len() as i64;
         ((work + n - 1) / n).max(longest)
     }

@@ -15,6 +15,7 @@
 #![warn(missing_docs)]
 
 pub mod assignment;
+pub mod config_cache;
 pub mod cost;
 pub use trellis_core::dead_end;
 pub mod dist_table;

@@ -11,6 +11,7 @@
 //! design needs what that lacks: states that are not kept in memory (rebuilt
 //! by replay), a memory budget, and the expand-limited greedy mode.
 
+use crate::config_cache::ConfigCache;
 use crate::cost::Weights;
 use crate::dist_table::DistTable;
 use crate::hash::Zobrist;
@@ -19,7 +20,7 @@ use crate::reach::Reach;
 use crate::successors::{Expander, Successor};
 use rustc_hash::FxHashMap;
 use std::cmp::Reverse;
-use std::collections::{BinaryHeap, VecDeque};
+use std::collections::BinaryHeap;
 use std::time::{Duration, Instant};
 use trellis_core::{Action, Cell, Configuration, RobotAction, Scenario, Stepper};
 
@@ -164,9 +165,7 @@ struct Store {
     robots: usize,
     nodes: Vec<Node>,
     actions: Vec<Action>,
-    cache: FxHashMap<u32, Configuration>,
-    order: VecDeque<u32>,
-    cache_cap: usize,
+    cache: ConfigCache,
     config_bytes: usize,
 }
 
@@ -175,18 +174,6 @@ impl Store {
         self.nodes.push(node);
         self.actions.extend_from_slice(acts);
         (self.nodes.len() - 1) as u32
-    }
-
-    fn cache(&mut self, id: u32, cfg: Configuration) {
-        if self.cache.len() >= self.cache_cap {
-            while let Some(old) = self.order.pop_front() {
-                if old != 0 && self.cache.remove(&old).is_some() {
-                    break;
-                }
-            }
-        }
-        self.cache.insert(id, cfg);
-        self.order.push_back(id);
     }
 
     fn step_of(&self, id: u32, ids: &[trellis_core::RobotId]) -> Vec<RobotAction> {
@@ -199,42 +186,45 @@ impl Store {
             .collect()
     }
 
-    /// The configuration of node `id` taken out of the cache for its
-    /// expansion (replayed when not there), and whether it was there: give
-    /// it back with [`Store::put_back`]. Saves a copy per expansion.
-    fn take_state(&mut self, id: u32, scenario: &Scenario, ids: &[trellis_core::RobotId]) -> (Configuration, bool) {
-        match self.cache.remove(&id) {
-            Some(c) => (c, true),
-            None => (self.state(id, scenario, ids), false),
+    /// The configuration of node `id`, lent out of the cache for its
+    /// expansion (replayed when not there): give it back with
+    /// [`ConfigCache::give_back`]. Saves a copy per expansion.
+    fn lend_state(&mut self, id: u32, scenario: &Scenario, ids: &[trellis_core::RobotId]) -> Configuration {
+        match self.cache.lend(id, false) {
+            Some(c) => c,
+            None => {
+                let c = self.replay(id, scenario, ids);
+                self.cache.lend(id, true);
+                c
+            }
         }
     }
 
-    fn put_back(&mut self, id: u32, cfg: Configuration, was_cached: bool) {
-        // A replayed one was cached by `state` already.
-        if was_cached {
-            self.cache.insert(id, cfg);
-        }
-    }
-
-    /// The configuration of node `id`, replayed from its nearest cached ancestor.
+    /// The configuration of node `id`, a copy of the cached one or replayed.
     fn state(&mut self, id: u32, scenario: &Scenario, ids: &[trellis_core::RobotId]) -> Configuration {
-        if let Some(c) = self.cache.get(&id) {
+        if let Some(c) = self.cache.get(id) {
             return c.clone();
         }
+        let cfg = self.replay(id, scenario, ids);
+        self.cache.insert(id, cfg.clone());
+        cfg
+    }
+
+    /// Node `id`'s configuration replayed from its nearest cached ancestor.
+    fn replay(&self, id: u32, scenario: &Scenario, ids: &[trellis_core::RobotId]) -> Configuration {
         let mut path = vec![id];
         let mut cur = self.nodes[id as usize].parent;
-        while !self.cache.contains_key(&cur) {
+        while self.cache.get(cur).is_none() {
             path.push(cur);
             cur = self.nodes[cur as usize].parent;
         }
-        let mut cfg = self.cache[&cur].clone();
+        let mut cfg = self.cache.get(cur).expect("an ancestor is cached (the root always is)").clone();
         let rules = scenario.rules();
         let mut stepper = Stepper::new();
         for &n in path.iter().rev() {
             let step = self.step_of(n, ids);
             stepper.apply(&mut cfg, &rules, &step, &[]).expect("replaying recorded legal steps");
         }
-        self.cache(id, cfg.clone());
         cfg
     }
 
@@ -373,9 +363,7 @@ fn search_once(
         robots: ids.len(),
         nodes: Vec::new(),
         actions: Vec::new(),
-        cache: FxHashMap::default(),
-        order: VecDeque::new(),
-        cache_cap: (params.memory / 4 / config_bytes).clamp(64, 1 << 20),
+        cache: ConfigCache::new((params.memory / 4 / config_bytes).clamp(64, 1 << 20)),
         config_bytes,
     };
     let lh0 = zob.lattice_hash(&start.lattice, &changeable);
@@ -384,8 +372,9 @@ fn search_once(
     let mut stats = SearchStats { lower_bound: lb.lower_bound(start, lh0) as u64, ..Default::default() };
     let root =
         store.push(Node { parent: NO_PARENT, g: 0, h: h0 as u32, lattice_hash: lh0 }, &vec![Action::Wait; ids.len()]);
-    store.cache.insert(root, start.clone());
-    let mut closed: FxHashMap<u64, u32> = FxHashMap::default();
+    store.cache.insert_root(root, start.clone());
+    // Sized for a typical exact search up front: growing it was a twentieth of test1's profile.
+    let mut closed: FxHashMap<u64, u32> = FxHashMap::with_capacity_and_hasher(1 << 18, Default::default());
     closed.insert(zob.state_hash(lh0, start.robots()), 0);
     let mut children: Vec<Successor> = Vec::new();
     let goal = |c: &Configuration| c.is_complete(&scenario.target);
@@ -408,7 +397,7 @@ fn search_once(
                     stats: &mut SearchStats,
                     id: u32|
      -> Vec<u32> {
-        let (cfg, was_cached) = store.take_state(id, scenario, &ids);
+        let cfg = store.lend_state(id, scenario, &ids);
         let parent = store.nodes[id as usize];
         let allowed = next_of(&cfg.lattice, parent.lattice_hash, &expander.dead);
         expander.allowed = allowed;
@@ -439,10 +428,10 @@ fn search_once(
             heur.fronts = next_of(&s.next.lattice, lh, &expander.dead);
             let h = heur.eval(&s.next, lh).min(u32::MAX as i64 / 2) as u32;
             let child = store.push(Node { parent: id, g, h, lattice_hash: lh }, &s.actions);
-            store.cache(child, s.next);
+            store.cache.insert(child, s.next);
             out.push(child);
         }
-        store.put_back(id, cfg, was_cached);
+        store.cache.give_back(id, cfg);
         out
     };
     let check_limits = |store: &Store, closed: usize, open: usize, extra: usize, stats: &mut SearchStats| {

@@ -162,6 +162,15 @@ fn bench_planner(a: &BenchPlanner) -> anyhow::Result<ExitCode> {
                     if st.proven_optimal { "yes" } else { "no" },
                 );
             }
+            // Expansions per second are worth reporting for a search that
+            // ran out of time too (exact mode on test2).
+            Err(e @ trellis_planner::SearchError::Time { expanded }) => {
+                println!(
+                    "| {} | no plan: {e} | | | {expanded} | {:.0} | | {wall:.2} | | |",
+                    s.name,
+                    expanded as f64 / wall
+                )
+            }
             Err(e) => println!("| {} | no plan: {e} | | | | | | {wall:.2} | | |", s.name),
         }
     }
