@@ -334,7 +334,8 @@ impl Heuristic {
         let empties: Vec<Pose> = live.iter().filter(|r| !r.carrying).map(|r| r.pose).collect();
         // Moves: between a lift of voxel `d` and a filling of cell `a`
         // (indices into d_left, a_left), and from a robot's pose to either.
-        let carry_da = |d: usize, a: usize| relaxed.carry(d_left[d], a_left[a]);
+        let carry_m = &base.carry_moves;
+        let carry_da = |d: usize, a: usize| carry_m[d * na + a];
         let to_a = |p: Pose, a: usize| relaxed.to_assembly(a_left[a], p);
         let to_d = |p: Pose, d: usize| relaxed.to_disassembly(d_left[d], p);
         let mut work = (wd + wa) * nd as i64
@@ -414,7 +415,9 @@ impl Heuristic {
         let a_left: Vec<usize> = (0..t.a_cells.len()).filter(|&i| !l.contains(t.a_cells[i])).collect();
         let (na, nd) = (a_left.len(), d_left.len());
         let relaxed = &*t.relaxed;
-        let carry_da = |d: usize, a: usize| relaxed.carry(d_left[d], a_left[a]);
+        let carry_moves: Vec<i64> =
+            d_left.iter().flat_map(|&d| a_left.iter().map(move |&a| relaxed.carry(d, a))).collect();
+        let carry_da = |d: usize, a: usize| carry_moves[d * na + a];
         let mut carry = Assignment::new(na);
         if nd <= na {
             for _ in 0..nd {
@@ -432,8 +435,8 @@ impl Heuristic {
             self.bound_cache.clear();
             self.bound_bytes = 0;
         }
-        self.bound_bytes += 64 + 8 * (nd + na) + carry.bytes() + pickup.bytes();
-        let b = Rc::new(BoundBase { d_left, a_left, carry, pickup });
+        self.bound_bytes += 64 + 8 * (nd + na + nd * na) + carry.bytes() + pickup.bytes();
+        let b = Rc::new(BoundBase { d_left, a_left, carry_moves, carry, pickup });
         self.bound_cache.insert(key, b.clone());
         b
     }
@@ -452,6 +455,9 @@ struct BoundBase {
     d_left: Vec<usize>,
     /// The assembly cells left empty (indices into `a_cells`).
     a_left: Vec<usize>,
+    /// Moves between lifting each voxel left and filling each cell left
+    /// (`[d * a_left.len() + a]`), read many times per solve.
+    carry_moves: Vec<i64>,
     /// The carry matching with the voxels' rows solved.
     carry: Assignment,
     /// The pick-up matching with the attaches' rows solved.
