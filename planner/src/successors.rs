@@ -32,6 +32,16 @@ pub struct Successor {
     pub added: Vec<Cell>,
 }
 
+/// A joint step being built, robot by robot.
+struct Partial {
+    /// The actions of the robots chosen so far.
+    chosen: Vec<Action>,
+    /// Their (start body, end body) cells.
+    ends: Vec<(Cell, Cell)>,
+    /// The cells they detach from or attach to.
+    touched: Vec<Cell>,
+}
+
 /// Generates successors; holds scratch space.
 pub struct Expander<'a> {
     scenario: &'a Scenario,
@@ -204,31 +214,27 @@ impl<'a> Expander<'a> {
                 .map(|(i, c)| Self::rank(cfg, i, c, targets[i].as_deref().map(|v| v.as_slice()), keep))
                 .collect();
         }
-        let mut chosen: Vec<Action> = Vec::with_capacity(n);
-        let mut ends: Vec<(Cell, Cell)> = Vec::with_capacity(n); // (start body, end body)
-        let mut touched: Vec<Cell> = Vec::new();
-        self.dfs(cfg, &per, &mut chosen, &mut ends, &mut touched, skip, out);
+        let mut partial = Partial { chosen: Vec::with_capacity(n), ends: Vec::with_capacity(n), touched: Vec::new() };
+        self.dfs(cfg, &per, &mut partial, skip, out);
     }
 
     fn dfs(
         &mut self,
         cfg: &Configuration,
         per: &[Vec<Action>],
-        chosen: &mut Vec<Action>,
-        ends: &mut Vec<(Cell, Cell)>,
-        touched: &mut Vec<Cell>,
+        partial: &mut Partial,
         skip: &mut dyn FnMut(&Configuration, &[Action]) -> bool,
         out: &mut Vec<Successor>,
     ) {
-        let k = chosen.len();
+        let k = partial.chosen.len();
         if k == per.len() {
-            if chosen.iter().all(|a| *a == Action::Wait) || skip(cfg, chosen) {
+            if partial.chosen.iter().all(|a| *a == Action::Wait) || skip(cfg, &partial.chosen) {
                 return;
             }
             let acts: Vec<RobotAction> = cfg
                 .robots()
                 .iter()
-                .zip(chosen.iter())
+                .zip(partial.chosen.iter())
                 .filter(|(_, a)| **a != Action::Wait)
                 .map(|(r, a)| RobotAction::new(r.id, *a))
                 .collect();
@@ -240,7 +246,12 @@ impl<'a> Expander<'a> {
                 {
                     return;
                 }
-                out.push(Successor { actions: chosen.clone(), next, removed: removed.to_vec(), added: added.to_vec() });
+                out.push(Successor {
+                    actions: partial.chosen.clone(),
+                    next,
+                    removed: removed.to_vec(),
+                    added: added.to_vec(),
+                });
             }
             return;
         }
@@ -250,8 +261,8 @@ impl<'a> Expander<'a> {
                 Action::Move(d) => r.pose.moved(d, &cfg.lattice).0.body(),
                 _ => r.body(),
             };
-            // Pairwise rules against the robots already chosen.
-            if ends.iter().any(|&(s, e)| e == end || (s == end && e == r.body())) {
+            // Pairwise rules against the robots already partial.chosen.
+            if partial.ends.iter().any(|&(s, e)| e == end || (s == end && e == r.body())) {
                 continue;
             }
             let target = match a {
@@ -259,18 +270,18 @@ impl<'a> Expander<'a> {
                 _ => None,
             };
             if let Some(t) = target {
-                if touched.contains(&t) {
+                if partial.touched.contains(&t) {
                     continue;
                 }
-                touched.push(t);
+                partial.touched.push(t);
             }
-            chosen.push(a);
-            ends.push((r.body(), end));
-            self.dfs(cfg, per, chosen, ends, touched, skip, out);
-            chosen.pop();
-            ends.pop();
+            partial.chosen.push(a);
+            partial.ends.push((r.body(), end));
+            self.dfs(cfg, per, partial, skip, out);
+            partial.chosen.pop();
+            partial.ends.pop();
             if target.is_some() {
-                touched.pop();
+                partial.touched.pop();
             }
         }
     }
