@@ -305,7 +305,9 @@ impl Heuristic {
         v
     }
 
-    /// An admissible bound on the remaining cost. Moves are counted over the
+    /// An admissible bound on the remaining cost of `cfg`, whose changeable
+    /// cells hash to `lattice_hash` (the key of the part kept per lattice).
+    /// Moves are counted over the
     /// relaxed move graph ([`crate::relaxed`]), which no lattice of the run
     /// can shorten: carrying a voxel from `d` to `a` takes at least the
     /// moves from a pose that can lift `d` to one that can fill `a`, and
@@ -431,7 +433,7 @@ impl Heuristic {
                 pickup.add_row(&cost);
             }
         }
-        if self.bound_cache.len() >= BOUND_CACHE {
+        if self.bound_bytes > BOUND_CACHE_BYTES {
             self.bound_cache.clear();
             self.bound_bytes = 0;
         }
@@ -442,8 +444,9 @@ impl Heuristic {
     }
 }
 
-/// Kept bound bases before the cache starts over (a few hundred bytes each).
-const BOUND_CACHE: usize = 1 << 16;
+/// Bytes of kept bound bases before the cache starts over (a base holds a
+/// matrix of voxels left by cells left: about 1 KiB on test2).
+const BOUND_CACHE_BYTES: usize = 256 << 20;
 
 /// Stands for "no way" in the pick-up matching (as in [`crate::relaxed`]).
 const NONE: i64 = 1 << 20;
