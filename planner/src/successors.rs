@@ -261,7 +261,7 @@ impl<'a> Expander<'a> {
                 Action::Move(d) => r.pose.moved(d, &cfg.lattice).0.body(),
                 _ => r.body(),
             };
-            // Pairwise rules against the robots already partial.chosen.
+            // Pairwise rules against the robots already chosen.
             if partial.ends.iter().any(|&(s, e)| e == end || (s == end && e == r.body())) {
                 continue;
             }
