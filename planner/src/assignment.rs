@@ -134,6 +134,16 @@ impl Assignment {
         }
     }
 
+    /// Copies the kept solution `kept` into this one (reusing its buffers),
+    /// adds rows up to `rows` and gives the total cost.
+    pub fn complete_from(&mut self, kept: &Assignment, rows: usize, cost: &impl Fn(usize, usize) -> i64) -> i64 {
+        self.clone_from(kept);
+        while self.rows < rows {
+            self.add_row(cost);
+        }
+        self.cost(cost)
+    }
+
     /// Bytes held (the potentials and the matching).
     pub fn bytes(&self) -> usize {
         8 * (self.u.capacity() + self.v.capacity() + self.p.capacity() + self.way.capacity() + self.minv.capacity())
@@ -170,11 +180,7 @@ mod tests {
                 kept.add_row(&cost);
             }
             let mut a = Assignment::new(1);
-            a.clone_from(&kept);
-            while a.rows() < rows {
-                a.add_row(&cost);
-            }
-            prop_assert_eq!(a.cost(&cost), best);
+            prop_assert_eq!(a.complete_from(&kept, rows, &cost), best);
         }
     }
 }

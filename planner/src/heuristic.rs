@@ -353,12 +353,7 @@ impl Heuristic {
         rows.extend(carriers.iter().flat_map(|&p| (0..na).map(move |c| to_a(p, c))));
         let carry_cost = |r: usize, c: usize| if r < nd { carry_da(r, c) } else { rows[(r - nd) * na + c] };
         let carry = if nd + carriers.len() <= na {
-            let a = &mut self.scratch;
-            a.clone_from(&base.carry);
-            while a.rows() < nd + carriers.len() {
-                a.add_row(&carry_cost);
-            }
-            a.cost(&carry_cost)
+            self.scratch.complete_from(&base.carry, nd + carriers.len(), &carry_cost)
         } else {
             min_matching(nd + carriers.len(), na, carry_cost).0
         };
@@ -378,12 +373,7 @@ impl Heuristic {
                 (None, true) => carry_da(c, r),
                 (Some(k), true) => rows[at + k * nd + c],
             };
-            let a = &mut self.scratch;
-            a.clone_from(&base.pickup);
-            while a.rows() < na + live.len() {
-                a.add_row(&pickup_cost);
-            }
-            a.cost(&pickup_cost)
+            self.scratch.complete_from(&base.pickup, na + live.len(), &pickup_cost)
         } else {
             let cost = |r: usize, c: usize| {
                 if c < empties.len() {
