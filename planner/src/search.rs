@@ -451,6 +451,7 @@ fn search_once(
             // f, then h (deeper first), then newest first.
             let mut open: BinaryHeap<Reverse<(u32, u32, Reverse<u32>)>> = BinaryHeap::new();
             open.push(Reverse((h0 as u32, h0 as u32, Reverse(root))));
+            let mut next_check = 1 << 16;
             while let Some(Reverse((f, _, Reverse(id)))) = open.pop() {
                 let node = store.nodes[id as usize];
                 if node.g + node.h < f {
@@ -463,7 +464,11 @@ fn search_once(
                     let n = store.nodes[c as usize];
                     open.push(Reverse((n.g + n.h, n.h, Reverse(c))));
                 }
-                if stats.expanded.is_multiple_of(4096) {
+                // Also after every 64 k states generated: with five robots an
+                // expansion generates thousands, and 4,096 expansions of test7
+                // ran far past a 20 s time limit.
+                if stats.expanded.is_multiple_of(4096) || stats.generated >= next_check {
+                    next_check = stats.generated + (1 << 16);
                     check_limits(&store, closed.len(), open.len(), heur.cache_bytes(), &mut stats)?;
                     progress(&Progress { expanded: stats.expanded, best: f as i64, elapsed: t0.elapsed() });
                 }
