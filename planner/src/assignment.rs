@@ -66,17 +66,7 @@ impl Assignment {
         self.p.resize(cols + 1, 0);
     }
 
-    /// Rows assigned so far.
-    pub fn rows(&self) -> usize {
-        self.rows
-    }
-
-    /// Columns.
-    pub fn cols(&self) -> usize {
-        self.cols
-    }
-
-    /// Adds row number `self.rows()` and re-solves. `cost(row, col)` must
+    /// Adds the next row (number: the rows added so far) and re-solves. `cost(row, col)` must
     /// give the same costs for the rows already added as when they were.
     /// Panics when every column is taken already.
     pub fn add_row(&mut self, cost: &impl Fn(usize, usize) -> i64) {

@@ -72,19 +72,18 @@ impl ConfigCache {
     }
 
     /// Takes out the configuration of `id` for an expansion, leaving its
-    /// slot lent; `None` when not cached. With `reserve`, a node that is
-    /// not cached gets a lent slot (the caller rebuilds it and gives it).
-    pub fn lend(&mut self, id: u32, reserve: bool) -> Option<Configuration> {
-        match self.slot(id) {
-            Some(s) => self.slots[s].1.take(),
-            None => {
-                if reserve {
-                    self.evict_if_full();
-                    self.place(id, None);
-                    self.order.push_back(id);
-                }
-                None
-            }
+    /// slot lent; `None` when not cached.
+    pub fn lend(&mut self, id: u32) -> Option<Configuration> {
+        self.slot(id).and_then(|s| self.slots[s].1.take())
+    }
+
+    /// Gives `id`, which is not cached, a lent slot: the caller rebuilds
+    /// its configuration and gives it back.
+    pub fn reserve_lent(&mut self, id: u32) {
+        if self.slot(id).is_none() {
+            self.evict_if_full();
+            self.place(id, None);
+            self.order.push_back(id);
         }
     }
 
@@ -151,7 +150,7 @@ mod tests {
         c.insert_root(0, cfg(0));
         c.insert(1, cfg(1));
         c.insert(2, cfg(2));
-        let lent = c.lend(1, false).expect("cached");
+        let lent = c.lend(1).expect("cached");
         c.insert(3, cfg(3)); // full: 1 is lent, so 2 goes
         assert!(c.get(2).is_none());
         assert!(c.get(0).is_some() && c.get(3).is_some());

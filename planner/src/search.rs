@@ -190,11 +190,11 @@ impl Store {
     /// expansion (replayed when not there): give it back with
     /// [`ConfigCache::give_back`]. Saves a copy per expansion.
     fn lend_state(&mut self, id: u32, scenario: &Scenario, ids: &[trellis_core::RobotId]) -> Configuration {
-        match self.cache.lend(id, false) {
+        match self.cache.lend(id) {
             Some(c) => c,
             None => {
                 let c = self.replay(id, scenario, ids);
-                self.cache.lend(id, true);
+                self.cache.reserve_lent(id);
                 c
             }
         }
