@@ -123,18 +123,23 @@ pub struct Progress {
 #[derive(Debug, thiserror::Error)]
 pub enum SearchError {
     /// The memory budget ran out.
-    #[error("ran out of the memory budget ({budget} bytes) after {expanded} expansions")]
+    #[error("ran out of the memory budget ({budget} bytes) after {expanded} expansions{}", at_least_note(*.at_least))]
     Memory {
         /// The budget.
         budget: usize,
         /// Expansions done.
         expanded: u64,
+        /// Exact mode: the cost every plan has at least, as far as the
+        /// search got (the least f still open).
+        at_least: Option<u64>,
     },
     /// The time limit ran out.
-    #[error("ran out of time after {expanded} expansions")]
+    #[error("ran out of time after {expanded} expansions{}", at_least_note(*.at_least))]
     Time {
         /// Expansions done.
         expanded: u64,
+        /// As for [`SearchError::Memory`].
+        at_least: Option<u64>,
     },
     /// Every reachable state was explored without reaching the goal.
     #[error("the target cannot be reached from this configuration ({expanded} states explored)")]
@@ -142,6 +147,10 @@ pub enum SearchError {
         /// Expansions done.
         expanded: u64,
     },
+}
+
+fn at_least_note(at_least: Option<u64>) -> String {
+    at_least.map(|b| format!("; every plan takes at least {b} steps")).unwrap_or_default()
 }
 
 /// A plan: one joint step per time step.
@@ -286,7 +295,7 @@ pub fn search(
         }
         // The first plan stands; the second search's work is counted.
         Err(
-            SearchError::Time { expanded }
+            SearchError::Time { expanded, .. }
             | SearchError::Memory { expanded, .. }
             | SearchError::Unreachable { expanded },
         ) => {
@@ -434,14 +443,14 @@ fn search_once(
         store.cache.give_back(id, cfg);
         out
     };
-    let check_limits = |store: &Store, closed: usize, open: usize, extra: usize, stats: &mut SearchStats| {
+    let check_limits = |store: &Store, closed: usize, open: usize, extra: usize, stats: &mut SearchStats, at_least| {
         let bytes = store.bytes(closed, open) + extra;
         stats.peak_memory = stats.peak_memory.max(bytes);
         if bytes > params.memory {
-            return Err(SearchError::Memory { budget: params.memory, expanded: stats.expanded });
+            return Err(SearchError::Memory { budget: params.memory, expanded: stats.expanded, at_least });
         }
         if params.time_limit.is_some_and(|l| t0.elapsed() > l) {
-            return Err(SearchError::Time { expanded: stats.expanded });
+            return Err(SearchError::Time { expanded: stats.expanded, at_least });
         }
         Ok(())
     };
@@ -469,7 +478,9 @@ fn search_once(
                 // ran far past a 20 s time limit.
                 if stats.expanded.is_multiple_of(4096) || stats.generated >= next_check {
                     next_check = stats.generated + (1 << 16);
-                    check_limits(&store, closed.len(), open.len(), heur.cache_bytes(), &mut stats)?;
+                    // The least f open: with an admissible bound, no plan costs less.
+                    let at_least = Some(f as u64);
+                    check_limits(&store, closed.len(), open.len(), heur.cache_bytes(), &mut stats, at_least)?;
                     progress(&Progress { expanded: stats.expanded, best: f as i64, elapsed: t0.elapsed() });
                 }
             }
@@ -521,7 +532,8 @@ fn search_once(
                     open = spill.drain(rest..).collect();
                 }
                 if stats.expanded.is_multiple_of(1024) {
-                    check_limits(&store, closed.len(), open.len() + spill.len(), heur.cache_bytes(), &mut stats)?;
+                    let open_len = open.len() + spill.len();
+                    check_limits(&store, closed.len(), open_len, heur.cache_bytes(), &mut stats, None)?;
                     progress(&Progress { expanded: stats.expanded, best: best_h, elapsed: t0.elapsed() });
                 }
             }

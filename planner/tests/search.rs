@@ -185,3 +185,27 @@ fn compaction_keeps_plans_valid_and_takes_out_the_waits() {
     assert_eq!(count(&compacted), count(&spread), "every action is kept");
     assert!(compacted.len() <= plan.len() + 2, "{} steps, the search's plan {}", compacted.len(), plan.len());
 }
+
+#[test]
+fn exact_mode_out_of_memory_says_how_far_it_proved() {
+    // Test2 is not proven in a small budget, but every f-level exhausted
+    // is a bound on every plan: at least the start's, at most the plan's.
+    let s = bundled("test2-rotation-2robots-3dof.toml");
+    let params = SearchParams { mode: Mode::Exact, memory: 24 << 20, ..Default::default() };
+    let start = {
+        let table = DistTable::new(&s);
+        let zob = Zobrist::new(&s.initial);
+        let changeable: Vec<Cell> = table.d_cells.iter().chain(&table.a_cells).copied().collect();
+        let lh = zob.lattice_hash(&s.initial, &changeable);
+        let mut h = Heuristic::new(HeuristicKind::LowerBound, table, Default::default(), Reach::new(None, 1 << 20));
+        h.eval(&s.configuration(), lh) as u64
+    };
+    let plan = bounded_plan(&s).len() as u64;
+    match search(&s, &s.configuration(), &params, &mut |_| {}) {
+        Err(e @ SearchError::Memory { at_least: Some(b), .. }) => {
+            assert!(b > start && b <= plan, "{b} not within ({start}, {plan}]");
+            assert!(e.to_string().contains(&format!("every plan takes at least {b} steps")), "{e}");
+        }
+        other => panic!("expected running out of memory with a bound, got {other:?}"),
+    }
+}
