@@ -134,6 +134,43 @@ impl Assignment {
         self.cost(cost)
     }
 
+    /// Per column, the least reduced cost of a way from it to a free
+    /// column (zero at a free one): from a matched column to its row, on
+    /// to another column, and so on. With these kept, the optimum with
+    /// one more row costs O(columns) ([`Assignment::plus_one_row`])
+    /// instead of a pass of the solver.
+    ///
+    /// Why it holds: a new row's shortest augmenting path in reduced costs
+    /// (cost less both potentials, never negative, zero on matched pairs)
+    /// enters at some column and then follows exactly such a way; along
+    /// it the potentials cancel but for the last column's, and a free
+    /// column's potential is still zero (the solver only changes those of
+    /// the columns it visits, and a free one ends a pass unvisited).
+    pub fn exits(&self, cost: &impl Fn(usize, usize) -> i64) -> Vec<i64> {
+        let m = self.cols;
+        let mut dist: Vec<i64> = (1..=m).map(|j| if self.p[j] == 0 { 0 } else { i64::MAX }).collect();
+        let mut done = vec![false; m];
+        for _ in 0..m {
+            let Some(k) = (0..m).filter(|&j| !done[j] && dist[j] < i64::MAX).min_by_key(|&j| dist[j]) else {
+                break;
+            };
+            done[k] = true;
+            for j in (0..m).filter(|&j| !done[j] && self.p[j + 1] != 0) {
+                let i = self.p[j + 1];
+                let reduced = cost(i - 1, k) - self.u[i] - self.v[k + 1];
+                dist[j] = dist[j].min(dist[k].saturating_add(reduced));
+            }
+        }
+        dist
+    }
+
+    /// The optimum's total cost with one more row of costs `row(col)`,
+    /// given this solution's `total` and [`Assignment::exits`].
+    pub fn plus_one_row(&self, total: i64, exits: &[i64], row: impl Fn(usize) -> i64) -> i64 {
+        let step = (0..self.cols).map(|j| row(j) - self.v[j + 1] + exits[j]).min().unwrap_or(0);
+        total + step
+    }
+
     /// Bytes held (the potentials and the matching).
     pub fn bytes(&self) -> usize {
         8 * (self.u.capacity() + self.v.capacity() + self.p.capacity() + self.way.capacity() + self.minv.capacity())
@@ -171,6 +208,24 @@ mod tests {
             }
             let mut a = Assignment::new(1);
             prop_assert_eq!(a.complete_from(&kept, rows, &cost), best);
+        }
+
+        #[test]
+        fn one_more_row_from_the_exits_gives_the_optimum_from_scratch(
+            (rows, cols, costs) in (1usize..7, 0usize..4).prop_flat_map(|(r, extra)| {
+                let c = r + extra;
+                (Just(r), Just(c), proptest::collection::vec(0i64..50, r * c))
+            }),
+        ) {
+            let cost = |r: usize, c: usize| costs[r * cols + c];
+            let (best, _) = kuhn_munkres_min(&Matrix::from_vec(rows, cols, costs.clone()).expect("sized"));
+            let mut kept = Assignment::new(cols);
+            for _ in 0..rows - 1 {
+                kept.add_row(&cost);
+            }
+            let total = kept.cost(&cost);
+            let exits = kept.exits(&cost);
+            prop_assert_eq!(kept.plus_one_row(total, &exits, |c| cost(rows - 1, c)), best);
         }
     }
 }

@@ -353,7 +353,11 @@ impl Heuristic {
         rows.extend(carriers.iter().flat_map(|&p| (0..na).map(move |c| to_a(p, c))));
         let carry_cost = |r: usize, c: usize| if r < nd { carry_da(r, c) } else { rows[(r - nd) * na + c] };
         let carry = if nd + carriers.len() <= na {
-            self.scratch.complete_from(&base.carry, nd + carriers.len(), &carry_cost)
+            match carriers.len() {
+                0 => base.carry_total,
+                1 => base.carry.plus_one_row(base.carry_total, &base.carry_exits, |c| carry_cost(nd, c)),
+                _ => self.scratch.complete_from(&base.carry, nd + carriers.len(), &carry_cost),
+            }
         } else {
             min_matching(nd + carriers.len(), na, carry_cost).0
         };
@@ -373,7 +377,11 @@ impl Heuristic {
                 (None, true) => carry_da(c, r),
                 (Some(k), true) => rows[at + k * nd + c],
             };
-            self.scratch.complete_from(&base.pickup, na + live.len(), &pickup_cost)
+            if live.len() == 1 {
+                base.pickup.plus_one_row(base.pickup_total, &base.pickup_exits, |c| pickup_cost(na, c))
+            } else {
+                self.scratch.complete_from(&base.pickup, na + live.len(), &pickup_cost)
+            }
         } else {
             let cost = |r: usize, c: usize| {
                 if c < empties.len() {
@@ -417,10 +425,10 @@ impl Heuristic {
             }
         }
         let mut pickup = Assignment::new(na + live);
+        let pickup_base = |r: usize, c: usize| if c < nd { carry_da(c, r) } else { 0 };
         if nd <= na + live {
-            let cost = |r: usize, c: usize| if c < nd { carry_da(c, r) } else { 0 };
             for _ in 0..na {
-                pickup.add_row(&cost);
+                pickup.add_row(&pickup_base);
             }
         }
         if self.bound_bytes > BOUND_CACHE_BYTES {
@@ -428,7 +436,21 @@ impl Heuristic {
             self.bound_bytes = 0;
         }
         self.bound_bytes += 64 + 8 * (nd + na + nd * na) + carry.bytes() + pickup.bytes();
-        let b = Rc::new(BoundBase { d_left, a_left, carry_moves, carry, pickup });
+        // One robot's row then costs O(cells) per state (`plus_one_row`).
+        let (carry_total, carry_exits) = (carry.cost(&carry_da), carry.exits(&carry_da));
+        let (pickup_total, pickup_exits) = (pickup.cost(&pickup_base), pickup.exits(&pickup_base));
+        self.bound_bytes += 8 * (carry_exits.len() + pickup_exits.len());
+        let b = Rc::new(BoundBase {
+            d_left,
+            a_left,
+            carry_moves,
+            carry,
+            carry_total,
+            carry_exits,
+            pickup,
+            pickup_total,
+            pickup_exits,
+        });
         self.bound_cache.insert(key, b.clone());
         b
     }
@@ -451,8 +473,13 @@ struct BoundBase {
     /// Moves between lifting each voxel left and filling each cell left
     /// (`[d * a_left.len() + a]`), read many times per solve.
     carry_moves: Vec<i64>,
-    /// The carry matching with the voxels' rows solved.
+    /// The carry matching with the voxels' rows solved, its cost and its
+    /// exits ([`Assignment::exits`]).
     carry: Assignment,
-    /// The pick-up matching with the attaches' rows solved.
+    carry_total: i64,
+    carry_exits: Vec<i64>,
+    /// The pick-up matching with the attaches' rows solved, likewise.
     pickup: Assignment,
+    pickup_total: i64,
+    pickup_exits: Vec<i64>,
 }
