@@ -26,8 +26,9 @@ use crate::reach::{self, Goal, Reach, UNREACHABLE};
 use pathfinding::kuhn_munkres::kuhn_munkres_min;
 use pathfinding::matrix::Matrix;
 use rustc_hash::FxHashMap;
+use smallvec::SmallVec;
 use std::rc::Rc;
-use trellis_core::{Cell, Configuration, Pose, Robot};
+use trellis_core::{Cell, Configuration, Robot};
 
 /// Which heuristic guides the search.
 #[derive(Clone, Copy, PartialEq, Eq, Debug, serde::Serialize)]
@@ -324,7 +325,9 @@ impl Heuristic {
     pub fn lower_bound(&mut self, cfg: &Configuration, lattice_hash: u64) -> i64 {
         let w = self.w;
         let (wm, wd, wa, wt) = (w.moves as i64, w.detach as i64, w.attach as i64, w.take as i64);
-        let live: Vec<&Robot> = cfg.robots().iter().filter(|r| !r.failed).collect();
+        // On the stack: a heap allocation each was a twentieth of the
+        // exact search's profile.
+        let live: SmallVec<[&Robot; 8]> = cfg.robots().iter().filter(|r| !r.failed).collect();
         let base = self.bound_base(cfg, lattice_hash, live.len());
         let relaxed = &*self.table.relaxed;
         let (d_left, a_left) = (&base.d_left, &base.a_left);
@@ -332,14 +335,17 @@ impl Heuristic {
             return if d_left.is_empty() && cfg.carried() == 0 { 0 } else { i64::MAX / 4 };
         }
         let (na, nd) = (a_left.len(), d_left.len());
-        let carriers: Vec<Pose> = live.iter().filter(|r| r.carrying).map(|r| r.pose).collect();
-        let empties: Vec<Pose> = live.iter().filter(|r| !r.carrying).map(|r| r.pose).collect();
+        // The robots' poses as indices into the fields, found once each.
+        let carriers: SmallVec<[Option<usize>; 8]> =
+            live.iter().filter(|r| r.carrying).map(|r| relaxed.face(r.pose)).collect();
+        let empties: SmallVec<[Option<usize>; 8]> =
+            live.iter().filter(|r| !r.carrying).map(|r| relaxed.face(r.pose)).collect();
         // Moves: between a lift of voxel `d` and a filling of cell `a`
         // (indices into d_left, a_left), and from a robot's pose to either.
         let carry_m = &base.carry_moves;
         let carry_da = |d: usize, a: usize| carry_m[d * na + a];
-        let to_a = |p: Pose, a: usize| relaxed.to_assembly(a_left[a], p);
-        let to_d = |p: Pose, d: usize| relaxed.to_disassembly(d_left[d], p);
+        let to_a = |p: Option<usize>, a: usize| relaxed.to_assembly_at(a_left[a], p);
+        let to_d = |p: Option<usize>, d: usize| relaxed.to_disassembly_at(d_left[d], p);
         let mut work = (wd + wa) * nd as i64
             + wa * carriers.len() as i64
             + (wt + wa) * cfg.robots().iter().filter(|r| r.failed && r.carrying).count() as i64;
@@ -369,9 +375,10 @@ impl Heuristic {
         // it square. A carrier (not yet free to pick up) takes a free one.
         let pickup = if nd <= empties.len() + na {
             let at = rows.len();
-            rows.extend(
-                live.iter().flat_map(|r| (0..nd).map(move |c| if r.carrying { NONE } else { to_d(r.pose, c) })),
-            );
+            rows.extend(live.iter().flat_map(|r| {
+                let face = relaxed.face(r.pose);
+                (0..nd).map(move |c| if r.carrying { NONE } else { to_d(face, c) })
+            }));
             let pickup_cost = |r: usize, c: usize| match (r.checked_sub(na), c < nd) {
                 (_, false) => 0,
                 (None, true) => carry_da(c, r),

@@ -61,6 +61,26 @@ impl Relaxed {
         Relaxed { union: u, to_a, to_d, carry, a_count: a_cells.len() }
     }
 
+    /// Where `p`'s distances are found in the fields (none: out of bounds),
+    /// for reading many of them with [`Relaxed::to_assembly_at`] and
+    /// [`Relaxed::to_disassembly_at`].
+    #[inline]
+    pub fn face(&self, p: Pose) -> Option<usize> {
+        face_index(&self.union, p)
+    }
+
+    /// [`Relaxed::to_assembly`] from the pose at `face`.
+    #[inline]
+    pub fn to_assembly_at(&self, a: usize, face: Option<usize>) -> i64 {
+        far(face.map(|i| self.to_a[a][i]))
+    }
+
+    /// [`Relaxed::to_disassembly`] from the pose at `face`.
+    #[inline]
+    pub fn to_disassembly_at(&self, d: usize, face: Option<usize>) -> i64 {
+        far(face.map(|i| self.to_d[d][i]))
+    }
+
     /// Moves from `p` to a pose that can fill assembly cell number `a`.
     pub fn to_assembly(&self, a: usize, p: Pose) -> i64 {
         at(&self.union, &self.to_a[a], p)
@@ -79,7 +99,12 @@ impl Relaxed {
 }
 
 fn at(u: &Lattice, field: &[u16], p: Pose) -> i64 {
-    match face_index(u, p).map(|i| field[i]) {
+    far(face_index(u, p).map(|i| field[i]))
+}
+
+#[inline]
+fn far(k: Option<u16>) -> i64 {
+    match k {
         Some(FAR) | None => NONE,
         Some(k) => k as i64,
     }

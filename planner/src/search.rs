@@ -386,6 +386,7 @@ fn search_once(
     let mut closed: FxHashMap<u64, u32> = FxHashMap::with_capacity_and_hasher(1 << 18, Default::default());
     closed.insert(zob.state_hash(lh0, start.robots()), 0);
     let mut children: Vec<Successor> = Vec::new();
+    let mut fresh: Vec<u32> = Vec::new();
     let goal = |c: &Configuration| c.is_complete(&scenario.target);
     let finish = |store: &Store, id: u32, mut stats: SearchStats, optimal: bool| {
         stats.wall_ms = t0.elapsed().as_millis() as u64;
@@ -404,8 +405,8 @@ fn search_once(
                     expander: &mut Expander,
                     children: &mut Vec<Successor>,
                     stats: &mut SearchStats,
-                    id: u32|
-     -> Vec<u32> {
+                    id: u32,
+                    out: &mut Vec<u32>| {
         let cfg = store.lend_state(id, scenario, &ids);
         let parent = store.nodes[id as usize];
         let allowed = next_of(&cfg.lattice, parent.lattice_hash, &expander.dead);
@@ -420,7 +421,7 @@ fn search_once(
         };
         expander.expand(&cfg, parent.lattice_hash, &mut heur.reach, &mut seen, children);
         stats.expanded += 1;
-        let mut out = Vec::with_capacity(children.len());
+        out.clear();
         for s in children.drain(..) {
             let mut lh = parent.lattice_hash;
             for c in s.removed.iter().chain(&s.added) {
@@ -441,7 +442,6 @@ fn search_once(
             out.push(child);
         }
         store.cache.give_back(id, cfg);
-        out
     };
     let check_limits = |store: &Store, closed: usize, open: usize, extra: usize, stats: &mut SearchStats, at_least| {
         let bytes = store.bytes(closed, open) + extra;
@@ -469,7 +469,8 @@ fn search_once(
                 if node.h == 0 && goal(&store.state(id, scenario, &ids)) {
                     return Ok(finish(&store, id, stats, true));
                 }
-                for c in generate(&mut store, &mut closed, &mut heur, &mut expander, &mut children, &mut stats, id) {
+                generate(&mut store, &mut closed, &mut heur, &mut expander, &mut children, &mut stats, id, &mut fresh);
+                for &c in &fresh {
                     let n = store.nodes[c as usize];
                     open.push(Reverse((n.g + n.h, n.h, Reverse(c))));
                 }
@@ -513,7 +514,8 @@ fn search_once(
                     return Ok((plan, stats));
                 }
                 best_h = best_h.min(h as i64);
-                for c in generate(&mut store, &mut closed, &mut heur, &mut expander, &mut children, &mut stats, id) {
+                generate(&mut store, &mut closed, &mut heur, &mut expander, &mut children, &mut stats, id, &mut fresh);
+                for &c in &fresh {
                     let n = store.nodes[c as usize];
                     open.push(Reverse((fkey(n.g, n.h), n.h, Reverse(c))));
                 }

@@ -14,6 +14,7 @@
 
 use crate::dead_end::DeadEnds;
 use crate::reach::{self, Goal, Reach};
+use smallvec::SmallVec;
 use std::rc::Rc;
 use trellis_core::{Action, Cell, Configuration, RobotAction, Rules, Scenario, Stepper};
 
@@ -23,16 +24,18 @@ pub const MAX_JOINT: usize = 512;
 /// One legal joint step and the configuration it leads to.
 pub struct Successor {
     /// One action per robot (in robot order; `Wait` included).
-    pub actions: Vec<Action>,
+    pub actions: SmallVec<[Action; 4]>,
     /// The next configuration.
     pub next: Configuration,
-    /// Voxels removed and cells filled by the step.
-    pub removed: Vec<Cell>,
+    /// Voxels removed by the step (on the stack, as are the others: a
+    /// child's heap allocations were a tenth of exact mode's profile).
+    pub removed: SmallVec<[Cell; 4]>,
     /// Cells filled by the step.
-    pub added: Vec<Cell>,
+    pub added: SmallVec<[Cell; 4]>,
 }
 
 /// A joint step being built, robot by robot.
+#[derive(Default)]
 struct Partial {
     /// The actions of the robots chosen so far.
     chosen: Vec<Action>,
@@ -57,6 +60,12 @@ pub struct Expander<'a> {
     pub prune_dead_ends: bool,
     /// The scenario's dead-end test.
     pub dead: DeadEnds,
+    /// Scratch kept between expansions (an allocation each was a tenth of
+    /// exact mode's profile): the candidates per robot, the partial joint
+    /// step, the step as applied.
+    per: Vec<Vec<Action>>,
+    partial: Partial,
+    acts: Vec<RobotAction>,
 }
 
 impl<'a> Expander<'a> {
@@ -70,6 +79,9 @@ impl<'a> Expander<'a> {
             allowed: None,
             prune_dead_ends: true,
             dead: DeadEnds::new(scenario),
+            per: Vec::new(),
+            partial: Partial::default(),
+            acts: Vec::new(),
         }
     }
 
@@ -83,11 +95,19 @@ impl<'a> Expander<'a> {
 
     /// The candidate actions of robot number `i`, pruned by its own rules.
     pub fn candidates(&self, cfg: &Configuration, i: usize) -> Vec<Action> {
+        let mut out = Vec::new();
+        self.candidates_into(cfg, i, &mut out);
+        out
+    }
+
+    /// [`Expander::candidates`] into `out` (cleared first).
+    fn candidates_into(&self, cfg: &Configuration, i: usize, out: &mut Vec<Action>) {
         let robots = cfg.robots();
         let r = &robots[i];
-        let mut out = vec![Action::Wait];
+        out.clear();
+        out.push(Action::Wait);
         if r.failed {
-            return out;
+            return;
         }
         let l = &cfg.lattice;
         let n = r.pose.normal;
@@ -115,7 +135,6 @@ impl<'a> Expander<'a> {
                 out.push(Action::Take(o.id));
             }
         }
-        out
     }
 
     /// Ranks robot `i`'s candidates by the moves they leave to a pose
@@ -201,7 +220,11 @@ impl<'a> Expander<'a> {
     ) {
         out.clear();
         let n = cfg.robots().len();
-        let mut per: Vec<Vec<Action>> = (0..n).map(|i| self.candidates(cfg, i)).collect();
+        let mut per = std::mem::take(&mut self.per);
+        per.resize_with(n, Vec::new);
+        for (i, c) in per.iter_mut().enumerate() {
+            self.candidates_into(cfg, i, c);
+        }
         // Prune only when the product of choices is large: keep the best
         // `branch` per robot, but never fewer than the product allows.
         let product: f64 = per.iter().map(|p| p.len() as f64).product();
@@ -214,8 +237,10 @@ impl<'a> Expander<'a> {
                 .map(|(i, c)| Self::rank(cfg, i, c, targets[i].as_deref().map(|v| v.as_slice()), keep))
                 .collect();
         }
-        let mut partial = Partial { chosen: Vec::with_capacity(n), ends: Vec::with_capacity(n), touched: Vec::new() };
+        let mut partial = std::mem::take(&mut self.partial);
         self.dfs(cfg, &per, &mut partial, skip, out);
+        self.partial = partial;
+        self.per = per;
     }
 
     fn dfs(
@@ -231,15 +256,16 @@ impl<'a> Expander<'a> {
             if partial.chosen.iter().all(|a| *a == Action::Wait) || skip(cfg, &partial.chosen) {
                 return;
             }
-            let acts: Vec<RobotAction> = cfg
-                .robots()
-                .iter()
-                .zip(partial.chosen.iter())
-                .filter(|(_, a)| **a != Action::Wait)
-                .map(|(r, a)| RobotAction::new(r.id, *a))
-                .collect();
+            self.acts.clear();
+            self.acts.extend(
+                cfg.robots()
+                    .iter()
+                    .zip(partial.chosen.iter())
+                    .filter(|(_, a)| **a != Action::Wait)
+                    .map(|(r, a)| RobotAction::new(r.id, *a)),
+            );
             let mut next = cfg.clone();
-            if self.stepper.apply(&mut next, &self.rules, &acts, &[]).is_ok() {
+            if self.stepper.apply(&mut next, &self.rules, &self.acts, &[]).is_ok() {
                 let (removed, added) = self.stepper.last_changes();
                 if self.prune_dead_ends
                     && (self.dead.seals(&next.lattice, removed) || self.dead.seals(&next.lattice, added))
@@ -247,10 +273,10 @@ impl<'a> Expander<'a> {
                     return;
                 }
                 out.push(Successor {
-                    actions: partial.chosen.clone(),
+                    actions: SmallVec::from_slice(&partial.chosen),
                     next,
-                    removed: removed.to_vec(),
-                    added: added.to_vec(),
+                    removed: SmallVec::from_slice(removed),
+                    added: SmallVec::from_slice(added),
                 });
             }
             return;
