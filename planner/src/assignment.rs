@@ -171,6 +171,11 @@ impl Assignment {
         total + step
     }
 
+    /// The rows added so far.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
     /// Bytes held (the potentials and the matching).
     pub fn bytes(&self) -> usize {
         8 * (self.u.capacity() + self.v.capacity() + self.p.capacity() + self.way.capacity() + self.minv.capacity())

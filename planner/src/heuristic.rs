@@ -65,6 +65,7 @@ pub struct Heuristic {
     da_cache: FxHashMap<u64, i64>,
     bound_cache: FxHashMap<u64, Rc<BoundBase>>,
     scratch: Assignment,
+    pairs: PairRows,
     /// The robots' rows of the bound's matchings (scratch).
     rows: Vec<i64>,
     bound_bytes: usize,
@@ -119,6 +120,7 @@ impl Heuristic {
             da_cache: FxHashMap::default(),
             bound_cache: FxHashMap::default(),
             scratch: Assignment::default(),
+            pairs: PairRows::default(),
             rows: Vec::new(),
             bound_bytes: 0,
             d_left: Vec::new(),
@@ -328,6 +330,7 @@ impl Heuristic {
         // On the stack: a heap allocation each was a twentieth of the
         // exact search's profile.
         let live: SmallVec<[&Robot; 8]> = cfg.robots().iter().filter(|r| !r.failed).collect();
+        let base_key = bound_key(lattice_hash, live.len());
         let base = self.bound_base(cfg, lattice_hash, live.len());
         let relaxed = &*self.table.relaxed;
         let (d_left, a_left) = (&base.d_left, &base.a_left);
@@ -362,6 +365,10 @@ impl Heuristic {
             match carriers.len() {
                 0 => base.carry_total,
                 1 => base.carry.plus_one_row(base.carry_total, &base.carry_exits, |c| carry_cost(nd, c)),
+                2 => {
+                    let key = base_key ^ crate::hash::mix(0xCA_0000_0000 | face_key(carriers[0]));
+                    self.pairs.two_rows(key, &base.carry, &carry_cost)
+                }
                 _ => self.scratch.complete_from(&base.carry, nd + carriers.len(), &carry_cost),
             }
         } else {
@@ -386,6 +393,10 @@ impl Heuristic {
             };
             if live.len() == 1 {
                 base.pickup.plus_one_row(base.pickup_total, &base.pickup_exits, |c| pickup_cost(na, c))
+            } else if live.len() == 2 {
+                let first = face_key(relaxed.face(live[0].pose)) | (live[0].carrying as u64) << 32;
+                let key = base_key ^ crate::hash::mix(0x71_0000_0000_0000 | first);
+                self.pairs.two_rows(key, &base.pickup, &pickup_cost)
             } else {
                 self.scratch.complete_from(&base.pickup, na + live.len(), &pickup_cost)
             }
@@ -412,7 +423,7 @@ impl Heuristic {
     /// The lattice's part of the bound: the voxels and cells left, and
     /// their rows of the two matchings solved, kept per lattice.
     fn bound_base(&mut self, cfg: &Configuration, lattice_hash: u64, live: usize) -> Rc<BoundBase> {
-        let key = lattice_hash ^ crate::hash::mix(0xB0_0000 | live as u64);
+        let key = bound_key(lattice_hash, live);
         if let Some(b) = self.bound_cache.get(&key) {
             return b.clone();
         }
@@ -460,6 +471,56 @@ impl Heuristic {
         });
         self.bound_cache.insert(key, b.clone());
         b
+    }
+}
+
+/// The key of a lattice's bound base with `live` robots.
+fn bound_key(lattice_hash: u64, live: usize) -> u64 {
+    lattice_hash ^ crate::hash::mix(0xB0_0000 | live as u64)
+}
+
+/// A robot's pose index as part of a cache key.
+fn face_key(face: Option<usize>) -> u64 {
+    face.map_or(0, |f| f as u64 + 1)
+}
+
+/// Kept solutions with the first of two robots' rows added, for two
+/// robots: the children of one expansion mostly share the first robot's
+/// row (they differ in the second's action), so with it kept, each adds
+/// only the second, in O(cells) ([`Assignment::plus_one_row`]), where
+/// adding both rows to a copy of the lattice's solution was a fifth of
+/// test2's exact search. A few slots, direct-mapped by key.
+#[derive(Default)]
+struct PairRows {
+    slots: Vec<Option<(u64, Assignment, i64, Vec<i64>)>>,
+}
+
+impl PairRows {
+    const SLOTS: usize = 64;
+
+    /// The optimum of `kept` plus its next two rows, costs by `cost`
+    /// (`key` stands for `kept` and the first of the two).
+    fn two_rows(&mut self, key: u64, kept: &Assignment, cost: &impl Fn(usize, usize) -> i64) -> i64 {
+        if self.slots.is_empty() {
+            self.slots.resize_with(Self::SLOTS, || None);
+        }
+        let slot = &mut self.slots[(key as usize) % Self::SLOTS];
+        if slot.as_ref().is_none_or(|s| s.0 != key) {
+            let mut a = kept.clone();
+            a.add_row(cost);
+            let (total, exits) = (a.cost(cost), a.exits(cost));
+            *slot = Some((key, a, total, exits));
+        }
+        let (_, a, total, exits) = slot.as_ref().expect("filled above");
+        let last = a.rows();
+        let v = a.plus_one_row(*total, exits, |c| cost(last, c));
+        debug_assert_eq!(v, {
+            let mut b = kept.clone();
+            b.add_row(cost);
+            b.add_row(cost);
+            b.cost(cost)
+        });
+        v
     }
 }
 
