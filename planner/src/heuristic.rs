@@ -492,7 +492,16 @@ fn face_key(face: Option<usize>) -> u64 {
 /// test2's exact search. A few slots, direct-mapped by key.
 #[derive(Default)]
 struct PairRows {
-    slots: Vec<Option<(u64, Assignment, i64, Vec<i64>)>>,
+    slots: Vec<Option<OneMore>>,
+}
+
+/// A kept solution with one more row: its key, the solution, its cost and
+/// its exits.
+struct OneMore {
+    key: u64,
+    with: Assignment,
+    total: i64,
+    exits: Vec<i64>,
 }
 
 impl PairRows {
@@ -505,15 +514,15 @@ impl PairRows {
             self.slots.resize_with(Self::SLOTS, || None);
         }
         let slot = &mut self.slots[(key as usize) % Self::SLOTS];
-        if slot.as_ref().is_none_or(|s| s.0 != key) {
-            let mut a = kept.clone();
-            a.add_row(cost);
-            let (total, exits) = (a.cost(cost), a.exits(cost));
-            *slot = Some((key, a, total, exits));
+        if slot.as_ref().is_none_or(|s| s.key != key) {
+            let mut with = kept.clone();
+            with.add_row(cost);
+            let (total, exits) = (with.cost(cost), with.exits(cost));
+            *slot = Some(OneMore { key, with, total, exits });
         }
-        let (_, a, total, exits) = slot.as_ref().expect("filled above");
-        let last = a.rows();
-        let v = a.plus_one_row(*total, exits, |c| cost(last, c));
+        let one = slot.as_ref().expect("filled above");
+        let last = one.with.rows();
+        let v = one.with.plus_one_row(one.total, &one.exits, |c| cost(last, c));
         debug_assert_eq!(v, {
             let mut b = kept.clone();
             b.add_row(cost);
