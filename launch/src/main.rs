@@ -7,6 +7,9 @@ use trellis_launch::cmd;
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if writes_only_to_the_terminal(&cli.command) {
+        die_quietly_on_a_closed_pipe();
+    }
     let result = match &cli.command {
         Command::Scenario(a) => cmd::scenario::run(a),
         Command::Validate(a) => cmd::validate::run(a),
@@ -28,5 +31,35 @@ fn main() -> ExitCode {
             eprintln!("error: {e:#}");
             ExitCode::FAILURE
         }
+    }
+}
+
+/// Commands whose only peer is whoever reads their output (no sockets, no
+/// child processes).
+fn writes_only_to_the_terminal(c: &Command) -> bool {
+    matches!(
+        c,
+        Command::Scenario(_)
+            | Command::Validate(_)
+            | Command::Plan(_)
+            | Command::Simulate(_)
+            | Command::Topics(_)
+            | Command::Bench(_)
+            | Command::Experiments(_)
+    )
+}
+
+/// `trellis validate T | head` ended in a panic ("failed printing to
+/// stdout") once `head` had read enough: Rust ignores SIGPIPE, so a write to
+/// a closed pipe is an error, which `println!` turns into a panic. For
+/// these commands, a closed pipe now ends the process as it does any Unix
+/// filter. The networked ones keep ignoring it: there a peer that goes away
+/// must be an error to handle, not the end of the server.
+fn die_quietly_on_a_closed_pipe() {
+    #[cfg(unix)]
+    // SAFETY: called first thing in `main`, before any thread starts;
+    // setting a signal's disposition to the default is always sound.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
 }

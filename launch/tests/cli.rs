@@ -115,3 +115,37 @@ fn validate_fails_clearly_on_a_missing_or_garbled_file() {
     assert!(stderr.contains("garbled.jsonl:3") && stderr.contains("unknown op `fly`"), "{stderr}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_closed_pipe_ends_validate_quietly() {
+    // `trellis validate T | head -1` used to end in a panic once `head` had
+    // gone: the rest of the report hit a closed pipe. Here the pipe is
+    // closed before the first line.
+    let (reader, writer) = std::io::pipe().expect("a pipe");
+    drop(reader);
+    let out = Command::new(env!("CARGO_BIN_EXE_trellis"))
+        .args(["validate", "docs/results/test2-mirrored.jsonl"])
+        .current_dir(repo())
+        .stdout(writer)
+        .stderr(std::process::Stdio::piped())
+        .output()
+        .expect("trellis runs");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    #[cfg(unix)]
+    {
+        use std::os::unix::process::ExitStatusExt;
+        assert_eq!(out.status.signal(), Some(libc::SIGPIPE), "{:?}", out.status);
+    }
+}
+
+#[test]
+fn test2_has_a_plan_of_39_steps() {
+    // Two mirrored copies of the one-robot half's proven plan
+    // (docs/results/test2-half.toml), one per robot: legal together, and
+    // shorter than the bounded planner's 48.
+    let out = trellis(&["validate", "docs/results/test2-mirrored.jsonl"]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("complete   true") && stdout.contains("makespan   39"), "{stdout}");
+}
