@@ -93,15 +93,9 @@ impl<'a> Expander<'a> {
         self.scenario.target.contains(c) && !self.scenario.initial.contains(c)
     }
 
-    /// The candidate actions of robot number `i`, pruned by its own rules.
-    pub fn candidates(&self, cfg: &Configuration, i: usize) -> Vec<Action> {
-        let mut out = Vec::new();
-        self.candidates_into(cfg, i, &mut out);
-        out
-    }
-
-    /// [`Expander::candidates`] into `out` (cleared first).
-    fn candidates_into(&self, cfg: &Configuration, i: usize, out: &mut Vec<Action>) {
+    /// The candidate actions of robot number `i`, pruned by its own rules,
+    /// into `out` (cleared first).
+    pub fn candidates(&self, cfg: &Configuration, i: usize, out: &mut Vec<Action>) {
         let robots = cfg.robots();
         let r = &robots[i];
         out.clear();
@@ -223,7 +217,7 @@ impl<'a> Expander<'a> {
         let mut per = std::mem::take(&mut self.per);
         per.resize_with(n, Vec::new);
         for (i, c) in per.iter_mut().enumerate() {
-            self.candidates_into(cfg, i, c);
+            self.candidates(cfg, i, c);
         }
         // Prune only when the product of choices is large: keep the best
         // `branch` per robot, but never fewer than the product allows.
