@@ -27,7 +27,9 @@ pub mod reach;
 pub mod relaxed;
 pub mod replan;
 pub mod search;
+pub mod split;
 pub mod successors;
+pub mod symmetry;
 
 pub use cost::Weights;
 pub use heuristic::HeuristicKind;

@@ -273,38 +273,85 @@ pub fn search(
 ) -> Result<(Plan, SearchStats), SearchError> {
     let t0 = Instant::now();
     let first = search_once(scenario, start, params, progress)?;
-    if !params.refine || !matches!(params.mode, Mode::Bounded { .. }) || params.weight <= 1.0 {
+    if !params.refine || !matches!(params.mode, Mode::Bounded { .. }) {
         return Ok(first);
     }
-    let spent = t0.elapsed();
-    let mut budget = spent * 2;
-    if let Some(limit) = params.time_limit {
-        budget = budget.min(limit.saturating_sub(spent));
-    }
-    let second_params =
-        SearchParams { weight: (params.weight / 2.0).max(1.0), time_limit: Some(budget), ..params.clone() };
-    let (plan, mut stats) = first;
-    match search_once(scenario, start, &second_params, progress) {
-        Ok((p2, s2)) => {
-            let mut total = if s2.cost < stats.cost { (p2, s2.clone()) } else { (plan, stats.clone()) };
-            total.1.expanded = stats.expanded + s2.expanded;
-            total.1.generated = stats.generated + s2.generated;
-            total.1.peak_memory = stats.peak_memory.max(s2.peak_memory);
-            total.1.wall_ms = t0.elapsed().as_millis() as u64;
-            Ok(total)
+    let (mut plan, mut stats) = first;
+    if params.weight > 1.0 {
+        let spent = t0.elapsed();
+        let mut budget = spent * 2;
+        if let Some(limit) = params.time_limit {
+            budget = budget.min(limit.saturating_sub(spent));
         }
-        // The first plan stands; the second search's work is counted.
-        Err(
-            SearchError::Time { expanded, .. }
-            | SearchError::Memory { expanded, .. }
-            | SearchError::Unreachable { expanded },
-        ) => {
-            stats.expanded += expanded;
-            stats.wall_ms = t0.elapsed().as_millis() as u64;
-            Ok((plan, stats))
+        let second_params =
+            SearchParams { weight: (params.weight / 2.0).max(1.0), time_limit: Some(budget), ..params.clone() };
+        match search_once(scenario, start, &second_params, progress) {
+            Ok((p2, s2)) => {
+                if s2.cost < stats.cost {
+                    plan = p2;
+                    stats = SearchStats { expanded: stats.expanded, generated: stats.generated, ..s2.clone() };
+                }
+                stats.expanded += s2.expanded;
+                stats.generated += s2.generated;
+                stats.peak_memory = stats.peak_memory.max(s2.peak_memory);
+            }
+            // The first plan stands; the second search's work is counted.
+            Err(
+                SearchError::Time { expanded, .. }
+                | SearchError::Memory { expanded, .. }
+                | SearchError::Unreachable { expanded },
+            ) => stats.expanded += expanded,
         }
     }
+    if let Some((p3, expanded)) = by_parts(scenario, start, params, t0) {
+        let cost = p3.steps.iter().map(|s| params.weights.step_cost(s.iter().map(|a| a.action)) as u64).sum();
+        if cost < stats.cost {
+            plan = p3;
+            stats.cost = cost;
+        }
+        stats.expanded += expanded;
+    }
+    stats.wall_ms = t0.elapsed().as_millis() as u64;
+    Ok((plan, stats))
 }
+
+/// The plan by one-robot parts ([`crate::split`]), where the work falls
+/// apart, and the expansions it took. Each part is searched exactly
+/// within a small budget (128 MiB, 10 s, or what is left of the time
+/// limit) and in bounded mode, and both plans are candidates.
+fn by_parts(scenario: &Scenario, start: &Configuration, params: &SearchParams, t0: Instant) -> Option<(Plan, u64)> {
+    let left = || params.time_limit.map(|l| l.saturating_sub(t0.elapsed()));
+    let mut expanded = 0;
+    let plan = crate::split::by_parts(scenario, start, |part| {
+        let exact = SearchParams {
+            mode: Mode::Exact,
+            memory: params.memory.min(128 << 20),
+            time_limit: Some(left().unwrap_or(PART_EXACT_TIME).min(PART_EXACT_TIME)),
+            ..params.clone()
+        };
+        let bounded = SearchParams { time_limit: left(), ..params.clone() };
+        let mut out = Vec::new();
+        for p in [&exact, &bounded] {
+            match search(part, &part.configuration(), p, &mut |_| {}) {
+                Ok((plan, s)) => {
+                    expanded += s.expanded;
+                    out.push(plan);
+                }
+                Err(
+                    SearchError::Time { expanded: e, .. }
+                    | SearchError::Memory { expanded: e, .. }
+                    | SearchError::Unreachable { expanded: e },
+                ) => expanded += e,
+            }
+        }
+        out
+    })?;
+    let plan = if params.weights.is_unit() { crate::post_processing::compact(scenario, start, plan) } else { plan };
+    Some((plan, expanded))
+}
+
+/// At most this long for the exact search of one part.
+const PART_EXACT_TIME: Duration = Duration::from_secs(10);
 
 /// The state hash of the step `acts` out of `cfg` (whose lattice part is
 /// `lattice_hash`) without applying it, or `None` for a step with a
