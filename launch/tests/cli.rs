@@ -143,7 +143,7 @@ fn a_closed_pipe_ends_validate_quietly() {
 fn test2_has_a_plan_of_39_steps() {
     // Two mirrored copies of the one-robot half's proven plan
     // (docs/results/test2-half.toml), one per robot: legal together, and
-    // shorter than the bounded planner's 48.
+    // shorter than the joint search's 48 (bounded mode now finds it by parts).
     let out = trellis(&["validate", "docs/results/test2-mirrored.jsonl"]);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
