@@ -86,7 +86,8 @@ pub struct PlanCmd {
     #[arg(long, value_name = "W", default_value_t = 3.0)]
     pub greedy_weight: f64,
     /// Bounded mode: no second search with half the greedy weight (by default
-    /// it runs within twice the first one's time, and the shorter plan wins).
+    /// it runs within twice the first one's time, and the shorter plan wins),
+    /// and no planning by one-robot parts where the work falls apart.
     #[arg(long)]
     pub no_refine: bool,
     /// The memory budget of the search (e.g. 2GiB, 512MiB).

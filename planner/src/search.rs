@@ -61,8 +61,9 @@ pub struct SearchParams {
     pub time_limit: Option<Duration>,
     /// Bounded mode: follow the compiler's safe order (see [`crate::order`]).
     pub ordered: bool,
-    /// Bounded mode: search again with half the greedy weight and keep the
-    /// shorter plan (see [`search`]).
+    /// Bounded mode: search again with half the greedy weight, and by
+    /// one-robot parts where the work falls apart ([`crate::split`]), and
+    /// keep the shortest plan (see [`search`]).
     pub refine: bool,
 }
 
@@ -99,6 +100,9 @@ pub struct SearchStats {
     pub lower_bound: u64,
     /// The plan's cost (its makespan with unit weights).
     pub cost: u64,
+    /// Whether the plan is one-robot parts' plans side by side
+    /// ([`crate::split`]) rather than the joint search's.
+    pub by_parts: bool,
 }
 
 impl SearchStats {
@@ -264,7 +268,9 @@ impl Store {
 /// halved, within twice the first search's time (and the time limit), and
 /// keeps the shorter plan: restarting weighted A*. One weight does not suit
 /// every test: 1.5 plans test7 in 707 steps where 3 takes 1066, but runs
-/// out of time on test6, which 3 plans.
+/// out of time on test6, which 3 plans. Where the work falls apart into
+/// one-robot parts, it also plans by parts ([`crate::split`]; test2: 39
+/// steps, the joint searches' best 48) and keeps that plan if it is shorter.
 pub fn search(
     scenario: &Scenario,
     start: &Configuration,
@@ -308,6 +314,7 @@ pub fn search(
         if cost < stats.cost {
             plan = p3;
             stats.cost = cost;
+            stats.by_parts = true;
         }
         stats.expanded += expanded;
     }

@@ -54,7 +54,7 @@ pub fn run(a: &PlanCmd) -> anyhow::Result<ExitCode> {
     let peak = exec.searches.iter().map(|s| s.peak_memory).max().unwrap_or(0);
     println!(
         "{}: {} in {} steps (distance {}, {} detaches, {} attaches, {} waits); {} search{} ({} replan{}), {} nodes expanded \
-         ({} generated) at {:.0} nodes/s, peak search memory {:.1} MiB; first plan cost {} against a lower bound of {} ({}); trace {}",
+         ({} generated) at {:.0} nodes/s, peak search memory {:.1} MiB; first plan cost {}{} against a lower bound of {} ({}); trace {}",
         s.name,
         if summary.complete { "complete" } else { "NOT complete" },
         summary.makespan,
@@ -71,6 +71,7 @@ pub fn run(a: &PlanCmd) -> anyhow::Result<ExitCode> {
         expanded as f64 * 1000.0 / search_ms as f64,
         peak as f64 / (1024.0 * 1024.0),
         first.cost,
+        if first.by_parts { " (by parts)" } else { "" },
         first.lower_bound,
         if first.proven_optimal { "proven optimal" } else { "not proven optimal" },
         a.output.display(),
