@@ -2,9 +2,8 @@
 //!
 //! On test2 each robot's arm goes to an arm of its own, yet the joint
 //! search's plans take 45 to 48 steps. Two copies of the one-robot half's
-//! optimal plan, run side by side, take 39 (docs/results/test2-mirrored.jsonl).
-//! The joint search cannot find that: its guiding matchings pair voxels
-//! with cells one at a time, not robots with whole arms.
+//! optimal plan, run side by side, take 39 (docs/results/test2-mirrored.jsonl),
+//! and no option of the joint search got below 45.
 //!
 //! So, where the work falls apart, this module plans the parts apart. The
 //! condition: the voxels left to remove form as many connected groups as
@@ -13,7 +12,9 @@
 //! is planned alone, with the other groups left out of the lattice. The
 //! parts never see one another, so nothing vouches for them together: the
 //! plans run side by side are kept only when core's step rules accept
-//! every joint step and the target is reached ([`side_by_side`]).
+//! every joint step and the target is reached ([`side_by_side`]). A part
+//! that is the image of another also tries that one's plans, carried over
+//! ([`by_parts`]).
 
 use crate::search::Plan;
 use pathfinding::kuhn_munkres::kuhn_munkres_min;
@@ -105,16 +106,11 @@ fn run(scenario: &Scenario, start: &Configuration, plans: &[Plan], order: &[usiz
     let mut cfg = start.clone();
     let mut next = vec![0usize; plans.len()];
     let mut steps = Vec::new();
-    // Waits only ever help the robot that goes; far beyond this a run is
-    // going nowhere.
-    let limit = 2 * plans.iter().map(|p| p.steps.len()).sum::<usize>() + 16;
+    // Every pass moves some robot on in its plan, or gives up.
     loop {
         let pending: Vec<usize> = order.iter().copied().filter(|&i| next[i] < plans[i].steps.len()).collect();
         if pending.is_empty() {
             break;
-        }
-        if steps.len() > limit {
-            return None;
         }
         // Everyone, then fewer from the back of the order, then each alone.
         let tries =
