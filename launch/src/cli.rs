@@ -87,7 +87,8 @@ pub struct PlanCmd {
     pub greedy_weight: f64,
     /// Bounded mode: no second search with half the greedy weight (by default
     /// it runs within twice the first one's time, and the shorter plan wins),
-    /// and no planning by one-robot parts where the work falls apart.
+    /// no planning by one-robot parts where the work falls apart, and no
+    /// exact search (10 s, 256 MiB at most) where there is one robot.
     #[arg(long)]
     pub no_refine: bool,
     /// The memory budget of the search (e.g. 2GiB, 512MiB).

@@ -61,9 +61,10 @@ pub struct SearchParams {
     pub time_limit: Option<Duration>,
     /// Bounded mode: follow the compiler's safe order (see [`crate::order`]).
     pub ordered: bool,
-    /// Bounded mode: search again with half the greedy weight, and by
-    /// one-robot parts where the work falls apart ([`crate::split`]), and
-    /// keep the shortest plan (see [`search`]).
+    /// Bounded mode: search again with half the greedy weight, by one-robot
+    /// parts where the work falls apart ([`crate::split`]), and exactly
+    /// within a small budget where there is one robot; keep the shortest
+    /// plan (see [`search`]).
     pub refine: bool,
 }
 
@@ -271,6 +272,9 @@ impl Store {
 /// out of time on test6, which 3 plans. Where the work falls apart into
 /// one-robot parts, it also plans by parts ([`crate::split`]; test2: 39
 /// steps, the joint searches' best 48) and keeps that plan if it is shorter.
+/// With one robot, it also searches exactly within a small budget (10 s,
+/// 256 MiB): test1's bounded plan took 141 steps, its proven optimum 119
+/// takes half a second.
 pub fn search(
     scenario: &Scenario,
     start: &Configuration,
@@ -318,16 +322,55 @@ pub fn search(
         }
         stats.expanded += expanded;
     }
+    // One robot: small enough, often, to prove (test1: 0.25 M expansions,
+    // half a second); the bounded plan stands otherwise. Not for the last
+    // live robot of several, after failures: each replan would spend the
+    // budget on a search that seldom ends.
+    if matches!(start.robots(), [r] if !r.failed) {
+        let exact = SearchParams {
+            mode: Mode::Exact,
+            memory: params.memory.min(ALONE_EXACT_MEMORY),
+            time_limit: Some(left(params, t0).unwrap_or(ALONE_EXACT_TIME).min(ALONE_EXACT_TIME)),
+            ..params.clone()
+        };
+        match search_once(scenario, start, &exact, progress) {
+            Ok((p4, s4)) => {
+                if s4.cost <= stats.cost {
+                    plan = p4;
+                    stats.cost = s4.cost;
+                    stats.proven_optimal = true;
+                    stats.by_parts = false;
+                }
+                stats.expanded += s4.expanded;
+                stats.generated += s4.generated;
+                stats.peak_memory = stats.peak_memory.max(s4.peak_memory);
+            }
+            Err(
+                SearchError::Time { expanded, .. }
+                | SearchError::Memory { expanded, .. }
+                | SearchError::Unreachable { expanded },
+            ) => stats.expanded += expanded,
+        }
+    }
     stats.wall_ms = t0.elapsed().as_millis() as u64;
     Ok((plan, stats))
 }
+
+/// What is left of the time limit, if there is one.
+fn left(params: &SearchParams, t0: Instant) -> Option<Duration> {
+    params.time_limit.map(|l| l.saturating_sub(t0.elapsed()))
+}
+
+/// The budget of bounded mode's exact search of a one-robot scenario.
+const ALONE_EXACT_TIME: Duration = Duration::from_secs(10);
+const ALONE_EXACT_MEMORY: usize = 256 << 20;
 
 /// The plan by one-robot parts ([`crate::split`]), where the work falls
 /// apart, and the expansions it took. Each part is searched exactly
 /// within a small budget (128 MiB, 10 s, or what is left of the time
 /// limit) and in bounded mode, and both plans are candidates.
 fn by_parts(scenario: &Scenario, start: &Configuration, params: &SearchParams, t0: Instant) -> Option<(Plan, u64)> {
-    let left = || params.time_limit.map(|l| l.saturating_sub(t0.elapsed()));
+    let left = || left(params, t0);
     let mut expanded = 0;
     let plan = crate::split::by_parts(scenario, start, |part| {
         let exact = SearchParams {
@@ -336,7 +379,8 @@ fn by_parts(scenario: &Scenario, start: &Configuration, params: &SearchParams, t
             time_limit: Some(left().unwrap_or(PART_EXACT_TIME).min(PART_EXACT_TIME)),
             ..params.clone()
         };
-        let bounded = SearchParams { time_limit: left(), ..params.clone() };
+        // Not refined: with one robot, that would search it exactly again.
+        let bounded = SearchParams { time_limit: left(), refine: false, ..params.clone() };
         let mut out = Vec::new();
         for p in [&exact, &bounded] {
             match search(part, &part.configuration(), p, &mut |_| {}) {
