@@ -375,7 +375,7 @@ fn by_parts(scenario: &Scenario, start: &Configuration, params: &SearchParams, t
     let plan = crate::split::by_parts(scenario, start, |part| {
         let exact = SearchParams {
             mode: Mode::Exact,
-            memory: params.memory.min(128 << 20),
+            memory: params.memory.min(PART_EXACT_MEMORY),
             time_limit: Some(left().unwrap_or(PART_EXACT_TIME).min(PART_EXACT_TIME)),
             ..params.clone()
         };
@@ -401,8 +401,9 @@ fn by_parts(scenario: &Scenario, start: &Configuration, params: &SearchParams, t
     Some((plan, expanded))
 }
 
-/// At most this long for the exact search of one part.
+/// The budget of the exact search of one part.
 const PART_EXACT_TIME: Duration = Duration::from_secs(10);
+const PART_EXACT_MEMORY: usize = 128 << 20;
 
 /// The state hash of the step `acts` out of `cfg` (whose lattice part is
 /// `lattice_hash`) without applying it, or `None` for a step with a
