@@ -149,3 +149,29 @@ fn test2_has_a_plan_of_39_steps() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(stdout.contains("complete   true") && stdout.contains("makespan   39"), "{stdout}");
 }
+
+#[test]
+fn plan_finds_test2_s_39_steps_by_parts_and_the_trace_validates() {
+    let dir = std::env::temp_dir().join(format!("trellis-cli-parts-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let trace = dir.join("test2.jsonl");
+    let out =
+        trellis(&["plan", "scenarios/test2-rotation-2robots-3dof.toml", "--quiet", "-o", trace.to_str().unwrap()]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("complete in 39 steps") && stdout.contains("(by parts)"), "{stdout}");
+    let check = trellis(&["validate", trace.to_str().unwrap()]);
+    assert!(check.status.success(), "{}", String::from_utf8_lossy(&check.stderr));
+    // Without refinement, only the joint search: longer.
+    let out = trellis(&[
+        "plan",
+        "scenarios/test2-rotation-2robots-3dof.toml",
+        "--quiet",
+        "--no-refine",
+        "-o",
+        trace.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success() && !stdout.contains("(by parts)"), "{stdout}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
