@@ -154,6 +154,17 @@ pub enum SearchError {
     },
 }
 
+impl SearchError {
+    /// The states expanded before it.
+    pub fn expanded(&self) -> u64 {
+        match *self {
+            SearchError::Memory { expanded, .. }
+            | SearchError::Time { expanded, .. }
+            | SearchError::Unreachable { expanded } => expanded,
+        }
+    }
+}
+
 fn at_least_note(at_least: Option<u64>) -> String {
     at_least.map(|b| format!("; every plan takes at least {b} steps")).unwrap_or_default()
 }
@@ -295,23 +306,8 @@ pub fn search(
         }
         let second_params =
             SearchParams { weight: (params.weight / 2.0).max(1.0), time_limit: Some(budget), ..params.clone() };
-        match search_once(scenario, start, &second_params, progress) {
-            Ok((p2, s2)) => {
-                if s2.cost < stats.cost {
-                    plan = p2;
-                    stats = SearchStats { expanded: stats.expanded, generated: stats.generated, ..s2.clone() };
-                }
-                stats.expanded += s2.expanded;
-                stats.generated += s2.generated;
-                stats.peak_memory = stats.peak_memory.max(s2.peak_memory);
-            }
-            // The first plan stands; the second search's work is counted.
-            Err(
-                SearchError::Time { expanded, .. }
-                | SearchError::Memory { expanded, .. }
-                | SearchError::Unreachable { expanded },
-            ) => stats.expanded += expanded,
-        }
+        let second = search_once(scenario, start, &second_params, progress);
+        merge(&mut plan, &mut stats, second, |new, old| new < old);
     }
     if let Some((p3, expanded)) = by_parts(scenario, start, params, t0) {
         let cost = p3.steps.iter().map(|s| params.weights.step_cost(s.iter().map(|a| a.action)) as u64).sum();
@@ -333,27 +329,36 @@ pub fn search(
             time_limit: Some(left(params, t0).unwrap_or(ALONE_EXACT_TIME).min(ALONE_EXACT_TIME)),
             ..params.clone()
         };
-        match search_once(scenario, start, &exact, progress) {
-            Ok((p4, s4)) => {
-                if s4.cost <= stats.cost {
-                    plan = p4;
-                    stats.cost = s4.cost;
-                    stats.proven_optimal = true;
-                    stats.by_parts = false;
-                }
-                stats.expanded += s4.expanded;
-                stats.generated += s4.generated;
-                stats.peak_memory = stats.peak_memory.max(s4.peak_memory);
-            }
-            Err(
-                SearchError::Time { expanded, .. }
-                | SearchError::Memory { expanded, .. }
-                | SearchError::Unreachable { expanded },
-            ) => stats.expanded += expanded,
-        }
+        // A proven plan wins a tie.
+        merge(&mut plan, &mut stats, search_once(scenario, start, &exact, progress), |new, old| new <= old);
     }
     stats.wall_ms = t0.elapsed().as_millis() as u64;
     Ok((plan, stats))
+}
+
+/// Counts another search's work into `stats` and, where `wins` says its
+/// cost beats the plan's, takes its plan (its cost and whether it is
+/// proven). A search that found nothing leaves the plan as it is.
+fn merge(
+    plan: &mut Plan,
+    stats: &mut SearchStats,
+    other: Result<(Plan, SearchStats), SearchError>,
+    wins: impl Fn(u64, u64) -> bool,
+) {
+    match other {
+        Ok((p, s)) => {
+            if wins(s.cost, stats.cost) {
+                *plan = p;
+                stats.cost = s.cost;
+                stats.proven_optimal = s.proven_optimal;
+                stats.by_parts = false;
+            }
+            stats.expanded += s.expanded;
+            stats.generated += s.generated;
+            stats.peak_memory = stats.peak_memory.max(s.peak_memory);
+        }
+        Err(e) => stats.expanded += e.expanded(),
+    }
 }
 
 /// What is left of the time limit, if there is one.
@@ -388,11 +393,7 @@ fn by_parts(scenario: &Scenario, start: &Configuration, params: &SearchParams, t
                     expanded += s.expanded;
                     out.push(plan);
                 }
-                Err(
-                    SearchError::Time { expanded: e, .. }
-                    | SearchError::Memory { expanded: e, .. }
-                    | SearchError::Unreachable { expanded: e },
-                ) => expanded += e,
+                Err(e) => expanded += e.expanded(),
             }
         }
         out
