@@ -23,6 +23,9 @@ use std::collections::VecDeque;
 use trellis_core::scenario::{RobotSpec, RobotsSpec};
 use trellis_core::{Cell, Configuration, Scenario, ScenarioFile, Shape, Stepper};
 
+/// At most this many choices of the parts' plans are run side by side.
+const MAX_CHOICES: usize = 64;
+
 /// Stands for "cannot pair" in the pairings (far above any distance).
 const NO: i64 = 1 << 40;
 
@@ -161,7 +164,12 @@ pub fn by_parts(
     if candidates.iter().any(|c| c.is_empty()) {
         return None;
     }
-    // Every choice of one candidate per part (a handful on test2).
+    // Every choice of one candidate per part (16 on test2), but not
+    // thousands: with many parts, the last images go first.
+    while candidates.iter().map(|c| c.len()).product::<usize>() > MAX_CHOICES {
+        let widest = (0..candidates.len()).max_by_key(|&k| candidates[k].len()).expect("some part");
+        candidates[widest].pop();
+    }
     let mut best: Option<Plan> = None;
     let mut pick = vec![0usize; parts.len()];
     loop {
