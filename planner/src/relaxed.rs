@@ -61,34 +61,25 @@ impl Relaxed {
         Relaxed { union: u, to_a, to_d, carry, a_count: a_cells.len() }
     }
 
-    /// Where `p`'s distances are found in the fields (none: out of bounds),
-    /// for reading many of them with [`Relaxed::to_assembly_at`] and
-    /// [`Relaxed::to_disassembly_at`].
+    /// Where `p`'s distances are in the fields (none: out of bounds): found
+    /// once per pose, then read for many cells.
     #[inline]
     pub fn face(&self, p: Pose) -> Option<usize> {
         face_index(&self.union, p)
     }
 
-    /// [`Relaxed::to_assembly`] from the pose at `face`.
+    /// Moves from the pose at `face` ([`Relaxed::face`]) to one that can
+    /// fill assembly cell number `a`.
     #[inline]
     pub fn to_assembly_at(&self, a: usize, face: Option<usize>) -> i64 {
         far(face.map(|i| self.to_a[a][i]))
     }
 
-    /// [`Relaxed::to_disassembly`] from the pose at `face`.
+    /// Moves from the pose at `face` to one that can lift disassembly voxel
+    /// number `d`.
     #[inline]
     pub fn to_disassembly_at(&self, d: usize, face: Option<usize>) -> i64 {
         far(face.map(|i| self.to_d[d][i]))
-    }
-
-    /// Moves from `p` to a pose that can fill assembly cell number `a`.
-    pub fn to_assembly(&self, a: usize, p: Pose) -> i64 {
-        at(&self.union, &self.to_a[a], p)
-    }
-
-    /// Moves from `p` to a pose that can lift disassembly voxel number `d`.
-    pub fn to_disassembly(&self, d: usize, p: Pose) -> i64 {
-        at(&self.union, &self.to_d[d], p)
     }
 
     /// Moves between a pose that can lift voxel `d` and one that can fill
@@ -125,7 +116,8 @@ mod tests {
         let s = Scenario::from_toml(src, "row").expect("a valid scenario");
         let r = Relaxed::new(&s, &[Cell::new(0, 0, 0)], &[Cell::new(5, 0, 0)]);
         assert_eq!(r.carry(0, 0), 3);
-        assert_eq!(r.to_assembly(0, Pose::new(Cell::new(2, 0, 0), Dir::PosZ)), 2);
-        assert_eq!(r.to_disassembly(0, Pose::new(Cell::new(2, 0, 0), Dir::PosZ)), 1);
+        let at = r.face(Pose::new(Cell::new(2, 0, 0), Dir::PosZ));
+        assert_eq!(r.to_assembly_at(0, at), 2);
+        assert_eq!(r.to_disassembly_at(0, at), 1);
     }
 }
