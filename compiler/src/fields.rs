@@ -55,7 +55,14 @@ pub fn face_bfs_from(u: &Lattice, plane: Option<trellis_core::Plane>, sources: i
     // move graph of a fixed lattice is symmetric but at concave corners, so
     // this is the distance to the sources up to those corners, which is all
     // a gradient needs.
-    bfs(u, plane, &valid, sources, |p, d, out| out(p.moved(d, u).0))
+    // A move from a valid face lands on a valid one but for the bounds:
+    // a concave move keeps the body, a flat one puts it into the cell the
+    // move found empty, a convex one into the cell in front, found empty
+    // too; and the normal stays in the plane. So only the bounds are left
+    // to check (two lattice reads fewer per move: the live guide's
+    // searches were half of a swarm step on the 100,000-voxel box).
+    let next_valid = |p: Pose| u.bounds().contains(p.body());
+    bfs(u, plane, &valid, &next_valid, sources, |p, d, out| out(p.moved(d, u).0))
 }
 
 /// Every face of `u`'s voxels.
@@ -84,7 +91,7 @@ pub fn face_bfs_relaxed(
             && plane.is_none_or(|pl| pl.contains(p.normal))
     };
     let sources = every_face(u).filter(|&p| source(p));
-    bfs(u, plane, &valid, sources, |p, d, out| {
+    bfs(u, plane, &valid, &valid, sources, |p, d, out| {
         let up_d = p.foot.step(p.normal).step(d);
         out(Pose::new(up_d, d.opposite()));
         out(Pose::new(p.foot.step(d), p.normal));
@@ -92,13 +99,15 @@ pub fn face_bfs_relaxed(
     })
 }
 
-/// The BFS both fields share: faces of `u` that are `valid`, from the
-/// `sources`, along the tangent moves that `next` hands to its callback
-/// (not in a `Vec`: an allocation per move was a tenth of a swarm step).
+/// The BFS both fields share: from the `sources` that are `valid` faces of
+/// `u`, along the tangent moves that `next` hands to its callback (not in
+/// a `Vec`: an allocation per move was a tenth of a swarm step) to the
+/// faces that are `next_valid`.
 fn bfs(
     u: &Lattice,
     plane: Option<trellis_core::Plane>,
     valid: &dyn Fn(Pose) -> bool,
+    next_valid: &dyn Fn(Pose) -> bool,
     sources: impl Iterator<Item = Pose>,
     next: impl Fn(Pose, Dir, &mut dyn FnMut(Pose)),
 ) -> Vec<u16> {
@@ -120,7 +129,7 @@ fn bfs(
                 continue;
             }
             next(p, d, &mut |np| {
-                if valid(np) {
+                if next_valid(np) {
                     let j = face_index(u, np).expect("in bounds");
                     if dist[j] == FAR {
                         dist[j] = k.saturating_add(1);

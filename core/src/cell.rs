@@ -180,16 +180,16 @@ impl Dir {
     }
 
     /// The four directions perpendicular to `self`, in `Dir::ALL` order.
-    pub fn tangents(self) -> [Dir; 4] {
-        let mut out = [Dir::PosX; 4];
-        let mut k = 0;
-        for d in Dir::ALL {
-            if d.is_perpendicular(self) {
-                out[k] = d;
-                k += 1;
-            }
-        }
-        out
+    #[inline]
+    pub const fn tangents(self) -> [Dir; 4] {
+        // A table: every move, search and view asks for these, and the loop
+        // over `ALL` was a thirtieth of a swarm step.
+        const BY_AXIS: [[Dir; 4]; 3] = [
+            [Dir::PosY, Dir::NegY, Dir::PosZ, Dir::NegZ],
+            [Dir::PosX, Dir::NegX, Dir::PosZ, Dir::NegZ],
+            [Dir::PosX, Dir::NegX, Dir::PosY, Dir::NegY],
+        ];
+        BY_AXIS[self.axis()]
     }
 
     /// The direction from `a` to the adjacent cell `b`, if they are adjacent.
@@ -312,6 +312,7 @@ mod tests {
             assert!(!d.is_perpendicular(d.opposite()));
             assert_eq!(d.tangents().len(), 4);
             assert!(d.tangents().iter().all(|t| t.is_perpendicular(d)));
+            assert!(d.tangents().windows(2).all(|w| w[0] < w[1]), "in ALL order");
             assert_eq!(Dir::between(Cell::default(), d.vector()), Some(d));
         }
         assert!("+w".parse::<Dir>().is_err());

@@ -93,25 +93,24 @@ impl Authority {
             Guide::build(map, &cfg.lattice, front, &stranded, &progress.window(front, &cfg.lattice))
         });
         let plane = self.scenario.plane;
-        (0..cfg.robots().len())
-            .map(|i| {
-                let here = cfg.robots()[i].pose;
-                let at = |p: Pose| {
-                    let (d, a) = guide.at(p);
-                    (p, d, a)
-                };
-                let values = std::iter::once(at(here))
-                    .chain(
-                        here.normal
-                            .tangents()
-                            .into_iter()
-                            .filter(|d| plane.is_none_or(|pl| pl.contains(*d)))
-                            .map(|d| at(here.moved(d, &cfg.lattice).0)),
-                    )
-                    .collect();
-                View::of(cfg, i, self.radius, self.t + 1, &self.bodies, front, values)
-            })
-            .collect()
+        let (radius, t, bodies) = (self.radius, self.t + 1, &self.bodies);
+        crate::parallel::map(cfg.robots(), |i, r| {
+            let here = r.pose;
+            let at = |p: Pose| {
+                let (d, a) = guide.at(p);
+                (p, d, a)
+            };
+            let values = std::iter::once(at(here))
+                .chain(
+                    here.normal
+                        .tangents()
+                        .into_iter()
+                        .filter(|d| plane.is_none_or(|pl| pl.contains(*d)))
+                        .map(|d| at(here.moved(d, &cfg.lattice).0)),
+                )
+                .collect();
+            View::of(cfg, i, radius, t, bodies, front, values)
+        })
     }
 
     /// Commits the next step: draws its failures, arbitrates the requests

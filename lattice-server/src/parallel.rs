@@ -25,6 +25,26 @@ pub fn zip_map<A: Sync, B: Send, R: Send>(a: &[A], b: &mut [B], f: impl Fn(&A, &
     })
 }
 
+/// `f` over `a`, in order, on scoped threads when there are at least
+/// [`PARALLEL_FROM`] items (the views of a step: each reads the shared
+/// configuration only).
+pub fn map<A: Sync, R: Send>(a: &[A], f: impl Fn(usize, &A) -> R + Sync) -> Vec<R> {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if a.len() < PARALLEL_FROM || threads < 2 {
+        return a.iter().enumerate().map(|(i, x)| f(i, x)).collect();
+    }
+    let chunk = a.len().div_ceil(threads);
+    let f = &f;
+    std::thread::scope(|s| {
+        let handles: Vec<_> = a
+            .chunks(chunk)
+            .enumerate()
+            .map(|(k, ca)| s.spawn(move || ca.iter().enumerate().map(|(i, x)| f(k * chunk + i, x)).collect::<Vec<R>>()))
+            .collect();
+        handles.into_iter().flat_map(|h| h.join().expect("a view thread panicked")).collect()
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -39,5 +59,6 @@ mod tests {
         });
         assert_eq!(r, (1..=1000).collect::<Vec<u64>>());
         assert!(b.iter().enumerate().all(|(i, y)| *y == 2 * i as u64));
+        assert_eq!(map(&a, |i, x| (i as u64, x * 3)), a.iter().map(|x| (*x, x * 3)).collect::<Vec<_>>());
     }
 }
