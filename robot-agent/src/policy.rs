@@ -288,7 +288,15 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
     ranked.push((stay, Action::Wait));
     ranked.sort_by_key(|(k, _)| *k);
     let mut out: Vec<Action> = ranked.into_iter().map(|(_, a)| a).collect();
-    // Nothing after the wait is worth proposing but as a fallback.
+    // Past the wait only the next move is kept, and it goes before the wait:
+    // a robot that could move never proposes to stand still first, so it
+    // keeps stirring where it is in the way or boxed in. (This was meant
+    // the other way round, wait then one fallback, and was found so in
+    // session 9. Done as meant, the box's removals were all over by step
+    // 1,800 instead of 4,100, but parked robots then sat in cells still to
+    // fill, in pockets every move of which kept them in, and seeds 0 and 1
+    // deadlocked with hundreds of cells left; tests 1 and 5 got slower,
+    // 3, 4 and 6 faster. So it stays as it was measured and tuned.)
     if let Some(w) = out.iter().position(|a| *a == Action::Wait) {
         out.truncate((w + 2).min(out.len()));
         if out.last() != Some(&Action::Wait) {
