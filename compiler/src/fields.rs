@@ -6,7 +6,7 @@
 //! simply never reached by a real move.
 
 use std::collections::VecDeque;
-use trellis_core::{Dir, Lattice, Pose, Scenario};
+use trellis_core::{Cell, Dir, Lattice, Pose, Scenario};
 
 /// "Unreachable" in a distance field.
 pub const FAR: u16 = u16::MAX;
@@ -41,16 +41,25 @@ pub fn intersection(s: &Scenario) -> Lattice {
 /// from every face `p` for which `source(p)` holds.
 pub fn face_bfs(u: &Lattice, plane: Option<trellis_core::Plane>, source: impl Fn(Pose) -> bool) -> Vec<u16> {
     let sources = every_face(u).filter(|&p| source(p));
-    face_bfs_from(u, plane, sources)
+    face_bfs_from(u, plane, sources, &[])
 }
 
 /// [`face_bfs`] from the faces `sources` (those not valid in `u` are
 /// skipped): when the sources are few and known, as the live guide's are,
 /// finding them by testing every face of the lattice cost more than the
-/// search itself.
-pub fn face_bfs_from(u: &Lattice, plane: Option<trellis_core::Plane>, sources: impl Iterator<Item = Pose>) -> Vec<u16> {
-    let valid =
-        |p: Pose| p.is_valid_in(u) && u.bounds().contains(p.body()) && plane.is_none_or(|pl| pl.contains(p.normal));
+/// search itself. No face with its body cell in `obstacles` (sorted) is
+/// entered: the live guide's way around failed robots.
+pub fn face_bfs_from(
+    u: &Lattice,
+    plane: Option<trellis_core::Plane>,
+    sources: impl Iterator<Item = Pose>,
+    obstacles: &[Cell],
+) -> Vec<u16> {
+    debug_assert!(obstacles.is_sorted());
+    let clear = |p: Pose| obstacles.is_empty() || obstacles.binary_search(&p.body()).is_err();
+    let valid = |p: Pose| {
+        p.is_valid_in(u) && u.bounds().contains(p.body()) && plane.is_none_or(|pl| pl.contains(p.normal)) && clear(p)
+    };
     // Distances are propagated along forward moves from the sources: the
     // move graph of a fixed lattice is symmetric but at concave corners, so
     // this is the distance to the sources up to those corners, which is all
@@ -61,7 +70,7 @@ pub fn face_bfs_from(u: &Lattice, plane: Option<trellis_core::Plane>, sources: i
     // too; and the normal stays in the plane. So only the bounds are left
     // to check (two lattice reads fewer per move: the live guide's
     // searches were half of a swarm step on the 100,000-voxel box).
-    let next_valid = |p: Pose| u.bounds().contains(p.body());
+    let next_valid = |p: Pose| u.bounds().contains(p.body()) && clear(p);
     bfs(u, plane, &valid, &next_valid, sources, |p, d, out| out(p.moved(d, u).0))
 }
 
@@ -140,4 +149,26 @@ fn bfs(
         }
     }
     dist
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_search_goes_around_an_obstacle_and_never_through_it() {
+        let mut l = Lattice::new(trellis_core::Bounds::new(Cell::new(-1, -2, -2), Cell::new(5, 2, 2)));
+        for x in 0..5 {
+            l.insert(Cell::new(x, 0, 0));
+        }
+        let top = |x: i32| Pose::new(Cell::new(x, 0, 0), Dir::PosZ);
+        let at = |d: &[u16], p: Pose| d[face_index(&l, p).expect("in bounds")];
+        let open = face_bfs_from(&l, None, std::iter::once(top(0)), &[]);
+        assert_eq!(at(&open, top(4)), 4);
+        // A failed robot on top of the middle voxel: the way along the top
+        // goes over a side face instead (1, 2 and 3 on +y: two moves more).
+        let blocked = face_bfs_from(&l, None, std::iter::once(top(0)), &[top(2).body()]);
+        assert_eq!(at(&blocked, top(2)), FAR);
+        assert_eq!(at(&blocked, top(4)), 6);
+    }
 }

@@ -39,7 +39,19 @@ impl Guide {
     /// (no other cell is next in the order), from which the sources are
     /// found; testing every face of the lattice for being one took most of
     /// a step on the 100,000-voxel box.
-    pub fn build(map: &GradientMap, l: &Lattice, front: Front, stranded: &[Cell], work: &[Cell]) -> Self {
+    /// `obstacles`: the body cells of failed robots (sorted), which the
+    /// fields lead around: led through one, a carrier on test3 (2 DOF)
+    /// walked into a failed robot on the only edge the field showed, back
+    /// and forth for 3,000 steps, while the way around the other side was
+    /// open.
+    pub fn build(
+        map: &GradientMap,
+        l: &Lattice,
+        front: Front,
+        stranded: &[Cell],
+        work: &[Cell],
+        obstacles: &[Cell],
+    ) -> Self {
         let filled = |c: Cell| Some(l.contains(c));
         // The faces from which `c` can be acted on, lifting through a free
         // cell (the foot and the body are checked by the search).
@@ -56,8 +68,8 @@ impl Guide {
             .flat_map(|b| Dir::ALL.into_iter().map(move |n| Pose::new(b.step(n.opposite()), n)));
         // The two searches are independent: one core each.
         let (to_d, to_a) = std::thread::scope(|scope| {
-            let to_a = scope.spawn(|| face_bfs_from(l, map.plane, next(false).flat_map(acting)));
-            let to_d = face_bfs_from(l, map.plane, next(true).flat_map(acting).chain(beside));
+            let to_a = scope.spawn(|| face_bfs_from(l, map.plane, next(false).flat_map(acting), obstacles));
+            let to_d = face_bfs_from(l, map.plane, next(true).flat_map(acting).chain(beside), obstacles);
             (to_d, to_a.join().expect("the guide's search does not panic"))
         });
         Guide { lattice: Lattice::new(*l.bounds()), to_d, to_a }

@@ -90,7 +90,9 @@ impl Authority {
         let guide = &*self.guide.get_or_insert_with(|| {
             let stranded: Vec<Cell> =
                 cfg.robots().iter().filter(|r| r.failed && r.carrying).map(|r| r.body()).collect();
-            Guide::build(map, &cfg.lattice, front, &stranded, &progress.window(front, &cfg.lattice))
+            let mut failed: Vec<Cell> = cfg.robots().iter().filter(|r| r.failed).map(|r| r.body()).collect();
+            failed.sort_unstable();
+            Guide::build(map, &cfg.lattice, front, &stranded, &progress.window(front, &cfg.lattice), &failed)
         });
         let plane = self.scenario.plane;
         let (radius, t, bodies) = (self.radius, self.t + 1, &self.bodies);

@@ -196,3 +196,43 @@ fn a_robot_without_work_of_its_own_keeps_off_work_another_has_taken() {
         "robot 1 went for the taken voxel: {first:?}"
     );
 }
+
+#[test]
+fn the_robot_beside_a_voxel_another_stands_on_does_not_flip_and_the_other_gets_off() {
+    // The plate of the test above; robot 0 beside the voxel to go, robot 1
+    // standing on its far face (MODEL.md rule 6: it cannot be lifted
+    // then). On the 100,000-voxel box such robots stood on the last voxels
+    // for thousands of steps, each counting itself the nearest, while the
+    // one beside gave up, flipped its charge and walked off.
+    let plate: Vec<String> = (0..7).flat_map(|x| (0..3).map(move |y| format!("[{x}, {y}, 0]"))).collect();
+    let target: Vec<&String> = plate.iter().filter(|c| c.as_str() != "[6, 1, 0]").collect();
+    let src = format!(
+        "name = \"plate\"\n[initial]\ncells = [{}]\n[target]\ncells = [{}, [0, 3, 0]]\n\
+         [[robots]]\nid = 0\nfoot = [5, 1, 0]\nnormal = \"+z\"\n\
+         [[robots]]\nid = 1\nfoot = [6, 1, 0]\nnormal = \"+x\"\n",
+        plate.join(", "),
+        target.iter().map(|c| c.as_str()).collect::<Vec<_>>().join(", ")
+    );
+    let s = Scenario::from_toml(&src, "plate").unwrap();
+    let map = compile(&s, Ordering::Auto);
+    let mut auth = trellis_lattice_server::Authority::new(s.clone(), &map, Default::default(), 0, 2);
+    let views = auth.views();
+    let voxel = Cell::new(6, 1, 0);
+    let end = |i: usize, p: &Proposal| match p.first() {
+        Action::Move(d) => views[i].me.pose.moved(d, &s.initial).0,
+        _ => views[i].me.pose,
+    };
+    // Robot 0 has been stuck long enough to flip its charge, which would
+    // take it away up the field; held up by robot 1 at its goal, it does
+    // as it would unflipped and stays within a move of acting on it.
+    let fresh = trellis_robot_agent::Memory::default();
+    let flipped = trellis_robot_agent::Memory { flipped: 3, ..Default::default() };
+    let rng = || trellis_robot_agent::robot_rng(0, 0);
+    let p0 = policy::propose(&views[0], &map, &flipped, &mut rng());
+    assert!(!p0.ranked.iter().any(|a| matches!(a, Action::Detach(_))), "rule 6: {:?}", p0.ranked);
+    assert_eq!(p0, policy::propose(&views[0], &map, &fresh, &mut rng()), "the flip counts while held up");
+    let guide = |p: Pose| views[0].guide.iter().find(|g| g.0 == p).map(|g| g.1);
+    assert!(guide(end(0, &p0)).is_some_and(|d| d <= 1), "robot 0 walked off: {:?}", p0.ranked);
+    let p1 = policy::propose(&views[1], &map, &fresh, &mut trellis_robot_agent::robot_rng(0, 1));
+    assert_ne!(end(1, &p1).foot, voxel, "robot 1 stayed on the voxel: {:?}", p1.ranked);
+}

@@ -19,7 +19,10 @@
 //! `trellis_compiler::front::ORDER_REACH` of it (the guide leads to those
 //! only), so the compiler's order holds locally and robots far apart work
 //! at once. A robot keeps its body out of the lifting cells of such work
-//! when another robot is next to it.
+//! when another robot is next to it. A robot beside its goal that only
+//! live robots keep from acting (standing on the voxel, or in the cell or
+//! its lifting cell) stays by it for a while, and a robot on a voxel is
+//! never the one that takes it.
 //! Without a direction from the field it picks at random; its memory of
 //! visited faces keeps it from circling; when it has made no progress for a
 //! while it flips its charge for a few steps to get out of local deadlocks.
@@ -125,7 +128,11 @@ const CROWDING: i64 = 20;
 /// and never gives way.
 fn taken_by_another(view: &View, c: Cell) -> bool {
     let me = view.me;
-    let mine = ((me.pose.foot - c).manhattan(), me.id);
+    // A robot standing on the voxel cannot lift it (MODEL.md rule 6): it is
+    // farther from the work than any robot beside it. Counted as nearest,
+    // the robots on the 100,000-voxel box's last voxels kept them as their
+    // goal and stayed on them, while the one beside waited.
+    let mine = if me.pose.foot == c { (i32::MAX, me.id) } else { ((me.pose.foot - c).manhattan(), me.id) };
     view.robots.iter().any(|o| {
         let theirs = ((o.pose.foot - c).manhattan(), o.id);
         !o.failed && o.carrying == me.carrying && theirs.0 == TAKING && theirs < mine
@@ -226,24 +233,47 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
     let may_remove = |c: Cell| !safety::strands(map, front, &l, seen, c);
     let may_add = |c: Cell| !safety::seals(map, front, &l, seen, c);
     let plane_ok = |d: trellis_core::Dir| map.plane.is_none_or(|p| p.contains(d));
+    // The robots in the way of acting on `c`: in its lifting cell, and on
+    // the voxel (rule 6 keeps it from being lifted) or in the cell (an
+    // attach there would break rule 5).
+    let in_the_way_of = |c: Cell, lift: Cell, removal: bool| {
+        view.robots.iter().filter(move |o| o.body() == lift || if removal { o.pose.foot == c } else { o.body() == c })
+    };
+    // Whether live robots alone keep me from acting on my goal from here.
+    let mut held_up = false;
     for d in n.tangents() {
         if !plane_ok(d) {
             continue;
         }
         let c = foot.step(d);
         let lift = c.step(n);
-        if l.contains(lift) || occupied(lift) || mem.avoids(c, view.t) {
+        if l.contains(lift) || mem.avoids(c, view.t) {
             continue;
         }
-        if !me.carrying && l.contains(c) && map.is_disassembly(c) && next(c) && may_remove(c) {
-            ranked.push((ACT + map.remove_rank(c) as i64, Action::Detach(d)));
+        let removable = !me.carrying && l.contains(c) && map.is_disassembly(c) && next(c) && may_remove(c);
+        let fillable = me.carrying && !l.contains(c) && map.is_assembly(c) && next(c) && may_add(c);
+        if !removable && !fillable {
+            continue;
         }
-        if me.carrying && !l.contains(c) && !occupied(c) && map.is_assembly(c) && next(c) && may_add(c) {
-            ranked.push((ACT + map.add_rank(c) as i64, Action::Attach(d)));
+        let mut in_the_way = in_the_way_of(c, lift, removable).peekable();
+        if in_the_way.peek().is_none() {
+            let rank = if removable { map.remove_rank(c) } else { map.add_rank(c) };
+            ranked.push((ACT + rank as i64, if removable { Action::Detach(d) } else { Action::Attach(d) }));
+        } else if goal == Some(c) && !in_the_way.any(|o| o.failed) && mem.visits(foot) < VISITED {
+            held_up = true;
         }
     }
-
-    let flip = mem.flipped > 0;
+    // A robot that only waits for robots to clear its goal stays by it for
+    // a while: neither its flipped charge nor its memory of the faces it
+    // visited drives it off, until it has stood there for all the faces it
+    // remembers (it still takes its best move before waiting, see the end,
+    // and so steps next to the work and back rather than walking away).
+    // Failed robots never clear, so they hold up nobody. On the box, over
+    // seeds 0 to 9, this and the rule-6 check above took the mean of the
+    // completed runs from 5,467 steps to 3,610, both completing 8 of 10.
+    // Truly waiting (no move before the wait for such a robot) deadlocked
+    // seeds 0 and 1 in the cells filled last.
+    let flip = mem.flipped > 0 && !held_up;
     let value = |p: Pose| -> i64 {
         let f = live(p);
         let f = if f == u16::MAX { 4000 } else { f as i64 * 4 };
@@ -271,7 +301,8 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
         }
         let blocking = if in_the_way_of_work(p) { BLOCKING } else { 0 };
         let crowding = if goal.is_none() { CROWDING * crowding_at(p) } else { 0 };
-        f + pull + blocking + crowding + (phi * 2.0) as i64 + 3 * mem.visits(p.foot) as i64
+        let visits = if held_up && p == me.pose { 0 } else { 3 * mem.visits(p.foot) as i64 };
+        f + pull + blocking + crowding + (phi * 2.0) as i64 + visits
     };
     for (k, d) in n.tangents().into_iter().enumerate() {
         if !plane_ok(d) {
