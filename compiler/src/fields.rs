@@ -69,7 +69,7 @@ pub fn face_bfs_from(
     // move found empty, a convex one into the cell in front, found empty
     // too; and the normal stays in the plane. So only the bounds are left
     // to check (two lattice reads fewer per move: the live guide's
-    // searches were half of a swarm step on the 100,000-voxel box).
+    // searches were over a third of a swarm step on the 100,000-voxel box).
     let next_valid = |p: Pose| u.bounds().contains(p.body()) && clear(p);
     bfs(u, plane, &valid, &next_valid, sources, |p, d, out| out(p.moved(d, u).0))
 }
