@@ -1,5 +1,6 @@
 //! The swarm in one process: determinism, the handoff, right-of-pass, the
-//! compiler's potential against brute force, and a detach of a high rank.
+//! compiler's potential against brute force, a detach of a high rank, and
+//! the robots around work: taken work, and a voxel a robot stands on.
 
 use std::path::Path;
 use trellis_compiler::potential::potential;
@@ -159,18 +160,16 @@ fn a_robot_next_to_a_removable_voxel_detaches_it_whatever_its_rank() {
     assert_eq!(p.first(), Action::Detach(Dir::PosX), "{:?}", p.ranked);
 }
 
-#[test]
-fn a_robot_without_work_of_its_own_keeps_off_work_another_has_taken() {
-    // A 7 x 3 plate, the voxel at its +x edge's middle to go. Robot 0 stands
-    // next to it; robot 1, three cells from it, sees it and has nothing else
-    // to do: the live guide leads it in, but the voxel is robot 0's, and on
-    // the 100,000-voxel box robots led in so boxed in the last voxel.
+/// A 7 x 3 plate whose voxel at the +x edge's middle, [6, 1, 0], is to go
+/// (to [0, 3, 0]); robot 0 stands next to it, robot 1 at `foot`, `normal`;
+/// the map and the first step's views.
+fn plate_with_robot_1_at(foot: &str, normal: &str) -> (Scenario, trellis_compiler::GradientMap, Vec<View>) {
     let plate: Vec<String> = (0..7).flat_map(|x| (0..3).map(move |y| format!("[{x}, {y}, 0]"))).collect();
     let target: Vec<&String> = plate.iter().filter(|c| c.as_str() != "[6, 1, 0]").collect();
     let src = format!(
         "name = \"plate\"\n[initial]\ncells = [{}]\n[target]\ncells = [{}, [0, 3, 0]]\n\
          [[robots]]\nid = 0\nfoot = [5, 1, 0]\nnormal = \"+z\"\n\
-         [[robots]]\nid = 1\nfoot = [4, 0, 0]\nnormal = \"+z\"\n",
+         [[robots]]\nid = 1\nfoot = {foot}\nnormal = \"{normal}\"\n",
         plate.join(", "),
         target.iter().map(|c| c.as_str()).collect::<Vec<_>>().join(", ")
     );
@@ -178,6 +177,16 @@ fn a_robot_without_work_of_its_own_keeps_off_work_another_has_taken() {
     let map = compile(&s, Ordering::Auto);
     let mut auth = trellis_lattice_server::Authority::new(s.clone(), &map, Default::default(), 0, 2);
     let views = auth.views();
+    (s, map, views)
+}
+
+#[test]
+fn a_robot_without_work_of_its_own_keeps_off_work_another_has_taken() {
+    // A 7 x 3 plate, the voxel at its +x edge's middle to go. Robot 0 stands
+    // next to it; robot 1, three cells from it, sees it and has nothing else
+    // to do: the live guide leads it in, but the voxel is robot 0's, and on
+    // the 100,000-voxel box robots led in so boxed in the last voxel.
+    let (s, map, views) = plate_with_robot_1_at("[4, 0, 0]", "+z");
     let propose = |i: usize| {
         let mem = trellis_robot_agent::Memory::default();
         policy::propose(&views[i], &map, &mem, &mut trellis_robot_agent::robot_rng(0, i as u32))
@@ -199,24 +208,12 @@ fn a_robot_without_work_of_its_own_keeps_off_work_another_has_taken() {
 
 #[test]
 fn the_robot_beside_a_voxel_another_stands_on_does_not_flip_and_the_other_gets_off() {
-    // The plate of the test above; robot 0 beside the voxel to go, robot 1
+    // The plate again; robot 0 beside the voxel to go, robot 1
     // standing on its far face (MODEL.md rule 6: it cannot be lifted
     // then). On the 100,000-voxel box such robots stood on the last voxels
     // for thousands of steps, each counting itself the nearest, while the
     // one beside gave up, flipped its charge and walked off.
-    let plate: Vec<String> = (0..7).flat_map(|x| (0..3).map(move |y| format!("[{x}, {y}, 0]"))).collect();
-    let target: Vec<&String> = plate.iter().filter(|c| c.as_str() != "[6, 1, 0]").collect();
-    let src = format!(
-        "name = \"plate\"\n[initial]\ncells = [{}]\n[target]\ncells = [{}, [0, 3, 0]]\n\
-         [[robots]]\nid = 0\nfoot = [5, 1, 0]\nnormal = \"+z\"\n\
-         [[robots]]\nid = 1\nfoot = [6, 1, 0]\nnormal = \"+x\"\n",
-        plate.join(", "),
-        target.iter().map(|c| c.as_str()).collect::<Vec<_>>().join(", ")
-    );
-    let s = Scenario::from_toml(&src, "plate").unwrap();
-    let map = compile(&s, Ordering::Auto);
-    let mut auth = trellis_lattice_server::Authority::new(s.clone(), &map, Default::default(), 0, 2);
-    let views = auth.views();
+    let (s, map, views) = plate_with_robot_1_at("[6, 1, 0]", "+x");
     let voxel = Cell::new(6, 1, 0);
     let end = |i: usize, p: &Proposal| match p.first() {
         Action::Move(d) => views[i].me.pose.moved(d, &s.initial).0,
