@@ -25,24 +25,12 @@ pub fn zip_map<A: Sync, B: Send, R: Send>(a: &[A], b: &mut [B], f: impl Fn(&A, &
     })
 }
 
-/// `f` over `a`, in order, on scoped threads when there are at least
-/// [`PARALLEL_FROM`] items (the views of a step: each reads the shared
-/// configuration only).
+/// `f` over `a` with each item's index, in order, split as [`zip_map`]
+/// splits (the views of a step, and the resolutions: each reads shared
+/// state only).
 pub fn map<A: Sync, R: Send>(a: &[A], f: impl Fn(usize, &A) -> R + Sync) -> Vec<R> {
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    if a.len() < PARALLEL_FROM || threads < 2 {
-        return a.iter().enumerate().map(|(i, x)| f(i, x)).collect();
-    }
-    let chunk = a.len().div_ceil(threads);
-    let f = &f;
-    std::thread::scope(|s| {
-        let handles: Vec<_> = a
-            .chunks(chunk)
-            .enumerate()
-            .map(|(k, ca)| s.spawn(move || ca.iter().enumerate().map(|(i, x)| f(k * chunk + i, x)).collect::<Vec<R>>()))
-            .collect();
-        handles.into_iter().flat_map(|h| h.join().expect("a view thread panicked")).collect()
-    })
+    let mut index: Vec<usize> = (0..a.len()).collect();
+    zip_map(a, &mut index, |x, i| f(*i, x))
 }
 
 #[cfg(test)]

@@ -91,9 +91,8 @@ pub fn simulate(
         let proposals: Vec<Proposal> =
             crate::parallel::zip_map(&views, &mut minds, |v, (mem, rng)| policy::propose(v, map, mem, rng));
         let intents: Vec<(RobotId, Action)> = ids.iter().zip(&proposals).map(|(&id, pr)| (id, pr.first())).collect();
-        let mut scratch: Vec<()> = vec![(); views.len()];
         let pairs: Vec<(&View, &Proposal)> = views.iter().zip(&proposals).collect();
-        let finals: Vec<Action> = crate::parallel::zip_map(&pairs, &mut scratch, |(v, pr), _| {
+        let finals: Vec<Action> = crate::parallel::map(&pairs, |_, (v, pr)| {
             let local: Vec<(RobotId, Action)> = v
                 .robots
                 .iter()
