@@ -111,7 +111,10 @@ impl Authority {
                         .map(|d| at(here.moved(d, &cfg.lattice).0)),
                 )
                 .collect();
-            View::of(cfg, i, radius, t, bodies, front, values)
+            let mut v = View::of(cfg, i, radius, t, bodies, front, values);
+            let others: Vec<(Pose, u16, u16)> = v.robots.iter().map(|o| at(o.pose)).collect();
+            v.guide.extend(others);
+            v
         })
     }
 

@@ -233,3 +233,85 @@ fn the_robot_beside_a_voxel_another_stands_on_does_not_flip_and_the_other_gets_o
     let p1 = policy::propose(&views[1], &map, &fresh, &mut trellis_robot_agent::robot_rng(0, 1));
     assert_ne!(end(1, &p1).foot, voxel, "robot 1 stayed on the voxel: {:?}", p1.ranked);
 }
+
+#[test]
+fn a_parked_robot_in_a_pit_still_to_fill_takes_the_way_out() {
+    // A 3 x 3 x 2 block with a pit in its top middle, [1, 1, 1]; the pit
+    // and the cross above it are to be filled. Robot 0, with nothing left
+    // to remove, stands on one of the pit's walls, its body in the pit:
+    // every move but one keeps its body in cells still to fill for two more
+    // moves (all of them are concave), and only +z leads out, in two. On
+    // the 100,000-voxel box parked robots so sat in a pit still to fill,
+    // judged every move alike, and the carriers around waited for thousands
+    // of steps.
+    let block: Vec<String> = (0..3)
+        .flat_map(|x| (0..3).flat_map(move |y| (0..2).map(move |z| [x, y, z])))
+        .filter(|c| *c != [1, 1, 1])
+        .map(|[x, y, z]| format!("[{x}, {y}, {z}]"))
+        .collect();
+    let fill = "[1, 1, 1], [1, 1, 2], [0, 1, 2], [2, 1, 2], [1, 0, 2], [1, 2, 2]";
+    let carriers: String = [[0, 0], [1, 0], [2, 0], [0, 2], [1, 2], [2, 2]]
+        .iter()
+        .enumerate()
+        .map(|(k, [x, y])| {
+            format!("[[robots]]\nid = {}\nfoot = [{x}, {y}, 0]\nnormal = \"-z\"\ncarrying = true\n", k + 1)
+        })
+        .collect();
+    let src = format!(
+        "name = \"pit\"\n[initial]\ncells = [{}]\n[target]\ncells = [{}, {fill}]\n\
+         [[robots]]\nid = 0\nfoot = [2, 1, 1]\nnormal = \"-x\"\n{carriers}",
+        block.join(", "),
+        block.join(", ")
+    );
+    let s = Scenario::from_toml(&src, "pit").unwrap();
+    let map = compile(&s, Ordering::Auto);
+    let walls = [([2, 1, 1], Dir::NegX), ([0, 1, 1], Dir::PosX), ([1, 2, 1], Dir::NegY), ([1, 0, 1], Dir::PosY)];
+    for ([x, y, z], n) in walls {
+        let mut s = s.clone();
+        s.robots[0].pose = Pose::new(Cell::new(x, y, z), n);
+        let mut auth = trellis_lattice_server::Authority::new(s, &map, Default::default(), 0, 2);
+        let views = auth.views();
+        assert_eq!(views[0].me.body(), Cell::new(1, 1, 1));
+        let mem = trellis_robot_agent::Memory::default();
+        for seed in 0..8 {
+            let p = policy::propose(&views[0], &map, &mem, &mut trellis_robot_agent::robot_rng(seed, 0));
+            assert_eq!(p.first(), Action::Move(Dir::PosZ), "wall {n:?}, seed {seed}: {:?}", p.ranked);
+        }
+    }
+}
+
+#[test]
+fn a_carrier_hands_over_to_the_empty_robot_standing_where_the_cell_is_filled_from() {
+    // A 2 x 5 plate in the xy plane (2 DOF) with one cell still to fill,
+    // [1, 3, 0], walled on three sides. Robot 1, empty and with nothing
+    // to remove, stands where that cell is filled from; robot 0 carries
+    // the voxel from below it, and the only way up is through robot 1.
+    // The live guide reads 0 for robot 1 and 1 for robot 0: the voxel goes
+    // to robot 1. The map's static field is made to read 0 everywhere, as
+    // it did for both robots beside the last cell of test3, seed 0 (their
+    // feet were on cells filled during the run, each next to another such
+    // cell), where the two waited for each other for 3,000 steps.
+    let plate: Vec<String> = (0..2)
+        .flat_map(|x| (0..5).map(move |y| [x, y]))
+        .filter(|c| *c != [1, 3])
+        .map(|[x, y]| format!("[{x}, {y}, 0]"))
+        .collect();
+    let src = format!(
+        "name = \"last cell\"\nplane = \"xy\"\n[initial]\ncells = [{}]\n[target]\ncells = [{}, [1, 3, 0]]\n\
+         [[robots]]\nid = 0\nfoot = [1, 1, 0]\nnormal = \"+x\"\ncarrying = true\n\
+         [[robots]]\nid = 1\nfoot = [1, 2, 0]\nnormal = \"+x\"\n",
+        plate.join(", "),
+        plate.join(", ")
+    );
+    let s = Scenario::from_toml(&src, "last cell").unwrap();
+    let mut map = compile(&s, Ordering::Auto);
+    map.to_a.iter_mut().for_each(|v| *v = 0);
+    let out = simulate(&s, &map, &SimParams::default(), &mut |_| {});
+    assert!(out.summary.complete, "{:?}", out.stopped);
+    let first = &out.records[0].actions;
+    assert!(
+        first.iter().any(|a| a.action == Action::Give(1)) && first.iter().any(|a| a.action == Action::Take(0)),
+        "the first step hands the voxel over: {first:?}"
+    );
+    assert_eq!(out.summary.makespan, 2, "then robot 1 fills the cell");
+}

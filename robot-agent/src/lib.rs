@@ -15,6 +15,7 @@
 
 #![warn(missing_docs)]
 
+pub mod escape;
 pub mod memory;
 pub mod policy;
 pub mod process;

@@ -21,15 +21,19 @@
 //! at once. A robot keeps its body out of the lifting cells of such work
 //! when another robot is next to it. A robot beside its goal that only
 //! live robots keep from acting (standing on the voxel, or in the cell or
-//! its lifting cell) stays by it for a while, and a robot on a voxel is
-//! never the one that takes it.
+//! its lifting cell) waits by it for a while, and a robot on a voxel is
+//! never the one that takes it. A robot that keeps another from the work
+//! that one stands ready to do walks the shortest way out of it, and no
+//! robot walks into such a pose ([`escape`]).
 //! Without a direction from the field it picks at random; its memory of
 //! visited faces keeps it from circling; when it has made no progress for a
 //! while it flips its charge for a few steps to get out of local deadlocks.
-//! A carrying robot that meets an empty one nearer the assembly front hands
-//! its voxel over (the bucket brigade). Conflicts among neighbours are
-//! resolved by right-of-pass: the lower id keeps its proposal.
+//! A carrying robot that meets an empty one nearer the cells to fill (by
+//! the live guide) hands its voxel over (the bucket brigade). Conflicts
+//! among neighbours are resolved by right-of-pass: the lower id keeps its
+//! proposal.
 
+use crate::escape;
 use crate::memory::{Memory, STUCK_AFTER, VISITED};
 use crate::view::View;
 use rand::Rng;
@@ -39,7 +43,7 @@ use trellis_compiler::front::next_in_order;
 use trellis_compiler::map::NO_RANK;
 use trellis_compiler::safety;
 use trellis_compiler::GradientMap;
-use trellis_core::{Action, Cell, Lattice, Pose, Robot, RobotId};
+use trellis_core::{Action, Cell, Dir, Lattice, Pose, Robot, RobotId};
 
 /// The ranking keys of handoffs (less the partner's id) and of attaches and
 /// detaches (plus the rank): below every move's value, whatever the number
@@ -66,6 +70,13 @@ const PARKED_AWAY: u16 = 12;
 /// robot: more than the distance from the fill work is worth, so that
 /// parked robots step aside for carriers.
 const YIELD_TO_CARRIER: i64 = 4 * PARKED_AWAY as i64 + 8;
+
+/// What each move still needed to get out of the way costs a robot in the
+/// way ([`escape`]): more than any other term of a pose's value.
+const ESCAPE: i64 = 20_000;
+
+/// The moves counted for a pose from which no way out is in view.
+const ESCAPE_UNKNOWN: i64 = 10;
 
 /// A robot's round-1 proposal: its actions, best first (the last is `Wait`).
 #[derive(Clone, PartialEq, Eq, Debug, serde::Serialize, serde::Deserialize)]
@@ -181,16 +192,27 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
     let occupied = |c: Cell| view.robots.iter().any(|r| r.body() == c);
     let mut ranked: Vec<(i64, Action)> = Vec::new();
 
+    // The live guide at `p`: (moves to removal work, moves to filling work).
+    let guide_at = |p: Pose| view.guide.iter().find(|g| g.0 == p).map_or((FAR, FAR), |g| (g.1, g.2));
+    // Which of two poses is nearer the cells to fill: by the live guide
+    // where it knows both, else by the map's static field. (By the static
+    // field alone, two robots beside the last cell of test3, seed 0, both
+    // read 0, and the empty one, which stood where the cell is filled
+    // from, never took the voxel from the carrier below it.)
+    let nearer_fill = |a: Pose, b: Pose| match (guide_at(a).1, guide_at(b).1) {
+        (x, y) if x != FAR && y != FAR => x < y,
+        _ => map.to_assembly(a) < map.to_assembly(b),
+    };
     // Handoffs: to an empty neighbour nearer the assembly front, or from a
     // carrying neighbour farther from it (or failed).
     for o in &view.robots {
         if !o.body().is_adjacent(me.body()) {
             continue;
         }
-        if me.carrying && !o.carrying && !o.failed && map.to_assembly(o.pose) < map.to_assembly(me.pose) {
+        if me.carrying && !o.carrying && !o.failed && nearer_fill(o.pose, me.pose) {
             ranked.push((HANDOFF - o.id as i64, Action::Give(o.id)));
         }
-        if !me.carrying && o.carrying && (o.failed || map.to_assembly(me.pose) < map.to_assembly(o.pose)) {
+        if !me.carrying && o.carrying && (o.failed || nearer_fill(me.pose, o.pose)) {
             ranked.push((HANDOFF - o.id as i64, Action::Take(o.id)));
         }
     }
@@ -219,8 +241,6 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
         fronts.next.iter().copied().filter(|&c| l.contains(c) != me.carrying && taken_by_another(view, c)).collect();
     let crowding_at =
         |p: Pose| taken.iter().map(|c| (KEEP_OFF + 1 - (p.foot - *c).manhattan()).max(0) as i64).max().unwrap_or(0);
-    // The live guide at `p`: (moves to removal work, moves to filling work).
-    let guide_at = |p: Pose| view.guide.iter().find(|g| g.0 == p).map_or((FAR, FAR), |g| (g.1, g.2));
     let live = |p: Pose| if me.carrying { guide_at(p).1 } else { guide_at(p).0 };
     // With nothing left to remove that the guide knows of, an empty robot
     // only gets in the carriers' way: it parks, away from the cells still
@@ -232,7 +252,7 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
     let next = |c: Cell| fronts.next.contains(&c);
     let may_remove = |c: Cell| !safety::strands(map, front, &l, seen, c);
     let may_add = |c: Cell| !safety::seals(map, front, &l, seen, c);
-    let plane_ok = |d: trellis_core::Dir| map.plane.is_none_or(|p| p.contains(d));
+    let plane_ok = |d: Dir| map.plane.is_none_or(|p| p.contains(d));
     // The robots in the way of acting on `c`: in its lifting cell, and on
     // the voxel (rule 6 keeps it from being lifted) or in the cell (an
     // attach there would break rule 5).
@@ -266,14 +286,21 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
     // A robot that only waits for robots to clear its goal stays by it for
     // a while: neither its flipped charge nor its memory of the faces it
     // visited drives it off, until it has stood there for all the faces it
-    // remembers (it still takes its best move before waiting, see the end,
-    // and so steps next to the work and back rather than walking away).
-    // Failed robots never clear, so they hold up nobody. On the box, over
-    // seeds 0 to 9, this and the rule-6 check above took the mean of the
-    // completed runs from 5,467 steps to 3,610, both completing 8 of 10.
-    // Truly waiting (no move before the wait for such a robot) deadlocked
-    // seeds 0 and 1 in the cells filled last.
+    // remembers; it waits there (see the end) while the robots in the way
+    // get out of it ([`escape`]). Failed robots never clear, so they hold up
+    // nobody. On the box, over seeds 0 to 9, this and the rule-6 check
+    // above took the mean of the completed runs from 5,467 steps to 3,610,
+    // both completing 8 of 10 (while it still stepped off and back instead
+    // of waiting; waiting alone, before the robots in the way got out of
+    // it, deadlocked seeds 0 and 1).
     let flip = mem.flipped > 0 && !held_up;
+    // Poses a robot must not take, and must leave: those that keep another
+    // robot from the work it stands ready to do, and for a parked robot the
+    // cells still to fill.
+    let claims = escape::claims(view, &l, map, &fronts.next);
+    let blocks_work = |p: Pose| claims.iter().any(|c| c.blocked_by(p));
+    let bad = |p: Pose| blocks_work(p) || (parking && map.is_assembly(p.body()) && !l.contains(p.body()));
+    let escaping = bad(me.pose);
     let value = |p: Pose| -> i64 {
         let f = live(p);
         let f = if f == u16::MAX { 4000 } else { f as i64 * 4 };
@@ -304,34 +331,62 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
         let visits = if held_up && p == me.pose { 0 } else { 3 * mem.visits(p.foot) as i64 };
         f + pull + blocking + crowding + (phi * 2.0) as i64 + visits
     };
+    // A robot waits (rather than take its next best move) only where that
+    // can change something: a live robot is where it would go, or holds up
+    // its work. Alone, waiting only loses time (test1's one robot took 171
+    // steps instead of 160).
+    let mut waits_for_robot = held_up;
+    let mut moves: Vec<(usize, Dir, Pose)> = Vec::new();
     for (k, d) in n.tangents().into_iter().enumerate() {
         if !plane_ok(d) {
             continue;
         }
         let (np, _) = me.pose.moved(d, &l);
-        if occupied(np.body()) || !map.bounds.contains(np.body()) || !l.contains(np.foot) {
+        if view.robots.iter().any(|o| !o.failed && o.body() == np.body()) {
+            waits_for_robot = true;
+        }
+        if occupied(np.body()) || !map.bounds.contains(np.body()) || !l.contains(np.foot) || (!escaping && bad(np)) {
             continue;
         }
-        let v = value(np) + (noise[k] * 3.0) as i64;
+        moves.push((k, d, np));
+    }
+    // The way out: out of every bad pose if the view shows one, else at
+    // least out of the way of the work next to it (a parked robot in the
+    // cells still to fill of the box's far wall saw none of the first kind
+    // within its view, and stood in the cell a carrier waited to fill).
+    let mut out: Vec<Option<u16>> = vec![None; moves.len()];
+    if escaping {
+        for bad in [&bad as &dyn Fn(Pose) -> bool, &blocks_work] {
+            out = moves.iter().map(|m| escape::moves_out(m.2, &l, &seen, map.plane, &occupied, bad)).collect();
+            if out.iter().any(Option::is_some) {
+                break;
+            }
+        }
+    }
+    for (&(k, d, np), out) in moves.iter().zip(&out) {
+        let out = if escaping { ESCAPE * out.map_or(ESCAPE_UNKNOWN, i64::from) } else { 0 };
+        let v = out + value(np) + (noise[k] * 3.0) as i64;
         ranked.push((v, Action::Move(d)));
     }
-    let stay = value(me.pose) + if parking { -2 } else { 1 };
+    let stay = value(me.pose) + if parking { -2 } else { 1 } + if escaping { ESCAPE * ESCAPE_UNKNOWN } else { 0 };
     ranked.push((stay, Action::Wait));
     ranked.sort_by_key(|(k, _)| *k);
     let mut out: Vec<Action> = ranked.into_iter().map(|(_, a)| a).collect();
-    // Past the wait only the next move is kept, and it goes before the wait:
-    // a robot that could move never proposes to stand still first, so it
-    // keeps stirring where it is in the way or boxed in. (This was meant
-    // the other way round, wait then one fallback, and was found so in
-    // session 9. Done as meant, the box's removals were all over by step
-    // 1,800 instead of 4,100, but parked robots then sat in cells still to
-    // fill, in pockets every move of which kept them in, and seeds 0 and 1
-    // deadlocked with hundreds of cells left; tests 1 and 5 got slower,
-    // 3, 4 and 6 faster. So it stays as it was measured and tuned.)
+    // Past the wait only the next move is kept, as a fallback for when a
+    // lower id takes the robot's cell. Where waiting can change nothing
+    // (no live robot in the way, see `waits_for_robot`) the fallback goes
+    // before the wait: a robot that can move does. Until session 10 it
+    // went before the wait always, so robots never stood still; held up
+    // beside their work they stepped off and back, and another came in.
+    // Waiting only began to pay once robots in the way got out of it
+    // ([`escape`]): before that, parked robots sat in pits still to fill
+    // and the box deadlocked on seeds 0 and 1.
     if let Some(w) = out.iter().position(|a| *a == Action::Wait) {
         out.truncate((w + 2).min(out.len()));
         if out.last() != Some(&Action::Wait) {
-            out.retain(|a| *a != Action::Wait);
+            if !waits_for_robot {
+                out.retain(|a| *a != Action::Wait);
+            }
             out.push(Action::Wait);
         }
     }

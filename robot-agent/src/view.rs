@@ -32,9 +32,9 @@ pub struct View {
     /// first of six stages still unfinished after 12,000 steps while most
     /// robots worked on stages 1 to 4).
     pub front: Front,
-    /// The live guide (`trellis_compiler::guide`) at the robot's pose and at
-    /// the pose each of its moves leads to: (pose, moves to removal work,
-    /// moves to addition work).
+    /// The live guide (`trellis_compiler::guide`) at the robot's pose, at
+    /// the pose each of its moves leads to, and at the pose of every robot
+    /// in view: (pose, moves to removal work, moves to addition work).
     pub guide: Vec<(Pose, u16, u16)>,
 }
 
