@@ -4,11 +4,11 @@
 //! A robot in a pose to act on work sees the cells that must stay clear for
 //! it: the lifting cell, and the voxel itself (a robot on it keeps it from
 //! being lifted, MODEL.md rule 6) or the cell (a body there keeps it from
-//! being filled, rule 5). On the 100,000-voxel box both deadlocks were of
-//! this kind: empty robots stood on the last voxel to remove, and parked
-//! robots sat in a pit still to fill, where every single move keeps the
-//! body in the pit (they are all concave), so a one-move lookahead never
-//! saw the way out.
+//! being filled, rule 5). The deadlocks of the large boxes were of this
+//! kind: empty robots stood on the last voxel to remove, and parked robots
+//! sat in a pit still to fill, where every single move keeps the body in
+//! the pit (they are all concave), so a one-move lookahead never saw the
+//! way out.
 
 use crate::view::View;
 use std::collections::VecDeque;
@@ -103,12 +103,6 @@ pub fn moves_out(
         }
     }
     None
-}
-
-/// The directions a robot may not take: those into poses that block a claim
-/// it is not already blocking.
-pub fn into_the_way(claims: &[Claim], from: Pose, to: Pose) -> bool {
-    claims.iter().any(|c| c.blocked_by(to) && !c.blocked_by(from))
 }
 
 #[cfg(test)]

@@ -354,18 +354,18 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
     // least out of the way of the work next to it (a parked robot in the
     // cells still to fill of the box's far wall saw none of the first kind
     // within its view, and stood in the cell a carrier waited to fill).
-    let mut out: Vec<Option<u16>> = vec![None; moves.len()];
+    let mut ways_out: Vec<Option<u16>> = vec![None; moves.len()];
     if escaping {
         for bad in [&bad as &dyn Fn(Pose) -> bool, &blocks_work] {
-            out = moves.iter().map(|m| escape::moves_out(m.2, &l, &seen, map.plane, &occupied, bad)).collect();
-            if out.iter().any(Option::is_some) {
+            ways_out = moves.iter().map(|m| escape::moves_out(m.2, &l, &seen, map.plane, &occupied, bad)).collect();
+            if ways_out.iter().any(Option::is_some) {
                 break;
             }
         }
     }
-    for (&(k, d, np), out) in moves.iter().zip(&out) {
-        let out = if escaping { ESCAPE * out.map_or(ESCAPE_UNKNOWN, i64::from) } else { 0 };
-        let v = out + value(np) + (noise[k] * 3.0) as i64;
+    for (&(k, d, np), way_out) in moves.iter().zip(&ways_out) {
+        let getting_out = if escaping { ESCAPE * way_out.map_or(ESCAPE_UNKNOWN, i64::from) } else { 0 };
+        let v = getting_out + value(np) + (noise[k] * 3.0) as i64;
         ranked.push((v, Action::Move(d)));
     }
     let stay = value(me.pose) + if parking { -2 } else { 1 } + if escaping { ESCAPE * ESCAPE_UNKNOWN } else { 0 };
