@@ -15,8 +15,8 @@ use std::collections::VecDeque;
 use trellis_compiler::GradientMap;
 use trellis_core::{Bounds, Cell, Lattice, Pose};
 
-/// How many moves an escape may take: within a view of radius 2, every
-/// pose is at most this far (and beyond it the lattice is unknown).
+/// How many moves an escape may take. The search stays within the view
+/// (beyond it the lattice is unknown), so this only bounds its cost.
 const ESCAPE_DEPTH: u16 = 8;
 
 /// Work that a robot in view is in a pose to do now.
