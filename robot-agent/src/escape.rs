@@ -31,7 +31,10 @@ pub struct Claim {
 }
 
 impl Claim {
-    /// Whether a robot in pose `p` keeps this work from being done.
+    /// Whether a robot in pose `p` keeps this work from being done: its
+    /// body in the lifting cell, and its foot on the voxel (rule 6 keeps it
+    /// from being lifted) or its body in the cell (an attach there would
+    /// break rule 5).
     pub fn blocked_by(&self, p: Pose) -> bool {
         p.body() == self.lift || if self.removal { p.foot == self.work } else { p.body() == self.work }
     }

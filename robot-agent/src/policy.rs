@@ -253,11 +253,10 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
     let may_remove = |c: Cell| !safety::strands(map, front, &l, seen, c);
     let may_add = |c: Cell| !safety::seals(map, front, &l, seen, c);
     let plane_ok = |d: Dir| map.plane.is_none_or(|p| p.contains(d));
-    // The robots in the way of acting on `c`: in its lifting cell, and on
-    // the voxel (rule 6 keeps it from being lifted) or in the cell (an
-    // attach there would break rule 5).
-    let in_the_way_of = |c: Cell, lift: Cell, removal: bool| {
-        view.robots.iter().filter(move |o| o.body() == lift || if removal { o.pose.foot == c } else { o.body() == c })
+    // The robots in the way of acting on `c` (see [`escape::Claim`]).
+    let in_the_way_of = |work: Cell, lift: Cell, removal: bool| {
+        let claim = escape::Claim { work, lift, removal };
+        view.robots.iter().filter(move |o| claim.blocked_by(o.pose))
     };
     // Whether live robots alone keep me from acting on my goal from here.
     let mut held_up = false;
