@@ -112,8 +112,7 @@ impl Authority {
                 )
                 .collect();
             let mut v = View::of(cfg, i, radius, t, bodies, front, values);
-            let others: Vec<(Pose, u16, u16)> = v.robots.iter().map(|o| at(o.pose)).collect();
-            v.guide.extend(others);
+            v.guide.extend(v.robots.iter().map(|o| at(o.pose)));
             v
         })
     }

@@ -41,7 +41,9 @@ impl Claim {
 }
 
 /// The work that the other live robots in view could do from where they
-/// stand, of the cells `next` (the work next in order in view).
+/// stand, of the cells `next` (the work next in order in view). Whether
+/// the neighbour's own safety check (`trellis_compiler::safety`) would let
+/// it is not asked: a robot may step out of the way of work that waits.
 pub fn claims(view: &View, l: &Lattice, map: &GradientMap, next: &[Cell]) -> Vec<Claim> {
     let mut out = Vec::new();
     for o in view.robots.iter().filter(|o| !o.failed) {
