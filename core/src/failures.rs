@@ -7,6 +7,7 @@
 
 use crate::action::{Action, Event, RobotAction};
 use crate::config::Configuration;
+use crate::exposure::{hazard, Hazard};
 use crate::scenario::Scenario;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -107,16 +108,11 @@ pub fn infeasibility(s: &Scenario, cfg: &Configuration) -> Option<String> {
     if cfg.robots().iter().all(|r| r.failed) {
         return Some("infeasible: every robot has failed".into());
     }
-    cfg.robots().iter().filter(|r| r.failed).find_map(|r| {
-        let f = r.pose.foot;
-        let b = r.body();
-        if cfg.lattice.contains(f) && s.initial.contains(f) && !s.target.contains(f) {
+    cfg.robots().iter().filter(|r| r.failed).find_map(|r| match hazard(s, &cfg.lattice, r.pose)? {
+        Hazard::OnVoxelToRemove(f) => {
             Some(format!("infeasible: robot {} failed standing on {:?}, a voxel still to remove", r.id, f))
-        } else if s.target.contains(b) && !s.initial.contains(b) && !cfg.lattice.contains(b) {
-            Some(format!("infeasible: robot {} failed in {:?}, a cell still to fill", r.id, b))
-        } else {
-            None
         }
+        Hazard::InCellToFill(b) => Some(format!("infeasible: robot {} failed in {:?}, a cell still to fill", r.id, b)),
     })
 }
 

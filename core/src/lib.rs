@@ -17,6 +17,7 @@ pub mod cell;
 pub mod config;
 pub mod connectivity;
 pub mod dead_end;
+pub mod exposure;
 pub mod failures;
 pub mod lattice;
 pub mod metrics;

@@ -1,6 +1,7 @@
 //! Replaying a trace against the rules from its header.
 
 use crate::config::Configuration;
+use crate::exposure::Exposure;
 use crate::metrics::Metrics;
 use crate::scenario::{Scenario, ScenarioError};
 use crate::step::{StepError, Stepper};
@@ -63,6 +64,9 @@ pub struct Validation {
     pub recorded: Option<Summary>,
     /// The configuration after the last step.
     pub last: Configuration,
+    /// The robot-steps in which a robot failure would have ended the run
+    /// for good (counted at each step's start).
+    pub exposure: Exposure,
 }
 
 impl Validation {
@@ -105,6 +109,7 @@ pub fn replay<R: BufRead>(
     let mut stepper = Stepper::new();
     let mut recorded = None;
     let mut expected_t = 1;
+    let mut exposure = Exposure::default();
     while let Some(rec) = reader.next_record()? {
         let structure = |message: String| ValidateError::Structure {
             path: reader.path().to_string(),
@@ -121,6 +126,7 @@ pub fn replay<R: BufRead>(
                     return Err(structure(format!("step t={} where t={expected_t} was expected", step.t)));
                 }
                 expected_t += 1;
+                exposure.count(&scenario, &cfg);
                 let stats = stepper.apply(&mut cfg, &rules, &step.actions, &step.events).map_err(|error| {
                     ValidateError::Illegal { path: reader.path().to_string(), line: reader.line_no(), t: step.t, error }
                 })?;
@@ -129,7 +135,7 @@ pub fn replay<R: BufRead>(
             }
         }
     }
-    Ok(Validation { header, scenario, recomputed: metrics.summary(0), recorded, last: cfg })
+    Ok(Validation { header, scenario, recomputed: metrics.summary(0), recorded, last: cfg, exposure })
 }
 
 /// Replays a trace and recomputes its summary.

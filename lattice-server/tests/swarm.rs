@@ -315,3 +315,26 @@ fn a_carrier_hands_over_to_the_empty_robot_standing_where_the_cell_is_filled_fro
     );
     assert_eq!(out.summary.makespan, 2, "then robot 1 fills the cell");
 }
+
+#[test]
+fn the_swarm_spends_at_least_the_exposure_bound_on_voxels_to_remove() {
+    use trellis_core::exposure::{bound, Exposure};
+    for name in ["test4-translation-4robots-3dof.toml", "test5-sand-timer-4robots-3dof.toml"] {
+        let s = bundled(name);
+        let map = compile(&s, Ordering::Auto);
+        let out = simulate(&s, &map, &SimParams::default(), &mut |_| {});
+        assert!(out.summary.complete, "{name}: {:?}", out.stopped);
+        let (mut cfg, mut e, mut stepper) = (s.configuration(), Exposure::default(), trellis_core::Stepper::new());
+        for r in &out.records {
+            e.count(&s, &cfg);
+            stepper.apply(&mut cfg, &s.rules(), &r.actions, &r.events).unwrap();
+        }
+        assert!(cfg.is_complete(&s.target));
+        let least = bound(&s);
+        assert!(
+            least > 0 && e.on_voxels_to_remove >= least,
+            "{name}: {} robot-steps, bound {least}",
+            e.on_voxels_to_remove
+        );
+    }
+}

@@ -209,3 +209,91 @@ fn exact_mode_out_of_memory_says_how_far_it_proved() {
         other => panic!("expected running out of memory with a bound, got {other:?}"),
     }
 }
+
+/// The least number of robot-steps with a live robot standing on a voxel
+/// still to remove over every plan of `s`, by Dijkstra over joint states
+/// (None: too big to tell, or no plan).
+fn least_exposure(s: &Scenario, cap: usize) -> Option<u64> {
+    use std::cmp::Reverse;
+    use std::collections::BinaryHeap;
+    use trellis_core::exposure::{exposed, Hazard};
+    let mut exp = Expander::new(s, usize::MAX);
+    exp.prune_dead_ends = false;
+    let mut best: rustc_hash::FxHashMap<Configuration, u64> = Default::default();
+    // The heap holds indices into `states`: configurations have no order.
+    let mut states = vec![s.configuration()];
+    best.insert(states[0].clone(), 0);
+    let mut heap = BinaryHeap::from([Reverse((0u64, 0usize))]);
+    let mut out = Vec::new();
+    while let Some(Reverse((cost, i))) = heap.pop() {
+        let c = states[i].clone();
+        if best.get(&c).is_some_and(|&b| b < cost) {
+            continue;
+        }
+        if c.is_complete(&s.target) {
+            return Some(cost);
+        }
+        let step = exposed(s, &c).filter(|(_, h)| matches!(h, Hazard::OnVoxelToRemove(_))).count() as u64;
+        exp.expand(&c, 0, &mut Reach::new(s.rules().plane, 0), &mut |_, _| false, &mut out);
+        for k in out.drain(..) {
+            let next = cost + step;
+            if best.get(&k.next).is_none_or(|&b| next < b) {
+                best.insert(k.next.clone(), next);
+                if best.len() > cap {
+                    return None;
+                }
+                states.push(k.next);
+                heap.push(Reverse((next, states.len() - 1)));
+            }
+        }
+    }
+    None
+}
+
+#[test]
+fn no_plan_spends_fewer_steps_on_voxels_to_remove_than_the_exposure_bound() {
+    let row = |len: i32, by: i32, foot: i32, robots: &str| {
+        let src = format!(
+            "name = \"row\"\nbounds = {{ min = [-1, -1, -1], max = [{}, 1, 1] }}\n\
+             [initial]\nbox = {{ min = [0, 0, 0], max = [{}, 0, 0] }}\n\
+             [target]\nbox = {{ min = [{by}, 0, 0], max = [{}, 0, 0] }}\n\
+             [[robots]]\nid = 0\nfoot = [{foot}, 0, 0]\nnormal = \"+z\"\n{robots}",
+            len + by,
+            len - 1,
+            len - 1 + by
+        );
+        Scenario::from_toml(&src, "row").unwrap()
+    };
+    let second = "[[robots]]\nid = 1\nfoot = [0, 0, 0]\nnormal = \"-z\"\n";
+    let rectangle = |plane: &str| {
+        let src = format!(
+            "name = \"rectangle\"\n{plane}bounds = {{ min = [-1, -1, -1], max = [5, 2, 1] }}\n\
+             [initial]\nbox = {{ min = [0, 0, 0], max = [2, 1, 0] }}\n\
+             [target]\nbox = {{ min = [2, 0, 0], max = [4, 1, 0] }}\n\
+             [[robots]]\nid = 0\nfoot = [1, 1, 0]\nnormal = \"+y\"\n"
+        );
+        Scenario::from_toml(&src, "rectangle").unwrap()
+    };
+    let mut positive = 0;
+    for (s, what) in [
+        (row(5, 3, 4, ""), "a row of 5 moved by 3"),
+        (row(4, 3, 3, ""), "a row of 4 moved by 3"),
+        (row(4, 2, 0, ""), "a row of 4 moved by 2, the robot at the far end"),
+        (row(4, 3, 3, second), "a row of 4 moved by 3, two robots"),
+        (rectangle("plane = \"xy\"\n"), "a 3 x 2 rectangle moved by 2, in the plane"),
+        (rectangle(""), "a 3 x 2 rectangle moved by 2"),
+    ] {
+        let bound = trellis_core::exposure::bound(&s);
+        let least = least_exposure(&s, 400_000).unwrap_or_else(|| panic!("{what}: brute force out of reach"));
+        assert!(bound <= least, "{what}: bound {bound} above the least exposure {least}");
+        positive += usize::from(bound > 0);
+    }
+    assert_eq!(positive, 6, "every case has work that must be done standing on voxels to remove");
+    for seed in 0..40 {
+        let Some(s) = tiny(seed) else { continue };
+        if let Some(least) = least_exposure(&s, 60_000) {
+            let bound = trellis_core::exposure::bound(&s);
+            assert!(bound <= least, "tiny-{seed}: bound {bound} above the least exposure {least}");
+        }
+    }
+}

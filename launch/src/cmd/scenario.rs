@@ -2,7 +2,7 @@
 
 use crate::cli::ScenarioCmd;
 use std::process::ExitCode;
-use trellis_core::render;
+use trellis_core::{exposure, render};
 
 /// Runs the subcommand.
 pub fn run(a: &ScenarioCmd) -> anyhow::Result<ExitCode> {
@@ -18,6 +18,16 @@ pub fn run(a: &ScenarioCmd) -> anyhow::Result<ExitCode> {
     println!("robots     {} ({carrying} carrying)", s.robots.len());
     println!("bounds     {} .. {}", s.bounds.min, s.bounds.max);
     println!("plane      {}", s.plane.map_or("none (full surface, 3 degrees of freedom)", |p| p.as_str()));
+    let bound = exposure::bound(&s);
+    let ceiling = |p: f64| exposure::completion_ceiling(bound, p);
+    println!(
+        "exposure   every complete run has a live robot on a voxel still to remove for at least {bound} robot-steps,"
+    );
+    println!(
+        "           so with robot failures it completes with chance at most {:.3} (robot=0.001), {:.3} (robot=0.002)",
+        ceiling(0.001),
+        ceiling(0.002)
+    );
     if !a.no_layers {
         println!("\nlegend: I intersection, D disassembly, A assembly, . void, digit or @ robot\n");
         print!("{}", render::layers(&s, &s.robots));

@@ -2,6 +2,7 @@
 
 use crate::cli::ValidateCmd;
 use std::process::ExitCode;
+use trellis_core::exposure;
 use trellis_core::trace::TraceReader;
 use trellis_core::validate::validate;
 
@@ -19,6 +20,14 @@ pub fn run(a: &ValidateCmd) -> anyhow::Result<ExitCode> {
     println!(
         "counts     detaches {}  attaches {}  handoffs {}  waits {}  failed_actions {}",
         s.detaches, s.attaches, s.handoffs, s.waits, s.failed_actions
+    );
+    let e = &v.exposure;
+    println!(
+        "exposure   {} robot-steps where a robot failure would end the run: {} on voxels still to remove (at least {} in any complete run), {} in cells still to fill",
+        e.total(),
+        e.on_voxels_to_remove,
+        exposure::bound(&v.scenario),
+        e.in_cells_to_fill
     );
     let mismatches = v.mismatches();
     if mismatches.is_empty() {
