@@ -5,6 +5,9 @@ use std::process::ExitCode;
 use trellis_launch::cli::{Cli, Command};
 use trellis_launch::cmd;
 
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     if writes_only_to_the_terminal(&cli.command) {

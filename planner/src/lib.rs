@@ -15,6 +15,8 @@
 #![warn(missing_docs)]
 
 pub mod assignment;
+pub mod bucket_queue;
+pub mod closed;
 pub mod config_cache;
 pub mod cost;
 pub use trellis_core::dead_end;

@@ -11,6 +11,8 @@
 //! design needs what that lacks: states that are not kept in memory (rebuilt
 //! by replay), a memory budget, and the expand-limited greedy mode.
 
+use crate::bucket_queue::BucketQueue;
+use crate::closed::Closed;
 use crate::config_cache::ConfigCache;
 use crate::cost::Weights;
 use crate::dist_table::DistTable;
@@ -18,7 +20,6 @@ use crate::hash::Zobrist;
 use crate::heuristic::{Heuristic, HeuristicKind};
 use crate::reach::Reach;
 use crate::successors::{Expander, Successor};
-use rustc_hash::FxHashMap;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use std::time::{Duration, Instant};
@@ -253,11 +254,11 @@ impl Store {
         cfg
     }
 
-    fn bytes(&self, closed: usize, open: usize) -> usize {
+    fn bytes(&self, closed_bytes: usize, open: usize) -> usize {
         self.nodes.capacity() * std::mem::size_of::<Node>()
             + self.actions.capacity() * std::mem::size_of::<Action>()
             + self.cache.len() * self.config_bytes
-            + closed * 24
+            + closed_bytes
             + open * 24
     }
 
@@ -483,7 +484,7 @@ fn search_once(
         store.push(Node { parent: NO_PARENT, g: 0, h: h0 as u32, lattice_hash: lh0 }, &vec![Action::Wait; ids.len()]);
     store.cache.insert_root(root, start.clone());
     // Sized for a typical exact search up front: growing it was a twentieth of test1's profile.
-    let mut closed: FxHashMap<u64, u32> = FxHashMap::with_capacity_and_hasher(1 << 18, Default::default());
+    let mut closed = Closed::with_capacity(1 << 18);
     closed.insert(zob.state_hash(lh0, start.robots()), 0);
     let mut children: Vec<Successor> = Vec::new();
     let mut fresh: Vec<u32> = Vec::new();
@@ -500,7 +501,7 @@ fn search_once(
 
     // Children of `id`: generated, hashed, deduplicated, evaluated, cached.
     let generate = |store: &mut Store,
-                    closed: &mut FxHashMap<u64, u32>,
+                    closed: &mut Closed,
                     heur: &mut Heuristic,
                     expander: &mut Expander,
                     children: &mut Vec<Successor>,
@@ -516,7 +517,7 @@ fn search_once(
         let mut seen = |cfg: &Configuration, acts: &[Action]| {
             predicted_hash(&zob, parent.lattice_hash, cfg, acts).is_some_and(|hash| {
                 let g = parent.g + params.weights.step_cost(acts.iter().copied());
-                closed.get(&hash).is_some_and(|&old| old <= g)
+                closed.get(hash).is_some_and(|old| old <= g)
             })
         };
         expander.expand(&cfg, parent.lattice_hash, &mut heur.reach, &mut seen, children);
@@ -530,7 +531,7 @@ fn search_once(
             let hash = zob.state_hash(lh, s.next.robots());
             debug_assert!(predicted_hash(&zob, parent.lattice_hash, &cfg, &s.actions).is_none_or(|p| p == hash));
             let g = parent.g + params.weights.step_cost(s.actions.iter().copied());
-            if closed.get(&hash).is_some_and(|&old| old <= g) {
+            if closed.get(hash).is_some_and(|old| old <= g) {
                 continue;
             }
             closed.insert(hash, g);
@@ -543,25 +544,26 @@ fn search_once(
         }
         store.cache.give_back(id, cfg);
     };
-    let check_limits = |store: &Store, closed: usize, open: usize, extra: usize, stats: &mut SearchStats, at_least| {
-        let bytes = store.bytes(closed, open) + extra;
-        stats.peak_memory = stats.peak_memory.max(bytes);
-        if bytes > params.memory {
-            return Err(SearchError::Memory { budget: params.memory, expanded: stats.expanded, at_least });
-        }
-        if params.time_limit.is_some_and(|l| t0.elapsed() > l) {
-            return Err(SearchError::Time { expanded: stats.expanded, at_least });
-        }
-        Ok(())
-    };
+    let check_limits =
+        |store: &Store, closed_bytes: usize, open: usize, extra: usize, stats: &mut SearchStats, at_least| {
+            let bytes = store.bytes(closed_bytes, open) + extra;
+            stats.peak_memory = stats.peak_memory.max(bytes);
+            if bytes > params.memory {
+                return Err(SearchError::Memory { budget: params.memory, expanded: stats.expanded, at_least });
+            }
+            if params.time_limit.is_some_and(|l| t0.elapsed() > l) {
+                return Err(SearchError::Time { expanded: stats.expanded, at_least });
+            }
+            Ok(())
+        };
 
     match params.mode {
         Mode::Exact => {
             // f, then h (deeper first), then newest first.
-            let mut open: BinaryHeap<Reverse<(u32, u32, Reverse<u32>)>> = BinaryHeap::new();
-            open.push(Reverse((h0 as u32, h0 as u32, Reverse(root))));
+            let mut open = BucketQueue::new();
+            open.push(h0 as u32, h0 as u32, root);
             let mut next_check = 1 << 16;
-            while let Some(Reverse((f, _, Reverse(id)))) = open.pop() {
+            while let Some((f, id)) = open.pop() {
                 let node = store.nodes[id as usize];
                 if node.g + node.h < f {
                     continue;
@@ -572,7 +574,7 @@ fn search_once(
                 generate(&mut store, &mut closed, &mut heur, &mut expander, &mut children, &mut stats, id, &mut fresh);
                 for &c in &fresh {
                     let n = store.nodes[c as usize];
-                    open.push(Reverse((n.g + n.h, n.h, Reverse(c))));
+                    open.push(n.g + n.h, n.h, c);
                 }
                 // Also after every 64 k states generated: with five robots an
                 // expansion generates thousands, and 4,096 expansions of test7
@@ -581,7 +583,7 @@ fn search_once(
                     next_check = stats.generated + (1 << 16);
                     // The least f open: with an admissible bound, no plan costs less.
                     let at_least = Some(f as u64);
-                    check_limits(&store, closed.len(), open.len(), heur.cache_bytes(), &mut stats, at_least)?;
+                    check_limits(&store, closed.bytes(), open.len(), heur.cache_bytes(), &mut stats, at_least)?;
                     progress(&Progress { expanded: stats.expanded, best: f as i64, elapsed: t0.elapsed() });
                 }
             }
@@ -635,7 +637,7 @@ fn search_once(
                 }
                 if stats.expanded.is_multiple_of(1024) {
                     let open_len = open.len() + spill.len();
-                    check_limits(&store, closed.len(), open_len, heur.cache_bytes(), &mut stats, None)?;
+                    check_limits(&store, closed.bytes(), open_len, heur.cache_bytes(), &mut stats, None)?;
                     progress(&Progress { expanded: stats.expanded, best: best_h, elapsed: t0.elapsed() });
                 }
             }
