@@ -64,6 +64,20 @@ impl Closed {
         (s.0 == key).then_some(s.1)
     }
 
+    /// Starts loading the slot of `hash` into the cache.
+    #[inline]
+    pub fn prefetch(&self, hash: u64) {
+        let i = stored(hash) as usize & (self.slots.len() - 1);
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: a prefetch is only a hint; the pointer is in bounds.
+        unsafe {
+            use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+            _mm_prefetch::<_MM_HINT_T0>(self.slots.as_ptr().add(i) as *const i8);
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = i;
+    }
+
     /// Records `g` for `hash` (replacing what was there).
     pub fn insert(&mut self, hash: u64, g: u32) {
         if 2 * (self.len + 1) > self.slots.len() {

@@ -514,8 +514,12 @@ fn search_once(
         expander.allowed = allowed;
         // Seen states are told by the hash their step would give, before
         // the step is applied and checked.
-        let mut seen = |cfg: &Configuration, acts: &[Action]| {
+        let mut seen = |cfg: &Configuration, acts: &[Action], look_ahead: bool| {
             predicted_hash(&zob, parent.lattice_hash, cfg, acts).is_some_and(|hash| {
+                if look_ahead {
+                    closed.prefetch(hash);
+                    return false;
+                }
                 let g = parent.g + params.weights.step_cost(acts.iter().copied());
                 closed.get(hash).is_some_and(|old| old <= g)
             })

@@ -29,7 +29,7 @@ fn brute_force(s: &Scenario, cap: usize) -> Option<Option<u64>> {
         if c.is_complete(&s.target) {
             return Some(Some(d));
         }
-        exp.expand(&c, 0, &mut Reach::new(s.rules().plane, 0), &mut |_, _| false, &mut out);
+        exp.expand(&c, 0, &mut Reach::new(s.rules().plane, 0), &mut |_, _, _| false, &mut out);
         for k in out.drain(..) {
             if seen.insert(k.next.clone()) {
                 if seen.len() > cap {
@@ -234,7 +234,7 @@ fn least_exposure(s: &Scenario, cap: usize) -> Option<u64> {
             return Some(cost);
         }
         let step = exposed(s, &c).filter(|(_, h)| matches!(h, Hazard::OnVoxelToRemove(_))).count() as u64;
-        exp.expand(&c, 0, &mut Reach::new(s.rules().plane, 0), &mut |_, _| false, &mut out);
+        exp.expand(&c, 0, &mut Reach::new(s.rules().plane, 0), &mut |_, _, _| false, &mut out);
         for k in out.drain(..) {
             let next = cost + step;
             if best.get(&k.next).is_none_or(|&b| next < b) {
