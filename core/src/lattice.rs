@@ -204,6 +204,22 @@ impl Lattice {
         true
     }
 
+    /// Places (`present`) or removes the voxel of dense index `i`, for
+    /// callers that keep indices rather than cells.
+    #[inline]
+    pub fn set_index(&mut self, i: usize, present: bool) {
+        let w = &mut self.bits[i >> 6];
+        let m = 1u64 << (i & 63);
+        if (*w & m != 0) != present {
+            *w ^= m;
+            if present {
+                self.count += 1;
+            } else {
+                self.count -= 1;
+            }
+        }
+    }
+
     /// Every voxel, in dense-index order (x fastest, then y, then z).
     pub fn iter(&self) -> impl Iterator<Item = Cell> + '_ {
         self.bits.iter().enumerate().flat_map(move |(wi, &w)| {

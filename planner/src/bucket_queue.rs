@@ -57,6 +57,12 @@ impl BucketQueue {
         self.len
     }
 
+    /// Bytes held.
+    pub fn bytes(&self) -> usize {
+        let stacks: usize = self.buckets.iter().flatten().map(|s| s.capacity() * 4 + 24).sum();
+        stacks + self.buckets.len() * 24
+    }
+
     /// Whether none is queued.
     pub fn is_empty(&self) -> bool {
         self.len == 0

@@ -1,7 +1,8 @@
 //! The closed table: the least cost seen per state hash.
 //!
 //! Open addressing over the Zobrist hash itself, linear probing, at most
-//! half full. The hashes are uniform already, so their low bits index the
+//! three quarters full (at half, test2's exact search ran out of its
+//! memory budget sooner; a slot is 16 bytes). The hashes are uniform already, so their low bits index the
 //! table with no hashing of their own, and a key and its cost share a slot:
 //! a lookup is one cache miss where hashbrown's separate control bytes made
 //! it two (the lookups of the children an expansion has seen were a sixth
@@ -29,7 +30,7 @@ fn stored(hash: u64) -> u64 {
 impl Closed {
     /// A table for about `n` states before it first grows.
     pub fn with_capacity(n: usize) -> Self {
-        Closed { slots: vec![(EMPTY, 0); (2 * n).next_power_of_two().max(16)], len: 0 }
+        Closed { slots: vec![(EMPTY, 0); (4 * n / 3 + 1).next_power_of_two().max(16)], len: 0 }
     }
 
     /// States held.
@@ -80,7 +81,7 @@ impl Closed {
 
     /// Records `g` for `hash` (replacing what was there).
     pub fn insert(&mut self, hash: u64, g: u32) {
-        if 2 * (self.len + 1) > self.slots.len() {
+        if 4 * (self.len + 1) > 3 * self.slots.len() {
             self.grow();
         }
         let key = stored(hash);

@@ -1,23 +1,41 @@
-//! The search's bounded cache of full configurations, by node id.
+//! The search's bounded cache of full configurations, by node id, packed.
 //!
 //! Node ids are dense, so a node finds its slot by index, not by hashing
 //! (the hash map it replaces was a tenth of the exact search's profile).
 //! The oldest configuration goes first when the cache is full; the root's
-//! is never evicted, so every replay has somewhere to start. A node being
-//! expanded borrows its configuration ("lent") and gives it back, so that
-//! an expansion copies nothing and eviction skips it meanwhile.
+//! is never evicted, so every replay has somewhere to start.
+//!
+//! A configuration is kept as what a step can change: one bit per cell to
+//! remove or fill (the others are as at the root: no step of the search
+//! detaches an intersection voxel or fills a void cell) and the robots, in
+//! two flat arenas. Test1's configurations took about 270 bytes each as
+//! `Configuration`s (a lattice of 19 words and two heap blocks), two thirds
+//! of its exact search's memory; packed they take 28. A configuration is
+//! unpacked into a copy when it is asked for, so nothing is lent out.
 
 use std::collections::VecDeque;
-use trellis_core::Configuration;
+use trellis_core::{Cell, Configuration, Lattice, Robot};
 
 const NOT_CACHED: u32 = u32::MAX;
 
 /// Configurations of some nodes, at most `cap` of them.
 pub struct ConfigCache {
+    /// The root's lattice, which every configuration shares off `cells`.
+    template: Lattice,
+    /// The dense indices of the cells a step can change, in bit order.
+    cells: Vec<usize>,
+    /// Words of bits per configuration.
+    words: usize,
+    /// Robots per configuration.
+    robots: usize,
     /// Per node id: its slot, or `NOT_CACHED`.
     slot_of: Vec<u32>,
-    /// (node id, configuration; `None` while lent out).
-    slots: Vec<(u32, Option<Configuration>)>,
+    /// Per slot: its node id.
+    ids: Vec<u32>,
+    /// Per slot: `words` words of bits over `cells`.
+    bits: Vec<u64>,
+    /// Per slot: `robots` robots.
+    crew: Vec<Robot>,
     free: Vec<u32>,
     /// Cached node ids, oldest first (the root is not in it).
     order: VecDeque<u32>,
@@ -25,20 +43,44 @@ pub struct ConfigCache {
 }
 
 impl ConfigCache {
-    /// An empty cache holding at most `cap` configurations.
-    pub fn new(cap: usize) -> Self {
-        ConfigCache {
+    /// An empty cache for configurations of the search from `root`, which
+    /// differ from it at most in `changeable` cells, holding as many as fit
+    /// in `budget` bytes (at least 64, at most 2^24).
+    pub fn new(budget: usize, root: &Configuration, changeable: &[Cell]) -> Self {
+        let cells: Vec<usize> = changeable.iter().filter_map(|&c| root.lattice.index(c)).collect();
+        let mut cache = ConfigCache {
+            template: root.lattice.clone(),
+            words: cells.len().div_ceil(64),
+            cells,
+            robots: root.robots().len(),
             slot_of: Vec::new(),
-            slots: Vec::new(),
+            ids: Vec::new(),
+            bits: Vec::new(),
+            crew: Vec::new(),
             free: Vec::new(),
             order: VecDeque::new(),
-            cap: cap.max(2),
-        }
+            cap: 0,
+        };
+        cache.cap = (budget / cache.bytes_per_entry()).clamp(64, 1 << 24);
+        cache
     }
 
-    /// Configurations held (lent ones included).
+    /// The bytes one configuration takes in the cache (its slot, its id's
+    /// index and its place in the eviction order).
+    pub fn bytes_per_entry(&self) -> usize {
+        self.words * 8 + self.robots * std::mem::size_of::<Robot>() + 12
+    }
+
+    /// Bytes held.
+    pub fn bytes(&self) -> usize {
+        self.bits.capacity() * 8
+            + self.crew.capacity() * std::mem::size_of::<Robot>()
+            + (self.ids.capacity() + self.slot_of.capacity() + self.free.capacity() + self.order.capacity()) * 4
+    }
+
+    /// Configurations held.
     pub fn len(&self) -> usize {
-        self.slots.len() - self.free.len()
+        self.ids.len() - self.free.len()
     }
 
     /// Whether it holds none.
@@ -50,83 +92,80 @@ impl ConfigCache {
         self.slot_of.get(id as usize).filter(|&&s| s != NOT_CACHED).map(|&s| s as usize)
     }
 
-    /// The configuration of `id`, when cached and not lent out.
-    pub fn get(&self, id: u32) -> Option<&Configuration> {
-        self.slot(id).and_then(|s| self.slots[s].1.as_ref())
+    /// Whether the configuration of `id` is cached.
+    pub fn contains(&self, id: u32) -> bool {
+        self.slot(id).is_some()
+    }
+
+    /// A copy of the configuration of `id`, when cached.
+    pub fn get(&self, id: u32) -> Option<Configuration> {
+        let s = self.slot(id)?;
+        let bits = &self.bits[s * self.words..(s + 1) * self.words];
+        let mut l = self.template.clone();
+        for (k, &i) in self.cells.iter().enumerate() {
+            l.set_index(i, bits[k / 64] >> (k % 64) & 1 == 1);
+        }
+        Some(Configuration::new(l, self.crew[s * self.robots..(s + 1) * self.robots].to_vec()))
     }
 
     /// Caches the root's configuration, never to be evicted.
-    pub fn insert_root(&mut self, id: u32, cfg: Configuration) {
-        self.place(id, Some(cfg));
+    pub fn insert_root(&mut self, id: u32, cfg: &Configuration) {
+        self.place(id, cfg);
     }
 
     /// Caches `cfg` as the configuration of `id`, evicting the oldest when full.
-    pub fn insert(&mut self, id: u32, cfg: Configuration) {
+    pub fn insert(&mut self, id: u32, cfg: &Configuration) {
         if let Some(s) = self.slot(id) {
-            self.slots[s].1 = Some(cfg);
+            self.pack(s, cfg);
             return;
         }
         self.evict_if_full();
-        self.place(id, Some(cfg));
+        self.place(id, cfg);
         self.order.push_back(id);
     }
 
-    /// Takes out the configuration of `id` for an expansion, leaving its
-    /// slot lent; `None` when not cached.
-    pub fn lend(&mut self, id: u32) -> Option<Configuration> {
-        self.slot(id).and_then(|s| self.slots[s].1.take())
-    }
-
-    /// Gives `id`, which is not cached, a lent slot: the caller rebuilds
-    /// its configuration and gives it back.
-    pub fn reserve_lent(&mut self, id: u32) {
-        if self.slot(id).is_none() {
-            self.evict_if_full();
-            self.place(id, None);
-            self.order.push_back(id);
+    fn pack(&mut self, s: usize, cfg: &Configuration) {
+        let bits = &mut self.bits[s * self.words..(s + 1) * self.words];
+        bits.fill(0);
+        for (k, &i) in self.cells.iter().enumerate() {
+            bits[k / 64] |= (cfg.lattice.contains_index(i) as u64) << (k % 64);
         }
+        self.crew[s * self.robots..(s + 1) * self.robots].copy_from_slice(cfg.robots());
+        debug_assert!(
+            self.get(self.ids[s]).as_ref() == Some(cfg),
+            "the configuration differs off the changeable cells"
+        );
     }
 
-    /// Gives back what [`ConfigCache::lend`] took (or its rebuilt configuration).
-    pub fn give_back(&mut self, id: u32, cfg: Configuration) {
-        match self.slot(id) {
-            Some(s) => self.slots[s].1 = Some(cfg),
-            None => self.insert(id, cfg),
-        }
-    }
-
-    fn place(&mut self, id: u32, cfg: Option<Configuration>) {
+    fn place(&mut self, id: u32, cfg: &Configuration) {
         let s = match self.free.pop() {
             Some(s) => {
-                self.slots[s as usize] = (id, cfg);
-                s
+                self.ids[s as usize] = id;
+                s as usize
             }
             None => {
-                self.slots.push((id, cfg));
-                (self.slots.len() - 1) as u32
+                self.ids.push(id);
+                self.bits.resize(self.ids.len() * self.words, 0);
+                self.crew.extend_from_slice(cfg.robots());
+                self.ids.len() - 1
             }
         };
         if self.slot_of.len() <= id as usize {
             self.slot_of.resize(id as usize + 1, NOT_CACHED);
         }
-        self.slot_of[id as usize] = s;
+        self.slot_of[id as usize] = s as u32;
+        self.pack(s, cfg);
     }
 
     fn evict_if_full(&mut self) {
         if self.len() < self.cap {
             return;
         }
-        // A lent one goes to the back; only one is lent at a time, so this ends.
-        while let Some(old) = self.order.pop_front() {
-            let Some(s) = self.slot(old) else { continue };
-            if self.slots[s].1.is_none() {
-                self.order.push_back(old);
-                continue;
+        if let Some(old) = self.order.pop_front() {
+            if let Some(s) = self.slot(old) {
+                self.slot_of[old as usize] = NOT_CACHED;
+                self.free.push(s as u32);
             }
-            self.slots[s].1 = None;
-            self.slot_of[old as usize] = NOT_CACHED;
-            self.free.push(s as u32);
-            break;
         }
     }
 }
@@ -134,30 +173,49 @@ impl ConfigCache {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use trellis_core::{Bounds, Cell, Lattice};
+    use trellis_core::{Bounds, Dir, Pose};
 
-    fn cfg(n: usize) -> Configuration {
-        let mut l = Lattice::new(Bounds::new(Cell::new(0, 0, 0), Cell::new(9, 0, 0)));
+    /// A row of `n` voxels from x = 0 and a robot at x = `at`.
+    fn cfg(n: usize, at: i32) -> Configuration {
+        let mut l = Lattice::new(Bounds::new(Cell::new(0, 0, 0), Cell::new(9, 0, 1)));
         for x in 0..n as i32 {
             l.insert(Cell::new(x, 0, 0));
         }
-        Configuration::new(l, Vec::new())
+        Configuration::new(l, vec![Robot::new(0, Pose::new(Cell::new(at, 0, 0), Dir::PosZ), false)])
+    }
+
+    fn cache(cap: usize) -> ConfigCache {
+        let changeable: Vec<Cell> = (0..10).map(|x| Cell::new(x, 0, 0)).collect();
+        let mut c = ConfigCache::new(0, &cfg(0, 0), &changeable);
+        c.cap = cap;
+        c
     }
 
     #[test]
-    fn the_oldest_goes_first_but_never_the_root_nor_one_lent_out() {
-        let mut c = ConfigCache::new(3);
-        c.insert_root(0, cfg(0));
-        c.insert(1, cfg(1));
-        c.insert(2, cfg(2));
-        let lent = c.lend(1).expect("cached");
-        c.insert(3, cfg(3)); // full: 1 is lent, so 2 goes
-        assert!(c.get(2).is_none());
-        assert!(c.get(0).is_some() && c.get(3).is_some());
-        c.give_back(1, lent);
-        assert_eq!(c.get(1).map(|x| x.lattice.len()), Some(1));
-        c.insert(4, cfg(4)); // now 1 is the oldest
-        assert!(c.get(1).is_none() && c.get(0).is_some());
+    fn a_configuration_comes_back_as_it_went_in() {
+        let mut c = cache(8);
+        c.insert_root(0, &cfg(0, 0));
+        for n in 1..6 {
+            c.insert(n as u32, &cfg(n, n as i32 - 1));
+        }
+        for n in 1..6 {
+            assert_eq!(c.get(n as u32), Some(cfg(n, n as i32 - 1)));
+        }
+        assert_eq!(c.get(0), Some(cfg(0, 0)));
+    }
+
+    #[test]
+    fn the_oldest_goes_first_but_never_the_root() {
+        let mut c = cache(3);
+        c.insert_root(0, &cfg(0, 0));
+        c.insert(1, &cfg(1, 0));
+        c.insert(2, &cfg(2, 0));
+        c.insert(3, &cfg(3, 0)); // full: 1 goes
+        assert!(!c.contains(1));
+        assert!(c.contains(0) && c.contains(2) && c.contains(3));
+        c.insert(4, &cfg(4, 0)); // then 2, whose slot 4 takes
+        assert!(!c.contains(2) && c.contains(0));
+        assert_eq!(c.get(4), Some(cfg(4, 0)));
         assert_eq!(c.len(), 3);
     }
 }

@@ -192,7 +192,6 @@ struct Store {
     nodes: Vec<Node>,
     actions: Vec<Action>,
     cache: ConfigCache,
-    config_bytes: usize,
 }
 
 impl Store {
@@ -212,27 +211,14 @@ impl Store {
             .collect()
     }
 
-    /// The configuration of node `id`, lent out of the cache for its
-    /// expansion (replayed when not there): give it back with
-    /// [`ConfigCache::give_back`]. Saves a copy per expansion.
-    fn lend_state(&mut self, id: u32, scenario: &Scenario, ids: &[trellis_core::RobotId]) -> Configuration {
-        match self.cache.lend(id) {
-            Some(c) => c,
-            None => {
-                let c = self.replay(id, scenario, ids);
-                self.cache.reserve_lent(id);
-                c
-            }
-        }
-    }
-
-    /// The configuration of node `id`, a copy of the cached one or replayed.
+    /// The configuration of node `id`: unpacked from the cache, or
+    /// replayed and cached.
     fn state(&mut self, id: u32, scenario: &Scenario, ids: &[trellis_core::RobotId]) -> Configuration {
         if let Some(c) = self.cache.get(id) {
-            return c.clone();
+            return c;
         }
         let cfg = self.replay(id, scenario, ids);
-        self.cache.insert(id, cfg.clone());
+        self.cache.insert(id, &cfg);
         cfg
     }
 
@@ -240,11 +226,11 @@ impl Store {
     fn replay(&self, id: u32, scenario: &Scenario, ids: &[trellis_core::RobotId]) -> Configuration {
         let mut path = vec![id];
         let mut cur = self.nodes[id as usize].parent;
-        while self.cache.get(cur).is_none() {
+        while !self.cache.contains(cur) {
             path.push(cur);
             cur = self.nodes[cur as usize].parent;
         }
-        let mut cfg = self.cache.get(cur).expect("an ancestor is cached (the root always is)").clone();
+        let mut cfg = self.cache.get(cur).expect("an ancestor is cached (the root always is)");
         let rules = scenario.rules();
         let mut stepper = Stepper::new();
         for &n in path.iter().rev() {
@@ -254,12 +240,12 @@ impl Store {
         cfg
     }
 
-    fn bytes(&self, closed_bytes: usize, open: usize) -> usize {
+    fn bytes(&self, closed_bytes: usize, open_bytes: usize) -> usize {
         self.nodes.capacity() * std::mem::size_of::<Node>()
             + self.actions.capacity() * std::mem::size_of::<Action>()
-            + self.cache.len() * self.config_bytes
+            + self.cache.bytes()
             + closed_bytes
-            + open * 24
+            + open_bytes
     }
 
     fn plan_to(&self, mut id: u32, ids: &[trellis_core::RobotId]) -> Plan {
@@ -468,13 +454,12 @@ fn search_once(
     let next_of = |l: &trellis_core::Lattice, lh: u64, dead: &crate::dead_end::DeadEnds| {
         order.as_ref().map(|o| o.next(l, lh, k_next, dead))
     };
-    let config_bytes = start.lattice.words().len() * 8 + start.robots().len() * 40 + 128;
+    // A quarter of the budget for configurations.
     let mut store = Store {
         robots: ids.len(),
         nodes: Vec::new(),
         actions: Vec::new(),
-        cache: ConfigCache::new((params.memory / 4 / config_bytes).clamp(64, 1 << 20)),
-        config_bytes,
+        cache: ConfigCache::new(params.memory / 4, start, &changeable),
     };
     let lh0 = zob.lattice_hash(&start.lattice, &changeable);
     heur.fronts = next_of(&start.lattice, lh0, &expander.dead);
@@ -482,7 +467,7 @@ fn search_once(
     let mut stats = SearchStats { lower_bound: lb.lower_bound(start, lh0) as u64, ..Default::default() };
     let root =
         store.push(Node { parent: NO_PARENT, g: 0, h: h0 as u32, lattice_hash: lh0 }, &vec![Action::Wait; ids.len()]);
-    store.cache.insert_root(root, start.clone());
+    store.cache.insert_root(root, start);
     // Sized for a typical exact search up front: growing it was a twentieth of test1's profile.
     let mut closed = Closed::with_capacity(1 << 18);
     closed.insert(zob.state_hash(lh0, start.robots()), 0);
@@ -508,7 +493,7 @@ fn search_once(
                     stats: &mut SearchStats,
                     id: u32,
                     out: &mut Vec<u32>| {
-        let cfg = store.lend_state(id, scenario, &ids);
+        let cfg = store.state(id, scenario, &ids);
         let parent = store.nodes[id as usize];
         let allowed = next_of(&cfg.lattice, parent.lattice_hash, &expander.dead);
         expander.allowed = allowed;
@@ -543,14 +528,13 @@ fn search_once(
             heur.fronts = next_of(&s.next.lattice, lh, &expander.dead);
             let h = heur.eval(&s.next, lh).min(u32::MAX as i64 / 2) as u32;
             let child = store.push(Node { parent: id, g, h, lattice_hash: lh }, &s.actions);
-            store.cache.insert(child, s.next);
+            store.cache.insert(child, &s.next);
             out.push(child);
         }
-        store.cache.give_back(id, cfg);
     };
     let check_limits =
-        |store: &Store, closed_bytes: usize, open: usize, extra: usize, stats: &mut SearchStats, at_least| {
-            let bytes = store.bytes(closed_bytes, open) + extra;
+        |store: &Store, closed_bytes: usize, open_bytes: usize, extra: usize, stats: &mut SearchStats, at_least| {
+            let bytes = store.bytes(closed_bytes, open_bytes) + extra;
             stats.peak_memory = stats.peak_memory.max(bytes);
             if bytes > params.memory {
                 return Err(SearchError::Memory { budget: params.memory, expanded: stats.expanded, at_least });
@@ -587,7 +571,7 @@ fn search_once(
                     next_check = stats.generated + (1 << 16);
                     // The least f open: with an admissible bound, no plan costs less.
                     let at_least = Some(f as u64);
-                    check_limits(&store, closed.bytes(), open.len(), heur.cache_bytes(), &mut stats, at_least)?;
+                    check_limits(&store, closed.bytes(), open.bytes(), heur.cache_bytes(), &mut stats, at_least)?;
                     progress(&Progress { expanded: stats.expanded, best: f as i64, elapsed: t0.elapsed() });
                 }
             }
@@ -641,7 +625,7 @@ fn search_once(
                 }
                 if stats.expanded.is_multiple_of(1024) {
                     let open_len = open.len() + spill.len();
-                    check_limits(&store, closed.bytes(), open_len, heur.cache_bytes(), &mut stats, None)?;
+                    check_limits(&store, closed.bytes(), open_len * 24, heur.cache_bytes(), &mut stats, None)?;
                     progress(&Progress { expanded: stats.expanded, best: best_h, elapsed: t0.elapsed() });
                 }
             }
