@@ -204,20 +204,15 @@ impl Lattice {
         true
     }
 
-    /// Places (`present`) or removes the voxel of dense index `i`, for
-    /// callers that keep indices rather than cells.
+    /// Replaces the bits of word `i` under `mask` by those of `bits`, for
+    /// callers that keep whole words (the cells of other words and of
+    /// this one off the mask are unchanged; bits off the mask are ignored).
     #[inline]
-    pub fn set_index(&mut self, i: usize, present: bool) {
-        let w = &mut self.bits[i >> 6];
-        let m = 1u64 << (i & 63);
-        if (*w & m != 0) != present {
-            *w ^= m;
-            if present {
-                self.count += 1;
-            } else {
-                self.count -= 1;
-            }
-        }
+    pub fn set_word_masked(&mut self, i: usize, mask: u64, bits: u64) {
+        let w = &mut self.bits[i];
+        let new = (*w & !mask) | (bits & mask);
+        self.count = self.count + new.count_ones() as usize - w.count_ones() as usize;
+        *w = new;
     }
 
     /// Every voxel, in dense-index order (x fastest, then y, then z).

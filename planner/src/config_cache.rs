@@ -5,13 +5,16 @@
 //! The oldest configuration goes first when the cache is full; the root's
 //! is never evicted, so every replay has somewhere to start.
 //!
-//! A configuration is kept as what a step can change: one bit per cell to
-//! remove or fill (the others are as at the root: no step of the search
-//! detaches an intersection voxel or fills a void cell) and the robots, in
-//! two flat arenas. Test1's configurations took about 270 bytes each as
-//! `Configuration`s (a lattice of 19 words and two heap blocks), two thirds
-//! of its exact search's memory; packed they take 28. A configuration is
+//! A configuration is kept as what a step can change: the lattice words
+//! that hold a cell to remove or fill, masked to those cells (the others
+//! are as at the root: no step of the search detaches an intersection
+//! voxel or fills a void cell), and the robots, in two flat arenas.
+//! Test1's configurations took about 270 bytes each as `Configuration`s (a
+//! lattice of 19 words and two heap blocks), two thirds of its exact
+//! search's memory; packed they take a few words. A configuration is
 //! unpacked into a copy when it is asked for, so nothing is lent out.
+//! (Packed a bit per cell, packing and unpacking were a tenth of test3's
+//! bounded search; whole words are copied, not looped over bit by bit.)
 
 use std::collections::VecDeque;
 use trellis_core::{Cell, Configuration, Lattice, Robot};
@@ -22,9 +25,10 @@ const NOT_CACHED: u32 = u32::MAX;
 pub struct ConfigCache {
     /// The root's lattice, which every configuration shares off `cells`.
     template: Lattice,
-    /// The dense indices of the cells a step can change, in bit order.
-    cells: Vec<usize>,
-    /// Words of bits per configuration.
+    /// The lattice words that hold cells a step can change, and which
+    /// bits of each are such cells.
+    spans: Vec<(usize, u64)>,
+    /// Words per configuration: one a span.
     words: usize,
     /// Robots per configuration.
     robots: usize,
@@ -32,7 +36,7 @@ pub struct ConfigCache {
     slot_of: Vec<u32>,
     /// Per slot: its node id.
     ids: Vec<u32>,
-    /// Per slot: `words` words of bits over `cells`.
+    /// Per slot: its words of the spans.
     bits: Vec<u64>,
     /// Per slot: `robots` robots.
     crew: Vec<Robot>,
@@ -47,11 +51,15 @@ impl ConfigCache {
     /// differ from it at most in `changeable` cells, holding as many as fit
     /// in `budget` bytes (at least 64, at most 2^24).
     pub fn new(budget: usize, root: &Configuration, changeable: &[Cell]) -> Self {
-        let cells: Vec<usize> = changeable.iter().filter_map(|&c| root.lattice.index(c)).collect();
+        let mut masks = std::collections::BTreeMap::<usize, u64>::new();
+        for i in changeable.iter().filter_map(|&c| root.lattice.index(c)) {
+            *masks.entry(i / 64).or_default() |= 1 << (i % 64);
+        }
+        let spans: Vec<(usize, u64)> = masks.into_iter().collect();
         let mut cache = ConfigCache {
             template: root.lattice.clone(),
-            words: cells.len().div_ceil(64),
-            cells,
+            words: spans.len(),
+            spans,
             robots: root.robots().len(),
             slot_of: Vec::new(),
             ids: Vec::new(),
@@ -102,8 +110,8 @@ impl ConfigCache {
         let s = self.slot(id)?;
         let bits = &self.bits[s * self.words..(s + 1) * self.words];
         let mut l = self.template.clone();
-        for (k, &i) in self.cells.iter().enumerate() {
-            l.set_index(i, bits[k / 64] >> (k % 64) & 1 == 1);
+        for (&(i, mask), &w) in self.spans.iter().zip(bits) {
+            l.set_word_masked(i, mask, w);
         }
         Some(Configuration::new(l, self.crew[s * self.robots..(s + 1) * self.robots].to_vec()))
     }
@@ -126,9 +134,9 @@ impl ConfigCache {
 
     fn pack(&mut self, s: usize, cfg: &Configuration) {
         let bits = &mut self.bits[s * self.words..(s + 1) * self.words];
-        bits.fill(0);
-        for (k, &i) in self.cells.iter().enumerate() {
-            bits[k / 64] |= (cfg.lattice.contains_index(i) as u64) << (k % 64);
+        let words = cfg.lattice.words();
+        for (b, &(i, mask)) in bits.iter_mut().zip(&self.spans) {
+            *b = words[i] & mask;
         }
         self.crew[s * self.robots..(s + 1) * self.robots].copy_from_slice(cfg.robots());
         debug_assert!(
