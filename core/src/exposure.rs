@@ -28,7 +28,7 @@
 //! the detaching robot carries none at the start of its step. The bound
 //! leaves out the walks of empty robots to their work, which robots that
 //! stay among the voxels to remove can share, so it is far from tight:
-//! test5's is 139 robot-steps, its swarm runs spend about 600.
+//! test5's is 140 robot-steps, its swarm runs spend about 600.
 
 use crate::cell::Cell;
 use crate::config::Configuration;

@@ -23,7 +23,7 @@ const NOT_CACHED: u32 = u32::MAX;
 
 /// Configurations of some nodes, at most `cap` of them.
 pub struct ConfigCache {
-    /// The root's lattice, which every configuration shares off `cells`.
+    /// The root's lattice, which every configuration shares off the spans.
     template: Lattice,
     /// The lattice words that hold cells a step can change, and which
     /// bits of each are such cells.

@@ -28,6 +28,11 @@ pub fn run(a: &ScenarioCmd) -> anyhow::Result<ExitCode> {
         ceiling(0.001),
         ceiling(0.002)
     );
+    println!(
+        "           and 9 runs of 10 with chance at most {:.2} (robot=0.001), {:.2} (robot=0.002)",
+        exposure::at_least(9, 10, ceiling(0.001)),
+        exposure::at_least(9, 10, ceiling(0.002))
+    );
     if !a.no_layers {
         println!("\nlegend: I intersection, D disassembly, A assembly, . void, digit or @ robot\n");
         print!("{}", render::layers(&s, &s.robots));
