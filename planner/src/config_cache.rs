@@ -28,15 +28,13 @@ pub struct ConfigCache {
     /// The lattice words that hold cells a step can change, and which
     /// bits of each are such cells.
     spans: Vec<(usize, u64)>,
-    /// Words per configuration: one a span.
-    words: usize,
     /// Robots per configuration.
     robots: usize,
     /// Per node id: its slot, or `NOT_CACHED`.
     slot_of: Vec<u32>,
     /// Per slot: its node id.
     ids: Vec<u32>,
-    /// Per slot: its words of the spans.
+    /// Per slot: one word a span.
     bits: Vec<u64>,
     /// Per slot: `robots` robots.
     crew: Vec<Robot>,
@@ -58,7 +56,6 @@ impl ConfigCache {
         let spans: Vec<(usize, u64)> = masks.into_iter().collect();
         let mut cache = ConfigCache {
             template: root.lattice.clone(),
-            words: spans.len(),
             spans,
             robots: root.robots().len(),
             slot_of: Vec::new(),
@@ -76,7 +73,7 @@ impl ConfigCache {
     /// The bytes one configuration takes in the cache (its slot, its id's
     /// index and its place in the eviction order).
     pub fn bytes_per_entry(&self) -> usize {
-        self.words * 8 + self.robots * std::mem::size_of::<Robot>() + 12
+        self.spans.len() * 8 + self.robots * std::mem::size_of::<Robot>() + 12
     }
 
     /// Bytes held.
@@ -108,7 +105,8 @@ impl ConfigCache {
     /// A copy of the configuration of `id`, when cached.
     pub fn get(&self, id: u32) -> Option<Configuration> {
         let s = self.slot(id)?;
-        let bits = &self.bits[s * self.words..(s + 1) * self.words];
+        let w = self.spans.len();
+        let bits = &self.bits[s * w..(s + 1) * w];
         let mut l = self.template.clone();
         for (&(i, mask), &w) in self.spans.iter().zip(bits) {
             l.set_word_masked(i, mask, w);
@@ -133,7 +131,8 @@ impl ConfigCache {
     }
 
     fn pack(&mut self, s: usize, cfg: &Configuration) {
-        let bits = &mut self.bits[s * self.words..(s + 1) * self.words];
+        let w = self.spans.len();
+        let bits = &mut self.bits[s * w..(s + 1) * w];
         let words = cfg.lattice.words();
         for (b, &(i, mask)) in bits.iter_mut().zip(&self.spans) {
             *b = words[i] & mask;
@@ -153,7 +152,7 @@ impl ConfigCache {
             }
             None => {
                 self.ids.push(id);
-                self.bits.resize(self.ids.len() * self.words, 0);
+                self.bits.resize(self.ids.len() * self.spans.len(), 0);
                 self.crew.extend_from_slice(cfg.robots());
                 self.ids.len() - 1
             }
