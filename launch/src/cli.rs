@@ -79,6 +79,10 @@ pub struct PlanCmd {
     /// Bounded mode: states explored beyond the greedy frontier before moving on.
     #[arg(long, value_name = "N", default_value_t = 2000)]
     pub expand_limit: usize,
+    /// Exact mode: a plan at most W times the minimum cost (weighted A*,
+    /// to a sixteenth), which proves every plan costs at least its cost / W.
+    #[arg(long, value_name = "W", default_value_t = 1.0)]
+    pub suboptimality: f64,
     /// Bounded mode: candidate actions kept per robot.
     #[arg(long, value_name = "K", default_value_t = 3)]
     pub branch: usize,

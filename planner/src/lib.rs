@@ -35,4 +35,4 @@ pub mod symmetry;
 
 pub use cost::Weights;
 pub use heuristic::HeuristicKind;
-pub use search::{search, Mode, Plan, Progress, SearchError, SearchParams, SearchStats};
+pub use search::{search, Mode, Plan, Progress, SearchError, SearchParams, SearchStats, SuboptimalityBound};

@@ -57,6 +57,11 @@ pub struct SearchParams {
     pub branch: usize,
     /// Bounded mode orders states by `g + weight * h` (1: A* order; larger: greedier).
     pub weight: f64,
+    /// Exact mode orders states by `g + suboptimality * h` (at least 1, in
+    /// sixteenths): the plan costs at most `suboptimality` times the
+    /// minimum, which proves the minimum at least the plan's cost divided
+    /// by it (1: the minimum itself). See [`SuboptimalityBound`].
+    pub suboptimality: f64,
     /// Give up after this long.
     #[serde(skip)]
     pub time_limit: Option<Duration>,
@@ -78,6 +83,7 @@ impl Default for SearchParams {
             memory: 2 << 30,
             branch: 3,
             weight: 3.0,
+            suboptimality: 1.0,
             time_limit: None,
             ordered: true,
             refine: true,
@@ -129,7 +135,7 @@ pub struct Progress {
 #[derive(Debug, thiserror::Error)]
 pub enum SearchError {
     /// The memory budget ran out.
-    #[error("ran out of the memory budget ({budget} bytes) after {expanded} expansions{}", at_least_note(*.at_least))]
+    #[error("ran out of the memory budget ({budget} bytes) after {expanded} expansions{}", at_least_note(*.at_least, *.found))]
     Memory {
         /// The budget.
         budget: usize,
@@ -138,20 +144,29 @@ pub enum SearchError {
         /// Exact mode: the cost every plan has at least, as far as the
         /// search got (the least f still open).
         at_least: Option<u64>,
+        /// Exact mode: the cost of the plan found on the way, not proven the
+        /// least (see [`search`]).
+        found: Option<u64>,
     },
     /// The time limit ran out.
-    #[error("ran out of time after {expanded} expansions{}", at_least_note(*.at_least))]
+    #[error("ran out of time after {expanded} expansions{}", at_least_note(*.at_least, *.found))]
     Time {
         /// Expansions done.
         expanded: u64,
         /// As for [`SearchError::Memory`].
         at_least: Option<u64>,
+        /// As for [`SearchError::Memory`].
+        found: Option<u64>,
     },
     /// Every reachable state was explored without reaching the goal.
     #[error("the target cannot be reached from this configuration ({expanded} states explored)")]
     Unreachable {
         /// Expansions done.
         expanded: u64,
+        /// States generated.
+        generated: u64,
+        /// Peak memory of the search's structures, in bytes.
+        peak_memory: usize,
     },
 }
 
@@ -161,13 +176,35 @@ impl SearchError {
         match *self {
             SearchError::Memory { expanded, .. }
             | SearchError::Time { expanded, .. }
-            | SearchError::Unreachable { expanded } => expanded,
+            | SearchError::Unreachable { expanded, .. } => expanded,
+        }
+    }
+
+    /// The same error after `more` expansions of earlier searches, which
+    /// found a plan of cost `found`, if they found one, and proved every
+    /// plan costs at least `known`.
+    fn after(self, more: u64, found: Option<u64>, known: u64) -> Self {
+        let most = |a: Option<u64>| a.max(Some(known)).filter(|&b| b > 0);
+        match self {
+            SearchError::Memory { budget, expanded, at_least, .. } => {
+                SearchError::Memory { budget, expanded: expanded + more, at_least: most(at_least), found }
+            }
+            SearchError::Time { expanded, at_least, .. } => {
+                SearchError::Time { expanded: expanded + more, at_least: most(at_least), found }
+            }
+            SearchError::Unreachable { expanded, generated, peak_memory } => {
+                SearchError::Unreachable { expanded: expanded + more, generated, peak_memory }
+            }
         }
     }
 }
 
-fn at_least_note(at_least: Option<u64>) -> String {
-    at_least.map(|b| format!("; every plan takes at least {b} steps")).unwrap_or_default()
+fn at_least_note(at_least: Option<u64>, found: Option<u64>) -> String {
+    let mut note = at_least.map(|b| format!("; every plan takes at least {b} steps")).unwrap_or_default();
+    if let Some(c) = found {
+        note += &format!("; a plan of {c} steps was found, not proven the least");
+    }
+    note
 }
 
 /// A plan: one joint step per time step.
@@ -270,6 +307,7 @@ impl Store {
 /// out of time on test6, which 3 plans. Where the work falls apart into
 /// one-robot parts, it also plans by parts ([`crate::split`]; test2: 39
 /// steps, the joint searches' best 48) and keeps that plan if it is shorter.
+/// With two, it tries weighted A* with the admissible bound ([`pair`]).
 /// With one robot, it also searches exactly within a small budget (10 s,
 /// 256 MiB): test1's bounded plan took 141 steps, its proven optimum 119
 /// takes half a second.
@@ -280,8 +318,11 @@ pub fn search(
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<(Plan, SearchStats), SearchError> {
     let t0 = Instant::now();
-    let first = search_once(scenario, start, params, progress)?;
-    if !params.refine || !matches!(params.mode, Mode::Bounded { .. }) {
+    if params.mode == Mode::Exact {
+        return exact(scenario, start, params, progress);
+    }
+    let first = search_once(scenario, start, params, None, progress)?;
+    if !params.refine {
         return Ok(first);
     }
     let (mut plan, mut stats) = first;
@@ -293,7 +334,7 @@ pub fn search(
         }
         let second_params =
             SearchParams { weight: (params.weight / 2.0).max(1.0), time_limit: Some(budget), ..params.clone() };
-        let second = search_once(scenario, start, &second_params, progress);
+        let second = search_once(scenario, start, &second_params, None, progress);
         merge(&mut plan, &mut stats, second, |new, old| new < old);
     }
     if let Some((p3, expanded)) = by_parts(scenario, start, params, t0) {
@@ -304,6 +345,9 @@ pub fn search(
             stats.by_parts = true;
         }
         stats.expanded += expanded;
+    }
+    if start.robots().iter().filter(|r| !r.failed).count() == 2 {
+        pair(scenario, start, params, t0, &mut plan, &mut stats, progress);
     }
     // One robot: small enough, often, to prove (test1: 0.25 M expansions,
     // half a second); the bounded plan stands otherwise. Not for the last
@@ -317,11 +361,140 @@ pub fn search(
             ..params.clone()
         };
         // A proven plan wins a tie.
-        merge(&mut plan, &mut stats, search_once(scenario, start, &exact, progress), |new, old| new <= old);
+        merge(&mut plan, &mut stats, self::exact(scenario, start, &exact, progress), |new, old| new <= old);
     }
     stats.wall_ms = t0.elapsed().as_millis() as u64;
     Ok((plan, stats))
 }
+
+/// The weights of exact mode's first searches (see [`exact`]). On test2,
+/// weight 2 alone finds 36 steps in 525 expansions, 1.25 finds 29, and
+/// 1.125 runs out of the 2 GiB budget; on test1 weight 2 finds the
+/// optimum, 119, in 34 k expansions, an eighth of what A* takes.
+const INCUMBENT_WEIGHTS: [f64; 2] = [2.0, 1.25];
+
+/// Exact mode. With weight 1: restarting weighted A* with pruning. Each
+/// search, the weights of [`INCUMBENT_WEIGHTS`] and then 1, stores only the
+/// states that could lead to a plan cheaper than the best so far (an f at
+/// or above its cost is never kept), so A* comes last and holds far less
+/// than alone (test2: 28 to 29 of f is as far as 8 GiB took A* alone). A
+/// search that finds nothing cheaper proves the best plan the minimum;
+/// the plan the last one finds is the minimum. A weighted search that runs
+/// out of memory leaves the next to try.
+fn exact(
+    scenario: &Scenario,
+    start: &Configuration,
+    params: &SearchParams,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<(Plan, SearchStats), SearchError> {
+    let t0 = Instant::now();
+    if !SuboptimalityBound::new(params.suboptimality).is_optimal() {
+        return search_once(scenario, start, params, None, progress);
+    }
+    let mut best: Option<(Plan, SearchStats)> = None;
+    let mut work = SearchStats::default();
+    let weights = INCUMBENT_WEIGHTS.into_iter().chain([1.0]);
+    let done = |best: Option<(Plan, SearchStats)>, work: &SearchStats, proven: bool| {
+        best.map(|(plan, s)| {
+            let lower_bound = if proven { s.cost } else { s.lower_bound.max(work.lower_bound) };
+            let stats = SearchStats {
+                expanded: work.expanded,
+                generated: work.generated,
+                peak_memory: work.peak_memory,
+                wall_ms: t0.elapsed().as_millis() as u64,
+                proven_optimal: proven,
+                lower_bound,
+                ..s
+            };
+            (plan, stats)
+        })
+    };
+    for w in weights {
+        let p = SearchParams { suboptimality: w, time_limit: left(params, t0), ..params.clone() };
+        let cutoff = best.as_ref().map(|(_, s)| u32::try_from(s.cost).unwrap_or(u32::MAX));
+        match search_once(scenario, start, &p, cutoff, progress) {
+            Ok((plan, s)) => {
+                work.expanded += s.expanded;
+                work.generated += s.generated;
+                work.peak_memory = work.peak_memory.max(s.peak_memory);
+                work.lower_bound = work.lower_bound.max(s.lower_bound);
+                let proven = s.proven_optimal || s.lower_bound >= s.cost;
+                best = Some((plan, s));
+                if proven {
+                    return Ok(done(best, &work, true).expect("a plan"));
+                }
+            }
+            Err(SearchError::Unreachable { expanded, generated, peak_memory }) => {
+                work.expanded += expanded;
+                work.generated += generated;
+                work.peak_memory = work.peak_memory.max(peak_memory);
+                let (expanded, generated, peak_memory) = (work.expanded, work.generated, work.peak_memory);
+                return done(best, &work, true).ok_or(SearchError::Unreachable { expanded, generated, peak_memory });
+            }
+            Err(e @ SearchError::Memory { .. }) if w > 1.0 => work.expanded += e.expanded(),
+            Err(e) => {
+                let found = best.as_ref().map(|(_, s)| s.cost);
+                return Err(e.after(work.expanded, found, work.lower_bound));
+            }
+        }
+    }
+    unreachable!("the last search, of weight 1, returns")
+}
+
+/// Bounded mode's last tries with two live robots: weighted A* with the
+/// admissible bound, which guides two robots better than the matching
+/// does. Where the plan is short (the start's bound at most
+/// [`PAIR_EXACT_BOUND`]), over every joint step and within a small budget:
+/// test2 in 29 steps (1.8 s, 95 k expansions, 143 MiB) where the searches
+/// before take 39. Else, or where that runs out, in bounded mode within twice
+/// the time spent so far (a second at least): test3 in 312 steps (0.24 s)
+/// where they take 406. With three to five robots (tests 4 to 7) neither
+/// found a plan within 30 s at weights 1.25 and 2, so neither is tried.
+fn pair(
+    scenario: &Scenario,
+    start: &Configuration,
+    params: &SearchParams,
+    t0: Instant,
+    plan: &mut Plan,
+    stats: &mut SearchStats,
+    progress: &mut dyn FnMut(&Progress),
+) {
+    if stats.lower_bound <= PAIR_EXACT_BOUND {
+        let exact = SearchParams {
+            mode: Mode::Exact,
+            suboptimality: PAIR_WEIGHT,
+            memory: params.memory.min(PAIR_EXACT_MEMORY),
+            time_limit: Some(left(params, t0).unwrap_or(PAIR_EXACT_TIME).min(PAIR_EXACT_TIME)),
+            ..params.clone()
+        };
+        let found = search_once(scenario, start, &exact, None, progress);
+        let ok = found.is_ok();
+        merge(plan, stats, found, |new, old| new < old);
+        if ok {
+            return;
+        }
+    }
+    let mut budget = (t0.elapsed() * 2).max(Duration::from_secs(1));
+    if let Some(rest) = left(params, t0) {
+        budget = budget.min(rest);
+    }
+    let bounded = SearchParams {
+        heuristic: HeuristicKind::LowerBound,
+        weight: PAIR_WEIGHT,
+        time_limit: Some(budget),
+        ..params.clone()
+    };
+    merge(plan, stats, search_once(scenario, start, &bounded, None, progress), |new, old| new < old);
+}
+
+/// The weight of [`pair`]'s searches (test3 in bounded mode: 1.5 takes 322
+/// steps, 1.25 312, 1.125 311 but in ten times as long).
+const PAIR_WEIGHT: f64 = 1.25;
+/// [`pair`]'s exact search: the start's bound at most this (test2's is 22,
+/// test3's 258, for which 192 MiB ran out after 5 s), and its budget.
+const PAIR_EXACT_BOUND: u64 = 100;
+const PAIR_EXACT_TIME: Duration = Duration::from_secs(10);
+const PAIR_EXACT_MEMORY: usize = 192 << 20;
 
 /// Counts another search's work into `stats` and, where `wins` says its
 /// cost beats the plan's, takes its plan (its cost and whether it is
@@ -343,6 +516,8 @@ fn merge(
             stats.expanded += s.expanded;
             stats.generated += s.generated;
             stats.peak_memory = stats.peak_memory.max(s.peak_memory);
+            // Every search's bound holds (a weighted exact one's is its cost / W).
+            stats.lower_bound = stats.lower_bound.max(s.lower_bound);
         }
         Err(e) => stats.expanded += e.expanded(),
     }
@@ -418,10 +593,48 @@ fn predicted_hash(zob: &Zobrist, lattice_hash: u64, cfg: &Configuration, acts: &
     Some(h)
 }
 
+/// Exact mode's order weighted by `W` = `w16 / 16` at least 1: states by
+/// `16 g + w16 h`. Bounded-suboptimal A* (weighted A* that reopens a state
+/// whenever a cheaper way to it turns up, as exact mode does): while
+/// no plan is found, a state of some cheapest plan, reached at its least
+/// cost, is open, with a key of at most `w16 (g + h) <= w16 C*`. The key
+/// popped is the least open, so the minimum `C*` is at least `key / w16`, and
+/// a plan popped at key `16 C` costs at most `W C*`.
+#[derive(Clone, Copy, Debug)]
+pub struct SuboptimalityBound {
+    w16: u32,
+}
+
+impl SuboptimalityBound {
+    /// The bound of weight `w` (below 1 and NaN count as 1), to a sixteenth.
+    pub fn new(w: f64) -> Self {
+        let w16 = (w.max(1.0) * 16.0).round().min(16.0 * 1024.0) as u32;
+        SuboptimalityBound { w16: w16.max(16) }
+    }
+
+    /// The key of a state of cost `g` and bound `h`.
+    pub fn key(&self, g: u32, h: u32) -> u32 {
+        g.saturating_mul(16).saturating_add(self.w16.saturating_mul(h))
+    }
+
+    /// The least cost of any plan, given that `key` is the least open.
+    pub fn at_least(&self, key: u32) -> u64 {
+        (key as u64).div_ceil(self.w16 as u64)
+    }
+
+    /// Whether a plan found is of minimum cost (weight 1).
+    pub fn is_optimal(&self) -> bool {
+        self.w16 == 16
+    }
+}
+
+/// One search. With `cutoff`, exact mode stores no state whose f is at
+/// or above it, so it finds only plans cheaper than that.
 fn search_once(
     scenario: &Scenario,
     start: &Configuration,
     params: &SearchParams,
+    cutoff: Option<u32>,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<(Plan, SearchStats), SearchError> {
     let t0 = Instant::now();
@@ -527,42 +740,56 @@ fn search_once(
             stats.generated += 1;
             heur.fronts = next_of(&s.next.lattice, lh, &expander.dead);
             let h = heur.eval(&s.next, lh).min(u32::MAX as i64 / 2) as u32;
+            if cutoff.is_some_and(|u| g.saturating_add(h) >= u) {
+                continue;
+            }
             let child = store.push(Node { parent: id, g, h, lattice_hash: lh }, &s.actions);
             store.cache.insert(child, &s.next);
             out.push(child);
         }
     };
-    let check_limits =
-        |store: &Store, closed_bytes: usize, open_bytes: usize, extra: usize, stats: &mut SearchStats, at_least| {
-            let bytes = store.bytes(closed_bytes, open_bytes) + extra;
-            stats.peak_memory = stats.peak_memory.max(bytes);
-            if bytes > params.memory {
-                return Err(SearchError::Memory { budget: params.memory, expanded: stats.expanded, at_least });
-            }
-            if params.time_limit.is_some_and(|l| t0.elapsed() > l) {
-                return Err(SearchError::Time { expanded: stats.expanded, at_least });
-            }
-            Ok(())
-        };
+    let check_limits = |store: &Store,
+                        closed_bytes: usize,
+                        open_bytes: usize,
+                        extra: usize,
+                        stats: &mut SearchStats,
+                        at_least| {
+        let bytes = store.bytes(closed_bytes, open_bytes) + extra;
+        stats.peak_memory = stats.peak_memory.max(bytes);
+        if bytes > params.memory {
+            return Err(SearchError::Memory { budget: params.memory, expanded: stats.expanded, at_least, found: None });
+        }
+        if params.time_limit.is_some_and(|l| t0.elapsed() > l) {
+            return Err(SearchError::Time { expanded: stats.expanded, at_least, found: None });
+        }
+        Ok(())
+    };
 
     match params.mode {
         Mode::Exact => {
-            // f, then h (deeper first), then newest first.
+            // f (g + W h, in sixteenths), then h (deeper first), then newest first.
+            let bound = SuboptimalityBound::new(params.suboptimality);
             let mut open = BucketQueue::new();
-            open.push(h0 as u32, h0 as u32, root);
+            open.push(bound.key(0, h0 as u32), h0 as u32, root);
             let mut next_check = 1 << 16;
             while let Some((f, id)) = open.pop() {
                 let node = store.nodes[id as usize];
-                if node.g + node.h < f {
+                if bound.key(node.g, node.h) < f {
                     continue;
                 }
                 if node.h == 0 && goal(&store.state(id, scenario, &ids)) {
-                    return Ok(finish(&store, id, stats, true));
+                    let (plan, mut stats) = finish(&store, id, stats, bound.is_optimal());
+                    stats.lower_bound = stats.lower_bound.max(bound.at_least(f));
+                    return Ok((plan, stats));
                 }
                 generate(&mut store, &mut closed, &mut heur, &mut expander, &mut children, &mut stats, id, &mut fresh);
                 for &c in &fresh {
                     let n = store.nodes[c as usize];
-                    open.push(n.g + n.h, n.h, c);
+                    // No plan of a million steps is searched for: a bound this
+                    // large is the heuristic's "unreachable".
+                    if n.h < 1 << 20 {
+                        open.push(bound.key(n.g, n.h), n.h, c);
+                    }
                 }
                 // Also after every 64 k states generated: with five robots an
                 // expansion generates thousands, and 4,096 expansions of test7
@@ -570,12 +797,16 @@ fn search_once(
                 if stats.expanded.is_multiple_of(4096) || stats.generated >= next_check {
                     next_check = stats.generated + (1 << 16);
                     // The least f open: with an admissible bound, no plan costs less.
-                    let at_least = Some(f as u64);
+                    let at_least = Some(bound.at_least(f));
                     check_limits(&store, closed.bytes(), open.bytes(), heur.cache_bytes(), &mut stats, at_least)?;
                     progress(&Progress { expanded: stats.expanded, best: f as i64, elapsed: t0.elapsed() });
                 }
             }
-            Err(SearchError::Unreachable { expanded: stats.expanded })
+            Err(SearchError::Unreachable {
+                expanded: stats.expanded,
+                generated: stats.generated,
+                peak_memory: stats.peak_memory,
+            })
         }
         Mode::Bounded { expand_limit } => {
             // A* order with the (inadmissible) guiding heuristic, the open
@@ -629,7 +860,11 @@ fn search_once(
                     progress(&Progress { expanded: stats.expanded, best: best_h, elapsed: t0.elapsed() });
                 }
             }
-            Err(SearchError::Unreachable { expanded: stats.expanded })
+            Err(SearchError::Unreachable {
+                expanded: stats.expanded,
+                generated: stats.generated,
+                peak_memory: stats.peak_memory,
+            })
         }
     }
 }

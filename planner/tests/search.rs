@@ -88,6 +88,23 @@ proptest! {
             Err(e) => return Err(TestCaseError::fail(format!("{e}"))),
         }
     }
+
+    #[test]
+    fn weighted_exact_astar_stays_within_its_factor_of_brute_force(seed in any::<u64>()) {
+        let Some(s) = tiny(seed) else { return Ok(()) };
+        let Some(Some(optimum)) = brute_force(&s, 60_000) else { return Ok(()) };
+        let params = SearchParams { mode: Mode::Exact, suboptimality: 1.5, ..Default::default() };
+        match search(&s, &s.configuration(), &params, &mut |_| {}) {
+            Ok((plan, stats)) => {
+                let cost = plan.steps.len() as u64;
+                prop_assert!(cost >= optimum && 2 * cost <= 3 * optimum, "seed {}: {} against {}", seed, cost, optimum);
+                prop_assert_eq!(stats.cost, cost);
+                prop_assert!(stats.lower_bound <= optimum, "seed {}: bound {} above {}", seed, stats.lower_bound, optimum);
+                prop_assert!(2 * cost <= 3 * stats.lower_bound, "the bound is at least the cost / 1.5");
+            }
+            Err(e) => return Err(TestCaseError::fail(format!("seed {seed}: {e}"))),
+        }
+    }
 }
 
 fn bundled(name: &str) -> Scenario {

@@ -18,6 +18,7 @@ pub fn run(a: &PlanCmd) -> anyhow::Result<ExitCode> {
         memory: a.memory,
         branch: a.branch,
         weight: a.greedy_weight,
+        suboptimality: a.suboptimality,
         time_limit: a.time_limit.map(Duration::from_secs_f64),
         ordered: !a.no_order,
         refine: !a.no_refine,
