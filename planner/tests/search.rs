@@ -111,8 +111,11 @@ fn bundled(name: &str) -> Scenario {
     Scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios").join(name)).unwrap()
 }
 
+/// A plan of the joint bounded search alone (the refinements' searches
+/// take seconds in a debug build).
 fn bounded_plan(s: &Scenario) -> Vec<Vec<RobotAction>> {
-    search(s, &s.configuration(), &SearchParams::default(), &mut |_| {}).unwrap().0.steps
+    let params = SearchParams { refine: false, ..Default::default() };
+    search(s, &s.configuration(), &params, &mut |_| {}).unwrap().0.steps
 }
 
 #[test]
@@ -208,7 +211,7 @@ fn exact_mode_out_of_memory_says_how_far_it_proved() {
     // Test2 is not proven in a small budget, but every f-level exhausted
     // is a bound on every plan: at least the start's, at most the plan's.
     let s = bundled("test2-rotation-2robots-3dof.toml");
-    let params = SearchParams { mode: Mode::Exact, memory: 24 << 20, ..Default::default() };
+    let params = SearchParams { mode: Mode::Exact, memory: 12 << 20, ..Default::default() };
     let start = {
         let table = DistTable::new(&s);
         let zob = Zobrist::new(&s.initial);
@@ -219,9 +222,13 @@ fn exact_mode_out_of_memory_says_how_far_it_proved() {
     };
     let plan = bounded_plan(&s).len() as u64;
     match search(&s, &s.configuration(), &params, &mut |_| {}) {
-        Err(e @ SearchError::Memory { at_least: Some(b), .. }) => {
+        Err(e @ SearchError::Memory { at_least: Some(b), found, .. }) => {
             assert!(b > start && b <= plan, "{b} not within ({start}, {plan}]");
             assert!(e.to_string().contains(&format!("every plan takes at least {b} steps")), "{e}");
+            // The weighted searches before A* found a plan, no shorter than the bound.
+            let found = found.expect("a plan found on the way");
+            assert!(found >= b, "{found} below the bound {b}");
+            assert!(e.to_string().contains(&format!("a plan of {found} steps was found")), "{e}");
         }
         other => panic!("expected running out of memory with a bound, got {other:?}"),
     }
