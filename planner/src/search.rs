@@ -725,7 +725,12 @@ fn search_once(
         expander.expand(&cfg, parent.lattice_hash, &mut heur.reach, &mut seen, children);
         stats.expanded += 1;
         out.clear();
-        for s in children.drain(..) {
+        for (k, s) in children.drain(..).enumerate() {
+            // One expansion of test7 in exact mode evaluates so many children
+            // that it ran 36 s past a 20 s time limit.
+            if k % 1024 == 1023 && params.time_limit.is_some_and(|l| t0.elapsed() > l) {
+                return true;
+            }
             let mut lh = parent.lattice_hash;
             for c in s.removed.iter().chain(&s.added) {
                 lh ^= zob.cell_key(*c);
@@ -747,6 +752,7 @@ fn search_once(
             store.cache.insert(child, &s.next);
             out.push(child);
         }
+        false
     };
     let check_limits = |store: &Store,
                         closed_bytes: usize,
@@ -782,7 +788,16 @@ fn search_once(
                     stats.lower_bound = stats.lower_bound.max(bound.at_least(f));
                     return Ok((plan, stats));
                 }
-                generate(&mut store, &mut closed, &mut heur, &mut expander, &mut children, &mut stats, id, &mut fresh);
+                let late = generate(
+                    &mut store,
+                    &mut closed,
+                    &mut heur,
+                    &mut expander,
+                    &mut children,
+                    &mut stats,
+                    id,
+                    &mut fresh,
+                );
                 for &c in &fresh {
                     let n = store.nodes[c as usize];
                     // No plan of a million steps is searched for: a bound this
@@ -794,7 +809,7 @@ fn search_once(
                 // Also after every 64 k states generated: with five robots an
                 // expansion generates thousands, and 4,096 expansions of test7
                 // ran far past a 20 s time limit.
-                if stats.expanded.is_multiple_of(4096) || stats.generated >= next_check {
+                if late || stats.expanded.is_multiple_of(4096) || stats.generated >= next_check {
                     next_check = stats.generated + (1 << 16);
                     // The least f open: with an admissible bound, no plan costs less.
                     let at_least = Some(bound.at_least(f));
@@ -835,7 +850,16 @@ fn search_once(
                     return Ok((plan, stats));
                 }
                 best_h = best_h.min(h as i64);
-                generate(&mut store, &mut closed, &mut heur, &mut expander, &mut children, &mut stats, id, &mut fresh);
+                let late = generate(
+                    &mut store,
+                    &mut closed,
+                    &mut heur,
+                    &mut expander,
+                    &mut children,
+                    &mut stats,
+                    id,
+                    &mut fresh,
+                );
                 for &c in &fresh {
                     let n = store.nodes[c as usize];
                     open.push(Reverse((fkey(n.g, n.h), n.h, Reverse(c))));
@@ -854,7 +878,7 @@ fn search_once(
                     let rest = spill.len().saturating_sub(expand_limit.max(16));
                     open = spill.drain(rest..).collect();
                 }
-                if stats.expanded.is_multiple_of(1024) {
+                if late || stats.expanded.is_multiple_of(1024) {
                     let open_len = open.len() + spill.len();
                     check_limits(&store, closed.bytes(), open_len * 24, heur.cache_bytes(), &mut stats, None)?;
                     progress(&Progress { expanded: stats.expanded, best: best_h, elapsed: t0.elapsed() });
