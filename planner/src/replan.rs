@@ -89,7 +89,7 @@ pub fn execute(
                     events.push(Event::Replan { reason });
                 }
                 Err(e) => {
-                    stopped = Some(format!("replanning after {reason} failed: {e}"));
+                    stopped = Some(format!("replanning after {reason}: {e}"));
                     break;
                 }
             }

@@ -158,6 +158,17 @@ pub enum SearchError {
         /// As for [`SearchError::Memory`].
         found: Option<u64>,
     },
+    /// Bounded mode kept only some actions per robot, in the compiler's
+    /// order, and none of the states it kept leads to the target. Not a
+    /// proof that none does (exact mode's [`SearchError::Unreachable`] is).
+    #[error(
+        "bounded mode found no plan: none of the {expanded} states it kept leads to the target (it keeps a few \
+         actions per robot and, by default, the compiler's order), which does not prove that none does"
+    )]
+    NotFound {
+        /// Expansions done.
+        expanded: u64,
+    },
     /// Every reachable state was explored without reaching the goal.
     #[error("the target cannot be reached from this configuration ({expanded} states explored)")]
     Unreachable {
@@ -176,6 +187,7 @@ impl SearchError {
         match *self {
             SearchError::Memory { expanded, .. }
             | SearchError::Time { expanded, .. }
+            | SearchError::NotFound { expanded }
             | SearchError::Unreachable { expanded, .. } => expanded,
         }
     }
@@ -195,6 +207,7 @@ impl SearchError {
             SearchError::Unreachable { expanded, generated, peak_memory } => {
                 SearchError::Unreachable { expanded: expanded + more, generated, peak_memory }
             }
+            SearchError::NotFound { expanded } => SearchError::NotFound { expanded: expanded + more },
         }
     }
 }
@@ -884,11 +897,7 @@ fn search_once(
                     progress(&Progress { expanded: stats.expanded, best: best_h, elapsed: t0.elapsed() });
                 }
             }
-            Err(SearchError::Unreachable {
-                expanded: stats.expanded,
-                generated: stats.generated,
-                peak_memory: stats.peak_memory,
-            })
+            Err(SearchError::NotFound { expanded: stats.expanded })
         }
     }
 }
