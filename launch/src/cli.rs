@@ -81,7 +81,7 @@ pub struct PlanCmd {
     pub expand_limit: usize,
     /// Exact mode: a plan at most W times the minimum cost (weighted A*,
     /// to a sixteenth), which proves every plan costs at least its cost / W.
-    #[arg(long, value_name = "W", default_value_t = 1.0)]
+    #[arg(long, value_name = "W", default_value_t = 1.0, value_parser = parse_suboptimality)]
     pub suboptimality: f64,
     /// Bounded mode: candidate actions kept per robot.
     #[arg(long, value_name = "K", default_value_t = 3)]
@@ -126,6 +126,14 @@ pub struct PlanCmd {
     /// No progress display.
     #[arg(long, short)]
     pub quiet: bool,
+}
+
+/// Parses a suboptimality factor: a finite number of at least 1.
+pub fn parse_suboptimality(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(w) if w.is_finite() && w >= 1.0 => Ok(w),
+        _ => Err(format!("`{s}`: expected a factor of at least 1, such as 1.25")),
+    }
 }
 
 /// Parses `2GiB`, `512MiB`, `100MB`, `1000000`.

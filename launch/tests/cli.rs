@@ -194,3 +194,36 @@ fn plan_finds_test2_in_at_most_39_steps_and_the_trace_validates() {
     assert!(out.status.success() && !stdout.contains("(by parts)"), "{stdout}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn plan_rejects_a_suboptimality_below_one_and_proves_its_bound_with_one() {
+    let out = trellis(&["plan", "scenarios/test1-rotation-1robot-2dof.toml", "--exact", "--suboptimality", "0.5"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && stderr.contains("--suboptimality") && stderr.contains("at least 1"), "{stderr}");
+    let dir = std::env::temp_dir().join(format!("trellis-cli-weighted-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let trace = dir.join("test1.jsonl");
+    let out = trellis(&[
+        "plan",
+        "scenarios/test1-rotation-1robot-2dof.toml",
+        "--exact",
+        "--suboptimality",
+        "2",
+        "--quiet",
+        "-o",
+        trace.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // Test1's optimum is 119: within a factor 2 of it, and the bound it
+    // proves (the plan's cost over 2, rounded up) at most the optimum.
+    let number = |after: &str| -> u64 {
+        stdout.split(after).nth(1).and_then(|r| r.split(' ').next()).and_then(|n| n.parse().ok()).unwrap()
+    };
+    let (steps, bound) = (number("complete in "), number("against a lower bound of "));
+    assert!((119..=238).contains(&steps) && bound <= 119 && 2 * bound >= steps, "{stdout}");
+    assert!(stdout.contains("not proven optimal"), "{stdout}");
+    let check = trellis(&["validate", trace.to_str().unwrap()]);
+    assert!(check.status.success(), "{}", String::from_utf8_lossy(&check.stderr));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
