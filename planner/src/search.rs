@@ -407,16 +407,16 @@ fn exact(
     let mut best: Option<(Plan, SearchStats)> = None;
     let mut work = SearchStats::default();
     let weights = INCUMBENT_WEIGHTS.into_iter().chain([1.0]);
-    let done = |best: Option<(Plan, SearchStats)>, work: &SearchStats, proven: bool| {
+    // The best plan, proven the minimum, with the work of every search.
+    let proven = |best: Option<(Plan, SearchStats)>, work: &SearchStats| {
         best.map(|(plan, s)| {
-            let lower_bound = if proven { s.cost } else { s.lower_bound.max(work.lower_bound) };
             let stats = SearchStats {
                 expanded: work.expanded,
                 generated: work.generated,
                 peak_memory: work.peak_memory,
                 wall_ms: t0.elapsed().as_millis() as u64,
-                proven_optimal: proven,
-                lower_bound,
+                proven_optimal: true,
+                lower_bound: s.cost,
                 ..s
             };
             (plan, stats)
@@ -431,10 +431,10 @@ fn exact(
                 work.generated += s.generated;
                 work.peak_memory = work.peak_memory.max(s.peak_memory);
                 work.lower_bound = work.lower_bound.max(s.lower_bound);
-                let proven = s.proven_optimal || s.lower_bound >= s.cost;
+                let minimum = s.proven_optimal || s.lower_bound >= s.cost;
                 best = Some((plan, s));
-                if proven {
-                    return Ok(done(best, &work, true).expect("a plan"));
+                if minimum {
+                    return Ok(proven(best, &work).expect("a plan"));
                 }
             }
             Err(SearchError::Unreachable { expanded, generated, peak_memory }) => {
@@ -442,7 +442,7 @@ fn exact(
                 work.generated += generated;
                 work.peak_memory = work.peak_memory.max(peak_memory);
                 let (expanded, generated, peak_memory) = (work.expanded, work.generated, work.peak_memory);
-                return done(best, &work, true).ok_or(SearchError::Unreachable { expanded, generated, peak_memory });
+                return proven(best, &work).ok_or(SearchError::Unreachable { expanded, generated, peak_memory });
             }
             Err(e @ SearchError::Memory { .. }) if w > 1.0 => work.expanded += e.expanded(),
             Err(e) => {
