@@ -323,7 +323,7 @@ impl Store {
 /// With two, it tries weighted A* with the admissible bound ([`pair`]).
 /// With one robot, it also searches exactly within a small budget (10 s,
 /// 256 MiB): test1's bounded plan took 141 steps, its proven optimum 119
-/// takes half a second.
+/// takes 0.28 M expansions, about a second.
 pub fn search(
     scenario: &Scenario,
     start: &Configuration,
@@ -362,8 +362,8 @@ pub fn search(
     if start.robots().iter().filter(|r| !r.failed).count() == 2 {
         pair(scenario, start, params, t0, &mut plan, &mut stats, progress);
     }
-    // One robot: small enough, often, to prove (test1: 0.25 M expansions,
-    // half a second); the bounded plan stands otherwise. Not for the last
+    // One robot: small enough, often, to prove (test1: 0.28 M expansions,
+    // about a second); the bounded plan stands otherwise. Not for the last
     // live robot of several, after failures: each replan would spend the
     // budget on a search that seldom ends.
     if matches!(start.robots(), [r] if !r.failed) {
