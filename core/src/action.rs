@@ -22,6 +22,9 @@ pub enum Action {
     Give(RobotId),
     /// Receive a voxel from that robot (which must `Give`, or have failed).
     Take(RobotId),
+    /// Push that failed, empty-handed neighbour off the structure: it leaves
+    /// the run at the end of the step (trace version 2).
+    Clear(RobotId),
 }
 
 impl Action {
@@ -42,6 +45,7 @@ impl Action {
             Action::Attach(_) => "attach",
             Action::Give(_) => "give",
             Action::Take(_) => "take",
+            Action::Clear(_) => "clear",
         }
     }
 }
@@ -53,12 +57,14 @@ impl fmt::Display for Action {
             Action::Move(d) | Action::Detach(d) | Action::Attach(d) => write!(f, "{} {d}", self.op()),
             Action::Give(r) => write!(f, "give {r}"),
             Action::Take(r) => write!(f, "take {r}"),
+            Action::Clear(r) => write!(f, "clear {r}"),
         }
     }
 }
 
 /// A robot's action as one entry of a step line:
-/// `{"robot":0,"op":"move","dir":"+x"}`, `{"robot":2,"op":"give","to":3}`.
+/// `{"robot":0,"op":"move","dir":"+x"}`, `{"robot":2,"op":"give","to":3}`,
+/// `{"robot":5,"op":"clear","target":6}`.
 #[derive(Clone, Copy, PartialEq, Eq, Hash, Debug, Serialize, Deserialize)]
 #[serde(try_from = "RawAction", into = "RawAction")]
 pub struct RobotAction {
@@ -86,6 +92,8 @@ struct RawAction {
     to: Option<RobotId>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     from: Option<RobotId>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    target: Option<RobotId>,
 }
 
 impl TryFrom<RawAction> for RobotAction {
@@ -99,9 +107,10 @@ impl TryFrom<RawAction> for RobotAction {
             "attach" => Action::Attach(need_dir("attach")?),
             "give" => Action::Give(r.to.ok_or_else(|| format!("robot {}: `give` needs `to`", r.robot))?),
             "take" => Action::Take(r.from.ok_or_else(|| format!("robot {}: `take` needs `from`", r.robot))?),
+            "clear" => Action::Clear(r.target.ok_or_else(|| format!("robot {}: `clear` needs `target`", r.robot))?),
             other => {
                 return Err(format!(
-                    "robot {}: unknown op `{other}` (expected wait, move, detach, attach, give or take)",
+                    "robot {}: unknown op `{other}` (expected wait, move, detach, attach, give, take or clear)",
                     r.robot
                 ))
             }
@@ -112,11 +121,18 @@ impl TryFrom<RawAction> for RobotAction {
 
 impl From<RobotAction> for RawAction {
     fn from(a: RobotAction) -> Self {
-        let mut raw =
-            RawAction { robot: a.robot, op: a.action.op().to_string(), dir: a.action.dir(), to: None, from: None };
+        let mut raw = RawAction {
+            robot: a.robot,
+            op: a.action.op().to_string(),
+            dir: a.action.dir(),
+            to: None,
+            from: None,
+            target: None,
+        };
         match a.action {
             Action::Give(r) => raw.to = Some(r),
             Action::Take(r) => raw.from = Some(r),
+            Action::Clear(r) => raw.target = Some(r),
             _ => {}
         }
         raw
@@ -132,7 +148,7 @@ pub enum Event {
         /// The robot.
         robot: RobotId,
     },
-    /// The robot's attach or detach has no effect in this step.
+    /// The robot's attach, detach or clear has no effect in this step.
     ConnectionFailed {
         /// The robot.
         robot: RobotId,
@@ -157,16 +173,19 @@ mod tests {
             RobotAction::new(2, Action::Give(3)),
             RobotAction::new(3, Action::Take(2)),
             RobotAction::new(4, Action::Attach(Dir::PosZ)),
+            RobotAction::new(5, Action::Clear(6)),
         ];
         let s = serde_json::to_string(&all).unwrap();
         assert_eq!(
             s,
-            r#"[{"robot":0,"op":"move","dir":"+x"},{"robot":1,"op":"detach","dir":"-y"},{"robot":2,"op":"give","to":3},{"robot":3,"op":"take","from":2},{"robot":4,"op":"attach","dir":"+z"}]"#
+            r#"[{"robot":0,"op":"move","dir":"+x"},{"robot":1,"op":"detach","dir":"-y"},{"robot":2,"op":"give","to":3},{"robot":3,"op":"take","from":2},{"robot":4,"op":"attach","dir":"+z"},{"robot":5,"op":"clear","target":6}]"#
         );
         let back: Vec<RobotAction> = serde_json::from_str(&s).unwrap();
         assert_eq!(back, all);
         let err = serde_json::from_str::<RobotAction>(r#"{"robot":0,"op":"move"}"#).unwrap_err();
         assert!(err.to_string().contains("needs `dir`"), "{err}");
+        let err = serde_json::from_str::<RobotAction>(r#"{"robot":0,"op":"clear"}"#).unwrap_err();
+        assert!(err.to_string().contains("needs `target`"), "{err}");
         let e: Event = serde_json::from_str(r#"{"kind":"robot_failed","robot":4}"#).unwrap();
         assert_eq!(e, Event::RobotFailed { robot: 4 });
     }

@@ -31,6 +31,12 @@ impl Configuration {
         &mut self.robots
     }
 
+    /// Keeps the robots for which `keep` is true (in id order): a cleared
+    /// robot leaves the run for good.
+    pub fn retain_robots(&mut self, keep: impl FnMut(&Robot) -> bool) {
+        self.robots.retain(keep);
+    }
+
     /// Index of robot `id` in `robots()`.
     #[inline]
     pub fn robot_index(&self, id: RobotId) -> Option<usize> {

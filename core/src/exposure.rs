@@ -1,12 +1,12 @@
-//! Failure exposure: the robot-steps in which a robot failure ends a run for good.
+//! Failure exposure: the robot-steps in which a robot failure blocks work.
 //!
-//! A failed robot never moves again (MODEL.md, Failures). Standing on a
-//! voxel still to remove, it keeps that voxel from ever being detached
-//! (rule 6); with its body in a cell still to fill, it keeps that cell from
-//! ever being filled (rule 5). Every live robot fails at the start of each
-//! step with the run's rate `p`, independently of all that came before, so
-//! a run that passes through `F` robot-steps in such [`Hazard`]s completes
-//! with probability at most `(1 - p)^F`.
+//! A failed robot stays where it is until a live neighbour clears it
+//! (MODEL.md v2). Standing on a voxel still to remove, it keeps that voxel
+//! from being detached (rule 6) until then; with its body in a cell still
+//! to fill, it keeps that cell from being filled (rule 5). Such a failure no
+//! longer ends a run, but it costs the swarm a detour and a clear: the
+//! exposure says how often a run risks that, and [`lifetimes_suffice`]
+//! what luck allows at all.
 //!
 //! [`bound`] is a lower bound on `F` over every complete run of a scenario,
 //! whatever the algorithm. It counts the foot hazard alone, and only what
@@ -126,10 +126,37 @@ pub fn bound(s: &Scenario) -> u64 {
     total
 }
 
-/// The most a run of `s` can hope to complete with robot failure rate `p`:
-/// `(1 - p)^bound`.
-pub fn completion_ceiling(bound: u64, p: f64) -> f64 {
-    (1.0 - p).powf(bound as f64)
+/// The chance that `robots` robots, each failing at the start of every
+/// step with chance `p`, live `work` robot-steps or more between them: the
+/// chance that their summed lifetimes reach the robot-steps a run needs
+/// (for example, what the failure-free run spent). Every lifetime is
+/// geometric, so the sum reaches `work` exactly when fewer than `robots`
+/// failures come in the first `work + robots - 1` robot-steps drawn: a
+/// binomial tail, summed in logs so that long runs do not underflow.
+pub fn lifetimes_suffice(robots: u32, work: u64, p: f64) -> f64 {
+    if robots == 0 {
+        return if work == 0 { 1.0 } else { 0.0 };
+    }
+    if p <= 0.0 {
+        return 1.0;
+    }
+    if p >= 1.0 {
+        return if work == 0 { 1.0 } else { 0.0 };
+    }
+    let n = work + u64::from(robots) - 1;
+    let (lp, lq) = (p.ln(), (1.0 - p).ln());
+    let mut ln_choose = 0.0; // ln C(n, k), k from 0
+    let mut sum = 0.0;
+    for k in 0..u64::from(robots) {
+        if k > n {
+            break;
+        }
+        if k > 0 {
+            ln_choose += ((n - k + 1) as f64).ln() - (k as f64).ln();
+        }
+        sum += (ln_choose + k as f64 * lp + (n - k) as f64 * lq).exp();
+    }
+    sum.min(1.0)
 }
 
 /// The chance of at least `k` successes in `n` independent runs that
@@ -235,6 +262,33 @@ mod tests {
         assert!((at_least(10, 10, 0.5) - 1.0 / 1024.0).abs() < 1e-12);
         assert!((at_least(9, 10, 0.5) - 11.0 / 1024.0).abs() < 1e-12);
         assert!((at_least(0, 10, 0.3) - 1.0).abs() < 1e-12);
-        assert!((completion_ceiling(50, 0.002) - 0.998f64.powi(50)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn lifetimes_suffice_is_the_negative_binomial_tail() {
+        // One robot: it must survive `work` steps.
+        assert!((lifetimes_suffice(1, 50, 0.002) - 0.998f64.powi(50)).abs() < 1e-12);
+        // Two robots, work 2: fewer than 2 failures in 3 draws.
+        let (p, q) = (0.3f64, 0.7f64);
+        assert!((lifetimes_suffice(2, 2, p) - (q.powi(3) + 3.0 * p * q * q)).abs() < 1e-12);
+        assert_eq!(lifetimes_suffice(4, 1_000, 0.0), 1.0);
+        assert_eq!(lifetimes_suffice(0, 1, 0.1), 0.0);
+        // By simulation: 4 robots, work 1,500, p = 0.005 (mean life 200).
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let runs = 20_000;
+        let ok = (0..runs)
+            .filter(|_| {
+                let mut total = 0u64;
+                for _ in 0..4 {
+                    while !rng.gen_bool(0.005) {
+                        total += 1;
+                    }
+                }
+                total >= 1_500
+            })
+            .count();
+        let want = lifetimes_suffice(4, 1_500, 0.005);
+        assert!((ok as f64 / runs as f64 - want).abs() < 0.01, "simulated {ok}/{runs}, computed {want}");
     }
 }

@@ -18,7 +18,7 @@ use std::str::FromStr;
 pub struct FailureRates {
     /// Probability that a live robot fails in a step.
     pub robot: f64,
-    /// Probability that an attach or detach has no effect.
+    /// Probability that an attach, detach or clear has no effect.
     pub connection: f64,
 }
 
@@ -71,7 +71,7 @@ impl FailureDraw {
 
     /// The events of the step about to run on `cfg` with `requested`
     /// actions: robot failures first, then connection failures of requested
-    /// attaches and detaches, each in robot id order.
+    /// attaches, detaches and clears, each in robot id order.
     pub fn draw(&mut self, cfg: &Configuration, requested: &[RobotAction]) -> Vec<Event> {
         let mut failed = Vec::new();
         let mut conn = Vec::new();
@@ -86,7 +86,8 @@ impl FailureDraw {
                 continue;
             }
             let acts = requested.iter().find(|a| a.robot == r.id).map(|a| a.action);
-            if matches!(acts, Some(Action::Attach(_) | Action::Detach(_))) && u_conn < self.rates.connection {
+            let latching = matches!(acts, Some(Action::Attach(_) | Action::Detach(_) | Action::Clear(_)));
+            if latching && u_conn < self.rates.connection {
                 conn.push(Event::ConnectionFailed { robot: r.id });
             }
         }
@@ -95,24 +96,58 @@ impl FailureDraw {
     }
 }
 
-/// Why `cfg` can no longer reach the target of `s`, if it cannot: a failed
-/// robot never moves again, so one standing on a voxel still to remove
-/// (rule 6 forbids detaching a foot) or with its body in a cell still to
-/// fill (rule 5) blocks completion for good. MODEL.md does not say so;
-/// every runtime stops such runs early and says why.
-/// So does the failure of every robot.
+/// Why `cfg` can no longer reach the target of `s`, if it cannot.
+///
+/// A failed robot is an obstacle only until a live neighbour clears it
+/// (MODEL.md v2), so a failure ends a run in two ways only:
+///
+/// - no live robot is left to do the work;
+/// - a failed robot that must be dealt with (it carries a voxel the target
+///   needs, stands on a voxel still to remove, or has its body in a cell
+///   still to fill) can never have a live robot beside it: every cell next
+///   to its body is outside the bounds, or, in a `plane` scenario, outside
+///   the planes of the live robots' bodies (a robot restricted to a plane
+///   keeps its body in the plane's layer it starts in, so it can reach a
+///   body cell in its own layer or the layers just above and below).
+///
+/// Anything else is a question of the algorithm, not of luck, and runtimes
+/// catch it as a stall.
 pub fn infeasibility(s: &Scenario, cfg: &Configuration) -> Option<String> {
     if cfg.is_complete(&s.target) {
         return None;
     }
-    if cfg.robots().iter().all(|r| r.failed) {
-        return Some("infeasible: every robot has failed".into());
+    let live: Vec<&crate::Robot> = cfg.robots().iter().filter(|r| !r.failed).collect();
+    if live.is_empty() {
+        return Some("infeasible: no live robot is left".into());
     }
-    cfg.robots().iter().filter(|r| r.failed).find_map(|r| match hazard(s, &cfg.lattice, r.pose)? {
-        Hazard::OnVoxelToRemove(f) => {
-            Some(format!("infeasible: robot {} failed standing on {:?}, a voxel still to remove", r.id, f))
+    cfg.robots().iter().filter(|r| r.failed).find_map(|r| {
+        let needs = if r.carrying {
+            "carries a voxel"
+        } else {
+            match hazard(s, &cfg.lattice, r.pose)? {
+                Hazard::OnVoxelToRemove(_) => "stands on a voxel still to remove",
+                Hazard::InCellToFill(_) => "is in a cell still to fill",
+            }
+        };
+        (!reachable(s, &live, r.body())).then(|| {
+            format!(
+                "infeasible: robot {} failed at {} and {needs}, but no live robot can ever stand next to it",
+                r.id,
+                r.body()
+            )
+        })
+    })
+}
+
+/// Whether some live robot could ever have its body next to `body`.
+fn reachable(s: &Scenario, live: &[&crate::Robot], body: crate::Cell) -> bool {
+    body.neighbours().filter(|c| s.bounds.contains(*c)).any(|c| match s.plane {
+        None => true,
+        Some(p) => {
+            // The axis no direction of the plane moves along.
+            let fixed = (0..3).find(|&a| !p.contains(crate::Dir::ALL[2 * a])).expect("a plane leaves one axis out");
+            live.iter().any(|l| l.body().get(fixed) == c.get(fixed))
         }
-        Hazard::InCellToFill(b) => Some(format!("infeasible: robot {} failed in {:?}, a cell still to fill", r.id, b)),
     })
 }
 
@@ -130,28 +165,34 @@ mod infeasibility_tests {
     }
 
     #[test]
-    fn a_robot_failed_on_a_voxel_to_remove_ends_the_run_one_elsewhere_does_not() {
+    fn only_the_loss_of_every_live_robot_ends_a_run_in_three_dimensions() {
         let s = row();
         let mut cfg = s.configuration();
         assert_eq!(infeasibility(&s, &cfg), None);
-        cfg.robots_mut()[1].failed = true; // on [2, 0, 0], which stays
+        cfg.robots_mut()[0].failed = true; // on [0, 0, 0], still to remove: robot 1 can clear it
         assert_eq!(infeasibility(&s, &cfg), None);
-        cfg.robots_mut()[0].failed = true; // on [0, 0, 0], still to remove
+        cfg.robots_mut()[1].failed = true;
         let why = infeasibility(&s, &cfg).expect("infeasible");
-        assert!(why.contains("every robot has failed"), "{why}");
-        cfg.robots_mut()[1].failed = false;
-        let why = infeasibility(&s, &cfg).expect("infeasible");
-        assert!(why.contains("robot 0 failed standing on [0, 0, 0]"), "{why}");
+        assert!(why.contains("no live robot is left"), "{why}");
+        cfg.retain_robots(|r| r.id == 0);
+        assert!(infeasibility(&s, &cfg).expect("infeasible").contains("no live robot"));
     }
 
     #[test]
-    fn a_robot_failed_in_a_cell_to_fill_ends_the_run() {
-        let s = row();
+    fn a_failed_robot_out_of_every_live_robots_reach_ends_a_planar_run() {
+        // A 2-DOF scenario in xy: robots keep their bodies in their own z layer.
+        let src = "name = \"slab\"\nplane = \"xy\"\n\
+                   bounds = { min = [-3, -3, 0], max = [6, 3, 3] }\n\
+                   [initial]\nbox = { min = [0, 0, 0], max = [3, 0, 3] }\n\
+                   [target]\nbox = { min = [1, 0, 0], max = [4, 0, 3] }\n\
+                   [[robots]]\nid = 0\nfoot = [0, 0, 3]\nnormal = \"-x\"\n\
+                   [[robots]]\nid = 1\nfoot = [3, 0, 0]\nnormal = \"+y\"\n";
+        let s = Scenario::from_toml(src, "slab").expect("a valid scenario");
         let mut cfg = s.configuration();
-        // Robot 1 on the end voxel's +x face: its body is in [4, 0, 0].
-        cfg.robots_mut()[1].pose = crate::robot::Pose::new(crate::cell::Cell::new(3, 0, 0), crate::cell::Dir::PosX);
-        cfg.robots_mut()[1].failed = true;
-        let why = infeasibility(&s, &cfg).expect("infeasible");
-        assert!(why.contains("robot 1 failed in [4, 0, 0], a cell still to fill"), "{why}");
+        cfg.robots_mut()[0].failed = true; // on [0, 0, 3], still to remove, body in layer 3
+        let why = infeasibility(&s, &cfg).expect("robot 1 lives in layer 0");
+        assert!(why.contains("robot 0 failed at [-1, 0, 3] and stands on a voxel still to remove"), "{why}");
+        cfg.robots_mut()[1].pose = crate::robot::Pose::new(crate::cell::Cell::new(3, 0, 2), crate::cell::Dir::PosY);
+        assert_eq!(infeasibility(&s, &cfg), None, "a live body in layer 2 can stand below it");
     }
 }

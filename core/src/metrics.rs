@@ -31,6 +31,7 @@ impl Metrics {
         a.handoffs += s.handoffs;
         a.waits += s.waits;
         a.failed_actions += s.failed_actions;
+        a.cleared += s.cleared;
         match (complete, self.complete_since) {
             (true, None) => self.complete_since = Some(t),
             (false, Some(_)) => self.complete_since = None,
@@ -49,6 +50,7 @@ impl Metrics {
             detaches: a.detaches,
             attaches: a.attaches,
             handoffs: a.handoffs,
+            cleared: a.cleared,
             waits: a.waits,
             failed_actions: a.failed_actions,
             wall_ms,

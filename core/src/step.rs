@@ -6,8 +6,10 @@
 //!
 //! Preconditions and the rules about what was *requested* (1, 4, 10, 11) are
 //! checked on the actions as given; the rules about what *happens* (2, 3, 5
-//! to 9) on the effects, where an `attach` or `detach` hit by a connection
-//! failure has none. A step is checked by applying its lattice changes in
+//! to 9) on the effects, where an `attach`, `detach` or `clear` hit by a
+//! connection failure has none. A robot cleared in a step has its body cell
+//! and foot in S and none in E; it leaves the configuration when the step
+//! is committed. A step is checked by applying its lattice changes in
 //! place and undoing them when it is rejected, so no copy of the lattice is
 //! ever made.
 
@@ -68,7 +70,9 @@ pub struct StepStats {
     pub handoffs: u64,
     /// Live robots that waited.
     pub waits: u64,
-    /// Attaches and detaches that a connection failure voided.
+    /// Robots cleared off the structure (effective clears).
+    pub cleared: u64,
+    /// Attaches, detaches and clears that a connection failure voided.
     pub failed_actions: u64,
 }
 
@@ -124,6 +128,10 @@ pub struct Stepper {
     requested_detach: Vec<(Cell, usize)>,
     requested_attach: Vec<(Cell, usize)>,
     taken_failed: Vec<(usize, usize)>,
+    /// Per robot: cleared by this step (it has no body or foot in E).
+    cleared: Vec<bool>,
+    /// (cleared robot, clearing robot) for every requested clear, voided or not.
+    requested_clear: Vec<(usize, usize)>,
     start_body: FxHashMap<Cell, usize>,
     end_body: FxHashMap<Cell, usize>,
     feet: FxHashMap<Cell, usize>,
@@ -369,6 +377,24 @@ impl Stepper {
                     ));
                 }
             }
+            Action::Clear(to) => {
+                let Some(j) = cfg.robot_index(to).filter(|&j| j != i) else {
+                    return pre(false, &|| format!("no other robot {to}"));
+                };
+                let o = &robots[j];
+                let v = pre(!r.carrying, &|| "carrying".to_string())
+                    .or_else(|| pre(self.failed[j], &|| format!("robot {to} has not failed")))
+                    .or_else(|| pre(!o.carrying, &|| format!("robot {to} still carries a voxel")))
+                    .or_else(|| {
+                        pre(r.body().is_adjacent(o.body()), &|| {
+                            format!("body cells {} and {} are not adjacent", r.body(), o.body())
+                        })
+                    });
+                if let Some(mut v) = v {
+                    v.who.push(j);
+                    return Some(v);
+                }
+            }
             Action::Give(to) | Action::Take(to) => {
                 let give = matches!(a, Action::Give(_));
                 let Some(j) = cfg.robot_index(to).filter(|&j| j != i) else {
@@ -424,6 +450,9 @@ impl Stepper {
         self.requested_detach.clear();
         self.requested_attach.clear();
         self.taken_failed.clear();
+        self.cleared.clear();
+        self.cleared.resize(cfg.robots().len(), false);
+        self.requested_clear.clear();
         {
             let robots: &[Robot] = cfg.robots();
             for (i, r) in robots.iter().enumerate() {
@@ -461,6 +490,16 @@ impl Stepper {
                             self.end_carry[i] = false;
                         }
                     }
+                    Action::Clear(to) => {
+                        let j = cfg.robot_index(to).expect("checked by local_violation");
+                        self.requested_clear.push((j, i));
+                        if self.conn_failed[i] {
+                            stats.failed_actions += 1;
+                        } else {
+                            self.cleared[j] = true;
+                            stats.cleared += 1;
+                        }
+                    }
                     Action::Give(_) => self.end_carry[i] = false,
                     Action::Take(from) => {
                         let j = cfg.robot_index(from).expect("checked by local_violation");
@@ -476,11 +515,15 @@ impl Stepper {
             stats.detaches = self.removed.len() as u64;
             stats.attaches = self.added.len() as u64;
 
-            // Rule 2: distinct body cells at the end; rule 3: no swaps.
+            // Rule 2: distinct body cells at the end; rule 3: no swaps. A
+            // robot cleared in this step has a body in S and none in E.
             self.start_body.clear();
             self.end_body.clear();
             for (i, r) in robots.iter().enumerate() {
                 self.start_body.insert(r.body(), i);
+                if self.cleared[i] {
+                    continue;
+                }
                 if let Some(j) = self.end_body.insert(self.end_pose[i].body(), i) {
                     return Err(violation(
                         2,
@@ -493,7 +536,7 @@ impl Stepper {
                 let eb = self.end_pose[i].body();
                 if eb != r.body() {
                     if let Some(&j) = self.start_body.get(&eb) {
-                        if j != i && self.end_pose[j].body() == r.body() {
+                        if j != i && !self.cleared[j] && self.end_pose[j].body() == r.body() {
                             return Err(violation(
                                 3,
                                 vec![i, j],
@@ -514,6 +557,19 @@ impl Stepper {
                             format!("robots {} and {} both act on {}", robots[w[0].1].id, robots[w[1].1].id, w[0].0),
                         ));
                     }
+                }
+            }
+            self.requested_clear.sort_unstable();
+            for w in self.requested_clear.windows(2) {
+                if w[0].0 == w[1].0 {
+                    return Err(violation(
+                        4,
+                        vec![w[0].1, w[1].1],
+                        format!(
+                            "robots {} and {} both clear robot {}",
+                            robots[w[0].1].id, robots[w[1].1].id, robots[w[0].0].id
+                        ),
+                    ));
                 }
             }
             self.taken_failed.sort_unstable();
@@ -540,12 +596,15 @@ impl Stepper {
                     ));
                 }
             }
-            // Rule 6: a detached voxel is nobody's foot.
+            // Rule 6: a detached voxel is nobody's foot (a robot cleared in
+            // this step keeps its foot in S).
             if !self.removed.is_empty() {
                 self.feet.clear();
                 for (i, r) in robots.iter().enumerate() {
                     self.feet.entry(r.pose.foot).or_insert(i);
-                    self.feet.entry(self.end_pose[i].foot).or_insert(i);
+                    if !self.cleared[i] {
+                        self.feet.entry(self.end_pose[i].foot).or_insert(i);
+                    }
                 }
                 for (k, &c) in self.removed.iter().enumerate() {
                     if let Some(&j) = self.feet.get(&c) {
@@ -568,7 +627,7 @@ impl Stepper {
         }
         let broken = (|| {
             for (i, p) in self.end_pose.iter().enumerate() {
-                if !p.is_valid_in(&cfg.lattice) {
+                if !self.cleared[i] && !p.is_valid_in(&cfg.lattice) {
                     return Some(violation(
                         7,
                         vec![i],
@@ -612,6 +671,19 @@ impl Stepper {
             r.carrying = self.end_carry[i];
             r.failed = self.failed[i];
         }
+        if self.cleared.iter().any(|&c| c) {
+            let mut k = 0;
+            cfg.retain_robots(|_| {
+                k += 1;
+                !self.cleared[k - 1]
+            });
+        }
+    }
+
+    /// The robots cleared off the structure by the last step applied, by
+    /// their index in the configuration the step started from.
+    pub fn last_cleared(&self) -> impl Iterator<Item = usize> + '_ {
+        self.cleared.iter().enumerate().filter(|(_, &c)| c).map(|(i, _)| i)
     }
 }
 

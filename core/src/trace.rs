@@ -14,8 +14,10 @@ use std::path::{Path, PathBuf};
 
 /// The `format` field of every trace header.
 pub const TRACE_FORMAT: &str = "trellis-trace";
-/// The trace format version written and read.
-pub const TRACE_VERSION: u32 = 1;
+/// The trace format version written.
+pub const TRACE_VERSION: u32 = 2;
+/// The oldest version read: version 1 has no `clear` and no `cleared`.
+pub const TRACE_VERSION_MIN: u32 = 1;
 
 /// Line 1 of a trace.
 #[derive(Clone, PartialEq, Debug, Serialize, Deserialize)]
@@ -23,7 +25,7 @@ pub const TRACE_VERSION: u32 = 1;
 pub struct Header {
     /// Always `trellis-trace`.
     pub format: String,
-    /// Always 1.
+    /// [`TRACE_VERSION`] when written; 1 or 2 when read.
     pub version: u32,
     /// The resolved scenario (cells listed, robots explicit, bounds present).
     pub scenario: ScenarioFile,
@@ -81,9 +83,13 @@ pub struct Summary {
     pub attaches: u64,
     /// Give/take pairs and takes from failed robots.
     pub handoffs: u64,
+    /// Failed robots cleared off the structure (0 in version 1 traces,
+    /// which have no such field).
+    #[serde(default)]
+    pub cleared: u64,
     /// Waits of live robots.
     pub waits: u64,
-    /// Attaches and detaches voided by connection failures.
+    /// Attaches, detaches and clears voided by connection failures.
     pub failed_actions: u64,
     /// Wall-clock time of the run that wrote the trace.
     #[serde(default)]
@@ -169,10 +175,13 @@ impl<R: BufRead> TraceReader<R> {
         if header.format != TRACE_FORMAT {
             return Err(fmt_err(1, format!("header: format is `{}`, expected `{TRACE_FORMAT}`", header.format)));
         }
-        if header.version != TRACE_VERSION {
+        if !(TRACE_VERSION_MIN..=TRACE_VERSION).contains(&header.version) {
             return Err(fmt_err(
                 1,
-                format!("header: version {} is not supported (expected {TRACE_VERSION})", header.version),
+                format!(
+                    "header: version {} is not supported (expected {TRACE_VERSION_MIN} to {TRACE_VERSION})",
+                    header.version
+                ),
             ));
         }
         Ok(TraceReader { input, path: path.to_string(), line_no: 1, buf, header })

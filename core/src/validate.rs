@@ -1,5 +1,6 @@
 //! Replaying a trace against the rules from its header.
 
+use crate::action::Action;
 use crate::config::Configuration;
 use crate::exposure::Exposure;
 use crate::metrics::Metrics;
@@ -89,6 +90,7 @@ impl Validation {
         cmp("detaches", r.detaches.to_string(), c.detaches.to_string());
         cmp("attaches", r.attaches.to_string(), c.attaches.to_string());
         cmp("handoffs", r.handoffs.to_string(), c.handoffs.to_string());
+        cmp("cleared", r.cleared.to_string(), c.cleared.to_string());
         cmp("waits", r.waits.to_string(), c.waits.to_string());
         cmp("failed_actions", r.failed_actions.to_string(), c.failed_actions.to_string());
         out
@@ -126,6 +128,14 @@ pub fn replay<R: BufRead>(
                     return Err(structure(format!("step t={} where t={expected_t} was expected", step.t)));
                 }
                 expected_t += 1;
+                if header.version < 2 {
+                    if let Some(a) = step.actions.iter().find(|a| matches!(a.action, Action::Clear(_))) {
+                        return Err(structure(format!(
+                            "t={}: robot {} clears, but `clear` needs trace version 2 (the header says {})",
+                            step.t, a.robot, header.version
+                        )));
+                    }
+                }
                 exposure.count(&scenario, &cfg);
                 let stats = stepper.apply(&mut cfg, &rules, &step.actions, &step.events).map_err(|error| {
                     ValidateError::Illegal { path: reader.path().to_string(), line: reader.line_no(), t: step.t, error }

@@ -29,6 +29,8 @@ pub struct Authority {
     guide: Option<Guide>,
     /// The order's window now (see `trellis_compiler::front::Front`).
     window: u32,
+    /// Robots failed so far (drawn, or lost with their agent).
+    failed: usize,
 }
 
 /// Steps without a voxel moving after which the order's window doubles.
@@ -55,7 +57,13 @@ impl Authority {
             radius,
             last_change: 0,
             bodies: FxHashMap::default(),
+            failed: 0,
         }
+    }
+
+    /// Robots failed so far, drawn or lost with their agent (cleared ones included).
+    pub fn failed(&self) -> usize {
+        self.failed
     }
 
     /// The current configuration.
@@ -88,8 +96,15 @@ impl Authority {
         let front = self.progress.front(self.window);
         let (cfg, map, progress) = (&self.cfg, &self.map, &self.progress);
         let guide = &*self.guide.get_or_insert_with(|| {
-            let stranded: Vec<Cell> =
-                cfg.robots().iter().filter(|r| r.failed && r.carrying).map(|r| r.body()).collect();
+            // Failed robots that hold a voxel, or block work, are work for
+            // the empty robots: the guide leads to the faces beside them.
+            let filled = |c: Cell| cfg.lattice.contains(c);
+            let stranded: Vec<Cell> = cfg
+                .robots()
+                .iter()
+                .filter(|r| r.failed && (r.carrying || trellis_robot_agent::policy::blocks_work(map, filled, r.pose)))
+                .map(|r| r.body())
+                .collect();
             let mut failed: Vec<Cell> = cfg.robots().iter().filter(|r| r.failed).map(|r| r.body()).collect();
             failed.sort_unstable();
             Guide::build(map, &cfg.lattice, front, &stranded, &progress.window(front, &cfg.lattice), &failed)
@@ -137,6 +152,7 @@ impl Authority {
             }
         }
         let carried_before: Vec<bool> = self.cfg.robots().iter().map(|r| r.carrying).collect();
+        self.failed += events.iter().filter(|e| matches!(e, Event::RobotFailed { .. })).count();
         let touched: Vec<(Cell, bool)> = requested
             .iter()
             .filter_map(|ra| match ra.action {
@@ -152,7 +168,9 @@ impl Authority {
             .stepper
             .arbitrate(&mut self.cfg, &self.scenario.rules(), requested, &events)
             .expect("the authority's configuration is always valid");
-        let changed = arb.stats.detaches + arb.stats.attaches > 0
+        // A clear is a change; without one the robots are as before, index
+        // for index.
+        let changed = arb.stats.detaches + arb.stats.attaches + arb.stats.cleared > 0
             || self.cfg.robots().iter().zip(&carried_before).any(|(r, c)| r.carrying != *c);
         if changed {
             self.last_change = self.t;

@@ -67,6 +67,8 @@ pub struct SimOutcome {
     pub summary: Summary,
     /// Why it stopped before completing, if it did.
     pub stopped: Option<String>,
+    /// Robots that failed during the run (the summary counts those cleared).
+    pub failed: usize,
 }
 
 /// Runs the swarm on `scenario` with `map`; `each` sees every step as it is committed.
@@ -77,7 +79,9 @@ pub fn simulate(
     each: &mut dyn FnMut(&StepRecord),
 ) -> SimOutcome {
     let mut auth = Authority::new(scenario.clone(), map, p.failures, p.seed, p.radius);
-    let ids: Vec<RobotId> = auth.configuration().robots().iter().map(|r| r.id).collect();
+    // One mind per robot on the structure, in id order as the robots are: a
+    // cleared robot's mind leaves with it.
+    let mut ids: Vec<RobotId> = auth.configuration().robots().iter().map(|r| r.id).collect();
     let mut minds: Vec<(Memory, rand_chacha::ChaCha8Rng)> =
         ids.iter().map(|&id| (Memory::default(), robot_rng(p.seed, id))).collect();
     let mut records = Vec::new();
@@ -109,12 +113,28 @@ pub fn simulate(
         let before: Vec<trellis_core::Robot> = auth.configuration().robots().to_vec();
         let rec = auth.commit(&requested);
         let t = rec.t;
+        let after = auth.configuration().robots();
+        let mut k_after = 0;
+        let mut kept = vec![true; minds.len()];
         for (k, (mem, _)) in minds.iter_mut().enumerate() {
-            let after = auth.configuration().robots()[k];
-            policy::observe(mem, &before[k], &after, finals[k], map, t);
+            match after.get(k_after) {
+                Some(a) if a.id == before[k].id => {
+                    policy::observe(mem, &before[k], a, finals[k], map, t);
+                    k_after += 1;
+                }
+                _ => kept[k] = false,
+            }
+        }
+        if kept.contains(&false) {
+            let mut k = 0;
+            minds.retain(|_| {
+                k += 1;
+                kept[k - 1]
+            });
+            ids = after.iter().map(|r| r.id).collect();
         }
         each(&rec);
         records.push(rec);
     }
-    SimOutcome { records, summary: auth.metrics().summary(0), stopped }
+    SimOutcome { records, summary: auth.metrics().summary(0), stopped, failed: auth.failed() }
 }

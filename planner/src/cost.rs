@@ -16,13 +16,15 @@ pub struct Weights {
     pub attach: u32,
     /// `take` (from a failed robot; the planner uses no other handoff).
     pub take: u32,
+    /// `clear` (pushing a failed robot off the structure).
+    pub clear: u32,
     /// `wait`.
     pub wait: u32,
 }
 
 impl Default for Weights {
     fn default() -> Self {
-        Weights { moves: 1, detach: 1, attach: 1, take: 1, wait: 1 }
+        Weights { moves: 1, detach: 1, attach: 1, take: 1, clear: 1, wait: 1 }
     }
 }
 
@@ -36,6 +38,7 @@ impl Weights {
             Action::Detach(_) => self.detach,
             Action::Attach(_) => self.attach,
             Action::Give(_) | Action::Take(_) => self.take,
+            Action::Clear(_) => self.clear,
         }
     }
 
@@ -52,7 +55,7 @@ impl Weights {
 
 impl FromStr for Weights {
     type Err = String;
-    /// `move=1,detach=2,attach=2,take=1,wait=1`; kinds left out keep weight 1.
+    /// `move=1,detach=2,attach=2,take=1,clear=1,wait=1`; kinds left out keep weight 1.
     fn from_str(s: &str) -> Result<Self, String> {
         let mut w = Weights::default();
         for part in s.split(',').filter(|p| !p.trim().is_empty()) {
@@ -66,8 +69,11 @@ impl FromStr for Weights {
                 "detach" => w.detach = v,
                 "attach" => w.attach = v,
                 "take" => w.take = v,
+                "clear" => w.clear = v,
                 "wait" => w.wait = v,
-                other => return Err(format!("unknown action kind `{other}` (move, detach, attach, take, wait)")),
+                other => {
+                    return Err(format!("unknown action kind `{other}` (move, detach, attach, take, clear, wait)"))
+                }
             }
         }
         Ok(w)

@@ -583,7 +583,8 @@ const PART_EXACT_MEMORY: usize = 128 << 20;
 
 /// The state hash of the step `acts` out of `cfg` (whose lattice part is
 /// `lattice_hash`) without applying it, or `None` for a step with a
-/// hand-over (a taken voxel changes the giver too).
+/// hand-over (a taken voxel changes the giver too) or a clear (the
+/// cleared robot leaves, which shifts the robots after it).
 fn predicted_hash(zob: &Zobrist, lattice_hash: u64, cfg: &Configuration, acts: &[Action]) -> Option<u64> {
     let mut h = lattice_hash;
     for (i, (r, a)) in cfg.robots().iter().zip(acts).enumerate() {
@@ -599,7 +600,7 @@ fn predicted_hash(zob: &Zobrist, lattice_hash: u64, cfg: &Configuration, acts: &
                 next.carrying = false;
                 h ^= zob.cell_key(r.pose.foot.step(d));
             }
-            Action::Give(_) | Action::Take(_) => return None,
+            Action::Give(_) | Action::Take(_) | Action::Clear(_) => return None,
         }
         h ^= zob.robot_key(i, &next);
     }

@@ -29,7 +29,11 @@
 //! visited faces keeps it from circling; when it has made no progress for a
 //! while it flips its charge for a few steps to get out of local deadlocks.
 //! A carrying robot that meets an empty one nearer the cells to fill (by
-//! the live guide) hands its voxel over (the bucket brigade). Conflicts
+//! the live guide) hands its voxel over (the bucket brigade). A failed
+//! robot in view is work: an empty neighbour takes its voxel, then one
+//! clears it off the structure ([`blocks_work`] says which failed robots
+//! an empty robot heads for; a harmless one is cleared only by a robot
+//! that happens to be beside it). Conflicts
 //! among neighbours are resolved by right-of-pass: the lower id keeps its
 //! proposal.
 
@@ -52,6 +56,18 @@ use trellis_core::{Action, Cell, Dir, Lattice, Pose, Robot, RobotId};
 /// removable voxels walked on.)
 const HANDOFF: i64 = -(1 << 42);
 const ACT: i64 = -(1 << 40);
+
+/// The ranking keys of clearing a failed neighbour (less its id). One that
+/// blocks work ([`blocks_work`]) goes before acting on work: the work it
+/// blocks cannot be done at all until it has gone, and a robot beside it
+/// is the one that can push it off. A harmless one goes after acting on
+/// work and before every move: a failed robot is an obstacle for good, and
+/// the order's later stages may need the faces it holds, which no robot can
+/// tell from its view now; clearing costs one step of a robot that happens
+/// to be beside it, at most once per failure, and no robot walks to a
+/// harmless one to clear it.
+const CLEAR_BLOCKING: i64 = -(1 << 41);
+const CLEAR_HARMLESS: i64 = -(1 << 39);
 
 /// What standing in the way of work next in order costs a pose: as much as
 /// two moves farther along the guide (measured: with four, the two robots
@@ -77,6 +93,17 @@ const ESCAPE: i64 = 20_000;
 
 /// The moves counted for a pose from which no way out is in view.
 const ESCAPE_UNKNOWN: i64 = 10;
+
+/// Whether a failed robot in `pose` blocks work, by `filled` (whether a
+/// cell holds a voxel): it stands on a voxel still to remove (rule 6 keeps
+/// that voxel), its body is in a cell still to fill (rule 5), or its body
+/// is next to either (it holds the lifting cell, or the body cell of a pose
+/// that acts on it).
+pub fn blocks_work(map: &GradientMap, filled: impl Fn(Cell) -> bool, pose: Pose) -> bool {
+    let work = |c: Cell| if filled(c) { map.is_disassembly(c) } else { map.is_assembly(c) };
+    let (foot, body) = (pose.foot, pose.body());
+    (filled(foot) && map.is_disassembly(foot)) || map.is_assembly(body) || body.neighbours().any(work)
+}
 
 /// A robot's round-1 proposal: its actions, best first (the last is `Wait`).
 #[derive(Clone, PartialEq, Eq, Debug, serde::Serialize, serde::Deserialize)]
@@ -220,6 +247,20 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
     // sides of a pair pick each other.
     ranked.sort_by_key(|(k, _)| std::cmp::Reverse(*k));
     ranked.truncate(1);
+    // A failed neighbour with empty hands can be pushed off: one that blocks
+    // work first, then the lowest id (see [`CLEAR_BLOCKING`]).
+    if !me.carrying {
+        let clear = view
+            .robots
+            .iter()
+            .filter(|o| o.failed && !o.carrying && o.body().is_adjacent(me.body()))
+            .map(|o| {
+                let key = if blocks_work(map, |c| l.contains(c), o.pose) { CLEAR_BLOCKING } else { CLEAR_HARMLESS };
+                (key + o.id as i64, Action::Clear(o.id))
+            })
+            .min_by_key(|(k, _)| *k);
+        ranked.extend(clear);
+    }
 
     let fronts = local_fronts(view, &l, map, foot);
     let (rcell, acell) = (fronts.remove, fronts.add);
@@ -232,9 +273,14 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
     let others_near = |c: &Cell| view.robots.iter().any(|o| (o.pose.foot - *c).manhattan() <= 2);
     let in_the_way_of_work = |p: Pose| fronts.next.iter().any(|c| c.is_adjacent(p.body()) && others_near(c));
     // A failed robot's voxel is already detached: an empty robot that sees
-    // one heads for it before anything else (it takes it when adjacent).
+    // one heads for it before anything else (it takes it when adjacent),
+    // and then for a failed robot that blocks work (it clears it when
+    // adjacent).
     let stranded_voxel = view.robots.iter().filter(|o| o.failed && o.carrying).map(|o| o.body()).next();
-    let goal = if me.carrying { acell } else { stranded_voxel.or(rcell) };
+    let blocker = || {
+        view.robots.iter().filter(|o| o.failed && blocks_work(map, |c| l.contains(c), o.pose)).map(|o| o.body()).next()
+    };
+    let goal = if me.carrying { acell } else { stranded_voxel.or_else(blocker).or(rcell) };
     // Work of my kind that another robot has taken: with none of its own in
     // view, a robot keeps away from it (see [`CROWDING`]).
     let taken: Vec<Cell> =
@@ -403,7 +449,8 @@ fn end_of(r: &Robot, a: Action, l: &Lattice) -> Pose {
 /// Round 2: the final action, given the round-1 first choices of the robots
 /// in view (`intents`, by robot id). Right-of-pass: a proposal that
 /// conflicts with a lower-id neighbour's gives way to the next one that
-/// does not; a handoff stands only if the partner proposed its half.
+/// does not; a handoff stands only if the partner proposed its half; of
+/// two clears of one failed robot the lower id's stands.
 pub fn resolve(view: &View, mine: &Proposal, intents: &[(RobotId, Action)]) -> Action {
     let me = view.me;
     if me.failed {
@@ -435,7 +482,9 @@ pub fn resolve(view: &View, mine: &Proposal, intents: &[(RobotId, Action)]) -> A
                 Action::Detach(d) | Action::Attach(d) => Some(o.pose.foot.step(d)),
                 _ => None,
             };
-            let clash = oend.body() == end.body()
+            let same_clear = matches!((a, oa), (Action::Clear(x), Action::Clear(y)) if x == y);
+            let clash = same_clear
+                || oend.body() == end.body()
                 || (oend.body() == me.body() && end.body() == o.body())
                 || target.is_some_and(|t| t == oend.body() || t == oend.foot || t == o.pose.foot || Some(t) == otarget)
                 || otarget.is_some_and(|t| t == end.body() || t == end.foot)

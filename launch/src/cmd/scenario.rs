@@ -19,20 +19,10 @@ pub fn run(a: &ScenarioCmd) -> anyhow::Result<ExitCode> {
     println!("bounds     {} .. {}", s.bounds.min, s.bounds.max);
     println!("plane      {}", s.plane.map_or("none (full surface, 3 degrees of freedom)", |p| p.as_str()));
     let bound = exposure::bound(&s);
-    let ceiling = |p: f64| exposure::completion_ceiling(bound, p);
     println!(
-        "exposure   every complete run has a live robot on a voxel still to remove for at least {bound} robot-steps,"
+        "exposure   every complete run has a live robot on a voxel still to remove for at least {bound} robot-steps"
     );
-    println!(
-        "           so with robot failures it completes with chance at most {:.3} (robot=0.001), {:.3} (robot=0.002)",
-        ceiling(0.001),
-        ceiling(0.002)
-    );
-    println!(
-        "           and 9 runs of 10 with chance at most {:.2} (robot=0.001), {:.2} (robot=0.002)",
-        exposure::at_least(9, 10, ceiling(0.001)),
-        exposure::at_least(9, 10, ceiling(0.002))
-    );
+    println!("           (a failure there blocks the voxel until a live neighbour clears the failed robot)");
     if !a.no_layers {
         println!("\nlegend: I intersection, D disassembly, A assembly, . void, digit or @ robot\n");
         print!("{}", render::layers(&s, &s.robots));

@@ -34,14 +34,16 @@ pub fn run(a: &SimulateCmd) -> anyhow::Result<ExitCode> {
     summary.wall_ms = t0.elapsed().as_millis() as u64;
     trace.commit(&summary).with_context(|| a.output.display().to_string())?;
     println!(
-        "{}: {} in {} steps with {} robots (distance {}, {} handoffs, {} waits, {} failed actions); ordering {:?}, \
-         compiled in {} ms, {} ms in all; trace {}",
+        "{}: {} in {} steps with {} robots (distance {}, {} handoffs, {} failed, {} cleared, {} waits, \
+         {} failed actions); ordering {:?}, compiled in {} ms, {} ms in all; trace {}",
         s.name,
         if summary.complete { "complete" } else { "NOT complete" },
         summary.makespan,
         s.robots.len(),
         summary.distance,
         summary.handoffs,
+        out.failed,
+        summary.cleared,
         summary.waits,
         summary.failed_actions,
         map.ordering,

@@ -18,12 +18,12 @@ pub fn run(a: &ValidateCmd) -> anyhow::Result<ExitCode> {
     println!("makespan   {}", s.makespan);
     println!("distance   {}", s.distance);
     println!(
-        "counts     detaches {}  attaches {}  handoffs {}  waits {}  failed_actions {}",
-        s.detaches, s.attaches, s.handoffs, s.waits, s.failed_actions
+        "counts     detaches {}  attaches {}  handoffs {}  cleared {}  waits {}  failed_actions {}",
+        s.detaches, s.attaches, s.handoffs, s.cleared, s.waits, s.failed_actions
     );
     let e = &v.exposure;
     println!(
-        "exposure   {} robot-steps where a robot failure would end the run: {} on voxels still to remove (at least {} in any complete run), {} in cells still to fill",
+        "exposure   {} robot-steps where a robot failure would block work until it is cleared: {} on voxels still to remove (at least {} in any complete run), {} in cells still to fill",
         e.total(),
         e.on_voxels_to_remove,
         exposure::bound(&v.scenario),
