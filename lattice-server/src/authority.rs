@@ -31,6 +31,8 @@ pub struct Authority {
     window: u32,
     /// Robots failed so far (drawn, or lost with their agent).
     failed: usize,
+    /// The robots cleared off the structure by the last step.
+    last_cleared: Vec<RobotId>,
 }
 
 /// Steps without a voxel moving after which the order's window doubles.
@@ -58,7 +60,14 @@ impl Authority {
             last_change: 0,
             bodies: FxHashMap::default(),
             failed: 0,
+            last_cleared: Vec::new(),
         }
+    }
+
+    /// The robots the last committed step cleared off the structure (gone
+    /// from the configuration for good).
+    pub fn last_cleared(&self) -> &[RobotId] {
+        &self.last_cleared
     }
 
     /// Robots failed so far, drawn or lost with their agent (cleared ones included).
@@ -164,10 +173,13 @@ impl Authority {
                 _ => None,
             })
             .collect();
+        let ids_before: Vec<RobotId> = self.cfg.robots().iter().map(|r| r.id).collect();
         let arb = self
             .stepper
             .arbitrate(&mut self.cfg, &self.scenario.rules(), requested, &events)
             .expect("the authority's configuration is always valid");
+        self.last_cleared.clear();
+        self.last_cleared.extend(self.stepper.last_cleared().map(|i| ids_before[i]));
         // A clear is a change; without one the robots are as before, index
         // for index.
         let changed = arb.stats.detaches + arb.stats.attaches + arb.stats.cleared > 0

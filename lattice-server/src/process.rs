@@ -65,6 +65,10 @@ pub struct RunReport {
     /// Robots declared failed because their agent went away: (robot, step,
     /// milliseconds from the loss of its token to the commit that recorded it).
     pub lost: Vec<(RobotId, u64, u64)>,
+    /// Robots that failed during the run, drawn or lost (cleared ones included).
+    pub failed: usize,
+    /// Robots cleared off the structure: (robot, step).
+    pub cleared: Vec<(RobotId, u64)>,
     /// Steps that ended at the deadline with intents missing.
     pub late_steps: u64,
 }
@@ -123,10 +127,14 @@ pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
     // be the simulator's.
     let mut alive: FxHashSet<RobotId> = FxHashSet::default();
     let mut lost_at: FxHashMap<RobotId, Instant> = FxHashMap::default();
+    // Robots cleared off the structure: out of the run for good, whatever
+    // their agents' tokens do.
+    let mut cleared: FxHashSet<RobotId> = FxHashSet::default();
+    let mut cleared_report: Vec<(RobotId, u64)> = Vec::new();
     while ids.iter().any(|id| !alive.contains(id)) {
         let left = patience.saturating_sub(start.elapsed());
         match tokio::time::timeout(left, alive_sub.recv_async()).await {
-            Ok(Ok(s)) => note_liveliness(&s, &mut alive, &mut lost_at),
+            Ok(Ok(s)) => note_liveliness(&s, &mut alive, &mut lost_at, &cleared),
             Ok(Err(_)) => return Err(anyhow!("the liveliness subscription closed")),
             Err(_) => break,
         }
@@ -200,7 +208,7 @@ pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
                 }
                 s = alive_sub.recv_async() => {
                     if let Ok(s) = s {
-                        note_liveliness(&s, &mut alive, &mut lost_at);
+                        note_liveliness(&s, &mut alive, &mut lost_at, &cleared);
                     }
                 }
                 q = state_q.recv_async() => {
@@ -259,6 +267,13 @@ pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
                 lost_report.push((id, rec.t, at.elapsed().as_millis() as u64));
             }
         }
+        let gone = auth.last_cleared().to_vec();
+        for &id in &gone {
+            alive.remove(&id);
+            lost_at.remove(&id);
+            cleared.insert(id);
+            cleared_report.push((id, rec.t));
+        }
         let line = serde_json::to_string(&rec).expect("steps serialise");
         trace.step(&rec).and_then(|_| trace.flush()).with_context(|| a.output.display().to_string())?;
         let ev = EventsMsg {
@@ -270,6 +285,9 @@ pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
             complete: auth.is_complete(),
         };
         events_pub.put(encode(&ev)).await.map_err(z)?;
+        if !gone.is_empty() {
+            step_pub.put(encode(&StepMsg::Cleared { t: rec.t, robots: gone })).await.map_err(z)?;
+        }
         step_ms.push(t0.elapsed().as_secs_f64() * 1e3);
     }
     let loop_s = loop_start.elapsed().as_secs_f64();
@@ -293,17 +311,20 @@ pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
         step_ms_p50: pct(0.5),
         step_ms_p99: pct(0.99),
         lost: lost_report,
+        failed: auth.failed(),
+        cleared: cleared_report,
         late_steps,
     })
 }
 
-/// Tracks the agents' liveliness tokens.
+/// Tracks the agents' liveliness tokens (those of cleared robots no longer count).
 fn note_liveliness(
     s: &zenoh::sample::Sample,
     alive: &mut FxHashSet<RobotId>,
     lost_at: &mut FxHashMap<RobotId, Instant>,
+    cleared: &FxHashSet<RobotId>,
 ) {
-    let Some(id) = Keys::robot_of(s.key_expr().as_str()) else { return };
+    let Some(id) = Keys::robot_of(s.key_expr().as_str()).filter(|id| !cleared.contains(id)) else { return };
     match s.kind() {
         SampleKind::Put => {
             alive.insert(id);

@@ -40,6 +40,8 @@ pub struct AgentArgs {
 pub enum Exit {
     /// The server announced the end.
     Ended,
+    /// The robot was cleared off the structure at this step.
+    Cleared(u64),
     /// The server went away.
     ServerGone,
     /// SIGTERM or SIGINT.
@@ -165,6 +167,8 @@ pub async fn run(a: &AgentArgs) -> anyhow::Result<Exit> {
                         round_wait = Duration::from_millis(deadline_ms / 2);
                     }
                     Ok(StepMsg::End(_)) => break Exit::Ended,
+                    Ok(StepMsg::Cleared { t, robots }) if robots.contains(&me) => break Exit::Cleared(t),
+                    Ok(StepMsg::Cleared { .. }) => {}
                     Err(e) => tracing::warn!("robot {me}: {e}"),
                 }
             }
@@ -180,6 +184,9 @@ pub async fn run(a: &AgentArgs) -> anyhow::Result<Exit> {
             _ = term.recv() => break Exit::Signalled,
         }
     };
+    if let Exit::Cleared(t) = exit {
+        tracing::info!("robot {me}: failed, and cleared off the structure at step {t}: leaving");
+    }
     drop(_token);
     session.close().await.map_err(z)?;
     Ok(exit)

@@ -46,6 +46,13 @@ pub enum StepMsg {
     },
     /// The run is over.
     End(EndMsg),
+    /// Step `t` cleared these robots off the structure: their agents leave.
+    Cleared {
+        /// The step.
+        t: u64,
+        /// The robots, by id.
+        robots: Vec<RobotId>,
+    },
 }
 
 /// How a run ended.

@@ -405,7 +405,8 @@ fn print_report(name: &str, r: &LaunchReport, summary_path: &Path) {
     let sm = &s["summary"];
     let complete = sm["complete"].as_bool().unwrap_or(false);
     println!(
-        "{name}: {} in {} steps with {} robots as {} agent processes (distance {}, {} handoffs); \
+        "{name}: {} in {} steps with {} robots as {} agent processes (distance {}, {} handoffs; \
+         {} agents killed, {} robots failed, {} cleared); \
          {:.0} steps/s, step p50 {:.2} ms, p99 {:.2} ms; agent memory up to {:.1} MiB; trace {}, summary {}",
         if complete { "complete" } else { "NOT complete" },
         sm["makespan"],
@@ -413,6 +414,9 @@ fn print_report(name: &str, r: &LaunchReport, summary_path: &Path) {
         r.local_agents,
         sm["distance"],
         sm["handoffs"],
+        r.kills.len(),
+        s["failed"],
+        sm["cleared"],
         s["steps_per_s"].as_f64().unwrap_or(0.0),
         s["step_ms_p50"].as_f64().unwrap_or(0.0),
         s["step_ms_p99"].as_f64().unwrap_or(0.0),

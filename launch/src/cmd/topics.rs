@@ -89,6 +89,7 @@ pub fn describe(key: &str, bytes: &[u8]) -> String {
                 e.summary.distance,
                 e.stopped.map(|s| format!(" ({s})")).unwrap_or_default()
             ),
+            StepMsg::Cleared { t, robots } => format!("cleared t={t} robots={robots:?}"),
         }),
         "view" => decode::<View>(bytes, "view").map(|v| {
             format!(
