@@ -21,6 +21,10 @@ use trellis_core::{Cell, Configuration, Lattice, Robot};
 
 const NOT_CACHED: u32 = u32::MAX;
 
+/// The id that fills the slots of robots cleared off the structure on the
+/// way from the root (a configuration has at most the root's robots).
+const GONE: trellis_core::RobotId = trellis_core::RobotId::MAX;
+
 /// Configurations of some nodes, at most `cap` of them.
 pub struct ConfigCache {
     /// The root's lattice, which every configuration shares off the spans.
@@ -111,7 +115,8 @@ impl ConfigCache {
         for (&(i, mask), &w) in self.spans.iter().zip(bits) {
             l.set_word_masked(i, mask, w);
         }
-        Some(Configuration::new(l, self.crew[s * self.robots..(s + 1) * self.robots].to_vec()))
+        let crew = &self.crew[s * self.robots..(s + 1) * self.robots];
+        Some(Configuration::new(l, crew.iter().filter(|r| r.id != GONE).copied().collect()))
     }
 
     /// Caches the root's configuration, never to be evicted.
@@ -137,7 +142,12 @@ impl ConfigCache {
         for (b, &(i, mask)) in bits.iter_mut().zip(&self.spans) {
             *b = words[i] & mask;
         }
-        self.crew[s * self.robots..(s + 1) * self.robots].copy_from_slice(cfg.robots());
+        let crew = &mut self.crew[s * self.robots..(s + 1) * self.robots];
+        let (present, gone) = crew.split_at_mut(cfg.robots().len());
+        present.copy_from_slice(cfg.robots());
+        for r in gone {
+            r.id = GONE;
+        }
         debug_assert!(
             self.get(self.ids[s]).as_ref() == Some(cfg),
             "the configuration differs off the changeable cells"
@@ -153,7 +163,12 @@ impl ConfigCache {
             None => {
                 self.ids.push(id);
                 self.bits.resize(self.ids.len() * self.spans.len(), 0);
-                self.crew.extend_from_slice(cfg.robots());
+                let filler = cfg.robots().first().copied().unwrap_or(Robot::new(
+                    GONE,
+                    trellis_core::Pose::new(Cell::new(0, 0, 0), trellis_core::Dir::PosZ),
+                    false,
+                ));
+                self.crew.resize(self.crew.len() + self.robots, filler);
                 self.ids.len() - 1
             }
         };

@@ -246,9 +246,25 @@ struct Store {
 
 impl Store {
     fn push(&mut self, node: Node, acts: &[Action]) -> u32 {
+        debug_assert_eq!(acts.len(), self.robots);
         self.nodes.push(node);
         self.actions.extend_from_slice(acts);
         (self.nodes.len() - 1) as u32
+    }
+
+    /// Pushes a child of `from` reached by `acts` (one per robot of `from`):
+    /// stored one per robot of the root, a robot cleared on the way waiting
+    /// in its slot for good.
+    fn push_child(&mut self, node: Node, from: &Configuration, acts: &[Action], ids: &[trellis_core::RobotId]) -> u32 {
+        if from.robots().len() == ids.len() {
+            return self.push(node, acts);
+        }
+        let mut slots = vec![Action::Wait; ids.len()];
+        for (r, a) in from.robots().iter().zip(acts) {
+            let k = ids.binary_search(&r.id).expect("a robot of the root");
+            slots[k] = *a;
+        }
+        self.push(node, &slots)
     }
 
     fn step_of(&self, id: u32, ids: &[trellis_core::RobotId]) -> Vec<RobotAction> {
@@ -762,7 +778,7 @@ fn search_once(
             if cutoff.is_some_and(|u| g.saturating_add(h) >= u) {
                 continue;
             }
-            let child = store.push(Node { parent: id, g, h, lattice_hash: lh }, &s.actions);
+            let child = store.push_child(Node { parent: id, g, h, lattice_hash: lh }, &cfg, &s.actions, &ids);
             store.cache.insert(child, &s.next);
             out.push(child);
         }

@@ -23,7 +23,8 @@ pub const MAX_JOINT: usize = 512;
 
 /// One legal joint step and the configuration it leads to.
 pub struct Successor {
-    /// One action per robot (in robot order; `Wait` included).
+    /// One action per robot of the configuration it leaves (in robot
+    /// order; `Wait` included); `next` lacks the robots it clears.
     pub actions: SmallVec<[Action; 4]>,
     /// The next configuration.
     pub next: Configuration,
@@ -130,8 +131,8 @@ impl<'a> Expander<'a> {
             }
         }
         if !r.carrying {
-            for o in robots.iter().filter(|o| o.failed && o.carrying && o.body().is_adjacent(r.body())) {
-                out.push(Action::Take(o.id));
+            for o in robots.iter().filter(|o| o.failed && o.body().is_adjacent(r.body())) {
+                out.push(if o.carrying { Action::Take(o.id) } else { Action::Clear(o.id) });
             }
         }
     }
@@ -147,7 +148,7 @@ impl<'a> Expander<'a> {
         let score = |a: &Action| -> i64 {
             let left = |p| field.map_or(0, |f| reach::at(f, l, p) as i64);
             match a {
-                Action::Detach(_) | Action::Attach(_) | Action::Take(_) => -100,
+                Action::Detach(_) | Action::Attach(_) | Action::Take(_) | Action::Clear(_) => -100,
                 Action::Move(d) => 2 * left(r.pose.moved(*d, l).0),
                 _ => 2 * left(r.pose) + 1,
             }
@@ -308,8 +309,11 @@ impl<'a> Expander<'a> {
             if partial.ends.iter().any(|&(s, e)| e == end || (s == end && e == r.body())) {
                 continue;
             }
+            // A clear is keyed by the cleared robot's body cell, which no
+            // detach or attach can touch: one clear per robot (rule 4).
             let target = match a {
                 Action::Detach(d) | Action::Attach(d) => Some(r.pose.foot.step(d)),
+                Action::Clear(id) => cfg.robot(id).map(|o| o.body()),
                 _ => None,
             };
             if let Some(t) = target {

@@ -19,11 +19,16 @@ use trellis_planner::{search, Mode, Plan, SearchError, SearchParams};
 /// big to tell). It keeps dead ends, so that it also checks that pruning
 /// them never cuts a plan.
 fn brute_force(s: &Scenario, cap: usize) -> Option<Option<u64>> {
+    brute_force_from(s, &s.configuration(), cap)
+}
+
+/// [`brute_force`] from `start`.
+fn brute_force_from(s: &Scenario, start: &Configuration, cap: usize) -> Option<Option<u64>> {
     let mut exp = Expander::new(s, usize::MAX);
     exp.prune_dead_ends = false;
     let mut seen: FxHashSet<Configuration> = FxHashSet::default();
-    let mut q = VecDeque::from([(s.configuration(), 0u64)]);
-    seen.insert(s.configuration());
+    let mut q = VecDeque::from([(start.clone(), 0u64)]);
+    seen.insert(start.clone());
     let mut out = Vec::new();
     while let Some((c, d)) = q.pop_front() {
         if c.is_complete(&s.target) {
@@ -319,5 +324,63 @@ fn no_plan_spends_fewer_steps_on_voxels_to_remove_than_the_exposure_bound() {
             let bound = trellis_core::exposure::bound(&s);
             assert!(bound <= least, "tiny-{seed}: bound {bound} above the least exposure {least}");
         }
+    }
+}
+
+/// A row of four moved one cell along x, with two robots: robot 0 stands on
+/// the voxel to remove (at x = 0), robot 1 on x = `live_at`.
+fn row_with_a_blocker(live_at: i32, plane: bool) -> Scenario {
+    let src = format!(
+        "name = \"blocked-row\"\n{}bounds = {{ min = [-2, -2, -1], max = [6, 2, 2] }}\n\
+         [initial]\nbox = {{ min = [0, 0, 0], max = [3, 0, 0] }}\n\
+         [target]\nbox = {{ min = [1, 0, 0], max = [4, 0, 0] }}\n\
+         [[robots]]\nid = 0\nfoot = [0, 0, 0]\nnormal = \"+y\"\n\
+         [[robots]]\nid = 1\nfoot = [{live_at}, 0, 0]\nnormal = \"+y\"\n",
+        if plane { "plane = \"xy\"\n" } else { "" }
+    );
+    Scenario::from_toml(&src, "blocked-row").unwrap()
+}
+
+#[test]
+fn with_a_failed_robot_on_the_work_the_exact_search_clears_it_and_its_bound_stays_admissible() {
+    for (live_at, plane) in [(2, true), (3, true), (2, false), (3, false)] {
+        let s = row_with_a_blocker(live_at, plane);
+        let mut start = s.configuration();
+        start.robots_mut()[0].failed = true;
+        let what = format!("robot 1 at {live_at}, plane {plane}");
+        let optimum = brute_force_from(&s, &start, 400_000)
+            .unwrap_or_else(|| panic!("{what}: brute force out of reach"))
+            .unwrap_or_else(|| panic!("{what}: no plan, though robot 0 can be cleared"));
+        let params = SearchParams { mode: Mode::Exact, ..Default::default() };
+        let (plan, stats) = search(&s, &start, &params, &mut |_| {}).unwrap();
+        assert_eq!(plan.steps.len() as u64, optimum, "{what}");
+        assert!(stats.proven_optimal, "{what}");
+        assert!(stats.lower_bound <= optimum, "{what}: bound {} above the optimum {optimum}", stats.lower_bound);
+        // Every state on the optimal plan: the bound never exceeds what is left.
+        let table = DistTable::new(&s);
+        let mut lb = Heuristic::new(
+            HeuristicKind::LowerBound,
+            table,
+            Default::default(),
+            Reach::new(s.rules().plane, 0),
+        );
+        let changeable: Vec<Cell> = s
+            .initial
+            .iter()
+            .filter(|c| !s.target.contains(*c))
+            .chain(s.target.iter().filter(|c| !s.initial.contains(*c)))
+            .collect();
+        let zob = Zobrist::new(&start.lattice);
+        let mut cfg = start.clone();
+        let mut stepper = Stepper::new();
+        for (k, step) in plan.steps.iter().enumerate() {
+            let left = (plan.steps.len() - k) as i64;
+            let lh = zob.lattice_hash(&cfg.lattice, &changeable);
+            assert!(lb.lower_bound(&cfg, lh) <= left, "{what}: at step {k} the bound exceeds the {left} steps left");
+            stepper.apply(&mut cfg, &s.rules(), step, &[]).unwrap();
+        }
+        assert!(cfg.is_complete(&s.target), "{what}");
+        let cleared = plan.steps.iter().flatten().any(|a| a.action == trellis_core::Action::Clear(0));
+        assert!(cleared && cfg.robot(0).is_none(), "{what}: the failed robot was cleared");
     }
 }

@@ -105,6 +105,30 @@ pub fn blocks_work(map: &GradientMap, filled: impl Fn(Cell) -> bool, pose: Pose)
     (filled(foot) && map.is_disassembly(foot)) || map.is_assembly(body) || body.neighbours().any(work)
 }
 
+/// What a pose out of every other robot's reach ([`out_of_reach`]) costs a
+/// robot that carries a voxel or stands on one still to remove: ten moves.
+/// A failure there could never be mended: no live robot could take the
+/// voxel or clear the robot (both need the bodies adjacent), so the voxel
+/// it holds, or the one it stands on, would stay for good. Such poses
+/// are the outer faces of lone protrusions; a cost, not a ban, because
+/// filling cells around a protrusion of the target needs them.
+const OUT_OF_REACH: i64 = 40;
+
+/// Whether no robot could have its body next to the body of a robot in
+/// pose `p` on `l`: every cell beside the body is a voxel, outside the
+/// plane's layers, or beside no voxel that a robot could stand on (looking
+/// only at what `seen` shows; a cell beyond it counts as a foothold).
+pub fn out_of_reach(l: &Lattice, seen: trellis_core::Bounds, plane: Option<trellis_core::Plane>, p: Pose) -> bool {
+    let b = p.body();
+    !b.neighbours().filter(|c| !l.contains(*c)).any(|c| {
+        Dir::ALL
+            .into_iter()
+            .filter(|m| plane.is_none_or(|pl| pl.contains(*m)))
+            .map(|m| c.step(m.opposite()))
+            .any(|foot| foot != p.foot && (!seen.contains(foot) || l.contains(foot)))
+    })
+}
+
 /// A robot's round-1 proposal: its actions, best first (the last is `Wait`).
 #[derive(Clone, PartialEq, Eq, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Proposal {
@@ -374,7 +398,9 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
         let blocking = if in_the_way_of_work(p) { BLOCKING } else { 0 };
         let crowding = if goal.is_none() { CROWDING * crowding_at(p) } else { 0 };
         let visits = if held_up && p == me.pose { 0 } else { 3 * mem.visits(p.foot) as i64 };
-        f + pull + blocking + crowding + (phi * 2.0) as i64 + visits
+        let risky = me.carrying || (l.contains(p.foot) && map.is_disassembly(p.foot));
+        let out_of_reach = if risky && out_of_reach(&l, seen, map.plane, p) { OUT_OF_REACH } else { 0 };
+        f + pull + blocking + crowding + (phi * 2.0) as i64 + visits + out_of_reach
     };
     // A robot waits (rather than take its next best move) only where that
     // can change something: a live robot is where it would go, or holds up
@@ -540,5 +566,32 @@ pub fn observe(mem: &mut Memory, before: &Robot, after: &Robot, chose: Action, m
     } else if mem.stuck >= STUCK_AFTER {
         mem.flipped = 3 + (after.id % 3);
         mem.stuck = 0;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use trellis_core::Bounds;
+
+    #[test]
+    fn the_outer_face_of_a_lone_protrusion_is_out_of_reach_and_the_faces_beside_it_are_not() {
+        // A 3 x 3 wall at x = 0 with one voxel sticking out at [-1, 0, 0].
+        let seen = Bounds::new(Cell::new(-5, -5, -5), Cell::new(5, 5, 5));
+        let mut l = Lattice::new(seen.grown(1));
+        for y in -1..=1 {
+            for z in -1..=1 {
+                l.insert(Cell::new(0, y, z));
+            }
+        }
+        l.insert(Cell::new(-1, 0, 0));
+        let tip = Pose::new(Cell::new(-1, 0, 0), Dir::NegX);
+        assert!(out_of_reach(&l, seen, None, tip));
+        // Its side faces touch bodies on the wall's face.
+        assert!(!out_of_reach(&l, seen, None, Pose::new(Cell::new(-1, 0, 0), Dir::PosY)));
+        assert!(!out_of_reach(&l, seen, None, Pose::new(Cell::new(0, 1, 0), Dir::NegX)));
+        // Beyond the view, a cell counts as a foothold.
+        let small = Bounds::new(Cell::new(-3, -1, -1), Cell::new(-1, 1, 1));
+        assert!(!out_of_reach(&l, small, None, tip));
     }
 }
