@@ -25,11 +25,23 @@ pub struct SimParams {
     /// The robots' view radius.
     #[arg(long, default_value_t = 2)]
     pub radius: i32,
+    /// Robots that fail at the start of a given step, as (robot, step): in
+    /// one process, what killing the robot's agent is to a swarm of
+    /// processes (`trellis simulate --kill`; a process run kills for real).
+    #[arg(skip)]
+    pub kills: Vec<(RobotId, u64)>,
 }
 
 impl Default for SimParams {
     fn default() -> Self {
-        SimParams { seed: 0, failures: FailureRates::none(), max_steps: 100_000, stall_steps: 3_000, radius: 2 }
+        SimParams {
+            seed: 0,
+            failures: FailureRates::none(),
+            max_steps: 100_000,
+            stall_steps: 3_000,
+            radius: 2,
+            kills: Vec::new(),
+        }
     }
 }
 
@@ -111,7 +123,9 @@ pub fn simulate(
             .map(|(&id, &a)| RobotAction::new(id, a))
             .collect();
         let before: Vec<trellis_core::Robot> = auth.configuration().robots().to_vec();
-        let rec = auth.commit(&requested);
+        let t_next = auth.t() + 1;
+        let lost: Vec<RobotId> = p.kills.iter().filter(|k| k.1 == t_next).map(|k| k.0).collect();
+        let rec = auth.commit_with(&requested, &lost).0;
         let t = rec.t;
         let after = auth.configuration().robots();
         let mut k_after = 0;

@@ -167,6 +167,10 @@ pub struct SimulateCmd {
     /// Seed, failures, limits and view radius.
     #[command(flatten)]
     pub sim: trellis_lattice_server::SimParams,
+    /// Fail robots at the start of a step, ID@STEP, comma-separated (as
+    /// `trellis run --kill` kills their agents).
+    #[arg(long, value_name = "ID@STEP", value_delimiter = ',')]
+    pub kill: Vec<crate::cmd::run::KillAt>,
     /// The compiler's ordering: frontier, skeleton, frep, safe or auto.
     #[arg(long, default_value = "auto")]
     pub ordering: trellis_compiler::Ordering,

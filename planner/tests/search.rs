@@ -358,12 +358,8 @@ fn with_a_failed_robot_on_the_work_the_exact_search_clears_it_and_its_bound_stay
         assert!(stats.lower_bound <= optimum, "{what}: bound {} above the optimum {optimum}", stats.lower_bound);
         // Every state on the optimal plan: the bound never exceeds what is left.
         let table = DistTable::new(&s);
-        let mut lb = Heuristic::new(
-            HeuristicKind::LowerBound,
-            table,
-            Default::default(),
-            Reach::new(s.rules().plane, 0),
-        );
+        let mut lb =
+            Heuristic::new(HeuristicKind::LowerBound, table, Default::default(), Reach::new(s.rules().plane, 0));
         let changeable: Vec<Cell> = s
             .initial
             .iter()

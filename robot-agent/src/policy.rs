@@ -106,13 +106,14 @@ pub fn blocks_work(map: &GradientMap, filled: impl Fn(Cell) -> bool, pose: Pose)
 }
 
 /// What a pose out of every other robot's reach ([`out_of_reach`]) costs a
-/// robot that carries a voxel or stands on one still to remove: ten moves.
-/// A failure there could never be mended: no live robot could take the
-/// voxel or clear the robot (both need the bodies adjacent), so the voxel
-/// it holds, or the one it stands on, would stay for good. Such poses
-/// are the outer faces of lone protrusions; a cost, not a ban, because
-/// filling cells around a protrusion of the target needs them.
-const OUT_OF_REACH: i64 = 40;
+/// robot that carries a voxel or stands on one still to remove (unless it
+/// is where its own work is done): one move. A failure there could never
+/// be mended: no live robot could take the voxel or clear the robot (both
+/// need the bodies adjacent), so the voxel it holds, or the one it stands
+/// on, would stay for good. Only a tie-breaker among ways of equal length:
+/// in a one-layer (2-DOF) structure many edge poses are out of reach, and
+/// a larger cost kept carriers off the only ways along the edges.
+const OUT_OF_REACH: i64 = 4;
 
 /// Whether no robot could have its body next to the body of a robot in
 /// pose `p` on `l`: every cell beside the body is a voxel, outside the
@@ -398,7 +399,9 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
         let blocking = if in_the_way_of_work(p) { BLOCKING } else { 0 };
         let crowding = if goal.is_none() { CROWDING * crowding_at(p) } else { 0 };
         let visits = if held_up && p == me.pose { 0 } else { 3 * mem.visits(p.foot) as i64 };
-        let risky = me.carrying || (l.contains(p.foot) && map.is_disassembly(p.foot));
+        // Not where the robot's own work is done: it must stand there to act.
+        let at_work = goal.is_some_and(|g| (p.foot - g).manhattan() <= 1);
+        let risky = !at_work && (me.carrying || (l.contains(p.foot) && map.is_disassembly(p.foot)));
         let out_of_reach = if risky && out_of_reach(&l, seen, map.plane, p) { OUT_OF_REACH } else { 0 };
         f + pull + blocking + crowding + (phi * 2.0) as i64 + visits + out_of_reach
     };

@@ -13,12 +13,22 @@ pub fn run(a: &SimulateCmd) -> anyhow::Result<ExitCode> {
     let t0 = Instant::now();
     let map = trellis_compiler::compile(&s, a.ordering);
     let compile_ms = t0.elapsed().as_millis();
-    let p = &a.sim;
+    let mut p = a.sim.clone();
+    for k in &a.kill {
+        if s.robots.iter().all(|r| r.id != k.robot) {
+            anyhow::bail!("--kill {}@{}: the scenario has no robot {}", k.robot, k.step, k.robot);
+        }
+        p.kills.push((k.robot, k.step));
+    }
+    let p = &p;
     super::ensure_parent(&a.output)?;
-    let params = serde_json::json!({
+    let mut params = serde_json::json!({
         "ordering": map.ordering, "radius": p.radius, "failures": p.failures,
         "max_steps": p.max_steps, "stall_steps": p.stall_steps, "map_hash": map.scenario_hash,
     });
+    if !p.kills.is_empty() {
+        params["kills"] = serde_json::json!(p.kills);
+    }
     let header = Header::new(s.to_file(), "gradient", params, p.seed);
     let mut trace = TraceFile::create(&a.output, &header).with_context(|| a.output.display().to_string())?;
     let mut io_err = None;

@@ -6,8 +6,10 @@ use serde::Serialize;
 use std::io::BufRead;
 use trellis_core::{Action, Cell, Event, Robot, TraceReader};
 
-/// One robot state: index, x, y, z, normal (0..6 as `Dir::ALL`), carrying, failed.
-pub type RobotState = [i32; 7];
+/// One robot state: index (among the trace's robots at the start), x, y,
+/// z, normal (0..6 as `Dir::ALL`), carrying, failed, and the step at which
+/// it was cleared off the structure (0 while it is on it).
+pub type RobotState = [i32; 8];
 
 /// What changed in one step.
 #[derive(Clone, Debug, Default, Serialize)]
@@ -22,8 +24,10 @@ pub struct StepDiff {
     pub h: Vec<[u32; 2]>,
     /// Robots that failed at this step.
     pub f: Vec<u32>,
-    /// Robots whose attach or detach failed (connection failure).
+    /// Robots whose attach, detach or clear failed (connection failure).
     pub c: Vec<u32>,
+    /// Clears: the clearing robot's index and the cleared one's.
+    pub x: Vec<[u32; 2]>,
     /// Moves in this step.
     pub m: u32,
 }
@@ -58,9 +62,10 @@ pub struct ViewData {
     pub live: bool,
 }
 
-fn state(k: usize, r: &Robot) -> RobotState {
+fn state(k: usize, r: &Robot, cleared_at: u64) -> RobotState {
     let f = r.pose.foot;
-    [k as i32, f.x, f.y, f.z, r.pose.normal.index() as i32, r.carrying as i32, r.failed as i32]
+    let t = i32::try_from(cleared_at).unwrap_or(i32::MAX);
+    [k as i32, f.x, f.y, f.z, r.pose.normal.index() as i32, r.carrying as i32, r.failed as i32, t]
 }
 
 /// Builds the view of the trace in `input` (named `path` in errors). A
@@ -88,13 +93,15 @@ pub fn build<R: BufRead>(input: R, path: &str, live: bool) -> anyhow::Result<Vie
     let present: Vec<u8> = cells.iter().map(|c| scenario.initial.contains(Cell::new(c[0], c[1], c[2])) as u8).collect();
     let cfg0 = scenario.configuration();
     let ids: Vec<u32> = cfg0.robots().iter().map(|r| r.id).collect();
-    let robots: Vec<RobotState> = cfg0.robots().iter().enumerate().map(|(k, r)| state(k, r)).collect();
+    let robots: Vec<RobotState> = cfg0.robots().iter().enumerate().map(|(k, r)| state(k, r, 0)).collect();
+    // By index among the robots at the start, which stays a robot's index
+    // after others are cleared off the structure.
     let mut prev: Vec<Robot> = cfg0.robots().to_vec();
     let mut steps = Vec::new();
     let mut extra: Vec<(Cell, bool)> = Vec::new();
     let validation = trellis_core::validate::replay(reader, |rec, cfg| {
         let mut d = StepDiff::default();
-        let idx = |id: u32| cfg.robot_index(id).unwrap_or(0) as u32;
+        let idx = |id: u32| ids.binary_search(&id).unwrap_or(0) as u32;
         for ra in &rec.actions {
             let k = idx(ra.robot) as usize;
             let before = prev[k];
@@ -107,8 +114,13 @@ pub fn build<R: BufRead>(input: R, path: &str, live: bool) -> anyhow::Result<Vie
                         extra.push((c, now));
                     }
                 }
-                Action::Take(from) if cfg.robots()[k].carrying && !before.carrying => {
+                Action::Take(from) if cfg.robot(ra.robot).is_some_and(|r| r.carrying) && !before.carrying => {
                     d.h.push([k as u32, idx(from)]);
+                }
+                Action::Clear(whom) if cfg.robot(whom).is_none() => {
+                    let j = idx(whom);
+                    d.x.push([k as u32, j]);
+                    d.r.push(state(j as usize, &prev[j as usize], rec.t));
                 }
                 _ => {}
             }
@@ -120,9 +132,10 @@ pub fn build<R: BufRead>(input: R, path: &str, live: bool) -> anyhow::Result<Vie
                 _ => {}
             }
         }
-        for (k, r) in cfg.robots().iter().enumerate() {
+        for r in cfg.robots() {
+            let k = idx(r.id) as usize;
             if *r != prev[k] {
-                d.r.push(state(k, r));
+                d.r.push(state(k, r, 0));
                 prev[k] = *r;
             }
         }
