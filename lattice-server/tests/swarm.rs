@@ -338,3 +338,59 @@ fn the_swarm_spends_at_least_the_exposure_bound_on_voxels_to_remove() {
         );
     }
 }
+
+/// The scenario of `tests/scenarios`: robot 0 carries the missing voxel,
+/// stands on the one voxel to remove and, hemmed in, fails there at step 1.
+fn failed_on_the_last_voxel() -> Scenario {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/scenarios/failed-on-the-last-voxel.toml");
+    Scenario::load(&p).unwrap()
+}
+
+#[test]
+fn a_neighbour_takes_the_voxel_of_a_robot_failed_on_the_last_voxel_clears_it_and_finishes() {
+    let s = failed_on_the_last_voxel();
+    let map = compile(&s, Ordering::Auto);
+    let p = SimParams { kills: vec![(0, 1)], ..Default::default() };
+    let out = simulate(&s, &map, &p, &mut |_| {});
+    assert!(out.summary.complete, "{:?}", out.stopped);
+    assert_eq!((out.failed, out.summary.cleared), (1, 1));
+    let t_of = |want: Action| {
+        out.records.iter().find(|r| r.actions.iter().any(|a| a.robot == 1 && a.action == want)).map(|r| r.t)
+    };
+    let took = t_of(Action::Take(0)).expect("robot 1 takes robot 0's voxel");
+    let cleared = t_of(Action::Clear(0)).expect("robot 1 clears robot 0");
+    let lifted = out
+        .records
+        .iter()
+        .find(|r| r.actions.iter().any(|a| matches!(a.action, Action::Detach(_))))
+        .map(|r| r.t)
+        .expect("the voxel under robot 0 is lifted");
+    assert!(took < cleared && cleared < lifted, "take at {took}, clear at {cleared}, detach at {lifted}");
+    // Robot 0 fails at step 1 and never acts; after its clear it is in no step.
+    assert_eq!(out.records[0].events, vec![trellis_core::Event::RobotFailed { robot: 0 }]);
+    assert!(out.records.iter().all(|r| r.actions.iter().all(|a| a.robot != 0)));
+    // The trace replays under the rules.
+    let mut cfg = s.configuration();
+    for r in &out.records {
+        cfg = trellis_core::next_configuration(&cfg, &s.rules(), &r.actions, &r.events).unwrap().0;
+    }
+    assert!(cfg.is_complete(&s.target) && cfg.robot(0).is_none());
+    // Without the failure robot 0 does the work itself, and no one is cleared.
+    let free = simulate(&s, &map, &SimParams::default(), &mut |_| {});
+    assert!(free.summary.complete && free.summary.cleared == 0);
+}
+
+#[test]
+fn with_failures_drawn_every_run_completes_or_loses_every_robot() {
+    // A small sweep that CI runs (the README's figures come from the full one).
+    for name in ["test2-rotation-2robots-3dof.toml", "test4-translation-4robots-3dof.toml"] {
+        let s = bundled(name);
+        let map = compile(&s, Ordering::Auto);
+        for seed in 0..4 {
+            let failures = "robot=0.005".parse().unwrap();
+            let out = simulate(&s, &map, &SimParams { seed, failures, ..Default::default() }, &mut |_| {});
+            let why = out.stopped.unwrap_or_default();
+            assert!(out.summary.complete || why.contains("no live robot is left"), "{name} seed {seed}: {why}");
+        }
+    }
+}

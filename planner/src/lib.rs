@@ -16,6 +16,7 @@
 
 pub mod assignment;
 pub mod bucket_queue;
+pub mod clear_way;
 pub mod closed;
 pub mod config_cache;
 pub mod cost;

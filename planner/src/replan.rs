@@ -7,7 +7,7 @@
 //! from the configuration reached; with a window of K steps it also plans
 //! again every K steps. Each new plan is marked by a `replan` event.
 
-use crate::search::{search, Progress, SearchError, SearchParams, SearchStats};
+use crate::search::{search, Plan, Progress, SearchError, SearchParams, SearchStats};
 use trellis_core::{Event, FailureDraw, FailureRates, Metrics, Scenario, StepRecord, Stepper, Summary};
 
 /// How to execute.
@@ -81,7 +81,20 @@ pub fn execute(
             }
             // A replan takes the first plan it finds: the run is waiting.
             let quick = SearchParams { refine: false, ..params.search.clone() };
-            match search(scenario, &cfg, &quick, progress) {
+            // A failed robot on the work can leave the joint search with no
+            // plan within its budget: a live robot then walks to it and
+            // clears it (or takes its voxel) first ([`crate::clear_way`]),
+            // and the search plans the rest when that is done.
+            let found = search(scenario, &cfg, &quick, progress).or_else(|e| match e {
+                SearchError::NotFound { .. } | SearchError::Memory { .. } | SearchError::Time { .. } => {
+                    match crate::clear_way::clear_way(scenario, &cfg) {
+                        Some(steps) => Ok((Plan { steps }, SearchStats::default())),
+                        None => Err(e),
+                    }
+                }
+                e => Err(e),
+            });
+            match found {
                 Ok((plan, st)) => {
                     searches.push(st);
                     steps = plan.steps.into_iter();

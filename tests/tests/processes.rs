@@ -53,16 +53,14 @@ fn four_agent_processes_complete_test4_and_match_the_simulator_step_for_step() {
     }
 }
 
-/// A seed and the robot to kill at step `t` of test4: one whose loss the
-/// others can make good, carrying if possible. A robot that fails standing
-/// on a voxel still to remove, or with its body in a cell still to fill,
-/// makes the target unreachable for good (rules 5 and 6: a failed robot
-/// never moves), whatever the others do; with seed 0 every robot is in
-/// such a place at step 20.
-fn survivable_victim(t: u64) -> (u64, u32) {
+/// A seed and the robot to kill at step `t` of test4: one in the way of
+/// work, standing on a voxel still to remove or with its body in a cell
+/// still to fill (under trace version 1, which had no `clear`, such a loss
+/// ended the run), carrying if possible.
+fn blocking_victim(t: u64) -> (u64, u32) {
     (0..20)
         .find_map(|seed| victim_for(seed, t).map(|v| (seed, v)))
-        .expect("a seed with a robot that can be lost at that step")
+        .expect("a seed with a robot in the way of work at that step")
 }
 
 fn victim_for(seed: u64, t: u64) -> Option<u32> {
@@ -80,7 +78,7 @@ fn victim_for(seed: u64, t: u64) -> Option<u32> {
     let ok = |r: &trellis_core::Robot| {
         let removable = s.initial.contains(r.pose.foot) && !s.target.contains(r.pose.foot);
         let fillable = s.target.contains(r.body()) && !s.initial.contains(r.body());
-        !removable && !fillable
+        removable || fillable
     };
     let mut c: Vec<&trellis_core::Robot> = cfg.robots().iter().filter(|r| ok(r)).collect();
     c.sort_by_key(|r| (!r.carrying, r.id));
@@ -88,10 +86,10 @@ fn victim_for(seed: u64, t: u64) -> Option<u32> {
 }
 
 #[test]
-fn killing_one_of_four_agents_at_step_20_still_completes() {
+fn killing_an_agent_in_the_way_of_work_at_step_20_still_completes_and_the_swarm_clears_it() {
     let dir = scratch("kill");
     let run = dir.join("run.jsonl");
-    let (seed, victim) = survivable_victim(20);
+    let (seed, victim) = blocking_victim(20);
     let out = trellis()
         .args(["run", TEST4, "--seed", &seed.to_string(), "--kill", &format!("{victim}@20"), "-q", "-o"])
         .arg(&run)
@@ -121,6 +119,14 @@ fn killing_one_of_four_agents_at_step_20_still_completes() {
     assert_eq!(kill[1], 20);
     let ms = kill[2].as_u64().expect("the server recorded the failure");
     assert!(ms <= 2000, "recorded {ms} ms after the kill");
+    // A live neighbour cleared it, and the launcher says so.
+    let cleared: Vec<&String> =
+        lines.iter().filter(|l| l.contains(&format!(r#""op":"clear","target":{victim}"#))).collect();
+    assert_eq!(cleared.len(), 1, "robot {victim} is cleared once");
+    assert_eq!(rep["server"]["summary"]["cleared"], 1);
+    assert_eq!(rep["server"]["failed"], 1);
+    let closing = String::from_utf8_lossy(&out.stdout);
+    assert!(closing.contains("1 agents killed, 1 robots failed, 1 cleared"), "{closing}");
     // The victim never acts after its failure step; someone takes its voxel
     // if it held one.
     let t_fail = failed[0].0;
@@ -268,4 +274,67 @@ fn a_run_joins_an_outside_router_with_connect() {
     // SAFETY: signalling our own child.
     unsafe { libc::kill(guard.0[0].id() as i32, libc::SIGTERM) };
     assert!(wait_for(&mut guard.0[0], Duration::from_secs(10), "the router").success());
+}
+
+#[test]
+fn a_robot_killed_on_the_last_voxel_is_relieved_of_its_voxel_and_cleared_by_the_agent_beside_it() {
+    let dir = scratch("last-voxel");
+    let run = dir.join("run.jsonl");
+    let out = trellis()
+        .args(["run", "tests/scenarios/failed-on-the-last-voxel.toml", "--kill", "0@1", "-q", "-o"])
+        .arg(&run)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "trellis run: {}", String::from_utf8_lossy(&out.stderr));
+    validate(&run);
+    let s = summary(&run);
+    assert_eq!(s["complete"], true);
+    assert_eq!(s["cleared"], 1);
+    let lines: Vec<serde_json::Value> = steps(&run).iter().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let t_of = |pred: &dyn Fn(&serde_json::Value) -> bool| {
+        lines.iter().find(|v| v["actions"].as_array().unwrap().iter().any(pred)).map(|v| v["t"].as_u64().unwrap())
+    };
+    // Killed when step 1 began, robot 0 fails at the start of step 1 or 2
+    // (when its agent's token goes before or after step 1's commit).
+    let failed = lines
+        .iter()
+        .find(|v| {
+            v["events"].as_array().is_some_and(|e| e.iter().any(|e| e["kind"] == "robot_failed" && e["robot"] == 0))
+        })
+        .map(|v| v["t"].as_u64().unwrap())
+        .expect("robot 0 fails");
+    assert!(failed <= 2, "robot 0 failed at step {failed}");
+    let took = t_of(&|a| a["robot"] == 1 && a["op"] == "take" && a["from"] == 0);
+    let cleared = t_of(&|a| a["robot"] == 1 && a["op"] == "clear" && a["target"] == 0).expect("robot 1 clears robot 0");
+    let lifted = t_of(&|a| a["op"] == "detach").expect("the last voxel is lifted");
+    // Robot 0 may have handed its voxel over itself in step 1, before it failed.
+    let handed = t_of(&|a| a["robot"] == 0 && a["op"] == "give");
+    assert!(took.is_some() || handed.is_some(), "robot 1 gets robot 0's voxel");
+    assert!(took.or(handed).unwrap() < cleared && cleared < lifted);
+    assert!(lines.iter().filter(|v| v["t"].as_u64().unwrap() >= failed).all(|v| v["actions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|a| a["robot"] != 0)));
+    // The server's report names the robot cleared.
+    let rep: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("run.summary.json")).unwrap()).unwrap();
+    assert_eq!(rep["server"]["cleared"][0][0], 0);
+}
+
+#[test]
+fn with_failures_drawn_by_the_server_the_process_run_matches_the_simulator_step_for_step() {
+    let dir = scratch("match-failures");
+    let run = dir.join("run.jsonl");
+    let sim = dir.join("sim.jsonl");
+    let args = ["--seed", "0", "--failures", "robot=0.005"];
+    let out = trellis().args(["run", TEST4, "-q", "-o"]).arg(&run).args(args).output().unwrap();
+    assert!(out.status.success(), "trellis run: {}", String::from_utf8_lossy(&out.stderr));
+    let out = trellis().args(["simulate", TEST4, "-o"]).arg(&sim).args(args).output().unwrap();
+    assert!(out.status.success(), "trellis simulate: {}", String::from_utf8_lossy(&out.stderr));
+    validate(&run);
+    let (a, b) = (steps(&run), steps(&sim));
+    assert_eq!(a, b, "the same steps, failures and clears");
+    let text = a.join("\n");
+    assert!(text.contains("robot_failed") && text.contains(r#""op":"clear""#), "a run with failures and clears");
 }

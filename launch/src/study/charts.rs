@@ -117,6 +117,72 @@ where
     Ok(())
 }
 
+/// Completion rate (left) and mean time of the completed runs (right)
+/// over the robot failure rate, for each of `tests` and each algorithm.
+fn degradation<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, rows: &[Row], tests: &[String]) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE)?;
+    let rates: Vec<f64> = std::iter::once(0.0).chain(super::runs::RATES).collect();
+    let series = |t: &String, alg: Algorithm| -> Vec<(f64, f64, Option<f64>)> {
+        rates
+            .iter()
+            .filter_map(|&rate| {
+                let exp = if rate == 0.0 { "tests" } else { "failures" };
+                let g =
+                    group(rows, |r| r.experiment == exp && &r.scenario == t && r.algorithm == alg && r.rate == rate);
+                (g.runs > 0).then(|| (rate, g.complete as f64 / g.runs as f64, g.time.map(|x| x.0)))
+            })
+            .collect()
+    };
+    let (left, right) = root.split_horizontally(root.dim_in_pixel().0 / 2);
+    let xmax = rates.last().copied().unwrap_or(0.01) * 1.05;
+    let tmax = tests
+        .iter()
+        .flat_map(|t| [Algorithm::Centralized, Algorithm::Distributed].map(|a| series(t, a)))
+        .flatten()
+        .filter_map(|p| p.2)
+        .fold(1.0f64, f64::max);
+    let palette = [BLUE, RED, GREEN, MAGENTA, CYAN];
+    let mut done = ChartBuilder::on(&left)
+        .caption("Completed runs over the failure rate", ("sans-serif", 18))
+        .margin(10)
+        .x_label_area_size(36)
+        .y_label_area_size(48)
+        .build_cartesian_2d(0.0..xmax, 0.0..1.05)?;
+    done.configure_mesh().x_desc("robot failure rate per step").y_desc("share completed").draw()?;
+    let mut time = ChartBuilder::on(&right)
+        .caption("Mean time of the completed runs", ("sans-serif", 18))
+        .margin(10)
+        .x_label_area_size(36)
+        .y_label_area_size(56)
+        .build_cartesian_2d(0.0..xmax, 0.0..tmax * 1.1)?;
+    time.configure_mesh().x_desc("robot failure rate per step").y_desc("assembly time (steps)").draw()?;
+    for (k, t) in tests.iter().enumerate() {
+        let color = palette[k % palette.len()];
+        for alg in [Algorithm::Centralized, Algorithm::Distributed] {
+            let pts = series(t, alg);
+            if pts.len() < 2 {
+                continue;
+            }
+            let style = if alg == Algorithm::Distributed { color.stroke_width(2) } else { color.stroke_width(1) };
+            let label = format!("{} {}", test_label(t), format!("{alg:?}").to_lowercase());
+            done.draw_series(LineSeries::new(pts.iter().map(|p| (p.0, p.1)), style))?
+                .label(label)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], style));
+            time.draw_series(LineSeries::new(pts.iter().filter_map(|p| p.2.map(|m| (p.0, m))), style))?;
+        }
+    }
+    done.configure_series_labels()
+        .position(SeriesLabelPosition::LowerLeft)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
+
 /// Writes every chart as PNG and SVG into `dir`; returns the files written.
 pub fn write_all(dir: &Path, rows: &[Row], tests: &[String]) -> Result<Vec<String>, String> {
     let mut out = Vec::new();
@@ -140,5 +206,13 @@ pub fn write_all(dir: &Path, rows: &[Row], tests: &[String]) -> Result<Vec<Strin
         lines(SVGBackend::new(&svg, (700, 450)).into_drawing_area(), rows, exp, n, title).map_err(e)?;
         out.extend([png.display().to_string(), svg.display().to_string()]);
     }
+    // How the algorithms degrade as failures grow, on tests 4, 5 and 7.
+    let picked: Vec<String> =
+        tests.iter().filter(|t| ["test4", "test5", "test7"].contains(&test_label(t).as_str())).cloned().collect();
+    let png = dir.join("failures.png");
+    degradation(BitMapBackend::new(&png, (1100, 450)).into_drawing_area(), rows, &picked).map_err(e)?;
+    let svg = dir.join("failures.svg");
+    degradation(SVGBackend::new(&svg, (1100, 450)).into_drawing_area(), rows, &picked).map_err(e)?;
+    out.extend([png.display().to_string(), svg.display().to_string()]);
     Ok(out)
 }

@@ -112,36 +112,77 @@ pub fn markdown(rows: &[Row], tests: &[String]) -> String {
         }
         let _ = writeln!(o);
     }
+    failures(&mut o, rows, tests);
+    o
+}
+
+/// The robot-failure table: how each algorithm degrades as failures grow.
+fn failures(o: &mut String, rows: &[Row], tests: &[String]) {
     let _ = writeln!(o, "## Robot failures\n");
     let _ = writeln!(
         o,
-        "Failure rate per robot per step. *Infeasible*: a robot failed standing on a voxel still to remove or \
-         in a cell still to fill, which no one can ever undo (MODEL.md rules 5 and 6); such runs stop at once.\n"
+        "Failure rate per robot per step, 10 seeds each (the centralized planner with replanning on tests 1 to 4 \
+         only: a search of tests 5 to 7 takes tens of seconds, one per failure). A failed robot stays where it is \
+         until a live neighbour clears it (MODEL.md v2), so a run can only be lost for want of live robots. \
+         *Luck allows*: the chance that the robots' summed lifetimes reach the robot-steps the failure-free run \
+         spent (robots × its mean time), which no algorithm can do without; compare it with the share completed. \
+         *No robot left*: runs that ended with every robot failed. *Other*: runs that stopped otherwise (named \
+         below the table). *Cleared*: robots cleared per run. *Overhead*: the completed runs' mean time over the \
+         failure-free mean.\n"
     );
-    let _ = writeln!(o, "| test | algorithm | rate | complete | infeasible | time | distance |");
-    let _ = writeln!(o, "|---|---|---:|---:|---:|---:|---:|");
+    let _ = writeln!(
+        o,
+        "| test | algorithm | rate | complete | luck allows | no robot left | other | cleared | time | overhead |"
+    );
+    let _ = writeln!(o, "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+    let mut others = Vec::new();
     for t in tests {
         for alg in [Algorithm::Centralized, Algorithm::Distributed] {
+            let base = group(rows, |r| r.experiment == "tests" && &r.scenario == t && r.algorithm == alg);
+            let robots = rows.iter().find(|r| &r.scenario == t).map_or(0, |r| r.robots);
             for rate in std::iter::once(0.0).chain(RATES) {
                 let exp = if rate == 0.0 { "tests" } else { "failures" };
-                let g =
-                    group(rows, |r| r.experiment == exp && &r.scenario == t && r.algorithm == alg && r.rate == rate);
+                let pick = |r: &Row| r.experiment == exp && &r.scenario == t && r.algorithm == alg && r.rate == rate;
+                let g = group(rows, pick);
                 if g.runs == 0 {
                     continue;
                 }
+                let sel: Vec<&Row> = rows.iter().filter(|r| pick(r)).collect();
+                let lost = sel.iter().filter(|r| !r.complete && r.note.contains("no live robot")).count();
+                let other: Vec<&&Row> =
+                    sel.iter().filter(|r| !r.complete && !r.note.contains("no live robot")).collect();
+                others.extend(
+                    other
+                        .iter()
+                        .map(|r| format!("{} {:?} rate {rate} seed {}: {}", test_label(t), alg, r.seed, r.note)),
+                );
+                let cleared = sel.iter().map(|r| r.cleared as f64).sum::<f64>() / sel.len() as f64;
+                let luck = base.time.map(|(m, _)| {
+                    let work = (m * robots as f64).round() as u64;
+                    trellis_core::exposure::lifetimes_suffice(robots as u32, work, rate)
+                });
+                let overhead = match (g.time, base.time) {
+                    (Some((m, _)), Some((b, _))) if b > 0.0 => format!("{:+.0}%", (m / b - 1.0) * 100.0),
+                    _ => "—".into(),
+                };
                 let _ = writeln!(
                     o,
-                    "| {} | {:?} | {rate} | {}/{} | {} | {} | {} |",
+                    "| {} | {:?} | {rate} | {}/{} | {} | {lost} | {} | {cleared:.1} | {} | {overhead} |",
                     test_label(t),
                     alg,
                     g.complete,
                     g.runs,
-                    g.infeasible,
+                    luck.map_or("—".into(), |p| format!("{:.0}%", p * 100.0)),
+                    other.len(),
                     ms(g.time),
-                    ms(g.distance)
                 );
             }
         }
     }
-    o
+    if !others.is_empty() {
+        let _ = writeln!(o, "\nRuns that stopped with a live robot left:\n");
+        for x in others {
+            let _ = writeln!(o, "- {x}");
+        }
+    }
 }

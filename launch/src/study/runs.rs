@@ -78,6 +78,9 @@ pub struct Row {
     pub distance: u64,
     /// Handoffs.
     pub handoffs: u64,
+    /// Failed robots cleared off the structure.
+    #[serde(default)]
+    pub cleared: u64,
     /// Wall time of the run.
     pub wall_ms: u64,
     /// Why it did not complete, if it did not.
@@ -91,6 +94,7 @@ impl Row {
         self.makespan = summary.makespan;
         self.distance = summary.distance;
         self.handoffs = summary.handoffs;
+        self.cleared = summary.cleared;
         if let Some(why) = stopped {
             self.infeasible = why.starts_with("infeasible");
             self.note = why;
@@ -123,6 +127,7 @@ pub fn execute_run(spec: &RunSpec, root: &Path, budget: &Budget) -> Row {
         makespan: 0,
         distance: 0,
         handoffs: 0,
+        cleared: 0,
         wall_ms: 0,
         note: String::new(),
     };
@@ -177,7 +182,7 @@ pub const TESTS: [&str; 7] = [
 ];
 
 /// The failure rates compared (0 is the tests experiment itself).
-pub const RATES: [f64; 2] = [0.001, 0.005];
+pub const RATES: [f64; 4] = [0.001, 0.002, 0.005, 0.01];
 
 /// Every run of the study with `seeds` seeds for the distributed runs.
 pub fn plan_runs(seeds: u64) -> Vec<RunSpec> {
@@ -223,8 +228,8 @@ pub fn plan_runs(seeds: u64) -> Vec<RunSpec> {
             }
         }
         // The planner with replanning, on the tests it plans in a few
-        // seconds (each failure costs a search; tests 5 to 7 take 13 to
-        // 21 s a search, which would make the experiments take an hour).
+        // seconds (each failure costs a search; tests 5 to 7 take tens of
+        // seconds a search, which would make the experiments take hours).
         for t in &TESTS[..4] {
             for seed in 0..seeds {
                 v.push(run("failures", t, None, seed, Algorithm::Centralized, rate));

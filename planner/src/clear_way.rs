@@ -1,0 +1,131 @@
+//! Clearing the way: the steps that bring one live robot beside a failed one
+//! and take its voxel or clear it, for a replan that the joint search
+//! cannot make.
+//!
+//! A failed robot on the work (standing on a voxel still to remove, in or
+//! beside a cell still to fill) can leave bounded mode with no plan within
+//! its budget: the compiler's order has the voxels under and around it next,
+//! and none can go while it stands there. A single robot's walk to it is a
+//! breadth-first search over that robot's poses on the lattice as it is,
+//! the others standing still; then the joint search plans the rest. The walk
+//! is not optimal for the swarm, only a way out.
+
+use std::collections::VecDeque;
+use trellis_core::{Action, Configuration, Dir, Pose, RobotAction, Scenario};
+
+/// The poses a walk explores at most (a bound on the work of one call).
+const MAX_POSES: usize = 1 << 20;
+
+/// The steps (one robot action each) by which the nearest empty live robot
+/// walks beside a failed robot that holds a voxel or stands in the way of
+/// work, and then takes the voxel or clears the robot; `None` when no such
+/// failed robot is left or none can be reached on the lattice as it is.
+pub fn clear_way(s: &Scenario, cfg: &Configuration) -> Option<Vec<Vec<RobotAction>>> {
+    let blocks = |p: Pose| {
+        let l = &cfg.lattice;
+        let work = |c| if l.contains(c) { is_disassembly(s, c) } else { is_assembly(s, c) };
+        (l.contains(p.foot) && is_disassembly(s, p.foot)) || is_assembly(s, p.body()) || p.body().neighbours().any(work)
+    };
+    let targets: Vec<_> = cfg.robots().iter().filter(|r| r.failed && (r.carrying || blocks(r.pose))).collect();
+    if targets.is_empty() {
+        return None;
+    }
+    cfg.robots()
+        .iter()
+        .filter(|r| !r.failed && !r.carrying)
+        .filter_map(|r| walk(s, cfg, r.id, &targets.iter().map(|t| t.id).collect::<Vec<_>>()))
+        .min_by_key(Vec::len)
+}
+
+fn is_disassembly(s: &Scenario, c: trellis_core::Cell) -> bool {
+    s.initial.contains(c) && !s.target.contains(c)
+}
+
+fn is_assembly(s: &Scenario, c: trellis_core::Cell) -> bool {
+    s.target.contains(c) && !s.initial.contains(c)
+}
+
+/// Robot `me`'s shortest walk to a pose beside one of `targets`, then the
+/// take or the clear.
+fn walk(s: &Scenario, cfg: &Configuration, me: u32, targets: &[u32]) -> Option<Vec<Vec<RobotAction>>> {
+    let l = &cfg.lattice;
+    let robot = cfg.robot(me)?;
+    let others: Vec<_> = cfg.robots().iter().filter(|r| r.id != me).map(|r| r.body()).collect();
+    let in_plane = |d: Dir| s.plane.is_none_or(|p| p.contains(d));
+    let finish = |p: Pose| {
+        targets.iter().filter_map(|&t| cfg.robot(t)).find(|t| t.body().is_adjacent(p.body())).map(|t| {
+            if t.carrying {
+                Action::Take(t.id)
+            } else {
+                Action::Clear(t.id)
+            }
+        })
+    };
+    let mut seen: rustc_hash::FxHashMap<Pose, (Pose, Dir)> = Default::default();
+    let mut queue = VecDeque::from([robot.pose]);
+    let start = robot.pose;
+    while let Some(p) = queue.pop_front() {
+        if let Some(last) = finish(p) {
+            let mut steps = vec![vec![RobotAction::new(me, last)]];
+            let mut at = p;
+            while at != start {
+                let (from, d) = seen[&at];
+                steps.push(vec![RobotAction::new(me, Action::Move(d))]);
+                at = from;
+            }
+            steps.reverse();
+            return Some(steps);
+        }
+        if seen.len() >= MAX_POSES {
+            return None;
+        }
+        for d in p.normal.tangents().into_iter().filter(|&d| in_plane(d)) {
+            let (q, _) = p.moved(d, l);
+            if q == start || seen.contains_key(&q) || !s.bounds.contains(q.body()) || others.contains(&q.body()) {
+                continue;
+            }
+            seen.insert(q, (p, d));
+            queue.push_back(q);
+        }
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use trellis_core::{Cell, Stepper};
+
+    #[test]
+    fn the_live_robot_walks_beside_the_failed_one_on_the_work_and_clears_it() {
+        let src = r#"
+            name = "row"
+            [initial]
+            box = { min = [0, 0, 0], max = [4, 0, 0] }
+            [target]
+            box = { min = [1, 0, 0], max = [5, 0, 0] }
+            [[robots]]
+            id = 0
+            foot = [0, 0, 0]
+            normal = "+z"
+            [[robots]]
+            id = 1
+            foot = [4, 0, 0]
+            normal = "+z"
+        "#;
+        let s = Scenario::from_toml(src, "row").unwrap();
+        let mut cfg = s.configuration();
+        cfg.robots_mut()[0].failed = true;
+        let steps = clear_way(&s, &cfg).expect("robot 1 can reach robot 0");
+        assert_eq!(steps.last().unwrap(), &vec![RobotAction::new(1, Action::Clear(0))]);
+        assert_eq!(steps.len(), 4, "three moves along the top, then the clear");
+        let mut stepper = Stepper::new();
+        for step in &steps {
+            stepper.apply(&mut cfg, &s.rules(), step, &[]).unwrap();
+        }
+        assert!(cfg.robot(0).is_none());
+        assert_eq!(cfg.robot(1).unwrap().pose.foot, Cell::new(1, 0, 0));
+        // With nobody failed there is nothing to clear.
+        assert_eq!(clear_way(&s, &s.configuration()), None);
+    }
+}
