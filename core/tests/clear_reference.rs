@@ -461,3 +461,72 @@ fn the_random_steps_exercise_clears_and_every_kind_of_outcome() {
         assert!(rules.contains(&r), "rule {r} never broken: {rules:?}");
     }
 }
+
+/// A trace of the pair above, as text: the header (at `version`), a take,
+/// an attach, a clear and the summary line (without `cleared`, as version
+/// 1 wrote it, when `v1_summary`).
+fn trace_text(version: u32, with_clear: bool, v1_summary: bool) -> String {
+    use trellis_core::{Header, Scenario};
+    let src = r#"
+        name = "pair"
+        bounds = { min = [-4, -4, -3], max = [4, 4, 3] }
+        [initial]
+        box = { min = [0, 0, 0], max = [2, 0, 0] }
+        [target]
+        box = { min = [-1, 0, 0], max = [2, 0, 0] }
+        [[robots]]
+        id = 0
+        foot = [0, 0, 0]
+        normal = "+z"
+        [[robots]]
+        id = 1
+        foot = [1, 0, 0]
+        normal = "+z"
+        carrying = true
+    "#;
+    let s = Scenario::from_toml(src, "pair").unwrap();
+    let mut h = Header::new(s.to_file(), "hand", serde_json::json!({}), 0);
+    h.version = version;
+    let mut out = serde_json::to_string(&h).unwrap() + "\n";
+    out += r#"{"t":1,"actions":[{"robot":0,"op":"take","from":1}],"events":[{"kind":"robot_failed","robot":1}]}"#;
+    out += "\n";
+    out += r#"{"t":2,"actions":[{"robot":0,"op":"attach","dir":"-x"}]}"#;
+    out += "\n";
+    let cleared = if with_clear {
+        out += r#"{"t":3,"actions":[{"robot":0,"op":"clear","target":1}]}"#;
+        out += "\n";
+        1
+    } else {
+        0
+    };
+    out += &if v1_summary {
+        r#"{"summary":{"complete":true,"makespan":2,"distance":0,"detaches":0,"attaches":1,"handoffs":1,"waits":0,"failed_actions":0}}"#.to_string()
+    } else {
+        format!(
+            r#"{{"summary":{{"complete":true,"makespan":2,"distance":0,"detaches":0,"attaches":1,"handoffs":1,"cleared":{cleared},"waits":0,"failed_actions":0}}}}"#
+        )
+    };
+    out + "\n"
+}
+
+#[test]
+fn version_one_traces_still_validate_and_a_clear_needs_version_two() {
+    use trellis_core::trace::TraceReader;
+    use trellis_core::validate::validate;
+    let check = |text: String| validate(TraceReader::new(text.as_bytes(), "mem").unwrap());
+    // Version 1, its summary without `cleared`: valid, cleared read as 0.
+    let v = check(trace_text(1, false, true)).unwrap();
+    assert!(v.mismatches().is_empty(), "{:?}", v.mismatches());
+    assert_eq!(v.recomputed.cleared, 0);
+    // Version 2 with a clear: valid, and the clear is counted.
+    let v = check(trace_text(2, true, false)).unwrap();
+    assert!(v.mismatches().is_empty(), "{:?}", v.mismatches());
+    assert_eq!(v.recomputed.cleared, 1);
+    assert!(v.last.robot(1).is_none());
+    // A clear in a version 1 trace is refused, naming the step and the robot.
+    let err = check(trace_text(1, true, true)).unwrap_err().to_string();
+    assert!(err.contains("t=3: robot 0 clears") && err.contains("version 2"), "{err}");
+    // Version 3 is not read.
+    let err = TraceReader::new(trace_text(3, false, false).as_bytes(), "mem").err().unwrap().to_string();
+    assert!(err.contains("version 3 is not supported"), "{err}");
+}
