@@ -394,3 +394,34 @@ fn with_failures_drawn_every_run_completes_or_loses_every_robot() {
         }
     }
 }
+
+#[test]
+fn a_robot_beside_a_failed_one_on_the_work_clears_it_first_and_of_two_the_lower_id_does() {
+    // Robot 1 failed standing on the plate's voxel to remove; robot 0 beside it.
+    let (_, map, views) = plate_with_robot_1_at("[6, 1, 0]", "+z");
+    let mut v0 = views[0].clone();
+    for o in &mut v0.robots {
+        o.failed = true;
+    }
+    let mut rng = trellis_robot_agent::robot_rng(0, 0);
+    let p0 = policy::propose(&v0, &map, &Default::default(), &mut rng);
+    assert_eq!(p0.first(), Action::Clear(1), "{:?}", p0.ranked);
+    // Two robots beside one failed robot both propose to clear it: the
+    // lower id keeps its clear, the other takes its next choice.
+    let dead = Robot { failed: true, ..robot(1, Cell::new(1, 0, 0), Dir::PosZ) };
+    let cells: Vec<Cell> = (0..3).map(|x| Cell::new(x, 0, 0)).collect();
+    let view = |me: Robot, other: Robot| View {
+        t: 1,
+        me,
+        radius: 2,
+        cells: cells.clone(),
+        robots: vec![dead, other],
+        front: FRONT,
+        guide: vec![],
+    };
+    let (a, b) = (robot(0, Cell::new(0, 0, 0), Dir::PosZ), robot(2, Cell::new(2, 0, 0), Dir::PosZ));
+    let p = Proposal { ranked: vec![Action::Clear(1), Action::Wait] };
+    let intents = [(0, Action::Clear(1)), (1, Action::Wait), (2, Action::Clear(1))];
+    assert_eq!(policy::resolve(&view(a, b), &p, &intents), Action::Clear(1));
+    assert_eq!(policy::resolve(&view(b, a), &p, &intents), Action::Wait);
+}
