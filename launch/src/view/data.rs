@@ -172,3 +172,31 @@ pub fn build<R: BufRead>(input: R, path: &str, live: bool) -> anyhow::Result<Vie
         live,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_cleared_robot_keeps_its_index_and_leaves_at_its_step() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let s = trellis_core::Scenario::load(&root.join("tests/scenarios/failed-on-the-last-voxel.toml")).unwrap();
+        let map = trellis_compiler::compile(&s, trellis_compiler::Ordering::Auto);
+        let p = trellis_lattice_server::SimParams { kills: vec![(0, 1)], ..Default::default() };
+        let out = trellis_lattice_server::simulate(&s, &map, &p, &mut |_| {});
+        let header = trellis_core::Header::new(s.to_file(), "gradient", serde_json::json!({}), 0);
+        let mut w = trellis_core::TraceWriter::new(Vec::new(), &header).unwrap();
+        for r in &out.records {
+            w.step(r).unwrap();
+        }
+        let bytes = w.finish(&out.summary).unwrap();
+        let v = build(&bytes[..], "mem", false).unwrap();
+        let (t, d) = v.steps.iter().enumerate().find(|(_, d)| !d.x.is_empty()).expect("a clear");
+        assert_eq!(d.x, vec![[1, 0]], "robot 1 (index 1) clears robot 0 (index 0)");
+        let gone = d.r.iter().find(|r| r[0] == 0).expect("robot 0's last state");
+        assert_eq!(gone[7] as usize, t + 1, "marked cleared at its step");
+        assert_eq!(gone[6], 1, "failed");
+        // Robot 1 keeps index 1 in every later step.
+        assert!(v.steps[t + 1..].iter().flat_map(|d| &d.r).all(|r| r[0] == 1));
+    }
+}
