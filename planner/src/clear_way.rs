@@ -1,6 +1,6 @@
 //! Clearing the way: the steps that bring one live robot beside a failed one
-//! and take its voxel or clear it, for a replan that the joint search
-//! cannot make.
+//! and take its voxel or clear it (a carrier attaches its own voxel first),
+//! for a replan that the joint search cannot make.
 //!
 //! A failed robot on the work (standing on a voxel still to remove, in or
 //! beside a cell still to fill) can leave bounded mode with no plan within
@@ -16,25 +16,24 @@ use trellis_core::{Action, Configuration, Dir, Pose, RobotAction, Scenario};
 /// The poses a walk explores at most (a bound on the work of one call).
 const MAX_POSES: usize = 1 << 20;
 
-/// The steps (one robot action each) by which the nearest empty live robot
-/// walks beside a failed robot that holds a voxel or stands in the way of
-/// work, and then takes the voxel or clears the robot; `None` when no such
-/// failed robot is left or none can be reached on the lattice as it is.
+/// The steps (one robot action each) by which the nearest live robot walks
+/// beside a failed robot, and then takes its voxel or clears it: one
+/// that holds a voxel or stands in the way of work if there is one, else
+/// any (each failed robot left is a robot more in the joint search, and an
+/// obstacle); `None` when no failed robot is left or none can be reached on
+/// the lattice as it is.
 pub fn clear_way(s: &Scenario, cfg: &Configuration) -> Option<Vec<Vec<RobotAction>>> {
     let blocks = |p: Pose| {
         let l = &cfg.lattice;
         let work = |c| if l.contains(c) { is_disassembly(s, c) } else { is_assembly(s, c) };
         (l.contains(p.foot) && is_disassembly(s, p.foot)) || is_assembly(s, p.body()) || p.body().neighbours().any(work)
     };
-    let targets: Vec<_> = cfg.robots().iter().filter(|r| r.failed && (r.carrying || blocks(r.pose))).collect();
-    if targets.is_empty() {
-        return None;
-    }
-    cfg.robots()
-        .iter()
-        .filter(|r| !r.failed && !r.carrying)
-        .filter_map(|r| walk(s, cfg, r.id, &targets.iter().map(|t| t.id).collect::<Vec<_>>()))
-        .min_by_key(Vec::len)
+    let urgent: Vec<u32> =
+        cfg.robots().iter().filter(|r| r.failed && (r.carrying || blocks(r.pose))).map(|r| r.id).collect();
+    let any: Vec<u32> = cfg.robots().iter().filter(|r| r.failed).map(|r| r.id).collect();
+    [urgent, any].into_iter().filter(|t| !t.is_empty()).find_map(|targets| {
+        cfg.robots().iter().filter(|r| !r.failed).filter_map(|r| way_of(s, cfg, r.id, &targets)).min_by_key(Vec::len)
+    })
 }
 
 fn is_disassembly(s: &Scenario, c: trellis_core::Cell) -> bool {
@@ -45,13 +44,31 @@ fn is_assembly(s: &Scenario, c: trellis_core::Cell) -> bool {
     s.target.contains(c) && !s.initial.contains(c)
 }
 
-/// Robot `me`'s shortest walk to a pose beside one of `targets`, then the
-/// take or the clear.
-fn walk(s: &Scenario, cfg: &Configuration, me: u32, targets: &[u32]) -> Option<Vec<Vec<RobotAction>>> {
-    let l = &cfg.lattice;
-    let robot = cfg.robot(me)?;
-    let others: Vec<_> = cfg.robots().iter().filter(|r| r.id != me).map(|r| r.body()).collect();
-    let in_plane = |d: Dir| s.plane.is_none_or(|p| p.contains(d));
+/// Robot `me`'s way to one of `targets`: a carrier first walks to a cell
+/// still to fill and attaches its voxel there (a robot with a voxel can
+/// neither take one nor clear), then the shortest walk beside a target and
+/// the take or the clear.
+fn way_of(s: &Scenario, cfg: &Configuration, me: u32, targets: &[u32]) -> Option<Vec<Vec<RobotAction>>> {
+    let mut steps = Vec::new();
+    let mut cfg = std::borrow::Cow::Borrowed(cfg);
+    if cfg.robot(me)?.carrying {
+        let l = &cfg.lattice;
+        let bodies: Vec<_> = cfg.robots().iter().map(|r| r.body()).collect();
+        let attach = |p: Pose| {
+            p.normal.tangents().into_iter().filter(|&d| s.plane.is_none_or(|pl| pl.contains(d))).find_map(|d| {
+                let c = p.foot.step(d);
+                let free = !l.contains(c) && !l.contains(c.step(p.normal)) && !bodies.contains(&c);
+                (free && is_assembly(s, c) && s.bounds.contains(c)).then_some(Action::Attach(d))
+            })
+        };
+        steps = path(s, &cfg, me, &attach)?;
+        let mut next = cfg.into_owned();
+        let mut stepper = trellis_core::Stepper::new();
+        for step in &steps {
+            stepper.apply(&mut next, &s.rules(), step, &[]).ok()?;
+        }
+        cfg = std::borrow::Cow::Owned(next);
+    }
     let finish = |p: Pose| {
         targets.iter().filter_map(|&t| cfg.robot(t)).find(|t| t.body().is_adjacent(p.body())).map(|t| {
             if t.carrying {
@@ -61,6 +78,22 @@ fn walk(s: &Scenario, cfg: &Configuration, me: u32, targets: &[u32]) -> Option<V
             }
         })
     };
+    steps.extend(path(s, &cfg, me, &finish)?);
+    Some(steps)
+}
+
+/// The shortest walk of robot `me` (the others standing still) to a pose
+/// where `finish` names an action, then that action; one step each.
+fn path(
+    s: &Scenario,
+    cfg: &Configuration,
+    me: u32,
+    finish: &dyn Fn(Pose) -> Option<Action>,
+) -> Option<Vec<Vec<RobotAction>>> {
+    let l = &cfg.lattice;
+    let robot = cfg.robot(me)?;
+    let others: Vec<_> = cfg.robots().iter().filter(|r| r.id != me).map(|r| r.body()).collect();
+    let in_plane = |d: Dir| s.plane.is_none_or(|p| p.contains(d));
     let mut seen: rustc_hash::FxHashMap<Pose, (Pose, Dir)> = Default::default();
     let mut queue = VecDeque::from([robot.pose]);
     let start = robot.pose;
@@ -127,5 +160,16 @@ mod tests {
         assert_eq!(cfg.robot(1).unwrap().pose.foot, Cell::new(1, 0, 0));
         // With nobody failed there is nothing to clear.
         assert_eq!(clear_way(&s, &s.configuration()), None);
+        // A carrier first puts its voxel into the cell still to fill beside it.
+        let mut cfg = s.configuration();
+        cfg.robots_mut()[0].failed = true;
+        cfg.robots_mut()[1].carrying = true;
+        let steps = clear_way(&s, &cfg).expect("robot 1 attaches, then reaches robot 0");
+        assert_eq!(steps[0], vec![RobotAction::new(1, Action::Attach(trellis_core::Dir::PosX))]);
+        assert_eq!(steps.last().unwrap(), &vec![RobotAction::new(1, Action::Clear(0))]);
+        for step in &steps {
+            stepper.apply(&mut cfg, &s.rules(), step, &[]).unwrap();
+        }
+        assert!(cfg.robot(0).is_none() && cfg.lattice.contains(Cell::new(5, 0, 0)));
     }
 }

@@ -82,13 +82,19 @@ pub fn execute(
             // A replan takes the first plan it finds: the run is waiting.
             let quick = SearchParams { refine: false, ..params.search.clone() };
             // A failed robot on the work can leave the joint search with no
-            // plan within its budget: a live robot then walks to it and
-            // clears it (or takes its voxel) first ([`crate::clear_way`]),
-            // and the search plans the rest when that is done.
+            // plan within its budget: a live robot then walks to a failed
+            // robot and clears it (or takes its voxel) first
+            // ([`crate::clear_way`]), and the search plans the rest when
+            // that is done. Where no robot can, bounded mode searches
+            // once more without the compiler's order, whose next voxels may
+            // all wait behind the failed robot.
             let found = search(scenario, &cfg, &quick, progress).or_else(|e| match e {
                 SearchError::NotFound { .. } | SearchError::Memory { .. } | SearchError::Time { .. } => {
                     match crate::clear_way::clear_way(scenario, &cfg) {
                         Some(steps) => Ok((Plan { steps }, SearchStats::default())),
+                        None if quick.ordered && cfg.robots().iter().any(|r| r.failed) => {
+                            search(scenario, &cfg, &SearchParams { ordered: false, ..quick.clone() }, progress)
+                        }
                         None => Err(e),
                     }
                 }

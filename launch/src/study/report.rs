@@ -125,7 +125,8 @@ fn failures(o: &mut String, rows: &[Row], tests: &[String]) {
          only: a search of tests 5 to 7 takes tens of seconds, one per failure). A failed robot stays where it is \
          until a live neighbour clears it (MODEL.md v2), so a run can only be lost for want of live robots. \
          *Luck allows*: the chance that the robots' summed lifetimes reach the robot-steps the failure-free run \
-         spent (robots × its mean time), which no algorithm can do without; compare it with the share completed. \
+         spent (robots × its mean time): a reference, not a bound (robots that fail late leave less idle time to \
+         spend, and the survivors may finish with fewer robot-steps). \
          *No robot left*: runs that ended with every robot failed. *Other*: runs that stopped otherwise (named \
          below the table). *Cleared*: robots cleared per run. *Overhead*: the completed runs' mean time over the \
          failure-free mean.\n"
