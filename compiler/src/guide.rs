@@ -21,7 +21,7 @@ pub struct Guide {
     /// The lattice the fields were computed over (for face indices).
     lattice: Lattice,
     /// Per face: moves to the nearest face from which a voxel next in the
-    /// removal order can be detached (or a failed robot's voxel taken).
+    /// removal order can be detached (or a failed robot taken from or cleared).
     to_d: Vec<u16>,
     /// Per face: moves to the nearest face from which a cell next in the
     /// addition order can be filled.
@@ -32,7 +32,8 @@ impl Guide {
     /// The fields over `l`, toward the voxels and the empty cells that are
     /// next in the order ([`next_in_order`]: in the front's window, none
     /// lower-ranked left near them) and the bodies next to the cells in
-    /// `stranded` (voxels held by failed robots). Leading robots to work
+    /// `stranded` (the bodies of failed robots that hold a voxel or block
+    /// work: the ones a neighbour must take a voxel from or clear). Leading robots to work
     /// of the window that must still wait brought them where they could do
     /// nothing (and on test1 the single robot took 405 steps, now 149).
     /// `work`: the window's voxels still to remove and cells still to fill
