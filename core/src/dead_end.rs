@@ -55,6 +55,20 @@ impl Regions for DeadEnds {
     }
 }
 
+impl Regions for Scenario {
+    fn is_disassembly(&self, c: Cell) -> bool {
+        self.initial.contains(c) && !self.target.contains(c)
+    }
+
+    fn is_assembly(&self, c: Cell) -> bool {
+        self.target.contains(c) && !self.initial.contains(c)
+    }
+
+    fn plane(&self) -> Option<Plane> {
+        self.plane
+    }
+}
+
 impl DeadEnds {
     /// The test for `s`.
     pub fn new(s: &Scenario) -> Self {

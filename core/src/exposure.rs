@@ -46,6 +46,17 @@ pub enum Hazard {
     InCellToFill(Cell),
 }
 
+/// Whether a failed robot in `pose` blocks work, by `filled` (whether a
+/// cell holds a voxel): it stands on a voxel still to remove (rule 6 keeps
+/// that voxel), its body is in a cell still to fill (rule 5), or its body
+/// is next to either (it holds the lifting cell, or the body cell of a pose
+/// that acts on it). Such a robot must be cleared before that work is done.
+pub fn blocks_work(r: &impl crate::dead_end::Regions, filled: impl Fn(Cell) -> bool, pose: Pose) -> bool {
+    let work = |c: Cell| if filled(c) { r.is_disassembly(c) } else { r.is_assembly(c) };
+    let (foot, body) = (pose.foot, pose.body());
+    (filled(foot) && r.is_disassembly(foot)) || r.is_assembly(body) || body.neighbours().any(work)
+}
+
 /// The hazard of a robot in `pose` on `lattice` (the current one) of `s`.
 pub fn hazard(s: &Scenario, lattice: &Lattice, pose: Pose) -> Option<Hazard> {
     let (f, b) = (pose.foot, pose.body());

@@ -7,7 +7,7 @@
 
 use crate::action::{Action, Event, RobotAction};
 use crate::config::Configuration;
-use crate::exposure::{hazard, Hazard};
+use crate::exposure::{blocks_work, hazard, Hazard};
 use crate::scenario::Scenario;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -120,14 +120,13 @@ pub fn infeasibility(s: &Scenario, cfg: &Configuration) -> Option<String> {
     if live.is_empty() {
         return Some("infeasible: no live robot is left".into());
     }
-    cfg.robots().iter().filter(|r| r.failed).find_map(|r| {
-        let needs = if r.carrying {
-            "carries a voxel"
-        } else {
-            match hazard(s, &cfg.lattice, r.pose)? {
-                Hazard::OnVoxelToRemove(_) => "stands on a voxel still to remove",
-                Hazard::InCellToFill(_) => "is in a cell still to fill",
-            }
+    let filled = |c| cfg.lattice.contains(c);
+    cfg.robots().iter().filter(|r| r.failed && (r.carrying || blocks_work(s, filled, r.pose))).find_map(|r| {
+        let needs = match (r.carrying, hazard(s, &cfg.lattice, r.pose)) {
+            (true, _) => "carries a voxel",
+            (false, Some(Hazard::OnVoxelToRemove(_))) => "stands on a voxel still to remove",
+            (false, Some(Hazard::InCellToFill(_))) => "is in a cell still to fill",
+            (false, None) => "is beside a voxel or cell still to change",
         };
         (!reachable(s, &live, r.body())).then(|| {
             format!(

@@ -559,30 +559,13 @@ impl Stepper {
                     }
                 }
             }
-            self.requested_clear.sort_unstable();
-            for w in self.requested_clear.windows(2) {
-                if w[0].0 == w[1].0 {
-                    return Err(violation(
-                        4,
-                        vec![w[0].1, w[1].1],
-                        format!(
-                            "robots {} and {} both clear robot {}",
-                            robots[w[0].1].id, robots[w[1].1].id, robots[w[0].0].id
-                        ),
-                    ));
-                }
-            }
-            self.taken_failed.sort_unstable();
-            for w in self.taken_failed.windows(2) {
-                if w[0].0 == w[1].0 {
-                    return Err(violation(
-                        4,
-                        vec![w[0].1, w[1].1],
-                        format!(
-                            "robots {} and {} both take the voxel of failed robot {}",
-                            robots[w[0].1].id, robots[w[1].1].id, robots[w[0].0].id
-                        ),
-                    ));
+            // One clear per robot, and one take per failed robot's voxel.
+            for (list, what) in
+                [(&mut self.requested_clear, "clear robot"), (&mut self.taken_failed, "take the voxel of failed robot")]
+            {
+                if let Some((j, a, b)) = first_repeat(list) {
+                    let (a_id, b_id, j_id) = (robots[a].id, robots[b].id, robots[j].id);
+                    return Err(violation(4, vec![a, b], format!("robots {a_id} and {b_id} both {what} {j_id}")));
                 }
             }
             // Rule 5: an attached cell is nobody's body cell.
@@ -685,6 +668,13 @@ impl Stepper {
     pub fn last_cleared(&self) -> impl Iterator<Item = usize> + '_ {
         self.cleared.iter().enumerate().filter(|(_, &c)| c).map(|(i, _)| i)
     }
+}
+
+/// The first key that two entries of `list` (key, robot) share, with the
+/// two robots; sorts `list`.
+fn first_repeat(list: &mut [(usize, usize)]) -> Option<(usize, usize, usize)> {
+    list.sort_unstable();
+    list.windows(2).find(|w| w[0].0 == w[1].0).map(|w| (w[0].0, w[0].1, w[1].1))
 }
 
 /// Applies one step to a copy of `cfg`: the next configuration, or the rule it breaks.

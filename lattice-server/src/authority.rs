@@ -111,7 +111,7 @@ impl Authority {
             let stranded: Vec<Cell> = cfg
                 .robots()
                 .iter()
-                .filter(|r| r.failed && (r.carrying || trellis_robot_agent::policy::blocks_work(map, filled, r.pose)))
+                .filter(|r| r.failed && (r.carrying || trellis_core::exposure::blocks_work(map, filled, r.pose)))
                 .map(|r| r.body())
                 .collect();
             let mut failed: Vec<Cell> = cfg.robots().iter().filter(|r| r.failed).map(|r| r.body()).collect();

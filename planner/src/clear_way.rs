@@ -11,6 +11,8 @@
 //! is not optimal for the swarm, only a way out.
 
 use std::collections::VecDeque;
+use trellis_core::dead_end::Regions;
+use trellis_core::exposure::blocks_work;
 use trellis_core::{Action, Configuration, Dir, Pose, RobotAction, Scenario};
 
 /// The poses a walk explores at most (a bound on the work of one call).
@@ -23,25 +25,13 @@ const MAX_POSES: usize = 1 << 20;
 /// obstacle); `None` when no failed robot is left or none can be reached on
 /// the lattice as it is.
 pub fn clear_way(s: &Scenario, cfg: &Configuration) -> Option<Vec<Vec<RobotAction>>> {
-    let blocks = |p: Pose| {
-        let l = &cfg.lattice;
-        let work = |c| if l.contains(c) { is_disassembly(s, c) } else { is_assembly(s, c) };
-        (l.contains(p.foot) && is_disassembly(s, p.foot)) || is_assembly(s, p.body()) || p.body().neighbours().any(work)
-    };
+    let blocks = |p: Pose| blocks_work(s, |c| cfg.lattice.contains(c), p);
     let urgent: Vec<u32> =
         cfg.robots().iter().filter(|r| r.failed && (r.carrying || blocks(r.pose))).map(|r| r.id).collect();
     let any: Vec<u32> = cfg.robots().iter().filter(|r| r.failed).map(|r| r.id).collect();
     [urgent, any].into_iter().filter(|t| !t.is_empty()).find_map(|targets| {
         cfg.robots().iter().filter(|r| !r.failed).filter_map(|r| way_of(s, cfg, r.id, &targets)).min_by_key(Vec::len)
     })
-}
-
-fn is_disassembly(s: &Scenario, c: trellis_core::Cell) -> bool {
-    s.initial.contains(c) && !s.target.contains(c)
-}
-
-fn is_assembly(s: &Scenario, c: trellis_core::Cell) -> bool {
-    s.target.contains(c) && !s.initial.contains(c)
 }
 
 /// Robot `me`'s way to one of `targets`: a carrier first walks to a cell
@@ -58,7 +48,7 @@ fn way_of(s: &Scenario, cfg: &Configuration, me: u32, targets: &[u32]) -> Option
             p.normal.tangents().into_iter().filter(|&d| s.plane.is_none_or(|pl| pl.contains(d))).find_map(|d| {
                 let c = p.foot.step(d);
                 let free = !l.contains(c) && !l.contains(c.step(p.normal)) && !bodies.contains(&c);
-                (free && is_assembly(s, c) && s.bounds.contains(c)).then_some(Action::Attach(d))
+                (free && s.is_assembly(c) && s.bounds.contains(c)).then_some(Action::Attach(d))
             })
         };
         steps = path(s, &cfg, me, &attach)?;

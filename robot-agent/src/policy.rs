@@ -31,7 +31,7 @@
 //! A carrying robot that meets an empty one nearer the cells to fill (by
 //! the live guide) hands its voxel over (the bucket brigade). A failed
 //! robot in view is work: an empty neighbour takes its voxel, then one
-//! clears it off the structure ([`blocks_work`] says which failed robots
+//! clears it off the structure (`trellis_core::exposure::blocks_work` says which failed robots
 //! an empty robot heads for; a harmless one is cleared only by a robot
 //! that happens to be beside it). Conflicts
 //! among neighbours are resolved by right-of-pass: the lower id keeps its
@@ -47,6 +47,7 @@ use trellis_compiler::front::next_in_order;
 use trellis_compiler::map::NO_RANK;
 use trellis_compiler::safety;
 use trellis_compiler::GradientMap;
+use trellis_core::exposure::blocks_work;
 use trellis_core::{Action, Cell, Dir, Lattice, Pose, Robot, RobotId};
 
 /// The ranking keys of handoffs (less the partner's id) and of attaches and
@@ -93,17 +94,6 @@ const ESCAPE: i64 = 20_000;
 
 /// The moves counted for a pose from which no way out is in view.
 const ESCAPE_UNKNOWN: i64 = 10;
-
-/// Whether a failed robot in `pose` blocks work, by `filled` (whether a
-/// cell holds a voxel): it stands on a voxel still to remove (rule 6 keeps
-/// that voxel), its body is in a cell still to fill (rule 5), or its body
-/// is next to either (it holds the lifting cell, or the body cell of a pose
-/// that acts on it).
-pub fn blocks_work(map: &GradientMap, filled: impl Fn(Cell) -> bool, pose: Pose) -> bool {
-    let work = |c: Cell| if filled(c) { map.is_disassembly(c) } else { map.is_assembly(c) };
-    let (foot, body) = (pose.foot, pose.body());
-    (filled(foot) && map.is_disassembly(foot)) || map.is_assembly(body) || body.neighbours().any(work)
-}
 
 /// What a pose out of every other robot's reach ([`out_of_reach`]) costs a
 /// robot that carries a voxel or stands on one still to remove (unless it
