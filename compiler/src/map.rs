@@ -7,10 +7,9 @@ use crate::way::Way;
 use serde::{Deserialize, Serialize};
 use trellis_core::{Bounds, Cell, Lattice, Pose, Scenario};
 
-/// The map format version (4: the dry run's ways, `crate::way`; 3: the
-/// stage fields are gone, the server's live guide, `crate::guide`, took
-/// their place).
-pub const MAP_VERSION: u32 = 4;
+/// The map format version (5: the number of robots, the size of the
+/// order's first window; 4: the dry run's ways, `crate::way`).
+pub const MAP_VERSION: u32 = 5;
 
 /// "No rank": the cell neither is removed nor added.
 pub const NO_RANK: u32 = u32::MAX;
@@ -48,6 +47,9 @@ pub struct GradientMap {
     /// Whether the order comes with the dry run's ways (every moved cell
     /// has one then; see [`crate::way`]).
     pub ways: bool,
+    /// The scenario's robots at the start: the order's window starts at
+    /// one piece of work each (see [`crate::front::Front`]).
+    pub robots: u32,
 }
 
 /// FNV-1a over the resolved scenario's JSON: the map's version tag.
@@ -147,6 +149,7 @@ impl GradientMap {
             region,
             via,
             ways,
+            robots: s.robots.len() as u32,
         }
     }
 

@@ -8,7 +8,7 @@ use trellis_core::{
     Action, Cell, Configuration, Event, FailureDraw, FailureRates, Metrics, Pose, Rejection, RobotAction, RobotId,
     Scenario, StepRecord, Stepper,
 };
-use trellis_robot_agent::View;
+use trellis_robot_agent::{Guidance, Information, View, ViewMsg};
 
 /// The lattice-server's state.
 pub struct Authority {
@@ -33,6 +33,10 @@ pub struct Authority {
     failed: usize,
     /// The robots cleared off the structure by the last step.
     last_cleared: Vec<RobotId>,
+    /// What the robots may know beyond their views.
+    information: Information,
+    /// How far their messages carry (0: none).
+    comm_radius: i32,
 }
 
 /// Steps without a voxel moving after which the order's window doubles.
@@ -61,7 +65,18 @@ impl Authority {
             bodies: FxHashMap::default(),
             failed: 0,
             last_cleared: Vec::new(),
+            information: Information::Oracle,
+            comm_radius: 0,
         }
+    }
+
+    /// Runs with `information`, messages carrying `comm_radius` (L∞ between
+    /// body cells) under `gossip`. Without this call the authority is the
+    /// oracle.
+    pub fn inform(mut self, information: Information, comm_radius: i32) -> Self {
+        self.information = information;
+        self.comm_radius = if information == Information::Gossip { comm_radius } else { 0 };
+        self
     }
 
     /// The robots the last committed step cleared off the structure (gone
@@ -95,16 +110,52 @@ impl Authority {
         self.t - self.last_change
     }
 
-    /// The views of every robot for the next step (failed robots included:
-    /// they are given a view but only wait).
-    pub fn views(&mut self) -> Vec<View> {
+    /// The messages of every robot for the next step (failed robots
+    /// included: they are given a view but only wait): its view, and under
+    /// the oracle the oracle's guidance.
+    pub fn views(&mut self) -> Vec<ViewMsg> {
         self.bodies.clear();
         for (i, r) in self.cfg.robots().iter().enumerate() {
             self.bodies.insert(r.body(), i);
         }
+        let is_oracle = self.information == Information::Oracle;
+        if is_oracle {
+            self.build_oracle_guide();
+        }
+        let oracle = self.guide.as_ref().filter(|_| is_oracle);
+        let (cfg, radius, t, bodies) = (&self.cfg, self.radius, self.t + 1, &self.bodies);
+        let (front, plane, comm_radius) = (self.progress.front(self.window), self.scenario.plane, self.comm_radius);
+        crate::parallel::map(cfg.robots(), |i, r| {
+            let view = View::of(cfg, i, radius, t, bodies);
+            let oracle = oracle.map(|g| {
+                let here = r.pose;
+                let at = |p: Pose| {
+                    let (d, a) = g.at(p);
+                    (p, d, a)
+                };
+                let mut guide: Vec<(Pose, u16, u16)> = std::iter::once(at(here))
+                    .chain(
+                        here.normal
+                            .tangents()
+                            .into_iter()
+                            .filter(|d| plane.is_none_or(|pl| pl.contains(*d)))
+                            .map(|d| at(here.moved(d, &cfg.lattice).0)),
+                    )
+                    .collect();
+                guide.extend(view.robots.iter().map(|o| at(o.pose)));
+                Guidance { front, guide }
+            });
+            let hears = in_range(cfg, bodies, i, comm_radius);
+            ViewMsg { view, hears, gossip: comm_radius > 0, oracle }
+        })
+    }
+
+    /// The oracle's live guide over the current configuration, built when
+    /// the lattice last changed.
+    fn build_oracle_guide(&mut self) {
         let front = self.progress.front(self.window);
         let (cfg, map, progress) = (&self.cfg, &self.map, &self.progress);
-        let guide = &*self.guide.get_or_insert_with(|| {
+        self.guide.get_or_insert_with(|| {
             // Failed robots that hold a voxel, or block work, are work for
             // the empty robots: the guide leads to the faces beside them.
             let filled = |c: Cell| cfg.lattice.contains(c);
@@ -118,27 +169,6 @@ impl Authority {
             failed.sort_unstable();
             Guide::build(map, &cfg.lattice, front, &stranded, &progress.window(front, &cfg.lattice), &failed)
         });
-        let plane = self.scenario.plane;
-        let (radius, t, bodies) = (self.radius, self.t + 1, &self.bodies);
-        crate::parallel::map(cfg.robots(), |i, r| {
-            let here = r.pose;
-            let at = |p: Pose| {
-                let (d, a) = guide.at(p);
-                (p, d, a)
-            };
-            let values = std::iter::once(at(here))
-                .chain(
-                    here.normal
-                        .tangents()
-                        .into_iter()
-                        .filter(|d| plane.is_none_or(|pl| pl.contains(*d)))
-                        .map(|d| at(here.moved(d, &cfg.lattice).0)),
-                )
-                .collect();
-            let mut v = View::of(cfg, i, radius, t, bodies, front, values);
-            v.guide.extend(v.robots.iter().map(|o| at(o.pose)));
-            v
-        })
     }
 
     /// Commits the next step: draws its failures, arbitrates the requests
@@ -231,4 +261,24 @@ impl Authority {
     pub fn metrics(&self) -> &Metrics {
         &self.metrics
     }
+}
+
+/// The live robots other than robot number `i` of `cfg` whose body cells
+/// are within `radius` (L∞) of its own, by id (none for radius 0).
+fn in_range(cfg: &Configuration, bodies: &FxHashMap<Cell, usize>, i: usize, radius: i32) -> Vec<RobotId> {
+    let me = cfg.robots()[i];
+    if radius <= 0 || me.failed {
+        return Vec::new();
+    }
+    let r = Cell::new(radius, radius, radius);
+    let b = me.body();
+    let mut ids: Vec<RobotId> = trellis_core::Bounds::new(b - r, b + r)
+        .cells()
+        .filter_map(|c| bodies.get(&c))
+        .map(|&j| cfg.robots()[j])
+        .filter(|o| o.id != me.id && !o.failed)
+        .map(|o| o.id)
+        .collect();
+    ids.sort_unstable();
+    ids
 }

@@ -120,7 +120,8 @@ pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
         tokio::time::sleep(Duration::from_millis(100)).await;
     };
 
-    let mut auth = Authority::new(scenario.clone(), &map, a.sim.failures, a.sim.seed, a.sim.radius);
+    let mut auth = Authority::new(scenario.clone(), &map, a.sim.failures, a.sim.seed, a.sim.radius)
+        .inform(a.sim.information, a.sim.comm_radius);
 
     // Every robot's agent must be up (its token declared once it has the
     // map and its subscriptions) before step 1, or the seeded run would not
@@ -157,6 +158,7 @@ pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
     crate::ensure_parent(&a.output)?;
     let params = serde_json::json!({
         "runtime": "zenoh", "ordering": map.ordering, "radius": a.sim.radius, "failures": a.sim.failures,
+        "information": a.sim.information, "comm_radius": a.sim.comm_radius,
         "max_steps": a.sim.max_steps, "stall_steps": a.sim.stall_steps, "map_hash": map.scenario_hash,
         "step_timeout_ms": a.step_timeout_ms,
     });
@@ -187,8 +189,8 @@ pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
             .await
             .map_err(z)?;
         for v in auth.views() {
-            if alive.contains(&v.me.id) {
-                views[&v.me.id].put(encode(&v)).await.map_err(z)?;
+            if alive.contains(&v.view.me.id) {
+                views[&v.view.me.id].put(encode(&v)).await.map_err(z)?;
             }
         }
         finals.clear();

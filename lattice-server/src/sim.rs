@@ -4,7 +4,7 @@
 use crate::authority::Authority;
 use trellis_compiler::GradientMap;
 use trellis_core::{Action, FailureRates, RobotAction, RobotId, Scenario, StepRecord, Summary};
-use trellis_robot_agent::{policy, robot_rng, Memory, Proposal, View};
+use trellis_robot_agent::{policy, Digest, Information, Mind, Proposal, ViewMsg, WorkList};
 
 /// The parameters of a swarm run, whichever runtime runs it: the options of
 /// `trellis simulate`, `trellis run` and the lattice-server, declared once.
@@ -25,6 +25,14 @@ pub struct SimParams {
     /// The robots' view radius.
     #[arg(long, default_value_t = 2)]
     pub radius: i32,
+    /// What robots may know beyond their views: local (no messages),
+    /// gossip (news relayed robot to robot) or oracle (the server's global
+    /// front and guide: a central baseline).
+    #[arg(long, value_name = "MODE", default_value_t = Information::Gossip)]
+    pub information: Information,
+    /// How far robots' messages carry under gossip: L∞ between body cells.
+    #[arg(long, value_name = "CELLS", default_value_t = 4)]
+    pub comm_radius: i32,
     /// Robots that fail at the start of a given step, as (robot, step): in
     /// one process, what killing the robot's agent is to a swarm of
     /// processes (`trellis simulate --kill`; a process run kills for real).
@@ -40,12 +48,29 @@ impl Default for SimParams {
             max_steps: 100_000,
             stall_steps: 3_000,
             radius: 2,
+            information: Information::Gossip,
+            comm_radius: 4,
             kills: Vec::new(),
         }
     }
 }
 
 impl SimParams {
+    /// Checks the options that depend on each other.
+    pub fn check(&self) -> Result<(), String> {
+        if self.radius < 1 {
+            return Err(format!("--radius {}: a robot senses at least the cells next to it", self.radius));
+        }
+        let max = trellis_robot_agent::gossip::MAX_COMM_RADIUS;
+        if !(0..=max).contains(&self.comm_radius) {
+            return Err(format!("--comm-radius {}: between 0 and {max} cells", self.comm_radius));
+        }
+        if self.radius > 8 {
+            return Err(format!("--radius {}: at most 8 cells", self.radius));
+        }
+        Ok(())
+    }
+
     /// The same options as arguments, to hand to a child process.
     pub fn to_args(&self) -> Vec<String> {
         let mut v: Vec<String> = [
@@ -57,6 +82,10 @@ impl SimParams {
             &self.stall_steps.to_string(),
             "--radius",
             &self.radius.to_string(),
+            "--information",
+            self.information.name(),
+            "--comm-radius",
+            &self.comm_radius.to_string(),
         ]
         .map(String::from)
         .to_vec();
@@ -90,12 +119,13 @@ pub fn simulate(
     p: &SimParams,
     each: &mut dyn FnMut(&StepRecord),
 ) -> SimOutcome {
-    let mut auth = Authority::new(scenario.clone(), map, p.failures, p.seed, p.radius);
+    let mut auth =
+        Authority::new(scenario.clone(), map, p.failures, p.seed, p.radius).inform(p.information, p.comm_radius);
+    let work = WorkList::new(map);
     // One mind per robot on the structure, in id order as the robots are: a
     // cleared robot's mind leaves with it.
     let mut ids: Vec<RobotId> = auth.configuration().robots().iter().map(|r| r.id).collect();
-    let mut minds: Vec<(Memory, rand_chacha::ChaCha8Rng)> =
-        ids.iter().map(|&id| (Memory::default(), robot_rng(p.seed, id))).collect();
+    let mut minds: Vec<Mind> = ids.iter().map(|&id| Mind::new(id, p.seed, map, &work)).collect();
     let mut records = Vec::new();
     let mut stopped = None;
     while !auth.is_complete() {
@@ -103,19 +133,21 @@ pub fn simulate(
             stopped = Some(why);
             break;
         }
-        let views = auth.views();
-        let proposals: Vec<Proposal> =
-            crate::parallel::zip_map(&views, &mut minds, |v, (mem, rng)| policy::propose(v, map, mem, rng));
-        let intents: Vec<(RobotId, Action)> = ids.iter().zip(&proposals).map(|(&id, pr)| (id, pr.first())).collect();
-        let pairs: Vec<(&View, &Proposal)> = views.iter().zip(&proposals).collect();
-        let finals: Vec<Action> = crate::parallel::map(&pairs, |_, (v, pr)| {
-            let local: Vec<(RobotId, Action)> = v
+        let msgs = auth.views();
+        let said: Vec<(Proposal, Digest)> =
+            crate::parallel::zip_map(&msgs, &mut minds, |m, mind| mind.propose(m, map, &work));
+        let intents: Vec<(RobotId, Action)> = ids.iter().zip(&said).map(|(&id, s)| (id, s.0.first())).collect();
+        let pairs: Vec<(&ViewMsg, &Proposal)> = msgs.iter().zip(said.iter().map(|s| &s.0)).collect();
+        let finals: Vec<Action> = crate::parallel::map(&pairs, |_, (m, pr)| {
+            let local: Vec<(RobotId, Action)> = m
+                .view
                 .robots
                 .iter()
                 .filter_map(|o| intents.binary_search_by_key(&o.id, |x| x.0).ok().map(|k| intents[k]))
                 .collect();
-            policy::resolve(v, pr, &local)
+            policy::resolve(&m.view, pr, &local)
         });
+        deliver(&msgs, &said, &ids, &mut minds, map, &work);
         let requested: Vec<RobotAction> = ids
             .iter()
             .zip(&finals)
@@ -130,10 +162,10 @@ pub fn simulate(
         let after = auth.configuration().robots();
         let mut k_after = 0;
         let mut kept = vec![true; minds.len()];
-        for (k, (mem, _)) in minds.iter_mut().enumerate() {
+        for (k, mind) in minds.iter_mut().enumerate() {
             match after.get(k_after) {
                 Some(a) if a.id == before[k].id => {
-                    policy::observe(mem, &before[k], a, finals[k], map, t);
+                    mind.observe(&before[k], a, finals[k], map, t);
                     k_after += 1;
                 }
                 _ => kept[k] = false,
@@ -151,4 +183,24 @@ pub fn simulate(
         records.push(rec);
     }
     SimOutcome { records, summary: auth.metrics().summary(0), stopped, failed: auth.failed() }
+}
+
+/// Round 1's digests to the robots that hear them, as an agent hears them:
+/// from the robots its message says are in range, in id order.
+fn deliver(
+    msgs: &[ViewMsg],
+    said: &[(Proposal, Digest)],
+    ids: &[RobotId],
+    minds: &mut [Mind],
+    map: &GradientMap,
+    work: &WorkList,
+) {
+    crate::parallel::zip_map(msgs, minds, |m, mind| {
+        for &o in &m.hears {
+            if let Ok(k) = ids.binary_search(&o) {
+                // Digests built by this process's own minds are within the caps.
+                let _ = mind.hear(m, o, said[k].1.clone(), map, work);
+            }
+        }
+    });
 }

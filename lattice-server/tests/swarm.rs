@@ -7,7 +7,7 @@ use trellis_compiler::potential::potential;
 use trellis_compiler::{compile, Ordering};
 use trellis_core::{Action, Cell, Dir, Lattice, Pose, Robot, Scenario};
 use trellis_lattice_server::{simulate, SimParams};
-use trellis_robot_agent::{policy, Front, Proposal, View};
+use trellis_robot_agent::{policy, Guidance, Proposal, View, ViewMsg};
 
 fn bundled(name: &str) -> Scenario {
     Scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios").join(name)).unwrap()
@@ -58,8 +58,20 @@ fn a_carrier_and_an_empty_robot_meeting_in_a_corridor_hand_over() {
     assert!(out.summary.handoffs >= 1);
 }
 
-/// A front that lets every rank be worked on.
-const FRONT: Front = Front::ALL;
+/// The oracle's guidance in a message (the authority is the oracle unless told).
+fn oracle(m: &ViewMsg) -> &Guidance {
+    m.oracle.as_ref().expect("the authority is the oracle")
+}
+
+/// The policy's proposal from a message, under the oracle's guidance.
+fn propose_msg(
+    m: &ViewMsg,
+    map: &trellis_compiler::GradientMap,
+    mem: &trellis_robot_agent::Memory,
+    rng: &mut rand_chacha::ChaCha8Rng,
+) -> Proposal {
+    policy::propose(&m.view, oracle(m), map, mem, rng)
+}
 
 fn robot(id: u32, foot: Cell, n: Dir) -> Robot {
     Robot::new(id, Pose::new(foot, n), false)
@@ -71,15 +83,7 @@ fn right_of_pass_lets_the_lower_id_go_first_on_a_head_on_conflict() {
     let cells: Vec<Cell> = (0..5).map(|x| Cell::new(x, 0, 0)).collect();
     let r0 = robot(0, Cell::new(1, 0, 0), Dir::PosZ);
     let r1 = robot(1, Cell::new(3, 0, 0), Dir::PosZ);
-    let view = |me: Robot, other: Robot| View {
-        t: 1,
-        me,
-        radius: 2,
-        cells: cells.clone(),
-        robots: vec![other],
-        front: FRONT,
-        guide: vec![],
-    };
+    let view = |me: Robot, other: Robot| View { t: 1, me, radius: 2, cells: cells.clone(), robots: vec![other] };
     let p0 = Proposal { ranked: vec![Action::Move(Dir::PosX), Action::Wait] };
     let p1 = Proposal { ranked: vec![Action::Move(Dir::NegX), Action::Move(Dir::PosY), Action::Wait] };
     let intents = [(0, p0.first()), (1, p1.first())];
@@ -154,16 +158,16 @@ fn a_robot_next_to_a_removable_voxel_detaches_it_whatever_its_rank() {
     }
     let mut auth = trellis_lattice_server::Authority::new(s.clone(), &map, Default::default(), 0, 2);
     let views = auth.views();
-    assert_eq!(views[0].front.remove, 5000, "the front follows the map's ranks");
+    assert_eq!(oracle(&views[0]).front.remove, 5000, "the front follows the map's ranks");
     let mem = trellis_robot_agent::Memory::default();
-    let p = policy::propose(&views[0], &map, &mem, &mut trellis_robot_agent::robot_rng(0, 0));
+    let p = propose_msg(&views[0], &map, &mem, &mut trellis_robot_agent::robot_rng(0, 0));
     assert_eq!(p.first(), Action::Detach(Dir::PosX), "{:?}", p.ranked);
 }
 
 /// A 7 x 3 plate whose voxel at the +x edge's middle, [6, 1, 0], is to go
 /// (to [0, 3, 0]); robot 0 stands next to it, robot 1 at `foot`, `normal`;
 /// the map and the first step's views.
-fn plate_with_robot_1_at(foot: &str, normal: &str) -> (Scenario, trellis_compiler::GradientMap, Vec<View>) {
+fn plate_with_robot_1_at(foot: &str, normal: &str) -> (Scenario, trellis_compiler::GradientMap, Vec<ViewMsg>) {
     let plate: Vec<String> = (0..7).flat_map(|x| (0..3).map(move |y| format!("[{x}, {y}, 0]"))).collect();
     let target: Vec<&String> = plate.iter().filter(|c| c.as_str() != "[6, 1, 0]").collect();
     let src = format!(
@@ -189,12 +193,12 @@ fn a_robot_without_work_of_its_own_keeps_off_work_another_has_taken() {
     let (s, map, views) = plate_with_robot_1_at("[4, 0, 0]", "+z");
     let propose = |i: usize| {
         let mem = trellis_robot_agent::Memory::default();
-        policy::propose(&views[i], &map, &mem, &mut trellis_robot_agent::robot_rng(0, i as u32))
+        propose_msg(&views[i], &map, &mem, &mut trellis_robot_agent::robot_rng(0, i as u32))
     };
     assert_eq!(propose(0).first(), Action::Detach(Dir::PosX));
     let voxel = Cell::new(6, 1, 0);
-    let (here, guide_here) = (views[1].me.pose, views[1].guide[0].1);
-    assert!(views[1].guide.iter().any(|g| g.1 < guide_here), "the guide leads robot 1 in");
+    let (here, guide_here) = (views[1].view.me.pose, oracle(&views[1]).guide[0].1);
+    assert!(oracle(&views[1]).guide.iter().any(|g| g.1 < guide_here), "the guide leads robot 1 in");
     let first = propose(1).first();
     let end = match first {
         Action::Move(d) => here.moved(d, &s.initial).0,
@@ -216,8 +220,8 @@ fn the_robot_beside_a_voxel_another_stands_on_does_not_flip_and_the_other_gets_o
     let (s, map, views) = plate_with_robot_1_at("[6, 1, 0]", "+x");
     let voxel = Cell::new(6, 1, 0);
     let end = |i: usize, p: &Proposal| match p.first() {
-        Action::Move(d) => views[i].me.pose.moved(d, &s.initial).0,
-        _ => views[i].me.pose,
+        Action::Move(d) => views[i].view.me.pose.moved(d, &s.initial).0,
+        _ => views[i].view.me.pose,
     };
     // Robot 0 has been stuck long enough to flip its charge, which would
     // take it away up the field; held up by robot 1 at its goal, it does
@@ -225,12 +229,12 @@ fn the_robot_beside_a_voxel_another_stands_on_does_not_flip_and_the_other_gets_o
     let fresh = trellis_robot_agent::Memory::default();
     let flipped = trellis_robot_agent::Memory { flipped: 3, ..Default::default() };
     let rng = || trellis_robot_agent::robot_rng(0, 0);
-    let p0 = policy::propose(&views[0], &map, &flipped, &mut rng());
+    let p0 = propose_msg(&views[0], &map, &flipped, &mut rng());
     assert!(!p0.ranked.iter().any(|a| matches!(a, Action::Detach(_))), "rule 6: {:?}", p0.ranked);
-    assert_eq!(p0, policy::propose(&views[0], &map, &fresh, &mut rng()), "the flip counts while held up");
-    let guide = |p: Pose| views[0].guide.iter().find(|g| g.0 == p).map(|g| g.1);
+    assert_eq!(p0, propose_msg(&views[0], &map, &fresh, &mut rng()), "the flip counts while held up");
+    let guide = |p: Pose| oracle(&views[0]).guide.iter().find(|g| g.0 == p).map(|g| g.1);
     assert!(guide(end(0, &p0)).is_some_and(|d| d <= 1), "robot 0 walked off: {:?}", p0.ranked);
-    let p1 = policy::propose(&views[1], &map, &fresh, &mut trellis_robot_agent::robot_rng(0, 1));
+    let p1 = propose_msg(&views[1], &map, &fresh, &mut trellis_robot_agent::robot_rng(0, 1));
     assert_ne!(end(1, &p1).foot, voxel, "robot 1 stayed on the voxel: {:?}", p1.ranked);
 }
 
@@ -271,10 +275,10 @@ fn a_parked_robot_in_a_pit_still_to_fill_takes_the_way_out() {
         s.robots[0].pose = Pose::new(Cell::new(x, y, z), n);
         let mut auth = trellis_lattice_server::Authority::new(s, &map, Default::default(), 0, 2);
         let views = auth.views();
-        assert_eq!(views[0].me.body(), Cell::new(1, 1, 1));
+        assert_eq!(views[0].view.me.body(), Cell::new(1, 1, 1));
         let mem = trellis_robot_agent::Memory::default();
         for seed in 0..8 {
-            let p = policy::propose(&views[0], &map, &mem, &mut trellis_robot_agent::robot_rng(seed, 0));
+            let p = propose_msg(&views[0], &map, &mem, &mut trellis_robot_agent::robot_rng(seed, 0));
             assert_eq!(p.first(), Action::Move(Dir::PosZ), "wall {n:?}, seed {seed}: {:?}", p.ranked);
         }
     }
@@ -400,25 +404,17 @@ fn a_robot_beside_a_failed_one_on_the_work_clears_it_first_and_of_two_the_lower_
     // Robot 1 failed standing on the plate's voxel to remove; robot 0 beside it.
     let (_, map, views) = plate_with_robot_1_at("[6, 1, 0]", "+z");
     let mut v0 = views[0].clone();
-    for o in &mut v0.robots {
+    for o in &mut v0.view.robots {
         o.failed = true;
     }
     let mut rng = trellis_robot_agent::robot_rng(0, 0);
-    let p0 = policy::propose(&v0, &map, &Default::default(), &mut rng);
+    let p0 = propose_msg(&v0, &map, &Default::default(), &mut rng);
     assert_eq!(p0.first(), Action::Clear(1), "{:?}", p0.ranked);
     // Two robots beside one failed robot both propose to clear it: the
     // lower id keeps its clear, the other takes its next choice.
     let dead = Robot { failed: true, ..robot(1, Cell::new(1, 0, 0), Dir::PosZ) };
     let cells: Vec<Cell> = (0..3).map(|x| Cell::new(x, 0, 0)).collect();
-    let view = |me: Robot, other: Robot| View {
-        t: 1,
-        me,
-        radius: 2,
-        cells: cells.clone(),
-        robots: vec![dead, other],
-        front: FRONT,
-        guide: vec![],
-    };
+    let view = |me: Robot, other: Robot| View { t: 1, me, radius: 2, cells: cells.clone(), robots: vec![dead, other] };
     let (a, b) = (robot(0, Cell::new(0, 0, 0), Dir::PosZ), robot(2, Cell::new(2, 0, 0), Dir::PosZ));
     let p = Proposal { ranked: vec![Action::Clear(1), Action::Wait] };
     let intents = [(0, Action::Clear(1)), (1, Action::Wait), (2, Action::Clear(1))];

@@ -15,18 +15,28 @@
 
 #![warn(missing_docs)]
 
+pub mod belief;
 pub mod escape;
+pub mod gossip;
+pub mod information;
 pub mod memory;
+pub mod mind;
+pub mod own_guide;
 pub mod policy;
 pub mod process;
 pub mod view;
+pub mod worklist;
 pub mod zones;
 
 pub use policy::observe;
 
+pub use gossip::Digest;
+pub use information::Information;
 pub use memory::Memory;
+pub use mind::Mind;
 pub use policy::{propose, resolve, Proposal};
-pub use view::{Front, View};
+pub use view::{Front, Guidance, View, ViewMsg};
+pub use worklist::WorkList;
 
 /// The generator of robot `id` in a run seeded by `seed`.
 pub fn robot_rng(seed: u64, id: trellis_core::RobotId) -> rand_chacha::ChaCha8Rng {

@@ -1,9 +1,9 @@
 //! The local policy: propose (round 1), resolve (round 2), observe.
 //!
-//! Robots act as charges: an empty robot descends the live guide toward
-//! the voxels still to remove in the order's window (the lattice-server
-//! announces the window's front and the guide's values at the faces the
-//! robot can reach, see `trellis_compiler::guide`), a carrying one the
+//! Robots act as charges: an empty robot descends its guide toward
+//! the voxels still to remove in the order's window (its [`Guidance`]: the
+//! window's front and the guide's values at the faces the robot can reach,
+//! from its own belief, see `crate::own_guide`), a carrying one the
 //! guide toward the cells still to fill, with the intersection's potential
 //! Φ breaking ties the way the study's field lines run. A removal (filling)
 //! that could leave some other work undoable is not proposed
@@ -39,7 +39,7 @@
 
 use crate::escape;
 use crate::memory::{Memory, STUCK_AFTER, VISITED};
-use crate::view::View;
+use crate::view::{Guidance, View};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use trellis_compiler::fields::FAR;
@@ -192,7 +192,13 @@ fn taken_by_another(view: &View, c: Cell) -> bool {
     })
 }
 
-fn local_fronts(view: &View, l: &Lattice, map: &GradientMap, from: Cell) -> LocalFronts {
+fn local_fronts(
+    view: &View,
+    front: trellis_compiler::front::Front,
+    l: &Lattice,
+    map: &GradientMap,
+    from: Cell,
+) -> LocalFronts {
     let seen = view.window();
     let filled = |x: Cell| seen.contains(x).then(|| l.contains(x));
     let mut r = (NO_RANK, None, i32::MAX);
@@ -201,14 +207,14 @@ fn local_fronts(view: &View, l: &Lattice, map: &GradientMap, from: Cell) -> Loca
     for c in seen.cells() {
         let dist = (c - from).manhattan();
         if l.contains(c) {
-            if map.is_disassembly(c) && next_in_order(map, view.front, &filled, c, true) {
+            if map.is_disassembly(c) && next_in_order(map, front, &filled, c, true) {
                 next.push(c);
                 let k = map.remove_rank(c);
                 if (k, dist) < (r.0, r.2) && (view.me.carrying || !taken_by_another(view, c)) {
                     r = (k, Some(c), dist);
                 }
             }
-        } else if map.is_assembly(c) && next_in_order(map, view.front, &filled, c, false) {
+        } else if map.is_assembly(c) && next_in_order(map, front, &filled, c, false) {
             next.push(c);
             let k = map.add_rank(c);
             if (k, dist) < (a.0, a.2) && (!view.me.carrying || !taken_by_another(view, c)) {
@@ -219,8 +225,9 @@ fn local_fronts(view: &View, l: &Lattice, map: &GradientMap, from: Cell) -> Loca
     LocalFronts { remove: r.1, add: a.1, next }
 }
 
-/// Round 1: the robot's ranked actions from its view alone.
-pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rng) -> Proposal {
+/// Round 1: the robot's ranked actions from its view and its guidance
+/// (its own, from its belief, or the oracle's).
+pub fn propose(view: &View, guidance: &Guidance, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rng) -> Proposal {
     let me = view.me;
     // Drawn every step whatever happens, so that every runtime consumes the
     // generator identically.
@@ -235,7 +242,7 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
     let mut ranked: Vec<(i64, Action)> = Vec::new();
 
     // The live guide at `p`: (moves to removal work, moves to filling work).
-    let guide_at = |p: Pose| view.guide.iter().find(|g| g.0 == p).map_or((FAR, FAR), |g| (g.1, g.2));
+    let guide_at = |p: Pose| guidance.at(p);
     // Which of two poses is nearer the cells to fill: by the live guide
     // where it knows both, else by the map's static field. (By the static
     // field alone, two robots beside the last cell of test3, seed 0, both
@@ -277,7 +284,7 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
         ranked.extend(clear);
     }
 
-    let fronts = local_fronts(view, &l, map, foot);
+    let fronts = local_fronts(view, guidance.front, &l, map, foot);
     let (rcell, acell) = (fronts.remove, fronts.add);
     // A body next to work that is next in order stands in its lifting cell
     // (or on the voxel itself): on the 100,000-voxel box most of the robots
@@ -307,7 +314,7 @@ pub fn propose(view: &View, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rn
     // only gets in the carriers' way: it parks, away from the cells still
     // to fill.
     let parking = !me.carrying && goal.is_none() && live(me.pose) == FAR;
-    let front = view.front;
+    let front = guidance.front;
     let seen = view.window();
     // The cells a robot can act on are in its view: `fronts` has them.
     let next = |c: Cell| fronts.next.contains(&c);

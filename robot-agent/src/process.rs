@@ -8,11 +8,13 @@
 //! handoffs exactly as its neighbours do, and publishes its final action
 //! (round 2). It keeps nothing but its view, the map and its memory.
 
-use crate::{policy, robot_rng, Memory, View};
+use crate::gossip::Round1Msg;
+use crate::{policy, Mind, ViewMsg, WorkList};
 use anyhow::anyhow;
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 use trellis_compiler::GradientMap;
+use trellis_core::Robot;
 use trellis_core::{Action, RobotId};
 use trellis_wire::{decode, encode, IntentMsg, Keys, NetArgs, StepMsg};
 use zenoh::qos::CongestionControl;
@@ -33,6 +35,14 @@ pub struct AgentArgs {
     /// How long to wait for the router and the map, in seconds.
     #[arg(long, value_name = "SECS", default_value_t = 60)]
     pub start_timeout: u64,
+    /// Fault injection: end the process abruptly, telling no one, when the
+    /// view of this step arrives, as a robot dying then would. Unlike a
+    /// SIGKILL from outside, which lands a step or more later when the
+    /// machine is loaded, this fixes the step the robot fails at: the
+    /// server sees it gone at that step (or the next one, when its
+    /// liveliness goes after the step's deadline).
+    #[arg(long, value_name = "STEP")]
+    pub crash_at: Option<u64>,
 }
 
 /// How an agent's run ended.
@@ -87,11 +97,11 @@ pub async fn run(a: &AgentArgs) -> anyhow::Result<Exit> {
     );
     let _token = session.liveliness().declare_token(keys.alive(me)).await.map_err(z)?;
 
-    let mut mem = Memory::default();
-    let mut rng = robot_rng(a.seed, me);
-    // Round-1 intents by (step, robot); they may arrive before our own view.
-    let mut heard: BTreeMap<(u64, RobotId), Action> = BTreeMap::new();
-    let mut last: Option<(View, Action)> = None;
+    let work = WorkList::new(&map);
+    let mut mind = Mind::new(me, a.seed, &map, &work);
+    // Round-1 messages by (step, robot); they may arrive before our own view.
+    let mut heard: BTreeMap<(u64, RobotId), Round1Msg> = BTreeMap::new();
+    let mut last: Option<(Robot, u64, Action)> = None;
     let mut round_wait = Duration::from_millis(1_000);
     let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())?;
     // Held for the whole run: a fresh `ctrl_c()` per turn of the loop misses
@@ -99,33 +109,47 @@ pub async fn run(a: &AgentArgs) -> anyhow::Result<Exit> {
     let mut int = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::interrupt())?;
     let mut server_seen = false;
     let mut gone: Vec<RobotId> = Vec::new();
+    let mut now = 0;
     let exit = loop {
         tokio::select! {
             v = views.recv_async() => {
                 let Ok(s) = v else { break Exit::ServerGone };
-                let view: View = match decode(&s.payload().to_bytes(), "view") {
+                let msg: ViewMsg = match decode(&s.payload().to_bytes(), "view") {
                     Ok(v) => v,
                     Err(e) => { tracing::warn!("robot {me}: {e}"); continue }
                 };
-                if let Some((prev, chose)) = last.take() {
-                    // The outcome of our last step is the `me` of this view.
-                    let chose = if prev.t + 1 == view.t { chose } else { Action::Wait };
-                    policy::observe(&mut mem, &prev.me, &view.me, chose, &map, prev.t);
+                let view = &msg.view;
+                if view.me.id != me || view.t <= now {
+                    tracing::warn!("robot {me}: a view of robot {} at step {} dropped", view.me.id, view.t);
+                    continue;
                 }
-                let proposal = policy::propose(&view, &map, &mem, &mut rng);
+                now = view.t;
+                if a.crash_at == Some(view.t) {
+                    tracing::warn!("robot {me}: crashing at step {} (--crash-at)", view.t);
+                    // Exit without closing the session or dropping the
+                    // token: the router sees the connection drop, as for a kill.
+                    std::process::exit(137);
+                }
+                if let Some((prev, pt, chose)) = last.take() {
+                    // The outcome of our last step is the `me` of this view.
+                    let chose = if pt + 1 == view.t { chose } else { Action::Wait };
+                    mind.observe(&prev, &view.me, chose, &map, pt);
+                }
+                let (proposal, news) = mind.propose(&msg, &map, &work);
                 let t = view.t;
-                let first = IntentMsg { t, round: 1, robot: me, action: proposal.first() };
+                let first = Round1Msg { t, robot: me, action: proposal.first(), news };
                 let zone = trellis_wire::keys::zone_of(view.me.body());
                 session.put(keys.zone_intent(zone), encode(&first)).congestion_control(CongestionControl::Block).await.map_err(z)?;
                 heard.retain(|&(ht, _), _| ht >= t);
                 // Only live neighbours propose anything but `wait`; one whose
                 // agent is gone is not waited for (the server fails it).
-                let waiting: Vec<RobotId> = view.robots.iter().filter(|r| !r.failed).map(|r| r.id).collect();
+                let mut waiting: Vec<RobotId> = view.robots.iter().filter(|r| !r.failed).map(|r| r.id).collect();
+                waiting.extend(msg.hears.iter().copied());
                 let due = tokio::time::Instant::now() + round_wait;
                 while waiting.iter().any(|id| !heard.contains_key(&(t, *id)) && !gone.contains(id)) {
                     tokio::select! {
                         s = intents.recv() => match s {
-                            Some(s) => note_intent(&s, &mut heard),
+                            Some(s) => note_intent(&s, &mut heard, now),
                             None => break,
                         },
                         s = agents.recv_async() => {
@@ -140,16 +164,26 @@ pub async fn run(a: &AgentArgs) -> anyhow::Result<Exit> {
                 let local: Vec<(RobotId, Action)> = view
                     .robots
                     .iter()
-                    .map(|r| (r.id, heard.get(&(t, r.id)).copied().unwrap_or(Action::Wait)))
+                    .map(|r| (r.id, heard.get(&(t, r.id)).map_or(Action::Wait, |m| m.action)))
                     .collect();
-                let fin = policy::resolve(&view, &proposal, &local);
+                let fin = policy::resolve(view, &proposal, &local);
+                // The neighbours' news, taken in at the next step, in id order
+                // as the simulator delivers it.
+                for &o in &msg.hears {
+                    if let Some(m) = heard.remove(&(t, o)) {
+                        if let Err(e) = mind.hear(&msg, o, m.news, &map, &work) {
+                            tracing::warn!("robot {me}: {e}");
+                        }
+                    }
+                }
                 // Before the round-2 intent: see the zones module.
-                intents.follow(&session, &keys, view.me.body(), view.radius).await.map_err(z)?;
+                let hearing = view.radius.max(if msg.gossip { crate::gossip::MAX_COMM_RADIUS } else { 0 });
+                intents.follow(&session, &keys, view.me.body(), hearing).await.map_err(z)?;
                 fin_out.put(encode(&IntentMsg { t, round: 2, robot: me, action: fin })).await.map_err(z)?;
-                last = Some((view, fin));
+                last = Some((view.me, t, fin));
             }
             s = intents.recv() => {
-                if let Some(s) = s { note_intent(&s, &mut heard) }
+                if let Some(s) = s { note_intent(&s, &mut heard, now) }
             }
             s = agents.recv_async() => {
                 if let Ok(s) = s { note_agent(&s, &mut gone) }
@@ -201,11 +235,13 @@ fn note_agent(s: &zenoh::sample::Sample, gone: &mut Vec<RobotId>) {
     }
 }
 
-/// Keeps a round-1 intent.
-fn note_intent(s: &zenoh::sample::Sample, heard: &mut BTreeMap<(u64, RobotId), Action>) {
-    match decode::<IntentMsg>(&s.payload().to_bytes(), "intent") {
-        Ok(i) if i.round == 1 => {
-            heard.insert((i.t, i.robot), i.action);
+/// Keeps a round-1 message (the first one of a robot in a step).
+/// Only this step's and the next one's are kept (`now`: the step of the
+/// last view), so what is kept stays bounded by the robots of two steps.
+fn note_intent(s: &zenoh::sample::Sample, heard: &mut BTreeMap<(u64, RobotId), Round1Msg>, now: u64) {
+    match decode::<Round1Msg>(&s.payload().to_bytes(), "round-1 intent") {
+        Ok(i) if i.t >= now && i.t <= now + 1 => {
+            heard.entry((i.t, i.robot)).or_insert(i);
         }
         Ok(_) => {}
         Err(e) => tracing::warn!("{}: {e}", s.key_expr()),

@@ -1,13 +1,17 @@
-//! What one robot knows of the world in one step.
+//! What one robot's sensors show it at the start of a step, and the
+//! message that carries it.
 
 use serde::{Deserialize, Serialize};
+use trellis_compiler::fields::FAR;
 pub use trellis_compiler::front::Front;
 use trellis_core::{Bounds, Cell, Configuration, Lattice, Pose, Robot};
 
 /// The default view radius (L∞, around the body cell).
 pub const DEFAULT_RADIUS: i32 = 2;
 
-/// A robot's local view at the start of a step.
+/// A robot's local view at the start of a step: what its sensors see, and
+/// nothing else. Every field is the robot's own state or lies within its
+/// window, so a change anywhere outside the window leaves it as it is.
 #[derive(Clone, PartialEq, Eq, Debug, Serialize, Deserialize)]
 pub struct View {
     /// The step.
@@ -20,22 +24,6 @@ pub struct View {
     pub cells: Vec<Cell>,
     /// The other robots whose body cells are within the radius, by id.
     pub robots: Vec<Robot>,
-    /// Where the compiler's order stands globally, as the server says.
-    ///
-    /// The one thing in a view that is not local, with [`View::guide`]. The
-    /// lattice-server has it (it holds the whole configuration) and it costs
-    /// three numbers. Without it a robot can only guess the part of the order
-    /// under way from its neighbourhood, and on large structures the
-    /// guesses run ahead: robots whose surroundings look done move on, and
-    /// the rest, out of everyone's sight, is left with no field leading
-    /// anybody to it (measured on a 40 x 40 x 4 slab with 200 robots: the
-    /// first of six stages still unfinished after 12,000 steps while most
-    /// robots worked on stages 1 to 4).
-    pub front: Front,
-    /// The live guide (`trellis_compiler::guide`) at the robot's pose, at
-    /// the pose each of its moves leads to, and at the pose of every robot
-    /// in view: (pose, moves to removal work, moves to addition work).
-    pub guide: Vec<(Pose, u16, u16)>,
 }
 
 impl View {
@@ -58,15 +46,7 @@ impl View {
 
     /// Builds the view of robot number `i` of `cfg`; `bodies` maps body cells
     /// to robot indices (one map serves every view of a step).
-    pub fn of(
-        cfg: &Configuration,
-        i: usize,
-        radius: i32,
-        t: u64,
-        bodies: &rustc_hash::FxHashMap<Cell, usize>,
-        front: Front,
-        guide: Vec<(Pose, u16, u16)>,
-    ) -> View {
+    pub fn of(cfg: &Configuration, i: usize, radius: i32, t: u64, bodies: &rustc_hash::FxHashMap<Cell, usize>) -> View {
         let me = cfg.robots()[i];
         let b = me.body();
         let r = radius;
@@ -83,6 +63,46 @@ impl View {
             }
         }
         robots.sort_by_key(|r| r.id);
-        View { t, me, radius, cells, robots, front, guide }
+        View { t, me, radius, cells, robots }
     }
+}
+
+/// Where the order stands and the distances to the work next in it, at the
+/// poses a robot weighs in one step: what the policy steers by. A robot
+/// computes it from its own belief (`crate::belief`, `crate::own_guide`);
+/// under `--information oracle` the lattice-server computes it over the
+/// whole configuration instead, a central oracle kept as a baseline.
+#[derive(Clone, PartialEq, Eq, Debug, Serialize, Deserialize)]
+pub struct Guidance {
+    /// Where the compiler's order stands (the lowest ranks left and the
+    /// window of work robots may do).
+    pub front: Front,
+    /// (pose, moves to removal work, moves to addition work), at the
+    /// robot's pose, the poses its moves lead to and its neighbours' poses.
+    pub guide: Vec<(Pose, u16, u16)>,
+}
+
+impl Guidance {
+    /// The (removal, addition) distances at `p` (`FAR` where not given).
+    pub fn at(&self, p: Pose) -> (u16, u16) {
+        self.guide.iter().find(|g| g.0 == p).map_or((FAR, FAR), |g| (g.1, g.2))
+    }
+}
+
+/// What the lattice-server sends a robot at the start of a step.
+#[derive(Clone, PartialEq, Debug, Serialize, Deserialize)]
+pub struct ViewMsg {
+    /// What its sensors see.
+    pub view: View,
+    /// The live robots within radio range (L∞ between body cells at most
+    /// the run's `--comm-radius`), by id: whose round-1 digests the robot
+    /// hears this step. Empty under `--information local` and `oracle`.
+    /// The radio channel is part of the physical world the server stands
+    /// for, like the sensors: who is in range is what a receiver would pick
+    /// up, not a computation made for the robot.
+    pub hears: Vec<trellis_core::RobotId>,
+    /// Whether the run has messages (`gossip`): the robot sends a digest.
+    pub gossip: bool,
+    /// The central oracle's guidance (`--information oracle` only).
+    pub oracle: Option<Guidance>,
 }

@@ -38,7 +38,8 @@ pub struct RunCmd {
     /// Where to write the trace (the summary goes beside it, as .summary.json).
     #[arg(short, long, value_name = "TRACE", default_value = "out/run.jsonl")]
     pub output: PathBuf,
-    /// SIGKILL agents when a step begins: ID@STEP, comma-separated.
+    /// Crash agents when their view of a step arrives: ID@STEP, comma-separated
+    /// (the agent ends abruptly, as a killed one does, at exactly that step).
     #[arg(long, value_name = "ID@STEP", value_delimiter = ',')]
     pub kill: Vec<KillAt>,
     /// At every step, SIGKILL each live agent with this probability (seeded by --seed).
@@ -127,6 +128,7 @@ async fn launch(a: &RunCmd) -> anyhow::Result<ExitCode> {
     // (a fresh `ctrl_c()` per loop turn missed those, and the run went on).
     let mut sigint =
         tokio::signal::unix::signal(tokio::signal::unix::SignalKind::interrupt()).context("listening for Ctrl-C")?;
+    a.sim.check().map_err(|e| anyhow!(e))?;
     let mut scenario_args = a.scenario.clone();
     let base = scenario_args.load()?;
     if let Some(n) = a.agents.filter(|&n| n != base.robots.len() || scenario_args.robots.is_some()) {
@@ -194,6 +196,11 @@ async fn launch(a: &RunCmd) -> anyhow::Result<ExitCode> {
         let mut args =
             vec!["agent".to_string(), "--robot".into(), id.to_string(), "--seed".into(), a.sim.seed.to_string()];
         args.extend(join.to_args());
+        // A scheduled kill is the agent's own crash at that step, so that
+        // the failure lands on the step asked for however loaded the machine.
+        if let Some(k) = a.kill.iter().find(|k| k.robot == id) {
+            args.extend(["--crash-at".to_string(), k.step.to_string()]);
+        }
         let c = spawn(&exe, &args, &logs.join(format!("agent-{id}.log")), false)?;
         procs.push(Proc {
             role: format!("agent {id}"),
@@ -321,7 +328,16 @@ async fn follow(
                         continue;
                     }
                     if let Some(p) = procs.iter_mut().find(|p| p.robot == Some(id)) {
-                        p.child.start_kill().with_context(|| format!("killing agent {id}"))?;
+                        if scheduled {
+                            // It crashes itself on this step's view; a kill
+                            // stands in if it does not (e.g. it never gets one).
+                            let crashed = tokio::time::timeout(Duration::from_secs(5), p.child.wait()).await;
+                            if crashed.is_err() {
+                                p.child.start_kill().with_context(|| format!("killing agent {id}"))?;
+                            }
+                        } else {
+                            p.child.start_kill().with_context(|| format!("killing agent {id}"))?;
+                        }
                         let _ = p.child.wait().await;
                         killed_at.push((id, Instant::now()));
                         kills.push((id, t, None));

@@ -9,6 +9,7 @@ use trellis_lattice_server::simulate;
 
 /// Runs the subcommand.
 pub fn run(a: &SimulateCmd) -> anyhow::Result<ExitCode> {
+    a.sim.check().map_err(|e| anyhow::anyhow!(e))?;
     let s = super::load_scenario(&a.scenario)?;
     let t0 = Instant::now();
     let map = trellis_compiler::compile(&s, a.ordering);
@@ -24,6 +25,7 @@ pub fn run(a: &SimulateCmd) -> anyhow::Result<ExitCode> {
     super::ensure_parent(&a.output)?;
     let mut params = serde_json::json!({
         "ordering": map.ordering, "radius": p.radius, "failures": p.failures,
+        "information": p.information, "comm_radius": p.comm_radius,
         "max_steps": p.max_steps, "stall_steps": p.stall_steps, "map_hash": map.scenario_hash,
     });
     if !p.kills.is_empty() {
@@ -45,7 +47,7 @@ pub fn run(a: &SimulateCmd) -> anyhow::Result<ExitCode> {
     trace.commit(&summary).with_context(|| a.output.display().to_string())?;
     println!(
         "{}: {} in {} steps with {} robots (distance {}, {} handoffs, {} failed, {} cleared, {} waits, \
-         {} failed actions); ordering {:?}, compiled in {} ms, {} ms in all; trace {}",
+         {} failed actions); information {}, ordering {:?}, compiled in {} ms, {} ms in all; trace {}",
         s.name,
         if summary.complete { "complete" } else { "NOT complete" },
         summary.makespan,
@@ -56,6 +58,7 @@ pub fn run(a: &SimulateCmd) -> anyhow::Result<ExitCode> {
         summary.cleared,
         summary.waits,
         summary.failed_actions,
+        p.information,
         map.ordering,
         compile_ms,
         summary.wall_ms,

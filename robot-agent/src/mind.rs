@@ -1,0 +1,103 @@
+//! One robot's mind: its memory, generator, belief and own guide, and the
+//! order in which a step goes through them. The simulator and the agent
+//! process both drive a robot through exactly these calls, so one seed
+//! gives one trace in both.
+
+use crate::belief::Belief;
+use crate::gossip::Digest;
+use crate::own_guide::OwnGuide;
+use crate::view::{Guidance, ViewMsg};
+use crate::worklist::WorkList;
+use crate::{policy, robot_rng, Memory, Proposal};
+use rand_chacha::ChaCha8Rng;
+use trellis_compiler::GradientMap;
+use trellis_core::{Action, Robot, RobotId};
+
+/// One robot's state across steps.
+#[derive(Clone, Debug)]
+pub struct Mind {
+    memory: Memory,
+    rng: ChaCha8Rng,
+    belief: Belief,
+    guide: OwnGuide,
+    /// The digests heard in the last step, taken in at the next.
+    heard: Vec<Digest>,
+}
+
+impl Mind {
+    /// The mind of robot `id` in a run seeded by `seed`, knowing only the map.
+    pub fn new(id: RobotId, seed: u64, map: &GradientMap, work: &WorkList) -> Self {
+        Mind {
+            memory: Memory::default(),
+            rng: robot_rng(seed, id),
+            belief: Belief::new(map, work),
+            guide: OwnGuide::default(),
+            heard: Vec::new(),
+        }
+    }
+
+    /// Round 1: takes in the digests heard last step and what the view
+    /// shows, then proposes; returns the proposal and the digest to send
+    /// with it (empty when the run has no messages or the robot failed).
+    pub fn propose(&mut self, msg: &ViewMsg, map: &GradientMap, work: &WorkList) -> (Proposal, Digest) {
+        let view = &msg.view;
+        let guidance = match &msg.oracle {
+            Some(g) => g.clone(),
+            None => self.own_guidance(msg, map, work),
+        };
+        let digest = if msg.gossip && !msg.hears.is_empty() && !view.me.failed {
+            self.belief.digest(work)
+        } else {
+            Digest::default()
+        };
+        (policy::propose(view, &guidance, map, &self.memory, &mut self.rng), digest)
+    }
+
+    fn own_guidance(&mut self, msg: &ViewMsg, map: &GradientMap, work: &WorkList) -> Guidance {
+        let view = &msg.view;
+        for d in std::mem::take(&mut self.heard) {
+            self.belief.absorb(&d, work, view.t);
+        }
+        self.belief.sense(view, work);
+        self.belief.tick(work, view.t);
+        if view.me.failed {
+            return Guidance { front: self.belief.front(work), guide: Vec::new() };
+        }
+        self.guide.guidance(&mut self.belief, view, map, work)
+    }
+
+    /// Round 1, heard: the digest of robot `from`, kept for the next step
+    /// if `msg` (the robot's message of this step) says it is in range. A
+    /// digest that breaks the caps or names no work of the map is refused,
+    /// with the reason.
+    pub fn hear(
+        &mut self,
+        msg: &ViewMsg,
+        from: RobotId,
+        d: Digest,
+        map: &GradientMap,
+        work: &WorkList,
+    ) -> Result<(), String> {
+        if !msg.hears.contains(&from) || d.is_empty() {
+            return Ok(());
+        }
+        d.check(work, &map.bounds).map_err(|e| format!("robot {from}: {e}"))?;
+        self.heard.push(d);
+        Ok(())
+    }
+
+    /// After the step: the memory learns the outcome of `chose`.
+    pub fn observe(&mut self, before: &Robot, after: &Robot, chose: Action, map: &GradientMap, t: u64) {
+        policy::observe(&mut self.memory, before, after, chose, map, t);
+    }
+
+    /// The belief (for tests and the benchmarks' counts).
+    pub fn belief(&self) -> &Belief {
+        &self.belief
+    }
+
+    /// Searches made by the own guide and faces they expanded.
+    pub fn search_work(&self) -> (u64, u64) {
+        (self.guide.searches, self.guide.expanded)
+    }
+}

@@ -1,0 +1,60 @@
+//! The compiler's order as a list: every voxel to remove and every cell to
+//! fill, in rank order, with each cell's place in it. Derived once from the
+//! map (plain data every robot of a run can share), it is what a robot's
+//! [`Belief`](crate::belief::Belief) walks to find the front of the order.
+
+use rustc_hash::FxHashMap;
+use trellis_compiler::map::NO_RANK;
+use trellis_compiler::GradientMap;
+use trellis_core::Cell;
+
+/// The work of a map in rank order, by kind (0: additions, 1: removals).
+#[derive(Clone, Debug)]
+pub struct WorkList {
+    /// Per kind: (rank, cell), sorted.
+    items: [Vec<(u32, Cell)>; 2],
+    /// Cell -> (kind, position in `items[kind]`).
+    place: FxHashMap<Cell, (bool, u32)>,
+}
+
+impl WorkList {
+    /// The work of `map`.
+    pub fn new(map: &GradientMap) -> Self {
+        let mut items: [Vec<(u32, Cell)>; 2] = [Vec::new(), Vec::new()];
+        for c in map.bounds.cells() {
+            if map.is_disassembly(c) && map.remove_rank(c) != NO_RANK {
+                items[1].push((map.remove_rank(c), c));
+            } else if map.is_assembly(c) && map.add_rank(c) != NO_RANK {
+                items[0].push((map.add_rank(c), c));
+            }
+        }
+        let mut place = FxHashMap::default();
+        for (kind, v) in items.iter_mut().enumerate() {
+            v.sort_unstable();
+            for (i, &(_, c)) in v.iter().enumerate() {
+                place.insert(c, (kind == 1, i as u32));
+            }
+        }
+        WorkList { items, place }
+    }
+
+    /// The items of one kind (`removal` or not), in rank order.
+    pub fn items(&self, removal: bool) -> &[(u32, Cell)] {
+        &self.items[removal as usize]
+    }
+
+    /// Whether `c` is work, of which kind (`true`: a removal), and its place.
+    pub fn place(&self, c: Cell) -> Option<(bool, u32)> {
+        self.place.get(&c).copied()
+    }
+
+    /// How many items of each kind: (additions, removals).
+    pub fn len(&self) -> (usize, usize) {
+        (self.items[0].len(), self.items[1].len())
+    }
+
+    /// Whether there is no work at all.
+    pub fn is_empty(&self) -> bool {
+        self.place.is_empty()
+    }
+}
