@@ -3,9 +3,12 @@
 //! The authority of the distributed swarm: it holds the configuration, runs
 //! the synchronous step clock (views out, intents in, failures drawn,
 //! requests arbitrated by `trellis_core::step`, the step recorded), keeps
-//! track of how far the compiler's order has come ([`progress`]) and hands
-//! every view the order's front and the live guide's values
-//! (`trellis_compiler::guide`), and decides nothing about where robots go. [`sim`] drives it with the robot
+//! every robot its view: what its sensors see, and who is within radio
+//! range. Only as the named baseline `--information oracle` does it also
+//! track how far the compiler's order has come ([`progress`]) and hand
+//! every robot the order's front and the live guide's values
+//! (`trellis_compiler::guide`). It decides nothing about where robots go.
+//! [`sim`] drives it with the robot
 //! policies in one process (`trellis simulate`); [`process`] puts it behind
 //! zenoh for the multi-process swarm (`lattice-server`, `trellis server`).
 //!
@@ -21,7 +24,7 @@ pub mod progress;
 pub mod sim;
 
 pub use authority::Authority;
-pub use sim::{simulate, SimOutcome, SimParams};
+pub use sim::{simulate, GossipStats, SimOutcome, SimParams};
 
 /// Creates the parent folder of an output file.
 pub fn ensure_parent(path: &std::path::Path) -> anyhow::Result<()> {

@@ -110,6 +110,40 @@ pub struct SimOutcome {
     pub stopped: Option<String>,
     /// Robots that failed during the run (the summary counts those cleared).
     pub failed: usize,
+    /// What the robots said to each other.
+    pub gossip: GossipStats,
+}
+
+/// The digests of a run and the searches of the robots' own guides.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct GossipStats {
+    /// Robot-steps (one robot deciding one step).
+    pub robot_steps: u64,
+    /// Digests sent (a robot with nothing to tell, or no one in range, sends none).
+    pub digests: u64,
+    /// Their encoded bytes.
+    pub bytes: u64,
+    /// The largest digest, in bytes.
+    pub max_bytes: usize,
+    /// The facts they carried.
+    pub facts: u64,
+    /// Searches of the robots' own guides, and the faces they settled.
+    pub searches: u64,
+    /// Faces settled by those searches.
+    pub faces: u64,
+}
+
+impl GossipStats {
+    fn count(&mut self, said: &[(Proposal, Digest)]) {
+        self.robot_steps += said.len() as u64;
+        for (_, d) in said.iter().filter(|s| !s.1.is_empty()) {
+            let n = trellis_wire::encode(d).len();
+            self.digests += 1;
+            self.bytes += n as u64;
+            self.max_bytes = self.max_bytes.max(n);
+            self.facts += (d.done.len() + d.failed.len()) as u64;
+        }
+    }
 }
 
 /// Runs the swarm on `scenario` with `map`; `each` sees every step as it is committed.
@@ -128,6 +162,9 @@ pub fn simulate(
     let mut minds: Vec<Mind> = ids.iter().map(|&id| Mind::new(id, p.seed, map, &work)).collect();
     let mut records = Vec::new();
     let mut stopped = None;
+    let mut gossip = GossipStats::default();
+    // The searches of the minds cleared off the structure.
+    let (mut searches, mut faces) = (0, 0);
     while !auth.is_complete() {
         if let Some(why) = auth.stop_reason(p.max_steps, p.stall_steps) {
             stopped = Some(why);
@@ -147,6 +184,7 @@ pub fn simulate(
                 .collect();
             policy::resolve(&m.view, pr, &local)
         });
+        gossip.count(&said);
         deliver(&msgs, &said, &ids, &mut minds, map, &work);
         let requested: Vec<RobotAction> = ids
             .iter()
@@ -172,6 +210,10 @@ pub fn simulate(
             }
         }
         if kept.contains(&false) {
+            for (m, _) in minds.iter().zip(&kept).filter(|(_, k)| !**k) {
+                searches += m.search_work().0;
+                faces += m.search_work().1;
+            }
             let mut k = 0;
             minds.retain(|_| {
                 k += 1;
@@ -182,7 +224,9 @@ pub fn simulate(
         each(&rec);
         records.push(rec);
     }
-    SimOutcome { records, summary: auth.metrics().summary(0), stopped, failed: auth.failed() }
+    gossip.searches = searches + minds.iter().map(|m| m.search_work().0).sum::<u64>();
+    gossip.faces = faces + minds.iter().map(|m| m.search_work().1).sum::<u64>();
+    SimOutcome { records, summary: auth.metrics().summary(0), stopped, failed: auth.failed(), gossip }
 }
 
 /// Round 1's digests to the robots that hear them, as an agent hears them:

@@ -19,10 +19,10 @@ pub const MAX_DONE: usize = 32;
 pub const MAX_FAILED: usize = 8;
 
 /// The bound on a digest's encoded size (bincode, standard config), which
-/// holds whatever the structure: [`MAX_DONE`] cells of at most 15 bytes,
-/// [`MAX_FAILED`] robot facts of at most 22 bytes and two lengths (a test
-/// checks a full digest against it).
-pub const MAX_DIGEST_BYTES: usize = 2 + MAX_DONE * 15 + MAX_FAILED * 22;
+/// holds whatever the structure: [`MAX_DONE`] cells of at most 15 bytes
+/// (three varints), [`MAX_FAILED`] robot facts of at most 24 bytes and two
+/// lengths (a test checks the largest digest against it).
+pub const MAX_DIGEST_BYTES: usize = 2 + MAX_DONE * 15 + MAX_FAILED * 24;
 
 /// How far a failed robot has been dealt with.
 #[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Debug, Serialize, Deserialize)]

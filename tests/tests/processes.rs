@@ -6,6 +6,7 @@ use std::time::Duration;
 use trellis_tests::*;
 
 const TEST4: &str = "scenarios/test4-translation-4robots-3dof.toml";
+const TEST5: &str = "scenarios/test5-sand-timer-4robots-3dof.toml";
 
 fn validate(trace: &std::path::Path) {
     let out = trellis().args(["validate", trace.to_str().unwrap()]).output().unwrap();
@@ -24,7 +25,19 @@ fn four_agent_processes_complete_test4_and_match_the_simulator_step_for_step() {
     let run = dir.join("run.jsonl");
     let sim = dir.join("sim.jsonl");
     let out = trellis()
-        .args(["run", TEST4, "--agents", "4", "--seed", "3", "-q", "-o", run.to_str().unwrap()])
+        .args([
+            "run",
+            TEST4,
+            "--agents",
+            "4",
+            "--seed",
+            "3",
+            "--information",
+            "gossip",
+            "-q",
+            "-o",
+            run.to_str().unwrap(),
+        ])
         .output()
         .unwrap();
     assert!(out.status.success(), "trellis run: {}", String::from_utf8_lossy(&out.stderr));
@@ -323,11 +336,33 @@ fn a_robot_killed_on_the_last_voxel_is_relieved_of_its_voxel_and_cleared_by_the_
 }
 
 #[test]
+fn gossiping_agents_on_test5_give_the_simulators_trace_which_news_changed() {
+    let dir = scratch("gossip-test5");
+    let (run, sim, local) = (dir.join("run.jsonl"), dir.join("sim.jsonl"), dir.join("local.jsonl"));
+    let args = ["--seed", "1", "--information", "gossip"];
+    let out = trellis().args(["run", TEST5, "-q", "-o"]).arg(&run).args(args).output().unwrap();
+    assert!(out.status.success(), "trellis run: {}", String::from_utf8_lossy(&out.stderr));
+    let out = trellis().args(["simulate", TEST5, "-o"]).arg(&sim).args(args).output().unwrap();
+    assert!(out.status.success(), "trellis simulate: {}", String::from_utf8_lossy(&out.stderr));
+    validate(&run);
+    assert_eq!(summary(&run)["complete"], true);
+    assert_eq!(steps(&run), steps(&sim), "the same steps in both runtimes");
+    // The digests changed what robots did: without them the run differs.
+    let out = trellis()
+        .args(["simulate", TEST5, "--seed", "1", "--information", "local", "-o"])
+        .arg(&local)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    assert_ne!(steps(&local), steps(&sim), "gossip made no difference");
+}
+
+#[test]
 fn with_failures_drawn_by_the_server_the_process_run_matches_the_simulator_step_for_step() {
     let dir = scratch("match-failures");
     let run = dir.join("run.jsonl");
     let sim = dir.join("sim.jsonl");
-    let args = ["--seed", "0", "--failures", "robot=0.005"];
+    let args = ["--seed", "0", "--failures", "robot=0.005", "--information", "gossip"];
     let out = trellis().args(["run", TEST4, "-q", "-o"]).arg(&run).args(args).output().unwrap();
     assert!(out.status.success(), "trellis run: {}", String::from_utf8_lossy(&out.stderr));
     let out = trellis().args(["simulate", TEST4, "-o"]).arg(&sim).args(args).output().unwrap();

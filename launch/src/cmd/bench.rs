@@ -36,6 +36,9 @@ pub struct BenchSimulate {
     /// Steps of the 100,000-voxel box translation with 2,000 robots.
     #[arg(long, default_value_t = 200)]
     pub large_steps: u64,
+    /// What the robots may know (see `trellis simulate --information`).
+    #[arg(long, value_name = "MODE", default_value_t = trellis_robot_agent::Information::Gossip)]
+    pub information: trellis_robot_agent::Information,
 }
 
 /// `trellis bench run`.
@@ -53,6 +56,9 @@ pub struct BenchRun {
     /// Where the runs' traces go.
     #[arg(long, default_value = "out/bench")]
     pub out: PathBuf,
+    /// What the robots may know (see `trellis run --information`).
+    #[arg(long, value_name = "MODE", default_value_t = trellis_robot_agent::Information::Gossip)]
+    pub information: trellis_robot_agent::Information,
 }
 
 /// `trellis bench planner`.
@@ -91,6 +97,7 @@ fn bench_run(a: &BenchRun) -> anyhow::Result<ExitCode> {
             .arg("run")
             .arg(&a.scenario)
             .args(["--agents", &n.to_string(), "--max-steps", &a.steps.to_string(), "-q", "-o"])
+            .args(["--information", a.information.name()])
             .arg(&trace)
             .stdout(std::process::Stdio::null())
             .stderr(std::process::Stdio::null())
@@ -193,32 +200,40 @@ fn bench_simulate(a: &BenchSimulate) -> anyhow::Result<ExitCode> {
         (translation("slab-40x40x4-200robots", [40, 40, 4], 10, 200)?, a.slab_steps),
         (translation("box-100x100x10-2000robots", [100, 100, 10], 10, 2000)?, a.large_steps),
     ];
+    println!("information: {}", a.information);
     println!(
-        "| scenario | voxels | robots | ordering | compile ms | steps | complete | steps/s | robot decisions/s | robot actions/s |"
+        "| scenario | voxels | robots | compile ms | steps | complete | steps/s | robot decisions/s | robot actions/s \
+         | digests per robot-step | bytes per robot-step | largest digest (bytes) | faces searched per robot-step |"
     );
-    println!("|---|---:|---:|---|---:|---:|---|---:|---:|---:|");
+    println!("|---|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|");
     for (s, steps) in cases {
         let t0 = Instant::now();
         let map = trellis_compiler::compile(&s, trellis_compiler::Ordering::Auto);
         let compile_ms = t0.elapsed().as_secs_f64() * 1e3;
-        let p = trellis_lattice_server::SimParams { max_steps: steps, ..Default::default() };
+        let p =
+            trellis_lattice_server::SimParams { max_steps: steps, information: a.information, ..Default::default() };
         let mut actions = 0u64;
         let t1 = Instant::now();
         let out = trellis_lattice_server::simulate(&s, &map, &p, &mut |rec| actions += rec.actions.len() as u64);
         let secs = t1.elapsed().as_secs_f64().max(1e-9);
         let done = out.records.len() as f64;
+        let g = out.gossip;
+        let per = |x: u64| x as f64 / g.robot_steps.max(1) as f64;
         println!(
-            "| {} | {} | {} | {:?} | {:.0} | {} | {} | {:.1} | {:.0} | {:.0} |",
+            "| {} | {} | {} | {:.0} | {} | {} | {:.1} | {:.0} | {:.0} | {:.3} | {:.1} | {} | {:.1} |",
             s.name,
             s.initial.len(),
             s.robots.len(),
-            map.ordering,
             compile_ms,
             out.records.len(),
             out.summary.complete,
             done / secs,
             done * s.robots.len() as f64 / secs,
             actions as f64 / secs,
+            per(g.digests),
+            per(g.bytes),
+            g.max_bytes,
+            per(g.faces),
         );
     }
     Ok(ExitCode::SUCCESS)

@@ -1,0 +1,129 @@
+//! Beliefs and gossip: news travels only robot to robot, and a digest
+//! stays within its caps whatever a robot has learned.
+
+use rustc_hash::FxHashMap;
+use trellis_compiler::{compile, GradientMap, Ordering};
+use trellis_core::{Cell, Configuration, Scenario};
+use trellis_robot_agent::gossip::{Digest, MAX_DIGEST_BYTES, MAX_DONE, MAX_FAILED};
+use trellis_robot_agent::{Mind, View, ViewMsg, WorkList};
+
+/// A row x = 0..12 whose last voxel goes to x = -1; robots 0, 1 and 2 on
+/// top of x = 2, 6 and 10: four cells apart, so with a communication range
+/// of four each hears only the next, and only robot 2 sees x = 12.
+fn row() -> (Scenario, GradientMap) {
+    let src = "name = \"row\"\nbounds = { min = [-3, -3, -3], max = [15, 3, 3] }\n\
+               [initial]\nbox = { min = [0, 0, 0], max = [12, 0, 0] }\n\
+               [target]\nbox = { min = [-1, 0, 0], max = [11, 0, 0] }\n\
+               [[robots]]\nid = 0\nfoot = [2, 0, 0]\nnormal = \"+z\"\n\
+               [[robots]]\nid = 1\nfoot = [6, 0, 0]\nnormal = \"+z\"\n\
+               [[robots]]\nid = 2\nfoot = [10, 0, 0]\nnormal = \"+z\"\n";
+    let s = Scenario::from_toml(src, "row").expect("the row scenario");
+    let map = compile(&s, Ordering::Safe);
+    (s, map)
+}
+
+/// Robot `i`'s message of step `t` in `cfg`, hearing `hears`.
+fn msg(cfg: &Configuration, i: usize, t: u64, hears: &[u32]) -> ViewMsg {
+    let bodies: FxHashMap<Cell, usize> = cfg.robots().iter().enumerate().map(|(k, r)| (r.body(), k)).collect();
+    ViewMsg { view: View::of(cfg, i, 2, t, &bodies), hears: hears.to_vec(), gossip: true, oracle: None }
+}
+
+#[test]
+fn a_robot_learns_of_work_done_out_of_its_sight_only_through_a_chain_of_neighbours() {
+    let (s, map) = row();
+    let work = WorkList::new(&map);
+    let far = Cell::new(12, 0, 0);
+    // The voxel at x = 12 has been lifted (by no one in this test).
+    let mut cfg = s.configuration();
+    cfg.lattice.remove(far);
+    let hears: [&[u32]; 3] = [&[1], &[0, 2], &[1]];
+    let mut minds: Vec<Mind> = (0..3).map(|id| Mind::new(id, 0, &map, &work)).collect();
+    let mut knows = Vec::new();
+    for t in 1..=4 {
+        let msgs: Vec<ViewMsg> = (0..3).map(|i| msg(&cfg, i, t, hears[i])).collect();
+        let said: Vec<Digest> = minds.iter_mut().zip(&msgs).map(|(m, v)| m.propose(v, &map, &work).1).collect();
+        for (i, m) in minds.iter_mut().enumerate() {
+            for &from in hears[i] {
+                m.hear(&msgs[i], from, said[from as usize].clone(), &map, &work).expect("a digest within the caps");
+            }
+            // A robot out of range is not heard, whatever it says.
+            let stranger = if i == 0 { 2 } else { 0 };
+            if !hears[i].contains(&stranger) {
+                m.hear(&msgs[i], stranger, said[stranger as usize].clone(), &map, &work).unwrap();
+            }
+        }
+        knows.push(minds.iter().map(|m| !m.belief().lattice().contains(far)).collect::<Vec<bool>>());
+    }
+    // Step by step: robot 2 sees it at step 1 and says so; robot 1 takes it
+    // in at step 2 and relays it; robot 0, which never sees x = 12, at step 3.
+    assert_eq!(knows[0], [false, false, true]);
+    assert_eq!(knows[1], [false, true, true]);
+    assert_eq!(knows[2], [true, true, true]);
+    assert_eq!(knows[3], [true, true, true]);
+    // Without messages robot 0 never learns it.
+    let mut alone = Mind::new(0, 0, &map, &work);
+    for t in 1..=4 {
+        let mut m = msg(&cfg, 0, t, &[]);
+        m.gossip = false;
+        alone.propose(&m, &map, &work);
+    }
+    assert!(alone.belief().lattice().contains(far));
+}
+
+#[test]
+fn a_flood_of_news_keeps_every_digest_within_its_caps() {
+    // A 30 x 30 plate moved 15 along x: 450 voxels to go, news at once.
+    let src = "name = \"plate\"\n[initial]\nbox = { min = [0, 0, 0], max = [29, 29, 0] }\n\
+               [target]\nbox = { min = [15, 0, 0], max = [44, 29, 0] }\n\
+               [[robots]]\nid = 0\nfoot = [0, 0, 0]\nnormal = \"-z\"\n";
+    let s = Scenario::from_toml(src, "plate").expect("the plate");
+    let map = compile(&s, Ordering::Safe);
+    let work = WorkList::new(&map);
+    let mut mind = Mind::new(0, 0, &map, &work);
+    let everything: Vec<Cell> = s.initial.iter().filter(|&c| map.is_disassembly(c)).collect();
+    assert_eq!(everything.len(), 450);
+    let mut flood =
+        ViewMsg { view: msg(&s.configuration(), 0, 1, &[1]).view, hears: vec![1], gossip: true, oracle: None };
+    for (t, chunk) in everything.chunks(MAX_DONE).enumerate() {
+        let d = Digest { done: chunk.to_vec(), failed: Vec::new() };
+        flood.view.t = t as u64 + 1;
+        mind.hear(&flood, 1, d, &map, &work).expect("a full digest is within the caps");
+    }
+    // Over the cap, or naming a cell that is no work: refused.
+    let over = Digest { done: everything[..MAX_DONE + 1].to_vec(), failed: Vec::new() };
+    assert!(mind.hear(&flood, 1, over, &map, &work).unwrap_err().contains("exceeds the caps"));
+    let bogus = Digest { done: vec![Cell::new(0, 0, 5)], failed: Vec::new() };
+    assert!(mind.hear(&flood, 1, bogus, &map, &work).unwrap_err().contains("not work"));
+    let mut sent = 0;
+    for t in 2..200 {
+        flood.view.t = t;
+        let (_, d) = mind.propose(&flood, &map, &work);
+        assert!(d.done.len() <= MAX_DONE && d.failed.len() <= MAX_FAILED);
+        let bytes = bincode::serde::encode_to_vec(&d, bincode::config::standard()).unwrap();
+        assert!(bytes.len() <= MAX_DIGEST_BYTES, "{} bytes", bytes.len());
+        assert!(mind.belief().outbox_len() <= trellis_robot_agent::belief::OUTBOX);
+        sent += d.done.len();
+    }
+    // Everything heard was taken in (but where the robot's own view shows
+    // the voxels still there: sensing wins); what is relayed is bounded by
+    // the outbox.
+    let seen = flood.view.window();
+    assert!(everything.iter().filter(|&&c| !seen.contains(c)).all(|&c| !mind.belief().lattice().contains(c)));
+    assert!(sent > 0 && sent <= trellis_robot_agent::belief::OUTBOX, "{sent} relayed");
+}
+
+#[test]
+fn the_largest_digest_encodes_within_the_stated_bound() {
+    use trellis_core::{Dir, Pose};
+    use trellis_robot_agent::gossip::{FailedFact, Stranded};
+    let big = Cell::new(i32::MIN, i32::MAX, i32::MIN);
+    let d = Digest {
+        done: vec![big; MAX_DONE],
+        failed: vec![
+            FailedFact { id: u32::MAX, pose: Pose::new(big, Dir::NegZ), state: Stranded::Cleared };
+            MAX_FAILED
+        ],
+    };
+    let bytes = bincode::serde::encode_to_vec(&d, bincode::config::standard()).unwrap();
+    assert!(bytes.len() <= MAX_DIGEST_BYTES, "{} > {MAX_DIGEST_BYTES}", bytes.len());
+}
