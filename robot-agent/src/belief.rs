@@ -68,15 +68,9 @@ pub struct Belief {
 impl Belief {
     /// The belief of a robot that knows only `map`.
     pub fn new(map: &GradientMap, work: &WorkList) -> Self {
-        let mut lattice = Lattice::new(map.bounds);
-        for c in map.bounds.cells() {
-            if map.is_disassembly(c) || map.is_intersection(c) {
-                lattice.insert(c);
-            }
-        }
         let (adds, removes) = work.len();
         let mut b = Belief {
-            lattice,
+            lattice: work.start().clone(),
             done: [vec![false; adds], vec![false; removes]],
             lo: [0; 2],
             end: [0; 2],

@@ -18,9 +18,9 @@ use crate::belief::Belief;
 use crate::gossip::Stranded;
 use crate::view::{Guidance, View};
 use crate::worklist::WorkList;
-use rustc_hash::{FxHashMap, FxHashSet};
+use rustc_hash::FxHashMap;
 use std::collections::VecDeque;
-use trellis_compiler::fields::FAR;
+use trellis_compiler::fields::{face_index, FAR};
 use trellis_compiler::front::{next_in_order, Front};
 use trellis_compiler::GradientMap;
 use trellis_core::exposure::blocks_work;
@@ -32,6 +32,16 @@ pub const BUDGET: usize = 16_384;
 /// How far (L∞ from the robot's body) work is for a search to start from it.
 pub const SOURCE_REACH: i32 = 24;
 
+/// The most pieces of work a search starts from: the nearest (L1) ones.
+/// The search stops at the robot, so work farther than the nearest few
+/// rarely changes a value it finds, and every source costs the faces
+/// around it.
+pub const SOURCES: usize = 8;
+
+/// How far (L∞) from the robot's body a search keeps what it settled: the
+/// poses the robot weighs until it walks [`RESEARCH_AFTER`] cells.
+const KEPT: i32 = 6;
+
 /// Moves settled past the farthest pose weighed, so that the next step's
 /// poses are mostly settled already.
 pub const MARGIN: u16 = 3;
@@ -40,9 +50,16 @@ pub const MARGIN: u16 = 3;
 /// the aimed-at work: above any value a search within [`BUDGET`] finds.
 pub const AIM_BASE: u16 = 500;
 
-/// How far (L∞) the robot walks from where it last searched before a
-/// search cut short by the budget is made again.
-const RESEARCH_AFTER: i32 = 4;
+/// Steps a field is kept after the belief changed where it searched: what
+/// changed near the robot its view shows it at once, and the rest moves
+/// the field by little in a few steps, while searching again each time was
+/// most of a robot's work per step.
+pub const REFRESH: u64 = 4;
+
+/// How far (L∞) the robot walks from where it last searched before it
+/// searches again, whatever the search found: the poses it weighs stay
+/// within [`KEPT`] of where it searched until then.
+const RESEARCH_AFTER: i32 = 3;
 
 /// One field and what it covered.
 #[derive(Clone, Debug, Default)]
@@ -56,10 +73,14 @@ struct Field {
     cut: bool,
     /// Whether nothing it covered has changed since.
     valid: bool,
+    /// The step it was made at.
+    made_at: u64,
     /// The robot's body when it searched.
     origin: Cell,
     /// The nearest work of the window (L1), for the faces it has no value at.
     aim: Option<Cell>,
+    /// Faces the search expanded.
+    settled: u64,
 }
 
 impl Field {
@@ -71,10 +92,13 @@ impl Field {
         }
     }
 
-    fn answers(&self, queries: &[Pose], body: Cell) -> bool {
+    fn answers(&self, queries: &[Pose], body: Cell, t: u64) -> bool {
         let d = self.origin - body;
         let near = d.x.abs().max(d.y.abs()).max(d.z.abs()) < RESEARCH_AFTER;
-        self.valid && (self.exhausted || (self.cut && near) || queries.iter().all(|q| self.dist.contains_key(q)))
+        // What it kept covers the robot's poses only while the robot is near
+        // where it searched (see [`KEPT`]).
+        let fresh = self.valid || t < self.made_at + REFRESH;
+        fresh && near && (self.exhausted || self.cut || queries.iter().all(|q| self.dist.contains_key(q)))
     }
 }
 
@@ -114,10 +138,11 @@ impl OwnGuide {
         queries.extend(view.robots.iter().filter(|o| !o.failed).map(|o| o.pose));
         let body = me.body();
         for removal in [true, false] {
-            if !self.fields[removal as usize].answers(&queries, body) {
-                let f = search(belief, map, work, front, removal, body, &queries);
+            if !self.fields[removal as usize].answers(&queries, body, view.t) {
+                let mut f = search(belief, map, work, front, removal, body, &queries);
+                f.made_at = view.t;
                 self.searches += 1;
-                self.expanded += f.dist.len() as u64;
+                self.expanded += f.settled;
                 self.fields[removal as usize] = f;
             }
         }
@@ -142,26 +167,16 @@ fn search(
         d.x.abs().max(d.y.abs()).max(d.z.abs()) <= SOURCE_REACH
     };
     let filled = |c: Cell| Some(l.contains(c));
-    let mut aim: Option<(i32, Cell)> = None;
-    let mut targets: Vec<Cell> = Vec::new();
-    // The work beyond the reach is only aimed at: the nearest that is
-    // next in order, looked for among the nearest first.
-    let mut beyond: Vec<(i32, Cell)> = Vec::new();
-    for c in belief.window_items(work, removal) {
-        if !near(c) {
-            beyond.push(((c - body).manhattan(), c));
-        } else if next_in_order(map, front, &filled, c, removal) {
-            let d = (c - body).manhattan();
-            if aim.is_none_or(|a| (d, c) < a) {
-                aim = Some((d, c));
-            }
-            targets.push(c);
-        }
-    }
-    if aim.is_none() {
-        beyond.sort_unstable();
-        aim = beyond.into_iter().find(|&(_, c)| next_in_order(map, front, &filled, c, removal));
-    }
+    // The window's work by distance; the nearest [`SOURCES`] that are next
+    // in order within the reach start the search, and the nearest next in
+    // order anywhere is aimed at.
+    let mut by_distance: Vec<(i32, Cell)> =
+        belief.window_items(work, removal).map(|c| ((c - body).manhattan(), c)).collect();
+    by_distance.sort_unstable();
+    let mut next = by_distance.into_iter().filter(|&(_, c)| next_in_order(map, front, &filled, c, removal));
+    let aim = next.next();
+    let targets: Vec<Cell> =
+        aim.into_iter().chain(next).take_while(|&(_, c)| near(c)).take(SOURCES).map(|(_, c)| c).collect();
     let mut sources: Vec<Pose> = targets
         .iter()
         .flat_map(|&c| Pose::acting_on(c, map.plane).map(|(_, p)| p).filter(move |p| !l.contains(c.step(p.normal))))
@@ -182,46 +197,107 @@ fn search(
                 .flat_map(|b| Dir::ALL.into_iter().map(move |n| Pose::new(b.step(n.opposite()), n)))
         }));
     }
-    let mut f = bfs(l, map.plane, &sources, &obstacles, queries);
+    let mut f = bfs(l, map.plane, &sources, &obstacles, queries, body);
     f.origin = body;
     f.aim = aim.map(|a| a.1);
     f
 }
 
+/// The dense arrays one thread's searches share: a distance per face of
+/// the map's bounds, valid where its stamp is the search's. Written here
+/// rather than kept per robot: a dense field per robot of the
+/// 100,000-voxel box would be 5 MB each, and a hash map per search cost
+/// most of a step.
+#[derive(Default)]
+struct Scratch {
+    stamp: Vec<u32>,
+    dist: Vec<u16>,
+    epoch: u32,
+}
+
+thread_local! {
+    static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::new(Scratch::default());
+}
+
 /// Breadth-first search over the faces of `l` from `sources` (see
 /// `trellis_compiler::fields::face_bfs_from`, whose moves and validity it
 /// follows), until every face of `queries` is settled and [`MARGIN`] moves
-/// past, or [`BUDGET`] faces.
+/// past, or [`BUDGET`] faces; it keeps the faces within [`KEPT`] of `body`.
 fn bfs(
     l: &Lattice,
     plane: Option<trellis_core::Plane>,
     sources: &[Pose],
     obstacles: &[Cell],
     queries: &[Pose],
+    body: Cell,
 ) -> Field {
+    SCRATCH.with(|s| bfs_in(&mut s.borrow_mut(), l, plane, sources, obstacles, queries, body))
+}
+
+fn bfs_in(
+    s: &mut Scratch,
+    l: &Lattice,
+    plane: Option<trellis_core::Plane>,
+    sources: &[Pose],
+    obstacles: &[Cell],
+    queries: &[Pose],
+    body: Cell,
+) -> Field {
+    let faces = l.capacity() * 6;
+    if s.stamp.len() < faces {
+        s.stamp = vec![0; faces];
+        s.dist = vec![0; faces];
+        s.epoch = 0;
+    }
+    s.epoch = s.epoch.wrapping_add(1);
+    if s.epoch == 0 {
+        s.stamp.fill(0);
+        s.epoch = 1;
+    }
+    let epoch = s.epoch;
     let bounds = *l.bounds();
-    let clear = |p: Pose| obstacles.binary_search(&p.body()).is_err() && bounds.contains(p.body());
+    let clear =
+        |p: Pose| bounds.contains(p.body()) && (obstacles.is_empty() || obstacles.binary_search(&p.body()).is_err());
     let valid = |p: Pose| p.is_valid_in(l) && plane.is_none_or(|pl| pl.contains(p.normal)) && clear(p);
+    let kept = |p: Pose| {
+        let d = p.foot - body;
+        d.x.abs().max(d.y.abs()).max(d.z.abs()) <= KEPT
+    };
     let mut f = Field { valid: true, ..Field::default() };
     let mut q = VecDeque::new();
-    let mut pending: FxHashSet<Pose> = queries.iter().copied().collect();
+    let mut pending: Vec<Pose> = queries.to_vec();
     let mut stop_after = FAR;
-    let mut settle = |f: &mut Field, p: Pose, k: u16| -> bool {
-        f.dist.insert(p, k);
-        f.covered = Some(f.covered.map_or(Bounds::new(p.foot, p.foot), |b| b.union(&Bounds::new(p.foot, p.foot))));
-        pending.remove(&p) && pending.is_empty()
+    let mut lo = [i32::MAX; 3];
+    let mut hi = [i32::MIN; 3];
+    // Settles `p` at `k`; whether that was the last query left.
+    let mut settle = |s: &mut Scratch, f: &mut Field, i: usize, p: Pose, k: u16| -> bool {
+        s.stamp[i] = epoch;
+        s.dist[i] = k;
+        for (a, v) in [p.foot.x, p.foot.y, p.foot.z].into_iter().enumerate() {
+            lo[a] = lo[a].min(v);
+            hi[a] = hi[a].max(v);
+        }
+        if kept(p) {
+            f.dist.insert(p, k);
+        }
+        let before = pending.len();
+        pending.retain(|&x| x != p);
+        before != pending.len() && pending.is_empty()
     };
     for &p in sources {
-        if valid(p) && !f.dist.contains_key(&p) {
-            q.push_back(p);
-            if settle(&mut f, p, 0) {
+        if !valid(p) {
+            continue;
+        }
+        let i = face_index(l, p).expect("a valid face is in bounds");
+        if s.stamp[i] != epoch {
+            q.push_back((p, 0));
+            if settle(s, &mut f, i, p, 0) {
                 stop_after = MARGIN;
             }
         }
     }
     let mut expanded = 0;
-    while let Some(p) = q.pop_front() {
-        let k = f.dist[&p];
+    while let Some((p, k)) = q.pop_front() {
         if k >= stop_after {
             break;
         }
@@ -235,14 +311,22 @@ fn bfs(
                 continue;
             }
             let np = p.moved(d, l).0;
-            if clear(np) && !f.dist.contains_key(&np) {
-                q.push_back(np);
-                if settle(&mut f, np, k.saturating_add(1)) {
-                    stop_after = k.saturating_add(1 + MARGIN);
+            if !clear(np) {
+                continue;
+            }
+            let i = face_index(l, np).expect("a face with its body in bounds has its foot in the grid");
+            if s.stamp[i] != epoch {
+                q.push_back((np, k + 1));
+                if settle(s, &mut f, i, np, k + 1) {
+                    stop_after = k + 1 + MARGIN;
                 }
             }
         }
     }
     f.exhausted = q.is_empty() && !f.cut;
+    if lo[0] <= hi[0] {
+        f.covered = Some(Bounds::new(Cell::new(lo[0], lo[1], lo[2]), Cell::new(hi[0], hi[1], hi[2])));
+    }
+    f.settled = expanded.min(BUDGET) as u64;
     f
 }

@@ -6,7 +6,7 @@
 use rustc_hash::FxHashMap;
 use trellis_compiler::map::NO_RANK;
 use trellis_compiler::GradientMap;
-use trellis_core::Cell;
+use trellis_core::{Cell, Lattice};
 
 /// The work of a map in rank order, by kind (0: additions, 1: removals).
 #[derive(Clone, Debug)]
@@ -15,13 +15,19 @@ pub struct WorkList {
     items: [Vec<(u32, Cell)>; 2],
     /// Cell -> (kind, position in `items[kind]`).
     place: FxHashMap<Cell, (bool, u32)>,
+    /// The start shape as the map has it (every belief starts from it).
+    start: Lattice,
 }
 
 impl WorkList {
     /// The work of `map`.
     pub fn new(map: &GradientMap) -> Self {
         let mut items: [Vec<(u32, Cell)>; 2] = [Vec::new(), Vec::new()];
+        let mut start = Lattice::new(map.bounds);
         for c in map.bounds.cells() {
+            if map.is_disassembly(c) || map.is_intersection(c) {
+                start.insert(c);
+            }
             if map.is_disassembly(c) && map.remove_rank(c) != NO_RANK {
                 items[1].push((map.remove_rank(c), c));
             } else if map.is_assembly(c) && map.add_rank(c) != NO_RANK {
@@ -35,7 +41,12 @@ impl WorkList {
                 place.insert(c, (kind == 1, i as u32));
             }
         }
-        WorkList { items, place }
+        WorkList { items, place, start }
+    }
+
+    /// The start shape: the voxels of the map's intersection and disassembly regions.
+    pub fn start(&self) -> &Lattice {
+        &self.start
     }
 
     /// The items of one kind (`removal` or not), in rank order.

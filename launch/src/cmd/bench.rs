@@ -203,9 +203,10 @@ fn bench_simulate(a: &BenchSimulate) -> anyhow::Result<ExitCode> {
     println!("information: {}", a.information);
     println!(
         "| scenario | voxels | robots | compile ms | steps | complete | steps/s | robot decisions/s | robot actions/s \
-         | digests per robot-step | bytes per robot-step | largest digest (bytes) | faces searched per robot-step |"
+         | digests per robot-step | bytes per robot-step | largest digest (bytes) | searches per robot-step \
+         | faces per search |"
     );
-    println!("|---|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|");
+    println!("|---|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|");
     for (s, steps) in cases {
         let t0 = Instant::now();
         let map = trellis_compiler::compile(&s, trellis_compiler::Ordering::Auto);
@@ -220,7 +221,7 @@ fn bench_simulate(a: &BenchSimulate) -> anyhow::Result<ExitCode> {
         let g = out.gossip;
         let per = |x: u64| x as f64 / g.robot_steps.max(1) as f64;
         println!(
-            "| {} | {} | {} | {:.0} | {} | {} | {:.1} | {:.0} | {:.0} | {:.3} | {:.1} | {} | {:.1} |",
+            "| {} | {} | {} | {:.0} | {} | {} | {:.1} | {:.0} | {:.0} | {:.3} | {:.1} | {} | {:.3} | {:.0} |",
             s.name,
             s.initial.len(),
             s.robots.len(),
@@ -233,7 +234,8 @@ fn bench_simulate(a: &BenchSimulate) -> anyhow::Result<ExitCode> {
             per(g.digests),
             per(g.bytes),
             g.max_bytes,
-            per(g.faces),
+            per(g.searches),
+            g.faces as f64 / g.searches.max(1) as f64,
         );
     }
     Ok(ExitCode::SUCCESS)

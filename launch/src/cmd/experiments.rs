@@ -32,6 +32,10 @@ pub struct ExperimentsCmd {
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
+    /// The swarm's information modes to run (comma-separated): local,
+    /// gossip, oracle. The failure runs are gossip's.
+    #[arg(long, value_name = "MODES", value_delimiter = ',', default_value = "local,gossip,oracle")]
+    pub information: Vec<trellis_robot_agent::Information>,
 }
 
 /// Runs the subcommand.
@@ -44,7 +48,9 @@ pub fn run(a: &ExperimentsCmd) -> anyhow::Result<ExitCode> {
     let csv = a.out.join("results.csv");
     let mut rows: Vec<Row> = if a.force || !csv.exists() { Vec::new() } else { read_rows(&csv)? };
     let done: HashSet<String> = rows.iter().map(|r| r.key.clone()).collect();
-    let todo: VecDeque<RunSpec> = plan_runs(a.seeds).into_iter().filter(|r| !done.contains(&r.key())).collect();
+    let wanted = |r: &RunSpec| r.information.is_none_or(|i| a.information.contains(&i));
+    let todo: VecDeque<RunSpec> =
+        plan_runs(a.seeds).into_iter().filter(|r| wanted(r) && !done.contains(&r.key())).collect();
     let total = todo.len();
     let skipped = done.len();
     let budget = Budget { plan_time_limit: a.plan_time_limit, stall_steps: a.stall_steps };

@@ -4,7 +4,8 @@ use anyhow::anyhow;
 use std::process::ExitCode;
 use std::time::Duration;
 use trellis_core::Action;
-use trellis_robot_agent::View;
+use trellis_robot_agent::gossip::Round1Msg;
+use trellis_robot_agent::ViewMsg;
 use trellis_wire::{decode, EventsMsg, IntentMsg, Keys, StateMsg, StepMsg};
 use zenoh::sample::SampleKind;
 
@@ -91,19 +92,32 @@ pub fn describe(key: &str, bytes: &[u8]) -> String {
             ),
             StepMsg::Cleared { t, robots } => format!("cleared t={t} robots={robots:?}"),
         }),
-        "view" => decode::<View>(bytes, "view").map(|v| {
+        "view" => decode::<ViewMsg>(bytes, "view").map(|m| {
+            let v = &m.view;
             format!(
-                "t={} me={} at {:?} {}{} cells={} robots={:?}",
+                "t={} me={} at {:?} {}{} cells={} robots={:?} hears={:?}{}",
                 v.t,
                 v.me.id,
                 v.me.pose.foot,
                 v.me.pose.normal,
                 if v.me.carrying { " carrying" } else { "" },
                 v.cells.len(),
-                v.robots.iter().map(|r| r.id).collect::<Vec<_>>()
+                v.robots.iter().map(|r| r.id).collect::<Vec<_>>(),
+                m.hears,
+                if m.oracle.is_some() { " oracle" } else { "" }
             )
         }),
-        "intent" | "final" => decode::<IntentMsg>(bytes, "intent")
+        "intent" => decode::<Round1Msg>(bytes, "round-1 intent").map(|i| {
+            format!(
+                "t={} round=1 robot={} {} news: {} done, {} failed",
+                i.t,
+                i.robot,
+                i.action,
+                i.news.done.len(),
+                i.news.failed.len()
+            )
+        }),
+        "final" => decode::<IntentMsg>(bytes, "intent")
             .map(|i| format!("t={} round={} robot={} {}", i.t, i.round, i.robot, i.action)),
         "events" => decode::<EventsMsg>(bytes, "events").map(|e| {
             let rej: Vec<String> =

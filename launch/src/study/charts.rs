@@ -36,7 +36,7 @@ where
 {
     root.fill(&WHITE)?;
     let val = |t: &String, alg| {
-        let g = group(rows, |r| r.experiment == "tests" && &r.scenario == t && r.algorithm == alg);
+        let g = group(rows, |r| r.experiment == "tests" && &r.scenario == t && r.is(alg));
         if metric == "time" { g.time } else { g.distance }.map_or(0.0, |x| x.0)
     };
     let max = tests
@@ -99,7 +99,11 @@ where
 {
     root.fill(&WHITE)?;
     let pts: Vec<(usize, f64, f64)> = (1..=max_n)
-        .filter_map(|n| group(rows, |r| r.experiment == exp && r.robots == n).time.map(|(m, s)| (n, m, s)))
+        .filter_map(|n| {
+            group(rows, |r| r.experiment == exp && r.robots == n && r.is(Algorithm::Distributed))
+                .time
+                .map(|(m, s)| (n, m, s))
+        })
         .collect();
     let ymax = pts.iter().map(|p| p.1 + p.2).fold(1.0f64, f64::max);
     let mut chart = ChartBuilder::on(&root)
@@ -130,8 +134,7 @@ where
             .iter()
             .filter_map(|&rate| {
                 let exp = if rate == 0.0 { "tests" } else { "failures" };
-                let g =
-                    group(rows, |r| r.experiment == exp && &r.scenario == t && r.algorithm == alg && r.rate == rate);
+                let g = group(rows, |r| r.experiment == exp && &r.scenario == t && r.is(alg) && r.rate == rate);
                 (g.runs > 0).then(|| (rate, g.complete as f64 / g.runs as f64, g.time.map(|x| x.0)))
             })
             .collect()

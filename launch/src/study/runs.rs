@@ -8,6 +8,7 @@ use trellis_core::{FailureRates, Scenario};
 use trellis_lattice_server::{simulate, SimParams};
 use trellis_planner::replan::{execute, ExecParams};
 use trellis_planner::{Mode, SearchParams};
+use trellis_robot_agent::Information;
 
 /// Which algorithm a run uses.
 #[derive(Clone, Copy, PartialEq, Eq, Debug, Serialize, Deserialize, PartialOrd, Ord)]
@@ -34,12 +35,14 @@ pub struct RunSpec {
     pub algorithm: Algorithm,
     /// The robot failure rate.
     pub rate: f64,
+    /// What the swarm's robots may know (distributed runs only).
+    pub information: Option<Information>,
 }
 
 impl RunSpec {
     /// The key that identifies the run in `results.csv` (for resuming).
     pub fn key(&self) -> String {
-        format!(
+        let key = format!(
             "{}|{}|{}|{}|{:?}|{}",
             self.experiment,
             self.scenario.file_stem().and_then(|s| s.to_str()).unwrap_or("?"),
@@ -47,7 +50,11 @@ impl RunSpec {
             self.seed,
             self.algorithm,
             self.rate
-        )
+        );
+        match self.information {
+            Some(i) => format!("{key}|{i}"),
+            None => key,
+        }
     }
 }
 
@@ -68,6 +75,10 @@ pub struct Row {
     pub algorithm: Algorithm,
     /// Robot failure rate.
     pub rate: f64,
+    /// The swarm's information mode (`local`, `gossip`, `oracle`); empty
+    /// for the planner.
+    #[serde(default)]
+    pub information: String,
     /// Whether it completed.
     pub complete: bool,
     /// Whether a failure made completion impossible.
@@ -88,6 +99,13 @@ pub struct Row {
 }
 
 impl Row {
+    /// Whether the run is of `alg` as the charts and the failure table
+    /// compare them: the planner, or the swarm under gossip (the
+    /// distributed algorithm).
+    pub fn is(&self, alg: Algorithm) -> bool {
+        self.algorithm == alg && (alg == Algorithm::Centralized || self.information == "gossip")
+    }
+
     /// Takes in a finished run's summary and why it stopped short, if it did.
     fn record(&mut self, summary: &trellis_core::Summary, stopped: Option<String>) {
         self.complete = summary.complete;
@@ -122,6 +140,7 @@ pub fn execute_run(spec: &RunSpec, root: &Path, budget: &Budget) -> Row {
         seed: spec.seed,
         algorithm: spec.algorithm,
         rate: spec.rate,
+        information: spec.information.map_or(String::new(), |i| i.to_string()),
         complete: false,
         infeasible: false,
         makespan: 0,
@@ -149,7 +168,13 @@ pub fn execute_run(spec: &RunSpec, root: &Path, budget: &Budget) -> Row {
     match spec.algorithm {
         Algorithm::Distributed => {
             let map = trellis_compiler::compile(&s, trellis_compiler::Ordering::Auto);
-            let p = SimParams { seed: spec.seed, failures, stall_steps: budget.stall_steps, ..SimParams::default() };
+            let p = SimParams {
+                seed: spec.seed,
+                failures,
+                stall_steps: budget.stall_steps,
+                information: spec.information.unwrap_or_default(),
+                ..SimParams::default()
+            };
             let out = simulate(&s, &map, &p, &mut |_| {});
             row.record(&out.summary, out.stopped);
         }
@@ -184,47 +209,48 @@ pub const TESTS: [&str; 7] = [
 /// The failure rates compared (0 is the tests experiment itself).
 pub const RATES: [f64; 4] = [0.001, 0.002, 0.005, 0.01];
 
-/// Every run of the study with `seeds` seeds for the distributed runs.
+/// Every run of the study with `seeds` seeds for the distributed runs: the
+/// tests and the sweeps under each information mode, the failures under
+/// gossip (the distributed algorithm).
 pub fn plan_runs(seeds: u64) -> Vec<RunSpec> {
     let mut v = Vec::new();
-    let run = |experiment, scenario: &str, robots, seed, algorithm, rate| RunSpec {
+    let run = |experiment, scenario: &str, robots, seed, algorithm, rate, information| RunSpec {
         experiment,
         scenario: PathBuf::from(scenario),
         robots,
         seed,
         algorithm,
         rate,
+        information,
+    };
+    let swarm = |experiment, scenario: &str, robots, seed, rate, information| {
+        run(experiment, scenario, robots, seed, Algorithm::Distributed, rate, Some(information))
     };
     // The centralized runs go first: they are the longest.
     for t in TESTS {
-        v.push(run("tests", t, None, 0, Algorithm::Centralized, 0.0));
+        v.push(run("tests", t, None, 0, Algorithm::Centralized, 0.0, None));
     }
-    for t in TESTS {
-        for seed in 0..seeds {
-            v.push(run("tests", t, None, seed, Algorithm::Distributed, 0.0));
+    for info in Information::ALL {
+        for t in TESTS {
+            for seed in 0..seeds {
+                v.push(swarm("tests", t, None, seed, 0.0, info));
+            }
         }
-    }
-    for n in 1..=5 {
-        for seed in 0..seeds {
-            v.push(run("sweep-d", "scenarios/d-cube-translation.toml", Some(n), seed, Algorithm::Distributed, 0.0));
+        for n in 1..=5 {
+            for seed in 0..seeds {
+                v.push(swarm("sweep-d", "scenarios/d-cube-translation.toml", Some(n), seed, 0.0, info));
+            }
         }
-    }
-    for n in 1..=8 {
-        for seed in 0..seeds {
-            v.push(run(
-                "sweep-b",
-                "scenarios/b-rectangle-translation.toml",
-                Some(n),
-                seed,
-                Algorithm::Distributed,
-                0.0,
-            ));
+        for n in 1..=8 {
+            for seed in 0..seeds {
+                v.push(swarm("sweep-b", "scenarios/b-rectangle-translation.toml", Some(n), seed, 0.0, info));
+            }
         }
     }
     for rate in RATES {
         for t in TESTS {
             for seed in 0..seeds {
-                v.push(run("failures", t, None, seed, Algorithm::Distributed, rate));
+                v.push(swarm("failures", t, None, seed, rate, Information::Gossip));
             }
         }
         // The planner with replanning, on the tests it plans in a few
@@ -232,7 +258,7 @@ pub fn plan_runs(seeds: u64) -> Vec<RunSpec> {
         // seconds a search, which would make the experiments take hours).
         for t in &TESTS[..4] {
             for seed in 0..seeds {
-                v.push(run("failures", t, None, seed, Algorithm::Centralized, rate));
+                v.push(run("failures", t, None, seed, Algorithm::Centralized, rate, None));
             }
         }
     }
