@@ -50,7 +50,8 @@ impl Mind {
         } else {
             Digest::default()
         };
-        (policy::propose(view, &guidance, map, &self.memory, &mut self.rng), digest)
+        let p = policy::propose(view, &guidance, map, &self.memory, &mut self.rng);
+        (p, digest)
     }
 
     fn own_guidance(&mut self, msg: &ViewMsg, map: &GradientMap, work: &WorkList) -> Guidance {

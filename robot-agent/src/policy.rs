@@ -404,9 +404,12 @@ pub fn propose(view: &View, guidance: &Guidance, map: &GradientMap, mem: &Memory
     };
     // A robot waits (rather than take its next best move) only where that
     // can change something: a live robot is where it would go, or holds up
-    // its work. Alone, waiting only loses time (test1's one robot took 171
-    // steps instead of 160).
-    let mut waits_for_robot = held_up;
+    // its work, or it is parked (standing is what a parked robot is for;
+    // always taking its best move, a parked robot beside the last cell to
+    // fill stepped back and forth across the only way a carrier had to it).
+    // Alone, waiting only loses time (test1's one robot took 171 steps
+    // instead of 160).
+    let mut waits_for_robot = held_up || parking;
     let mut moves: Vec<(usize, Dir, Pose)> = Vec::new();
     for (k, d) in n.tangents().into_iter().enumerate() {
         if !plane_ok(d) {
