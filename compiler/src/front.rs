@@ -1,7 +1,8 @@
-//! Where the order stands and what is next in it: the front the
-//! lattice-server announces (the lowest ranks left and the window of work
-//! robots may do), and the one rule, [`next_in_order`], by which the robots
-//! keep the compiler's order locally and the live guide picks its targets.
+//! Where the order stands and what is next in it: the front (the lowest
+//! ranks left and the window of work robots may do, as a robot's belief
+//! has it, or over the whole configuration under the oracle baseline), and
+//! the one rule, [`next_in_order`], by which the robots keep the
+//! compiler's order locally and the guides pick their targets.
 
 use crate::map::NO_RANK;
 use crate::GradientMap;
@@ -15,7 +16,8 @@ use trellis_core::Cell;
 ///
 /// The window starts at the number of robots: one robot then follows the
 /// compiler's checked sequence exactly, and a swarm has about one piece of
-/// work each. It counts the work still to do, not ranks from the front: a
+/// work each. (What follows is said of the oracle's window; a robot's
+/// belief applies the same rules to what it knows, `trellis_robot_agent::belief`.) It counts the work still to do, not ranks from the front: a
 /// window of ranks from the lowest left held 2,000 robots on the
 /// 100,000-voxel box to the few voxels near one straggler, which they then
 /// crowded around. The authority widens it when no voxel has moved for a

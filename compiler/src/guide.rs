@@ -4,11 +4,12 @@
 //! The map's fields are compiled once, toward every voxel still to move at
 //! the start, including the ones already moved later: on a large
 //! structure a robot following them arrives where the work was, sees
-//! nothing left in its small view, and has no direction. The authority
-//! holds the whole configuration, so it recomputes the fields toward what
-//! is left, step by step, and hands each robot the values at the faces it
-//! can reach next: information like the map, computed from the same
-//! rules, never a decision.
+//! nothing left in its small view, and has no direction. Under the oracle
+//! baseline (`--information oracle`) the lattice-server recomputes these
+//! fields over the whole configuration toward what is left, step by step,
+//! and hands each robot the values at the faces it can reach next; the
+//! robots' own guide (`trellis_robot_agent::own_guide`) applies the same
+//! rule to what each robot believes.
 
 use crate::fields::{face_bfs_from, face_index, FAR};
 use crate::front::{next_in_order, Front};

@@ -146,7 +146,7 @@ impl Authority {
                 Guidance { front, guide }
             });
             let hears = in_range(cfg, bodies, i, comm_radius);
-            ViewMsg { view, hears, gossip: comm_radius > 0, oracle }
+            ViewMsg { view, hears, comm_radius, oracle }
         })
     }
 

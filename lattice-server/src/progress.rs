@@ -1,6 +1,7 @@
-//! How far the compiler's order has come: the lowest rank still to remove
-//! and still to fill, kept up to date step by step from the voxels that
-//! change, and announced in every view (see `trellis_robot_agent::Front`).
+//! How far the compiler's order has come over the whole configuration: the
+//! lowest rank still to remove and still to fill, kept up to date step by
+//! step from the voxels that change, for the oracle baseline (`--information
+//! oracle`), which hands it to every robot (see `trellis_robot_agent::Front`).
 
 use std::collections::BTreeMap;
 use trellis_compiler::front::Front;

@@ -45,7 +45,7 @@ impl Mind {
             Some(g) => g.clone(),
             None => self.own_guidance(msg, map, work),
         };
-        let digest = if msg.gossip && !msg.hears.is_empty() && !view.me.failed {
+        let digest = if msg.comm_radius > 0 && !msg.hears.is_empty() && !view.me.failed {
             self.belief.digest(work)
         } else {
             Digest::default()

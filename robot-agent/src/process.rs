@@ -177,7 +177,7 @@ pub async fn run(a: &AgentArgs) -> anyhow::Result<Exit> {
                     }
                 }
                 // Before the round-2 intent: see the zones module.
-                let hearing = view.radius.max(if msg.gossip { crate::gossip::MAX_COMM_RADIUS } else { 0 });
+                let hearing = view.radius.max(msg.comm_radius.clamp(0, crate::gossip::MAX_COMM_RADIUS));
                 intents.follow(&session, &keys, view.me.body(), hearing).await.map_err(z)?;
                 fin_out.put(encode(&IntentMsg { t, round: 2, robot: me, action: fin })).await.map_err(z)?;
                 last = Some((view.me, t, fin));

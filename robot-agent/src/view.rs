@@ -101,8 +101,10 @@ pub struct ViewMsg {
     /// for, like the sensors: who is in range is what a receiver would pick
     /// up, not a computation made for the robot.
     pub hears: Vec<trellis_core::RobotId>,
-    /// Whether the run has messages (`gossip`): the robot sends a digest.
-    pub gossip: bool,
+    /// How far messages carry this run (L∞ between body cells; 0: none,
+    /// under `local` and `oracle`): the robot sends digests when it is
+    /// above 0, and listens to the zones within it.
+    pub comm_radius: i32,
     /// The central oracle's guidance (`--information oracle` only).
     pub oracle: Option<Guidance>,
 }

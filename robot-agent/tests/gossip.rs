@@ -25,7 +25,7 @@ fn row() -> (Scenario, GradientMap) {
 /// Robot `i`'s message of step `t` in `cfg`, hearing `hears`.
 fn msg(cfg: &Configuration, i: usize, t: u64, hears: &[u32]) -> ViewMsg {
     let bodies: FxHashMap<Cell, usize> = cfg.robots().iter().enumerate().map(|(k, r)| (r.body(), k)).collect();
-    ViewMsg { view: View::of(cfg, i, 2, t, &bodies), hears: hears.to_vec(), gossip: true, oracle: None }
+    ViewMsg { view: View::of(cfg, i, 2, t, &bodies), hears: hears.to_vec(), comm_radius: 4, oracle: None }
 }
 
 #[test]
@@ -64,7 +64,7 @@ fn a_robot_learns_of_work_done_out_of_its_sight_only_through_a_chain_of_neighbou
     let mut alone = Mind::new(0, 0, &map, &work);
     for t in 1..=4 {
         let mut m = msg(&cfg, 0, t, &[]);
-        m.gossip = false;
+        m.comm_radius = 0;
         alone.propose(&m, &map, &work);
     }
     assert!(alone.belief().lattice().contains(far));
@@ -83,7 +83,7 @@ fn a_flood_of_news_keeps_every_digest_within_its_caps() {
     let everything: Vec<Cell> = s.initial.iter().filter(|&c| map.is_disassembly(c)).collect();
     assert_eq!(everything.len(), 450);
     let mut flood =
-        ViewMsg { view: msg(&s.configuration(), 0, 1, &[1]).view, hears: vec![1], gossip: true, oracle: None };
+        ViewMsg { view: msg(&s.configuration(), 0, 1, &[1]).view, hears: vec![1], comm_radius: 4, oracle: None };
     for (t, chunk) in everything.chunks(MAX_DONE).enumerate() {
         let d = Digest { done: chunk.to_vec(), failed: Vec::new() };
         flood.view.t = t as u64 + 1;
