@@ -19,7 +19,8 @@ use crate::gossip::Stranded;
 use crate::view::{Guidance, View};
 use crate::worklist::WorkList;
 use rustc_hash::FxHashMap;
-use std::collections::VecDeque;
+use std::cmp::Reverse;
+use std::collections::{BinaryHeap, VecDeque};
 use trellis_compiler::fields::{face_index, FAR};
 use trellis_compiler::front::{next_in_order, Front};
 use trellis_compiler::GradientMap;
@@ -170,10 +171,13 @@ fn search(
     // The window's work by distance; the nearest [`SOURCES`] that are next
     // in order within the reach start the search, and the nearest next in
     // order anywhere is aimed at.
-    let mut by_distance: Vec<(i32, Cell)> =
-        belief.window_items(work, removal).map(|c| ((c - body).manhattan(), c)).collect();
-    by_distance.sort_unstable();
-    let mut next = by_distance.into_iter().filter(|&(_, c)| next_in_order(map, front, &filled, c, removal));
+    // A heap, not a sort: a search looks at a few of the window's items,
+    // and the window holds one per robot (sorting 2,000 of them was most
+    // of a search on the 100,000-voxel box).
+    let mut by_distance: BinaryHeap<Reverse<(i32, Cell)>> =
+        belief.window_items(work, removal).map(|c| Reverse(((c - body).manhattan(), c))).collect();
+    let mut next = std::iter::from_fn(|| by_distance.pop().map(|r| r.0))
+        .filter(|&(_, c)| next_in_order(map, front, &filled, c, removal));
     let aim = next.next();
     let targets: Vec<Cell> =
         aim.into_iter().chain(next).take_while(|&(_, c)| near(c)).take(SOURCES).map(|(_, c)| c).collect();
