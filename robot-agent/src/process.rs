@@ -1,12 +1,14 @@
-//! The agent process: one robot, the same [`policy`](crate::policy) as the
-//! simulator, behind zenoh.
+//! The agent process: one robot, the same [`Mind`] as the simulator,
+//! behind zenoh.
 //!
 //! It fetches the map from the compiler's queryable, declares its liveliness
 //! token (meaning: ready), and then, for every view the server publishes:
-//! observes the outcome of its last step, proposes (round 1), waits for the
-//! round-1 intents of the robots in its view, resolves right-of-pass and
-//! handoffs exactly as its neighbours do, and publishes its final action
-//! (round 2). It keeps nothing but its view, the map and its memory.
+//! observes the outcome of its last step, proposes and sends its digest
+//! (round 1), waits for the round-1 messages of the robots in its view and
+//! in radio range, resolves right-of-pass and handoffs exactly as its
+//! neighbours do, keeps the digests it heard for the next step, and
+//! publishes its final action (round 2). It keeps nothing but its mind
+//! (memory, belief, own guide) and the map.
 
 use crate::gossip::Round1Msg;
 use crate::{policy, Mind, ViewMsg, WorkList};
