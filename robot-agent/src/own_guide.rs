@@ -10,9 +10,13 @@
 //! after [`BUDGET`] faces. A field is kept until the belief changes within
 //! the part of the lattice it covered, or the robot walks past what it
 //! settled; so a robot away from the work that changes recomputes nothing.
-//! Where a field has no value, the robot aims at the nearest work of the
-//! window by distance ([`AIM_BASE`] plus the L1 distance): a direction
-//! still, and always worse than a value the search found.
+//! Where a field has no value and the belief still has such work somewhere,
+//! the robot follows the map's static field toward work of that kind
+//! ([`AIM_BASE`] plus its value; the L1 distance to the nearest such work
+//! where the static field has none): a direction still, and always worse
+//! than a value the search found. (By the L1 distance alone, carriers
+//! behind the 100,000-voxel box stood on the face nearest the cells left
+//! to fill: every way around the box leads away in L1 first.)
 
 use crate::belief::Belief;
 use crate::gossip::Stranded;
@@ -47,8 +51,8 @@ const KEPT: i32 = 6;
 /// poses are mostly settled already.
 pub const MARGIN: u16 = 3;
 
-/// The value of a pose a search did not settle, less its L1 distance to
-/// the aimed-at work: above any value a search within [`BUDGET`] finds.
+/// The value of a pose a search did not settle, less the map's static
+/// field there: above any value a search within [`BUDGET`] finds.
 pub const AIM_BASE: u16 = 500;
 
 /// Steps a field is kept after the belief changed where it searched: what
@@ -85,9 +89,12 @@ struct Field {
 }
 
 impl Field {
-    fn value(&self, p: Pose) -> u16 {
+    /// The value at `p`; `fixed` is the map's static field toward this
+    /// field's kind of work.
+    fn value(&self, p: Pose, fixed: u16) -> u16 {
         match (self.dist.get(&p), self.aim) {
             (Some(&d), _) => d,
+            (None, Some(_)) if fixed != FAR => AIM_BASE.saturating_add(fixed).min(FAR - 1),
             (None, Some(a)) => AIM_BASE.saturating_add((p.body() - a).manhattan().min(10_000) as u16).min(FAR - 1),
             (None, None) => FAR,
         }
@@ -147,7 +154,10 @@ impl OwnGuide {
                 self.fields[removal as usize] = f;
             }
         }
-        let guide = queries.iter().map(|&p| (p, self.fields[1].value(p), self.fields[0].value(p))).collect();
+        let guide = queries
+            .iter()
+            .map(|&p| (p, self.fields[1].value(p, map.to_disassembly(p)), self.fields[0].value(p, map.to_assembly(p))))
+            .collect();
         Guidance { front, guide }
     }
 }
