@@ -11,12 +11,16 @@
 //! the part of the lattice it covered, or the robot walks past what it
 //! settled; so a robot away from the work that changes recomputes nothing.
 //! Where a field has no value and the belief still has such work somewhere,
-//! the robot follows the map's static field toward work of that kind
-//! ([`AIM_BASE`] plus its value; the L1 distance to the nearest such work
-//! where the static field has none): a direction still, and always worse
-//! than a value the search found. (By the L1 distance alone, carriers
-//! behind the 100,000-voxel box stood on the face nearest the cells left
-//! to fill: every way around the box leads away in L1 first.)
+//! the robot aims at it: [`AIM_BASE`], plus twice the map's static field
+//! toward work of that kind, plus the L1 distance to the nearest such work.
+//! That is a direction still, and always worse than a value the search
+//! found. Each half alone stalls robots on the 100,000-voxel box: by the
+//! L1 distance, carriers behind the box stood on the face nearest the cells
+//! left to fill (every way around it leads away in L1 first); by the static
+//! field, which leads to where work was at the start, carriers among the
+//! cells already filled had no direction to the last ones. Doubled, the
+//! static field's descent outweighs the L1 distance's rise on the way
+//! around, and where it is flat the L1 distance leads on.
 
 use crate::belief::Belief;
 use crate::gossip::Stranded;
@@ -35,7 +39,7 @@ use trellis_core::{Bounds, Cell, Dir, Lattice, Pose};
 pub const BUDGET: usize = 16_384;
 
 /// How far (L∞ from the robot's body) work is for a search to start from it.
-pub const SOURCE_REACH: i32 = 24;
+pub const SOURCE_REACH: i32 = 64;
 
 /// The most pieces of work a search starts from: the nearest (L1) ones.
 /// The search stops at the robot, so work farther than the nearest few
@@ -51,8 +55,8 @@ const KEPT: i32 = 6;
 /// poses are mostly settled already.
 pub const MARGIN: u16 = 3;
 
-/// The value of a pose a search did not settle, less the map's static
-/// field there: above any value a search within [`BUDGET`] finds.
+/// The value of a pose a search did not settle, less its aim (see the
+/// module's doc): above any value a search within [`BUDGET`] finds.
 pub const AIM_BASE: u16 = 500;
 
 /// Steps a field is kept after the belief changed where it searched: what
@@ -94,8 +98,11 @@ impl Field {
     fn value(&self, p: Pose, fixed: u16) -> u16 {
         match (self.dist.get(&p), self.aim) {
             (Some(&d), _) => d,
-            (None, Some(_)) if fixed != FAR => AIM_BASE.saturating_add(fixed).min(FAR - 1),
-            (None, Some(a)) => AIM_BASE.saturating_add((p.body() - a).manhattan().min(10_000) as u16).min(FAR - 1),
+            (None, Some(a)) => {
+                let l1 = (p.body() - a).manhattan().min(10_000) as u16;
+                let fixed = if fixed == FAR { 0 } else { fixed.min(10_000) };
+                AIM_BASE.saturating_add(fixed.saturating_mul(2)).saturating_add(l1).min(FAR - 1)
+            }
             (None, None) => FAR,
         }
     }
