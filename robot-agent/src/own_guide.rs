@@ -39,7 +39,7 @@ use trellis_core::{Bounds, Cell, Dir, Lattice, Pose};
 pub const BUDGET: usize = 16_384;
 
 /// How far (L∞ from the robot's body) work is for a search to start from it.
-pub const SOURCE_REACH: i32 = 64;
+pub const SOURCE_REACH: i32 = 24;
 
 /// The most pieces of work a search starts from: the nearest (L1) ones.
 /// The search stops at the robot, so work farther than the nearest few
@@ -64,6 +64,9 @@ pub const AIM_BASE: u16 = 500;
 /// the field by little in a few steps, while searching again each time was
 /// most of a robot's work per step.
 pub const REFRESH: u64 = 4;
+
+/// Steps before a search cut short by the budget is tried again.
+pub const CUT_KEEP: u64 = 16;
 
 /// How far (L∞) the robot walks from where it last searched before it
 /// searches again, whatever the search found: the poses it weighs stay
@@ -108,12 +111,17 @@ impl Field {
     }
 
     fn answers(&self, queries: &[Pose], body: Cell, t: u64) -> bool {
+        if self.cut {
+            // The budget ran out before the robot's poses: they read the
+            // aim, which needs no search, until another try.
+            return t < self.made_at + CUT_KEEP;
+        }
         let d = self.origin - body;
         let near = d.x.abs().max(d.y.abs()).max(d.z.abs()) < RESEARCH_AFTER;
         // What it kept covers the robot's poses only while the robot is near
         // where it searched (see [`KEPT`]).
         let fresh = self.valid || t < self.made_at + REFRESH;
-        fresh && near && (self.exhausted || self.cut || queries.iter().all(|q| self.dist.contains_key(q)))
+        fresh && near && (self.exhausted || queries.iter().all(|q| self.dist.contains_key(q)))
     }
 }
 
