@@ -121,7 +121,7 @@ impl Field {
         // What it kept covers the robot's poses only while the robot is near
         // where it searched (see [`KEPT`]).
         let fresh = self.valid || t < self.made_at + REFRESH;
-        fresh && near && (self.exhausted || queries.iter().all(|q| self.dist.contains_key(q)))
+        fresh && near && queries.iter().all(|q| self.dist.contains_key(q))
     }
 }
 
@@ -134,6 +134,29 @@ pub struct OwnGuide {
     pub searches: u64,
     /// Faces expanded by them.
     pub expanded: u64,
+    /// Work the robot's own searches found out of its reach, by when it
+    /// found so: left out of its searches and its aim for [`SHUNNED_FOR`]
+    /// steps (see [`shun`]).
+    shunned: Vec<(Cell, u64)>,
+}
+
+/// Steps work found out of reach is left out of a robot's searches.
+pub const SHUNNED_FOR: u64 = 500;
+
+/// The most pieces of work a robot keeps as out of its reach.
+const SHUNNED_MAX: usize = 64;
+
+/// Notes `targets` as out of reach at step `t`: a search from them ran out
+/// of faces before it came to the robot. Work the robot believes still to
+/// do but that is done, deep in the structure where no robot sees it and
+/// news of it went astray, is such work: in the believed lattice its faces
+/// form a pocket no real face leads into. Aimed at, it held carriers over
+/// it on the 100,000-voxel box; shunned, the robot goes for other work.
+fn shun(shunned: &mut Vec<(Cell, u64)>, targets: &[Cell], t: u64) {
+    shunned.retain(|s| s.1 + SHUNNED_FOR > t && !targets.contains(&s.0));
+    shunned.extend(targets.iter().map(|&c| (c, t)));
+    let over = shunned.len().saturating_sub(SHUNNED_MAX);
+    shunned.drain(..over);
 }
 
 impl OwnGuide {
@@ -162,8 +185,16 @@ impl OwnGuide {
         let body = me.body();
         for removal in [true, false] {
             if !self.fields[removal as usize].answers(&queries, body, view.t) {
-                let mut f = search(belief, map, work, front, removal, body, &queries);
-                f.made_at = view.t;
+                let t = view.t;
+                self.shunned.retain(|s| s.1 + SHUNNED_FOR > t);
+                let (mut f, targets) = search(belief, map, work, front, removal, body, &queries, &self.shunned);
+                // A pocket: the search had faces to start from and ran out
+                // of faces without coming to the robot (with none to start
+                // from, the work is only not ready yet).
+                if f.exhausted && f.covered.is_some() && !f.dist.contains_key(&me) {
+                    shun(&mut self.shunned, &targets, t);
+                }
+                f.made_at = t;
                 self.searches += 1;
                 self.expanded += f.settled;
                 self.fields[removal as usize] = f;
@@ -177,7 +208,9 @@ impl OwnGuide {
     }
 }
 
-/// The search of one field from the work near `body`.
+/// The search of one field from the work near `body` but the `shunned`;
+/// also returns the work it started from.
+#[allow(clippy::too_many_arguments)]
 fn search(
     belief: &Belief,
     map: &GradientMap,
@@ -186,7 +219,8 @@ fn search(
     removal: bool,
     body: Cell,
     queries: &[Pose],
-) -> Field {
+    shunned: &[(Cell, u64)],
+) -> (Field, Vec<Cell>) {
     let l = belief.lattice();
     let near = |c: Cell| {
         let d = c - body;
@@ -199,8 +233,11 @@ fn search(
     // A heap, not a sort: a search looks at a few of the window's items,
     // and the window holds one per robot (sorting 2,000 of them was most
     // of a search on the 100,000-voxel box).
-    let mut by_distance: BinaryHeap<Reverse<(i32, Cell)>> =
-        belief.window_items(work, removal).map(|c| Reverse(((c - body).manhattan(), c))).collect();
+    let mut by_distance: BinaryHeap<Reverse<(i32, Cell)>> = belief
+        .window_items(work, removal)
+        .filter(|c| !shunned.iter().any(|s| s.0 == *c))
+        .map(|c| Reverse(((c - body).manhattan(), c)))
+        .collect();
     let mut next = std::iter::from_fn(|| by_distance.pop().map(|r| r.0))
         .filter(|&(_, c)| next_in_order(map, front, &filled, c, removal));
     let aim = next.next();
@@ -229,7 +266,7 @@ fn search(
     let mut f = bfs(l, map.plane, &sources, &obstacles, queries, body);
     f.origin = body;
     f.aim = aim.map(|a| a.1);
-    f
+    (f, targets)
 }
 
 /// The dense arrays one thread's searches share: a distance per face of
