@@ -121,7 +121,7 @@ impl Field {
         // What it kept covers the robot's poses only while the robot is near
         // where it searched (see [`KEPT`]).
         let fresh = self.valid || t < self.made_at + REFRESH;
-        fresh && near && queries.iter().all(|q| self.dist.contains_key(q))
+        fresh && near && (self.exhausted || queries.iter().all(|q| self.dist.contains_key(q)))
     }
 }
 
@@ -190,8 +190,12 @@ impl OwnGuide {
                 let (mut f, targets) = search(belief, map, work, front, removal, body, &queries, &self.shunned);
                 // A pocket: the search had faces to start from and ran out
                 // of faces without coming to the robot (with none to start
-                // from, the work is only not ready yet).
-                if f.exhausted && f.covered.is_some() && !f.dist.contains_key(&me) {
+                // from, the work is only not ready yet). Failed robots wall
+                // off ways until they are cleared, so with any known the
+                // work is not shunned: under failures, work so shunned was
+                // left undone for good on test3 and test5.
+                let walled = belief.failed().iter().any(|k| k.state != crate::gossip::Stranded::Cleared);
+                if f.exhausted && f.covered.is_some() && !walled && !f.dist.contains_key(&me) {
                     shun(&mut self.shunned, &targets, t);
                 }
                 f.made_at = t;
