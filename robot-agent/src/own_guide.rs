@@ -301,102 +301,94 @@ fn bfs(
     queries: &[Pose],
     body: Cell,
 ) -> Field {
-    SCRATCH.with(|s| bfs_in(&mut s.borrow_mut(), l, plane, sources, obstacles, queries, body))
-}
-
-fn bfs_in(
-    s: &mut Scratch,
-    l: &Lattice,
-    plane: Option<trellis_core::Plane>,
-    sources: &[Pose],
-    obstacles: &[Cell],
-    queries: &[Pose],
-    body: Cell,
-) -> Field {
-    let faces = l.capacity() * 6;
-    if s.stamp.len() < faces {
-        s.stamp = vec![0; faces];
-        s.dist = vec![0; faces];
-        s.epoch = 0;
-    }
-    s.epoch = s.epoch.wrapping_add(1);
-    if s.epoch == 0 {
-        s.stamp.fill(0);
-        s.epoch = 1;
-    }
-    let epoch = s.epoch;
-    let bounds = *l.bounds();
-    let clear =
-        |p: Pose| bounds.contains(p.body()) && (obstacles.is_empty() || obstacles.binary_search(&p.body()).is_err());
-    let valid = |p: Pose| p.is_valid_in(l) && plane.is_none_or(|pl| pl.contains(p.normal)) && clear(p);
-    let kept = |p: Pose| {
-        let d = p.foot - body;
-        d.x.abs().max(d.y.abs()).max(d.z.abs()) <= KEPT
-    };
-    let mut f = Field { valid: true, ..Field::default() };
-    let mut q = VecDeque::new();
-    let mut pending: Vec<Pose> = queries.to_vec();
-    let mut stop_after = FAR;
-    let mut lo = [i32::MAX; 3];
-    let mut hi = [i32::MIN; 3];
-    // Settles `p` at `k`; whether that was the last query left.
-    let mut settle = |s: &mut Scratch, f: &mut Field, i: usize, p: Pose, k: u16| -> bool {
-        s.stamp[i] = epoch;
-        s.dist[i] = k;
-        for (a, v) in [p.foot.x, p.foot.y, p.foot.z].into_iter().enumerate() {
-            lo[a] = lo[a].min(v);
-            hi[a] = hi[a].max(v);
+    SCRATCH.with(|cell| {
+        let s = &mut *cell.borrow_mut();
+        let faces = l.capacity() * 6;
+        if s.stamp.len() < faces {
+            s.stamp = vec![0; faces];
+            s.dist = vec![0; faces];
+            s.epoch = 0;
         }
-        if kept(p) {
-            f.dist.insert(p, k);
+        s.epoch = s.epoch.wrapping_add(1);
+        if s.epoch == 0 {
+            s.stamp.fill(0);
+            s.epoch = 1;
         }
-        let before = pending.len();
-        pending.retain(|&x| x != p);
-        before != pending.len() && pending.is_empty()
-    };
-    for &p in sources {
-        if !valid(p) {
-            continue;
-        }
-        let i = face_index(l, p).expect("a valid face is in bounds");
-        if s.stamp[i] != epoch {
-            q.push_back((p, 0));
-            if settle(s, &mut f, i, p, 0) {
-                stop_after = MARGIN;
+        let epoch = s.epoch;
+        let bounds = *l.bounds();
+        let clear = |p: Pose| {
+            bounds.contains(p.body()) && (obstacles.is_empty() || obstacles.binary_search(&p.body()).is_err())
+        };
+        let valid = |p: Pose| p.is_valid_in(l) && plane.is_none_or(|pl| pl.contains(p.normal)) && clear(p);
+        let kept = |p: Pose| {
+            let d = p.foot - body;
+            d.x.abs().max(d.y.abs()).max(d.z.abs()) <= KEPT
+        };
+        let mut f = Field { valid: true, ..Field::default() };
+        let mut q = VecDeque::new();
+        let mut pending: Vec<Pose> = queries.to_vec();
+        let mut stop_after = FAR;
+        let mut lo = [i32::MAX; 3];
+        let mut hi = [i32::MIN; 3];
+        // Settles `p` at `k`; whether that was the last query left.
+        let mut settle = |s: &mut Scratch, f: &mut Field, i: usize, p: Pose, k: u16| -> bool {
+            s.stamp[i] = epoch;
+            s.dist[i] = k;
+            for (a, v) in [p.foot.x, p.foot.y, p.foot.z].into_iter().enumerate() {
+                lo[a] = lo[a].min(v);
+                hi[a] = hi[a].max(v);
             }
-        }
-    }
-    let mut expanded = 0;
-    while let Some((p, k)) = q.pop_front() {
-        if k >= stop_after {
-            break;
-        }
-        expanded += 1;
-        if expanded > BUDGET {
-            f.cut = true;
-            break;
-        }
-        for d in p.normal.tangents() {
-            if plane.is_some_and(|pl| !pl.contains(d)) {
+            if kept(p) {
+                f.dist.insert(p, k);
+            }
+            let before = pending.len();
+            pending.retain(|&x| x != p);
+            before != pending.len() && pending.is_empty()
+        };
+        for &p in sources {
+            if !valid(p) {
                 continue;
             }
-            let np = p.moved(d, l).0;
-            if !clear(np) {
-                continue;
-            }
-            let i = face_index(l, np).expect("a face with its body in bounds has its foot in the grid");
+            let i = face_index(l, p).expect("a valid face is in bounds");
             if s.stamp[i] != epoch {
-                q.push_back((np, k + 1));
-                if settle(s, &mut f, i, np, k + 1) {
-                    stop_after = k + 1 + MARGIN;
+                q.push_back((p, 0));
+                if settle(s, &mut f, i, p, 0) {
+                    stop_after = MARGIN;
                 }
             }
         }
-    }
-    f.exhausted = q.is_empty() && !f.cut;
-    if lo[0] <= hi[0] {
-        f.covered = Some(Bounds::new(Cell::new(lo[0], lo[1], lo[2]), Cell::new(hi[0], hi[1], hi[2])));
-    }
-    f.settled = expanded.min(BUDGET) as u64;
-    f
+        let mut expanded = 0;
+        while let Some((p, k)) = q.pop_front() {
+            if k >= stop_after {
+                break;
+            }
+            expanded += 1;
+            if expanded > BUDGET {
+                f.cut = true;
+                break;
+            }
+            for d in p.normal.tangents() {
+                if plane.is_some_and(|pl| !pl.contains(d)) {
+                    continue;
+                }
+                let np = p.moved(d, l).0;
+                if !clear(np) {
+                    continue;
+                }
+                let i = face_index(l, np).expect("a face with its body in bounds has its foot in the grid");
+                if s.stamp[i] != epoch {
+                    q.push_back((np, k + 1));
+                    if settle(s, &mut f, i, np, k + 1) {
+                        stop_after = k + 1 + MARGIN;
+                    }
+                }
+            }
+        }
+        f.exhausted = q.is_empty() && !f.cut;
+        if lo[0] <= hi[0] {
+            f.covered = Some(Bounds::new(Cell::new(lo[0], lo[1], lo[2]), Cell::new(hi[0], hi[1], hi[2])));
+        }
+        f.settled = expanded.min(BUDGET) as u64;
+        f
+    })
 }

@@ -449,12 +449,10 @@ pub fn propose(view: &View, guidance: &Guidance, map: &GradientMap, mem: &Memory
     // Past the wait only the next move is kept, as a fallback for when a
     // lower id takes the robot's cell. Where waiting can change nothing
     // (no live robot in the way, see `waits_for_robot`) the fallback goes
-    // before the wait: a robot that can move does. Until session 10 it
-    // went before the wait always, so robots never stood still; held up
-    // beside their work they stepped off and back, and another came in.
-    // Waiting only began to pay once robots in the way got out of it
-    // ([`escape`]): before that, parked robots sat in pits still to fill
-    // and the box deadlocked on seeds 0 and 1.
+    // before the wait: a robot that can move does. Where a robot is in
+    // the way, waiting goes first: held up beside their work, robots that
+    // always moved stepped off and back, and another came in. Waiting pays
+    // because robots in the way get out of it ([`escape`]).
     if let Some(w) = out.iter().position(|a| *a == Action::Wait) {
         out.truncate((w + 2).min(out.len()));
         if out.last() != Some(&Action::Wait) {
