@@ -12,7 +12,7 @@ use trellis_core::{Bounds, Cell, Lattice, Pose, Scenario};
 pub const MAP_VERSION: u32 = 5;
 
 /// "No rank": the cell neither is removed nor added.
-pub const NO_RANK: u32 = u32::MAX;
+pub use trellis_wire::front::NO_RANK;
 
 /// What the compiler hands every robot.
 #[derive(Clone, PartialEq, Debug, Serialize, Deserialize)]
@@ -237,5 +237,20 @@ impl GradientMap {
     /// Number of faces with a finite distance to each front.
     pub fn coverage(&self) -> (usize, usize) {
         (self.to_d.iter().filter(|&&x| x != FAR).count(), self.to_a.iter().filter(|&&x| x != FAR).count())
+    }
+}
+
+/// The map's regions, as the dead-end test reads them.
+impl trellis_core::dead_end::Regions for GradientMap {
+    fn is_disassembly(&self, c: Cell) -> bool {
+        GradientMap::is_disassembly(self, c)
+    }
+
+    fn is_assembly(&self, c: Cell) -> bool {
+        GradientMap::is_assembly(self, c)
+    }
+
+    fn plane(&self) -> Option<trellis_core::Plane> {
+        self.plane
     }
 }

@@ -47,10 +47,7 @@ pub async fn serve(a: &CompilerArgs) -> anyhow::Result<u64> {
     let queries = session.declare_queryable(keys.map()).await.map_err(z)?;
     let steps = session.declare_subscriber(keys.step()).await.map_err(z)?;
     let server = session.liveliness().declare_subscriber(keys.server_alive()).history(true).await.map_err(z)?;
-    let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())?;
-    // Held for the whole run: a fresh `ctrl_c()` per turn of the loop misses
-    // a signal that comes between two turns.
-    let mut int = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::interrupt())?;
+    let mut shutdown = trellis_wire::Shutdown::listen()?;
     let mut served = 0;
     let mut server_seen = false;
     loop {
@@ -76,8 +73,7 @@ pub async fn serve(a: &CompilerArgs) -> anyhow::Result<u64> {
                     SampleKind::Delete => {}
                 }
             }
-            _ = int.recv() => break,
-            _ = term.recv() => break,
+            _ = shutdown.recv() => break,
         }
     }
     session.close().await.map_err(z)?;

@@ -275,6 +275,16 @@ pub struct TraceFile {
     path: PathBuf,
 }
 
+/// Creates the parent folder of an output file (the error names the folder).
+pub fn create_parent(path: &Path) -> std::io::Result<()> {
+    match path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        Some(dir) => {
+            std::fs::create_dir_all(dir).map_err(|e| std::io::Error::new(e.kind(), format!("{}: {e}", dir.display())))
+        }
+        None => Ok(()),
+    }
+}
+
 impl TraceFile {
     /// Starts writing the trace that will land at `path`.
     pub fn create(path: &Path, header: &Header) -> std::io::Result<Self> {

@@ -1,14 +1,15 @@
 //! The authoritative state and the step clock.
 
+use crate::oracle_guide::Guide;
 use crate::progress::Progress;
 use rustc_hash::FxHashMap;
-use trellis_compiler::guide::Guide;
 use trellis_compiler::GradientMap;
 use trellis_core::{
     Action, Cell, Configuration, Event, FailureDraw, FailureRates, Metrics, Pose, Rejection, RobotAction, RobotId,
     Scenario, StepRecord, Stepper,
 };
-use trellis_robot_agent::{Guidance, Information, View, ViewMsg};
+use trellis_robot_agent::Information;
+use trellis_wire::{Guidance, View, ViewMsg};
 
 /// The lattice-server's state.
 pub struct Authority {
@@ -27,7 +28,7 @@ pub struct Authority {
     progress: Progress,
     /// The live guide over the current lattice, until the lattice changes.
     guide: Option<Guide>,
-    /// The order's window now (see `trellis_compiler::front::Front`).
+    /// The order's window now (see `trellis_wire::Front`).
     window: u32,
     /// Robots failed so far (drawn, or lost with their agent).
     failed: usize,

@@ -7,29 +7,27 @@
 //! range. Only as the named baseline `--information oracle` does it also
 //! track how far the compiler's order has come ([`progress`]) and hand
 //! every robot the order's front and the live guide's values
-//! (`trellis_compiler::guide`). It decides nothing about where robots go.
+//! ([`oracle_guide`]). It decides nothing about where robots go.
 //! [`sim`] drives it with the robot
-//! policies in one process (`trellis simulate`); [`process`] puts it behind
-//! zenoh for the multi-process swarm (`lattice-server`, `trellis server`).
+//! policies in one process (`trellis simulate`); `process` (the `process`
+//! feature) puts it behind zenoh for the multi-process swarm
+//! (`lattice-server`, `trellis server`), with the command-line options of
+//! a run (`args`); the library builds without them.
 //!
 //! It must not hold any robot's decision logic (that is `robot-agent`'s)
 //! nor redefine a rule of the step (that is `trellis-core`'s).
 
 #![warn(missing_docs)]
 
+#[cfg(feature = "process")]
+pub mod args;
 pub mod authority;
+pub mod oracle_guide;
 pub mod parallel;
+#[cfg(feature = "process")]
 pub mod process;
 pub mod progress;
 pub mod sim;
 
 pub use authority::Authority;
 pub use sim::{simulate, GossipStats, SimOutcome, SimParams};
-
-/// Creates the parent folder of an output file.
-pub fn ensure_parent(path: &std::path::Path) -> anyhow::Result<()> {
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
-    }
-    Ok(())
-}

@@ -17,6 +17,9 @@ use trellis_wire::{decode, encode, EndMsg, EventsMsg, IntentMsg, Keys, NetArgs, 
 use zenoh::qos::CongestionControl;
 use zenoh::sample::SampleKind;
 
+/// How long a step waits for intents when told nothing, in milliseconds.
+pub const DEFAULT_STEP_TIMEOUT_MS: u64 = 2_000;
+
 /// The options of `lattice-server` (and `trellis server`).
 #[derive(clap::Args, Debug, Clone)]
 pub struct ServerArgs {
@@ -31,9 +34,9 @@ pub struct ServerArgs {
     pub output: PathBuf,
     /// Seed, failures, limits and view radius.
     #[command(flatten)]
-    pub sim: crate::SimParams,
+    pub sim: crate::args::SimArgs,
     /// How long a step waits for intents, in milliseconds.
-    #[arg(long, value_name = "MS", default_value_t = 2_000)]
+    #[arg(long, value_name = "MS", default_value_t = DEFAULT_STEP_TIMEOUT_MS)]
     pub step_timeout_ms: u64,
     /// A robot that misses this many deadlines in a row is declared failed.
     #[arg(long, value_name = "K", default_value_t = 3)]
@@ -75,6 +78,7 @@ pub struct RunReport {
 
 /// Runs the server until the run ends.
 pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
+    a.sim.params().check().map_err(|e| anyhow!(e))?;
     let scenario = a.scenario.load()?;
     let keys = a.net.keys().map_err(|e| anyhow!(e))?;
     let hash = trellis_compiler::map::scenario_hash(&scenario);
@@ -155,7 +159,7 @@ pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
         map.ordering
     );
 
-    crate::ensure_parent(&a.output)?;
+    trellis_core::trace::create_parent(&a.output)?;
     let params = serde_json::json!({
         "runtime": "zenoh", "ordering": map.ordering, "radius": a.sim.radius, "failures": a.sim.failures,
         "information": a.sim.information, "comm_radius": a.sim.comm_radius,
@@ -165,10 +169,7 @@ pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
     let header = Header::new(scenario.to_file(), "gradient", params, a.sim.seed);
     let mut trace = TraceFile::create(&a.output, &header).with_context(|| a.output.display().to_string())?;
 
-    let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())?;
-    // Held for the whole run: a fresh `ctrl_c()` per turn of the loop misses
-    // a signal that comes between two turns.
-    let mut int = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::interrupt())?;
+    let mut shutdown = trellis_wire::Shutdown::listen()?;
     let deadline = Duration::from_millis(a.step_timeout_ms);
     let mut missed: FxHashMap<RobotId, u32> = FxHashMap::default();
     let mut step_ms: Vec<f64> = Vec::new();
@@ -229,8 +230,7 @@ pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
                     }
                 }
                 _ = tokio::time::sleep_until(due) => break,
-                _ = int.recv() => { interrupted = true; break }
-                _ = term.recv() => { interrupted = true; break }
+                _ = shutdown.recv() => { interrupted = true; break }
             }
         }
         if interrupted {

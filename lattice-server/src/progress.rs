@@ -1,13 +1,13 @@
 //! How far the compiler's order has come over the whole configuration: the
 //! lowest rank still to remove and still to fill, kept up to date step by
 //! step from the voxels that change, for the oracle baseline (`--information
-//! oracle`), which hands it to every robot (see `trellis_robot_agent::Front`).
+//! oracle`), which hands it to every robot (see `trellis_wire::Front`).
 
 use std::collections::BTreeMap;
-use trellis_compiler::front::Front;
 use trellis_compiler::map::NO_RANK;
 use trellis_compiler::GradientMap;
 use trellis_core::{Cell, Lattice};
+use trellis_wire::Front;
 
 /// Cells left per rank, for removals and additions.
 #[derive(Clone, Debug, Default)]

@@ -4,39 +4,45 @@
 use crate::authority::Authority;
 use trellis_compiler::GradientMap;
 use trellis_core::{Action, FailureRates, RobotAction, RobotId, Scenario, StepRecord, Summary};
-use trellis_robot_agent::{policy, Digest, Information, Mind, Proposal, ViewMsg, WorkList};
+use trellis_robot_agent::{policy, Information, Mind, Proposal, WorkList};
+use trellis_wire::{Digest, ViewMsg};
 
-/// The parameters of a swarm run, whichever runtime runs it: the options of
-/// `trellis simulate`, `trellis run` and the lattice-server, declared once.
-#[derive(Clone, Debug, clap::Args)]
+/// The step limit of a run when told none.
+pub const DEFAULT_MAX_STEPS: u64 = 100_000;
+
+/// Steps without a voxel moved after which a run stops as deadlocked,
+/// when told nothing.
+pub const DEFAULT_STALL_STEPS: u64 = 3_000;
+
+/// How far robots' messages carry under gossip when told nothing (L∞
+/// between body cells).
+pub const DEFAULT_COMM_RADIUS: i32 = 4;
+
+/// The largest view radius a run takes.
+pub const MAX_RADIUS: i32 = 8;
+
+/// The parameters of a swarm run, whichever runtime runs it (the options
+/// of `trellis simulate`, `trellis run` and the lattice-server,
+/// `crate::args::SimArgs`, are parsed into it).
+#[derive(Clone, Debug)]
 pub struct SimParams {
     /// The run's seed (robot generators and failure draws).
-    #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Simulated failure rates, e.g. robot=0.002,connection=0.01.
-    #[arg(long, default_value = "")]
+    /// Simulated failure rates.
     pub failures: FailureRates,
     /// Stop after this many steps.
-    #[arg(long, value_name = "K", default_value_t = 100_000)]
     pub max_steps: u64,
     /// Stop (deadlock) when no voxel moved for this many steps.
-    #[arg(long, value_name = "K", default_value_t = 3_000)]
     pub stall_steps: u64,
     /// The robots' view radius.
-    #[arg(long, default_value_t = 2)]
     pub radius: i32,
-    /// What robots may know beyond their views: local (no messages),
-    /// gossip (news relayed robot to robot) or oracle (the server's global
-    /// front and guide: a central baseline).
-    #[arg(long, value_name = "MODE", default_value_t = Information::Gossip)]
+    /// What robots may know beyond their views.
     pub information: Information,
     /// How far robots' messages carry under gossip: L∞ between body cells.
-    #[arg(long, value_name = "CELLS", default_value_t = 4)]
     pub comm_radius: i32,
     /// Robots that fail at the start of a given step, as (robot, step): in
     /// one process, what killing the robot's agent is to a swarm of
     /// processes (`trellis simulate --kill`; a process run kills for real).
-    #[arg(skip)]
     pub kills: Vec<(RobotId, u64)>,
 }
 
@@ -45,11 +51,11 @@ impl Default for SimParams {
         SimParams {
             seed: 0,
             failures: FailureRates::none(),
-            max_steps: 100_000,
-            stall_steps: 3_000,
-            radius: 2,
+            max_steps: DEFAULT_MAX_STEPS,
+            stall_steps: DEFAULT_STALL_STEPS,
+            radius: trellis_wire::view::DEFAULT_RADIUS,
             information: Information::Gossip,
-            comm_radius: 4,
+            comm_radius: DEFAULT_COMM_RADIUS,
             kills: Vec::new(),
         }
     }
@@ -61,41 +67,14 @@ impl SimParams {
         if self.radius < 1 {
             return Err(format!("--radius {}: a robot senses at least the cells next to it", self.radius));
         }
-        let max = trellis_robot_agent::gossip::MAX_COMM_RADIUS;
+        let max = trellis_wire::gossip::MAX_COMM_RADIUS;
         if !(0..=max).contains(&self.comm_radius) {
             return Err(format!("--comm-radius {}: between 0 and {max} cells", self.comm_radius));
         }
-        if self.radius > 8 {
-            return Err(format!("--radius {}: at most 8 cells", self.radius));
+        if self.radius > MAX_RADIUS {
+            return Err(format!("--radius {}: at most {MAX_RADIUS} cells", self.radius));
         }
         Ok(())
-    }
-
-    /// The same options as arguments, to hand to a child process.
-    pub fn to_args(&self) -> Vec<String> {
-        let mut v: Vec<String> = [
-            "--seed",
-            &self.seed.to_string(),
-            "--max-steps",
-            &self.max_steps.to_string(),
-            "--stall-steps",
-            &self.stall_steps.to_string(),
-            "--radius",
-            &self.radius.to_string(),
-            "--information",
-            self.information.name(),
-            "--comm-radius",
-            &self.comm_radius.to_string(),
-        ]
-        .map(String::from)
-        .to_vec();
-        if self.failures.any() {
-            v.extend([
-                "--failures".into(),
-                format!("robot={},connection={}", self.failures.robot, self.failures.connection),
-            ]);
-        }
-        v
     }
 }
 

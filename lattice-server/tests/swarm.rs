@@ -7,7 +7,8 @@ use trellis_compiler::potential::potential;
 use trellis_compiler::{compile, Ordering};
 use trellis_core::{Action, Cell, Dir, Lattice, Pose, Robot, Scenario};
 use trellis_lattice_server::{simulate, SimParams};
-use trellis_robot_agent::{policy, Guidance, Proposal, View, ViewMsg};
+use trellis_robot_agent::{policy, Proposal};
+use trellis_wire::{Guidance, View, ViewMsg};
 
 fn bundled(name: &str) -> Scenario {
     Scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios").join(name)).unwrap()

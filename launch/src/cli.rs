@@ -166,7 +166,7 @@ pub struct SimulateCmd {
     pub output: PathBuf,
     /// Seed, failures, limits and view radius.
     #[command(flatten)]
-    pub sim: trellis_lattice_server::SimParams,
+    pub sim: trellis_lattice_server::args::SimArgs,
     /// Fail robots at the start of a step, ID@STEP, comma-separated (as
     /// `trellis run --kill` kills their agents).
     #[arg(long, value_name = "ID@STEP", value_delimiter = ',')]

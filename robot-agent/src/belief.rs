@@ -9,14 +9,14 @@
 //! oracle's rule applied to the belief: the lowest ranks believed left,
 //! and a window of the first `window` items believed still to do.
 
-use crate::gossip::{Digest, FailedFact, Stranded, MAX_DONE, MAX_FAILED};
-use crate::view::View;
 use crate::worklist::WorkList;
 use std::collections::BTreeSet;
-use trellis_compiler::front::Front;
 use trellis_compiler::map::NO_RANK;
 use trellis_compiler::GradientMap;
 use trellis_core::{Cell, Lattice, RobotId};
+use trellis_wire::gossip::{Digest, FailedFact, Stranded, MAX_DONE, MAX_FAILED};
+use trellis_wire::view::View;
+use trellis_wire::Front;
 
 /// The most facts a robot keeps to relay. Past it the highest-ranked
 /// cells are dropped: the lowest ranks are the ones that move the front,

@@ -10,10 +10,10 @@
 //! the pit (they are all concave), so a one-move lookahead never saw the
 //! way out.
 
-use crate::view::View;
 use std::collections::VecDeque;
 use trellis_compiler::GradientMap;
 use trellis_core::{Bounds, Cell, Lattice, Pose};
+use trellis_wire::view::View;
 
 /// How many moves an escape may take. The search stays within the view
 /// (beyond it the lattice is unknown), so this only bounds its cost.
@@ -42,7 +42,7 @@ impl Claim {
 
 /// The work that the other live robots in view could do from where they
 /// stand, of the cells `next` (the work next in order in view). Whether
-/// the neighbour's own safety check (`trellis_compiler::safety`) would let
+/// the neighbour's own safety check (`crate::safety`) would let
 /// it is not asked: a robot may step out of the way of work that waits.
 pub fn claims(view: &View, l: &Lattice, map: &GradientMap, next: &[Cell]) -> Vec<Claim> {
     let mut out = Vec::new();

@@ -1,41 +1,45 @@
 //! # trellis-robot-agent
 //!
 //! The local robot policy of the distributed algorithm, as plain functions
-//! over plain data: from a robot's [`View`] (cells and robots within a small
-//! radius), the compiled map, its short [`Memory`] and its seeded generator
-//! to its proposed actions ([`policy::propose`]), and from its neighbours'
-//! proposals to its final action ([`policy::resolve`], right-of-pass and
-//! handoff agreement). The in-process simulator and the agent process run
+//! over plain data: from a robot's view (`trellis_wire::View`: cells and
+//! robots within a small radius), the compiled map, its short [`Memory`]
+//! and its seeded generator to its proposed actions ([`policy::propose`]),
+//! and from its neighbours' proposals to its final action
+//! ([`policy::resolve`], right-of-pass and handoff agreement); with the
+//! run-time judgement they rest on: where the order stands and what is
+//! next in it ([`front`]) and the local dead-end checks before work out of
+//! order ([`safety`]). The in-process simulator and the agent process run
 //! exactly these functions.
 //!
 //! The policy must not see the whole configuration, talk to the network, or
 //! decide legality: the lattice-server arbitrates with the core's step
-//! rules. [`process`] is the thin shell of the `robot-agent` binary that
-//! feeds the policy from zenoh.
+//! rules. `process` (the `process` feature) is the thin shell of the
+//! `robot-agent` binary that feeds the policy from zenoh; the library
+//! builds without it.
 
 #![warn(missing_docs)]
 
 pub mod belief;
 pub mod escape;
-pub mod gossip;
+pub mod front;
 pub mod information;
 pub mod memory;
 pub mod mind;
 pub mod own_guide;
 pub mod policy;
+#[cfg(feature = "process")]
 pub mod process;
-pub mod view;
+pub mod safety;
 pub mod worklist;
+#[cfg(feature = "process")]
 pub mod zones;
 
 pub use policy::observe;
 
-pub use gossip::Digest;
 pub use information::Information;
 pub use memory::Memory;
 pub use mind::Mind;
 pub use policy::{propose, resolve, Proposal};
-pub use view::{Front, Guidance, View, ViewMsg};
 pub use worklist::WorkList;
 
 /// The generator of robot `id` in a run seeded by `seed`.

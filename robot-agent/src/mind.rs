@@ -4,14 +4,14 @@
 //! gives one trace in both.
 
 use crate::belief::Belief;
-use crate::gossip::Digest;
 use crate::own_guide::OwnGuide;
-use crate::view::{Guidance, ViewMsg};
 use crate::worklist::WorkList;
 use crate::{policy, robot_rng, Memory, Proposal};
 use rand_chacha::ChaCha8Rng;
 use trellis_compiler::GradientMap;
 use trellis_core::{Action, Robot, RobotId};
+use trellis_wire::gossip::Digest;
+use trellis_wire::view::{Guidance, ViewMsg};
 
 /// One robot's state across steps.
 #[derive(Clone, Debug)]
@@ -82,7 +82,7 @@ impl Mind {
         if !msg.hears.contains(&from) || d.is_empty() {
             return Ok(());
         }
-        d.check(work, &map.bounds).map_err(|e| format!("robot {from}: {e}"))?;
+        d.check(|c| work.place(c).is_some(), &map.bounds).map_err(|e| format!("robot {from}: {e}"))?;
         self.heard.push(d);
         Ok(())
     }

@@ -1,6 +1,6 @@
 //! The robot's own guide: distances over its believed lattice toward the
 //! work its belief says is next in the order, the same rule the oracle's
-//! live guide (`trellis_compiler::guide`) applies to the whole
+//! live guide (`trellis_lattice_server::oracle_guide`) applies to the whole
 //! configuration, computed by the robot alone and with bounded work.
 //!
 //! Each of the two fields (to removal work, to addition work) is a
@@ -23,17 +23,17 @@
 //! around, and where it is flat the L1 distance leads on.
 
 use crate::belief::Belief;
-use crate::gossip::Stranded;
-use crate::view::{Guidance, View};
+use crate::front::{next_in_order, Front};
 use crate::worklist::WorkList;
 use rustc_hash::FxHashMap;
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, VecDeque};
 use trellis_compiler::fields::{face_index, FAR};
-use trellis_compiler::front::{next_in_order, Front};
 use trellis_compiler::GradientMap;
 use trellis_core::exposure::blocks_work;
 use trellis_core::{Bounds, Cell, Dir, Lattice, Pose};
+use trellis_wire::gossip::Stranded;
+use trellis_wire::view::{Guidance, View};
 
 /// The most faces one search expands.
 pub const BUDGET: usize = 16_384;
@@ -194,7 +194,7 @@ impl OwnGuide {
                 // off ways until they are cleared, so with any known the
                 // work is not shunned: under failures, work so shunned was
                 // left undone for good on test3 and test5.
-                let walled = belief.failed().iter().any(|k| k.state != crate::gossip::Stranded::Cleared);
+                let walled = belief.failed().iter().any(|k| k.state != trellis_wire::gossip::Stranded::Cleared);
                 if f.exhausted && f.covered.is_some() && !walled && !f.dist.contains_key(&me) {
                     shun(&mut self.shunned, &targets, t);
                 }

@@ -7,7 +7,7 @@
 //! guide toward the cells still to fill, with the intersection's potential
 //! Φ breaking ties the way the study's field lines run. A removal (filling)
 //! that could leave some other work undoable is not proposed
-//! (`trellis_compiler::safety`: with the dry run's ways, a voxel that is
+//! (`crate::safety`: with the dry run's ways, a voxel that is
 //! the foot of the way of work still to do, or a cell on such a way, is
 //! left as it is), and two close ones of the same kind are not made in one
 //! step (right-of-pass). Work is taken by the nearest robot next to it; a
@@ -16,7 +16,7 @@
 //! fill, and steps aside for carriers. Near its front a
 //! robot removes (or fills) only a voxel (cell) that is next in the order
 //! where it is: none lower-ranked is still to go within
-//! `trellis_compiler::front::ORDER_REACH` of it (the guide leads to those
+//! `crate::front::ORDER_REACH` of it (the guide leads to those
 //! only), so the compiler's order holds locally and robots far apart work
 //! at once. A robot keeps its body out of the lifting cells of such work
 //! when another robot is next to it. A robot beside its goal that only
@@ -38,17 +38,17 @@
 //! proposal.
 
 use crate::escape;
+use crate::front::next_in_order;
 use crate::memory::{Memory, STUCK_AFTER, VISITED};
-use crate::view::{Guidance, View};
+use crate::safety;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use trellis_compiler::fields::FAR;
-use trellis_compiler::front::next_in_order;
 use trellis_compiler::map::NO_RANK;
-use trellis_compiler::safety;
 use trellis_compiler::GradientMap;
 use trellis_core::exposure::blocks_work;
 use trellis_core::{Action, Cell, Dir, Lattice, Pose, Robot, RobotId};
+use trellis_wire::view::{Guidance, View};
 
 /// The ranking keys of handoffs (less the partner's id) and of attaches and
 /// detaches (plus the rank): below every move's value, whatever the number
@@ -192,13 +192,7 @@ fn taken_by_another(view: &View, c: Cell) -> bool {
     })
 }
 
-fn local_fronts(
-    view: &View,
-    front: trellis_compiler::front::Front,
-    l: &Lattice,
-    map: &GradientMap,
-    from: Cell,
-) -> LocalFronts {
+fn local_fronts(view: &View, front: trellis_wire::Front, l: &Lattice, map: &GradientMap, from: Cell) -> LocalFronts {
     let seen = view.window();
     let filled = |x: Cell| seen.contains(x).then(|| l.contains(x));
     let mut r = (NO_RANK, None, i32::MAX);

@@ -10,14 +10,15 @@
 //! publishes its final action (round 2). It keeps nothing but its mind
 //! (memory, belief, own guide) and the map.
 
-use crate::gossip::Round1Msg;
-use crate::{policy, Mind, ViewMsg, WorkList};
+use crate::{policy, Mind, WorkList};
 use anyhow::anyhow;
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 use trellis_compiler::GradientMap;
 use trellis_core::Robot;
 use trellis_core::{Action, RobotId};
+use trellis_wire::gossip::Round1Msg;
+use trellis_wire::ViewMsg;
 use trellis_wire::{decode, encode, IntentMsg, Keys, NetArgs, StepMsg};
 use zenoh::qos::CongestionControl;
 use zenoh::sample::SampleKind;
@@ -105,10 +106,7 @@ pub async fn run(a: &AgentArgs) -> anyhow::Result<Exit> {
     let mut heard: BTreeMap<(u64, RobotId), Round1Msg> = BTreeMap::new();
     let mut last: Option<(Robot, u64, Action)> = None;
     let mut round_wait = Duration::from_millis(1_000);
-    let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())?;
-    // Held for the whole run: a fresh `ctrl_c()` per turn of the loop misses
-    // a signal that comes between two turns.
-    let mut int = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::interrupt())?;
+    let mut shutdown = trellis_wire::Shutdown::listen()?;
     let mut server_seen = false;
     let mut gone: Vec<RobotId> = Vec::new();
     let mut now = 0;
@@ -179,7 +177,7 @@ pub async fn run(a: &AgentArgs) -> anyhow::Result<Exit> {
                     }
                 }
                 // Before the round-2 intent: see the zones module.
-                let hearing = view.radius.max(msg.comm_radius.clamp(0, crate::gossip::MAX_COMM_RADIUS));
+                let hearing = view.radius.max(msg.comm_radius.clamp(0, trellis_wire::gossip::MAX_COMM_RADIUS));
                 intents.follow(&session, &keys, view.me.body(), hearing).await.map_err(z)?;
                 fin_out.put(encode(&IntentMsg { t, round: 2, robot: me, action: fin })).await.map_err(z)?;
                 last = Some((view.me, t, fin));
@@ -216,8 +214,7 @@ pub async fn run(a: &AgentArgs) -> anyhow::Result<Exit> {
                     SampleKind::Delete => {}
                 }
             }
-            _ = int.recv() => break Exit::Signalled,
-            _ = term.recv() => break Exit::Signalled,
+            _ = shutdown.recv() => break Exit::Signalled,
         }
     };
     if let Exit::Cleared(t) = exit {

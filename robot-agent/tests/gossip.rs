@@ -4,8 +4,9 @@
 use rustc_hash::FxHashMap;
 use trellis_compiler::{compile, GradientMap, Ordering};
 use trellis_core::{Cell, Configuration, Scenario};
-use trellis_robot_agent::gossip::{Digest, MAX_DIGEST_BYTES, MAX_DONE, MAX_FAILED};
-use trellis_robot_agent::{Mind, View, ViewMsg, WorkList};
+use trellis_robot_agent::{Mind, WorkList};
+use trellis_wire::gossip::{Digest, MAX_DIGEST_BYTES, MAX_DONE, MAX_FAILED};
+use trellis_wire::{View, ViewMsg};
 
 /// A row x = 0..12 whose last voxel goes to x = -1; robots 0, 1 and 2 on
 /// top of x = 2, 6 and 10: four cells apart, so with a communication range
@@ -115,7 +116,7 @@ fn a_flood_of_news_keeps_every_digest_within_its_caps() {
 #[test]
 fn the_largest_digest_encodes_within_the_stated_bound() {
     use trellis_core::{Dir, Pose};
-    use trellis_robot_agent::gossip::{FailedFact, Stranded};
+    use trellis_wire::gossip::{FailedFact, Stranded};
     let big = Cell::new(i32::MIN, i32::MAX, i32::MIN);
     let d = Digest {
         done: vec![big; MAX_DONE],

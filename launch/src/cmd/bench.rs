@@ -94,7 +94,7 @@ fn bench_run(a: &BenchRun) -> anyhow::Result<ExitCode> {
          {} bytes, whatever the structure) and one round-2 intent, and takes in one round-1 message per robot in \
          radio range; `trellis bench simulate` counts the digests, which are the same in both runtimes",
         a.information,
-        trellis_robot_agent::gossip::MAX_DIGEST_BYTES
+        trellis_wire::gossip::MAX_DIGEST_BYTES
     );
     println!("| agents | steps | steps/s | step p50 ms | step p99 ms | agent RSS mean MiB | agent RSS max MiB |");
     println!("|---:|---:|---:|---:|---:|---:|---:|");

@@ -32,8 +32,5 @@ pub fn spinner(quiet: bool) -> Option<indicatif::ProgressBar> {
 
 /// Creates the parent folder of an output file.
 pub fn ensure_parent(path: &std::path::Path) -> anyhow::Result<()> {
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
-    }
-    Ok(())
+    Ok(trellis_core::trace::create_parent(path)?)
 }

@@ -48,18 +48,14 @@ pub fn router(a: &RouterArgs) -> anyhow::Result<ExitCode> {
         // returns, and a run through the router can be over by then (in
         // release builds it was, and the SIGTERM that followed killed the
         // router by default, exit 143, instead of closing it).
-        let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())?;
-        // Held for the whole run: a fresh `ctrl_c()` per turn of the loop misses
-        // a signal that comes between two turns.
-        let mut int = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::interrupt())?;
+        let mut shutdown = trellis_wire::Shutdown::listen()?;
         let e = trellis_wire::Endpoints::Listen(a.listen.clone());
         let session = trellis_wire::open(&e, std::time::Duration::ZERO)
             .await
             .map_err(|e| anyhow::anyhow!("listening on {}: {e}", a.listen.join(", ")))?;
         eprintln!("zenoh router listening on {}", a.listen.join(", "));
         tokio::select! {
-            _ = int.recv() => {}
-            _ = term.recv() => {}
+            _ = shutdown.recv() => {},
         }
         session.close().await.map_err(|e| anyhow::anyhow!("zenoh: {e}"))?;
         Ok(ExitCode::SUCCESS)

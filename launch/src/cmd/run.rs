@@ -57,12 +57,12 @@ pub struct RunCmd {
     pub listen: Vec<String>,
     /// Seed, failures (drawn by the server), limits and view radius.
     #[command(flatten)]
-    pub sim: trellis_lattice_server::SimParams,
+    pub sim: trellis_lattice_server::args::SimArgs,
     /// The compiler's ordering: frontier, skeleton, frep, safe or auto.
     #[arg(long, default_value = "auto")]
     pub ordering: trellis_compiler::Ordering,
     /// How long a step waits for intents, in milliseconds.
-    #[arg(long, value_name = "MS", default_value_t = 2_000)]
+    #[arg(long, value_name = "MS", default_value_t = trellis_lattice_server::process::DEFAULT_STEP_TIMEOUT_MS)]
     pub step_timeout_ms: u64,
     /// No progress display.
     #[arg(long, short)]
@@ -123,12 +123,10 @@ pub fn run(a: &RunCmd) -> anyhow::Result<ExitCode> {
 }
 
 async fn launch(a: &RunCmd) -> anyhow::Result<ExitCode> {
-    // Listening from the start: a SIGINT that comes while children are
-    // being started, or between two messages, is kept for the loop below
-    // (a fresh `ctrl_c()` per loop turn missed those, and the run went on).
-    let mut sigint =
-        tokio::signal::unix::signal(tokio::signal::unix::SignalKind::interrupt()).context("listening for Ctrl-C")?;
-    a.sim.check().map_err(|e| anyhow!(e))?;
+    // Listening from the start: a signal that comes while children are
+    // being started is kept for the loop below.
+    let mut shutdown = trellis_wire::Shutdown::listen().context("listening for Ctrl-C")?;
+    a.sim.params().check().map_err(|e| anyhow!(e))?;
     let mut scenario_args = a.scenario.clone();
     let base = scenario_args.load()?;
     if let Some(n) = a.agents.filter(|&n| n != base.robots.len() || scenario_args.robots.is_some()) {
@@ -222,7 +220,7 @@ async fn launch(a: &RunCmd) -> anyhow::Result<ExitCode> {
         );
     }
 
-    let outcome = follow(a, &keys, &join, &ids, &mut server, &mut procs, &mut sigint).await;
+    let outcome = follow(a, &keys, &join, &ids, &mut server, &mut procs, &mut shutdown).await;
     // Every way out reaps every child.
     let (kills, interrupted) = match outcome {
         Ok(x) => x,
@@ -293,7 +291,7 @@ async fn follow(
     ids: &[RobotId],
     server: &mut Child,
     procs: &mut [Proc],
-    sigint: &mut tokio::signal::unix::Signal,
+    shutdown: &mut trellis_wire::Shutdown,
 ) -> anyhow::Result<(Vec<(RobotId, u64, Option<u64>)>, bool)> {
     let session = trellis_wire::open(&join.joining(), Duration::from_secs(30))
         .await
@@ -308,7 +306,7 @@ async fn follow(
     let interrupted = loop {
         tokio::select! {
             _ = server.wait() => break false,
-            _ = sigint.recv() => break true,
+            _ = shutdown.recv() => break true,
             s = steps.recv_async() => {
                 let Ok(s) = s else { continue };
                 let Ok(StepMsg::Begin { t, .. }) = decode::<StepMsg>(&s.payload().to_bytes(), "step") else { continue };

@@ -9,12 +9,12 @@ use trellis_lattice_server::simulate;
 
 /// Runs the subcommand.
 pub fn run(a: &SimulateCmd) -> anyhow::Result<ExitCode> {
-    a.sim.check().map_err(|e| anyhow::anyhow!(e))?;
     let s = super::load_scenario(&a.scenario)?;
     let t0 = Instant::now();
     let map = trellis_compiler::compile(&s, a.ordering);
     let compile_ms = t0.elapsed().as_millis();
-    let mut p = a.sim.clone();
+    let mut p = a.sim.params();
+    p.check().map_err(|e| anyhow::anyhow!(e))?;
     for k in &a.kill {
         if s.robots.iter().all(|r| r.id != k.robot) {
             anyhow::bail!("--kill {}@{}: the scenario has no robot {}", k.robot, k.step, k.robot);

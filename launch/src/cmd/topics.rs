@@ -4,8 +4,8 @@ use anyhow::anyhow;
 use std::process::ExitCode;
 use std::time::Duration;
 use trellis_core::Action;
-use trellis_robot_agent::gossip::Round1Msg;
-use trellis_robot_agent::ViewMsg;
+use trellis_wire::gossip::Round1Msg;
+use trellis_wire::ViewMsg;
 use trellis_wire::{decode, EventsMsg, IntentMsg, Keys, StateMsg, StepMsg};
 use zenoh::sample::SampleKind;
 
@@ -32,9 +32,7 @@ pub fn run(a: &TopicsCmd) -> anyhow::Result<ExitCode> {
 }
 
 async fn watch(a: &TopicsCmd) -> anyhow::Result<ExitCode> {
-    // Held for the whole watch: a fresh `ctrl_c()` per line misses a signal
-    // that comes between two lines.
-    let mut int = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::interrupt())?;
+    let mut shutdown = trellis_wire::Shutdown::listen()?;
     let pattern = match &a.run {
         Some(r) => format!("trellis/{}/**", Keys::new(r).map_err(|e| anyhow!("--run: {e}"))?.run()),
         None => "trellis/**".to_string(),
@@ -62,7 +60,7 @@ async fn watch(a: &TopicsCmd) -> anyhow::Result<ExitCode> {
                 let what = if s.kind() == SampleKind::Put { "alive" } else { "GONE" };
                 format!("{} liveliness {what}", s.key_expr())
             }
-            _ = int.recv() => break,
+            _ = shutdown.recv() => break,
         };
         println!("{line}");
         n += 1;

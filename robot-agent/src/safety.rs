@@ -3,30 +3,16 @@
 //! but not one after which some voxel still to go can never be lifted out,
 //! or some cell still to fill never be filled: the dead-end test of
 //! `trellis_core::dead_end`, which the planner prunes by, over what a
-//! robot sees. When the map has the dry run's ways (`crate::way`), the
+//! robot sees. When the map has the dry run's ways (`trellis_compiler::way`), the
 //! checks are that module's instead: they prove that the rest can always
 //! be finished, where the view's dead-end test could miss a dead end
 //! reaching past the view; the test is kept for orders no dry run checked.
 
 use crate::front::Front;
-use crate::way::{blocks, holds_up};
-use crate::GradientMap;
+use trellis_compiler::way::{blocks, holds_up};
+use trellis_compiler::GradientMap;
 use trellis_core::dead_end::{dead_near, Regions, Sight};
 use trellis_core::{Bounds, Cell, Lattice, Plane};
-
-impl Regions for GradientMap {
-    fn is_disassembly(&self, c: Cell) -> bool {
-        GradientMap::is_disassembly(self, c)
-    }
-
-    fn is_assembly(&self, c: Cell) -> bool {
-        GradientMap::is_assembly(self, c)
-    }
-
-    fn plane(&self) -> Option<Plane> {
-        self.plane
-    }
-}
 
 /// The map's regions as the robots may remove voxels now: a voxel whose
 /// rank is past the window stays until the front comes near, so the
@@ -90,7 +76,7 @@ fn pending(map: &GradientMap, l: &Lattice, seen: Bounds, x: Cell) -> bool {
 
 /// Whether removing voxel `c` may leave some voxel still to go that can
 /// never be lifted out, or some cell never filled. With the dry run's ways
-/// (`crate::way`): whether `c` holds up the way of work still to do, which
+/// (`trellis_compiler::way`): whether `c` holds up the way of work still to do, which
 /// proves the rest can always be finished. Without them: whether the view
 /// (`l` over `seen`) shows such a dead end, with the order's window as
 /// `front` says (a check that can miss dead ends past the view).
@@ -114,7 +100,7 @@ pub fn seals(map: &GradientMap, front: Front, l: &Lattice, seen: Bounds, c: Cell
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::Ordering;
+    use trellis_compiler::Ordering;
 
     const ALL: Front = Front::ALL;
 

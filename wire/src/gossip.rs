@@ -8,7 +8,6 @@
 //! union of what was seen and heard, and the order in which digests arrive
 //! does not matter.
 
-use crate::worklist::WorkList;
 use serde::{Deserialize, Serialize};
 use trellis_core::{Bounds, Cell, Pose, RobotId};
 
@@ -62,8 +61,9 @@ impl Digest {
     }
 
     /// Checks a digest from the network: within the caps, every cell one of
-    /// the map's work items, every failed robot's pose within `bounds`.
-    pub fn check(&self, work: &WorkList, bounds: &Bounds) -> Result<(), String> {
+    /// the map's work items (`is_work`), every failed robot's pose within
+    /// `bounds`.
+    pub fn check(&self, is_work: impl Fn(Cell) -> bool, bounds: &Bounds) -> Result<(), String> {
         if self.done.len() > MAX_DONE || self.failed.len() > MAX_FAILED {
             return Err(format!(
                 "digest of {} cells and {} robots exceeds the caps of {MAX_DONE} and {MAX_FAILED}",
@@ -71,7 +71,7 @@ impl Digest {
                 self.failed.len()
             ));
         }
-        if let Some(c) = self.done.iter().find(|c| work.place(**c).is_none()) {
+        if let Some(c) = self.done.iter().find(|c| !is_work(**c)) {
             return Err(format!("digest: cell {c} is not work of this map"));
         }
         if let Some(f) = self.failed.iter().find(|f| !bounds.contains(f.pose.foot) || !bounds.contains(f.pose.body())) {

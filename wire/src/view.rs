@@ -1,9 +1,8 @@
 //! What one robot's sensors show it at the start of a step, and the
 //! message that carries it.
 
+use crate::front::{Front, FAR};
 use serde::{Deserialize, Serialize};
-use trellis_compiler::fields::FAR;
-pub use trellis_compiler::front::Front;
 use trellis_core::{Bounds, Cell, Configuration, Lattice, Pose, Robot};
 
 /// The default view radius (L∞, around the body cell).
@@ -69,7 +68,8 @@ impl View {
 
 /// Where the order stands and the distances to the work next in it, at the
 /// poses a robot weighs in one step: what the policy steers by. A robot
-/// computes it from its own belief (`crate::belief`, `crate::own_guide`);
+/// computes it from its own belief (`trellis_robot_agent::belief`,
+/// `trellis_robot_agent::own_guide`);
 /// under `--information oracle` the lattice-server computes it over the
 /// whole configuration instead, a central oracle kept as a baseline.
 #[derive(Clone, PartialEq, Eq, Debug, Serialize, Deserialize)]

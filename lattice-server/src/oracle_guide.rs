@@ -11,10 +11,10 @@
 //! robots' own guide (`trellis_robot_agent::own_guide`) applies the same
 //! rule to what each robot believes.
 
-use crate::fields::{face_bfs_from, face_index, FAR};
-use crate::front::{next_in_order, Front};
-use crate::GradientMap;
+use trellis_compiler::fields::{face_bfs_from, face_index, FAR};
+use trellis_compiler::GradientMap;
 use trellis_core::{Cell, Dir, Lattice, Pose};
+use trellis_robot_agent::front::{next_in_order, Front};
 
 /// The live fields over one lattice.
 #[derive(Clone, Debug)]
