@@ -2,7 +2,7 @@
 
 use clap::Parser;
 use std::process::ExitCode;
-use trellis_compiler::process::{serve, CompilerArgs};
+use trellis_compiler::process::{main as process_main, CompilerArgs};
 
 /// The map compiler of a Trellis swarm run.
 #[derive(Parser, Debug)]
@@ -12,14 +12,6 @@ struct Cli {
     args: CompilerArgs,
 }
 
-#[tokio::main(flavor = "multi_thread", worker_threads = 1)]
-async fn main() -> ExitCode {
-    trellis_wire::logging::init();
-    match serve(&Cli::parse().args).await {
-        Ok(_) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            ExitCode::FAILURE
-        }
-    }
+fn main() -> ExitCode {
+    process_main(&Cli::parse().args)
 }

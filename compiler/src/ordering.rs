@@ -28,6 +28,7 @@ use trellis_core::{Cell, Dir, Lattice, Pose, Scenario};
 
 /// How ranks are computed.
 #[derive(Clone, Copy, PartialEq, Eq, Debug, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "process", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Ordering {
     /// Breadth-first from the intersection.
@@ -40,20 +41,6 @@ pub enum Ordering {
     Safe,
     /// The first that passes the dry run.
     Auto,
-}
-
-impl std::str::FromStr for Ordering {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "frontier" => Ok(Ordering::Frontier),
-            "skeleton" => Ok(Ordering::Skeleton),
-            "frep" => Ok(Ordering::Frep),
-            "safe" => Ok(Ordering::Safe),
-            "auto" => Ok(Ordering::Auto),
-            _ => Err(format!("unknown ordering `{s}` (frontier, skeleton, frep, safe, auto)")),
-        }
-    }
 }
 
 /// Ranks of the cells that change.

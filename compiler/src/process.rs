@@ -79,3 +79,28 @@ pub async fn serve(a: &CompilerArgs) -> anyhow::Result<u64> {
     session.close().await.map_err(z)?;
     Ok(served)
 }
+
+/// Fetches the run's map from the compiler's queryable, trying again until
+/// `patience` has passed (the compiler may still be compiling).
+pub async fn fetch_map(
+    session: &zenoh::Session,
+    keys: &Keys,
+    patience: Duration,
+) -> anyhow::Result<crate::GradientMap> {
+    let start = Instant::now();
+    loop {
+        if let Some(bytes) = trellis_wire::fetch(session, &keys.map()).await {
+            return crate::GradientMap::from_bytes(&bytes).map_err(|e| anyhow!("map: {e}"));
+        }
+        if start.elapsed() > patience {
+            return Err(anyhow!("no map on {} after {} s: is the compiler running?", keys.map(), patience.as_secs()));
+        }
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+}
+
+/// The compiler process, from its parsed options to its exit status (the
+/// `compiler` binary and `trellis compiler`).
+pub fn main(a: &CompilerArgs) -> std::process::ExitCode {
+    trellis_wire::run_process(1, serve(a), |_| std::process::ExitCode::SUCCESS)
+}

@@ -39,16 +39,16 @@ impl FromStr for FailureRates {
     /// `robot=0.001,connection=0.01` (either part may be left out).
     fn from_str(s: &str) -> Result<Self, String> {
         let mut f = FailureRates::none();
-        for part in s.split(',').filter(|p| !p.trim().is_empty()) {
-            let (k, v) = part.split_once('=').ok_or_else(|| format!("`{part}`: expected robot=P or connection=P"))?;
-            let p: f64 = v.trim().parse().map_err(|_| format!("`{part}`: not a number"))?;
+        let form = "robot=P or connection=P";
+        for (k, v) in crate::key_values::split(s, form, "failure kind", &["robot", "connection"])? {
+            let p: f64 = v.parse().map_err(|_| format!("`{k}={v}`: not a number"))?;
             if !(0.0..=1.0).contains(&p) {
-                return Err(format!("`{part}`: a probability is between 0 and 1"));
+                return Err(format!("`{k}={v}`: a probability is between 0 and 1"));
             }
-            match k.trim() {
-                "robot" => f.robot = p,
-                "connection" => f.connection = p,
-                other => return Err(format!("unknown failure kind `{other}` (robot, connection)")),
+            if k == "robot" {
+                f.robot = p;
+            } else {
+                f.connection = p;
             }
         }
         Ok(f)

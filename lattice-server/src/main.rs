@@ -2,7 +2,7 @@
 
 use clap::Parser;
 use std::process::ExitCode;
-use trellis_lattice_server::process::{serve, ServerArgs};
+use trellis_lattice_server::process::{main as process_main, ServerArgs};
 
 /// The lattice-server of a Trellis swarm run.
 #[derive(Parser, Debug)]
@@ -12,9 +12,6 @@ struct Cli {
     args: ServerArgs,
 }
 
-#[tokio::main(flavor = "multi_thread", worker_threads = 2)]
-async fn main() -> ExitCode {
-    trellis_wire::logging::init();
-    let cli = Cli::parse();
-    trellis_lattice_server::process::exit(serve(&cli.args).await)
+fn main() -> ExitCode {
+    process_main(&Cli::parse().args)
 }

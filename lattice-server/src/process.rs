@@ -107,22 +107,13 @@ pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
     // compiled from the same scenario.
     let start = Instant::now();
     let patience = Duration::from_secs(a.start_timeout);
-    let map = loop {
-        if let Some(bytes) = trellis_wire::fetch(&session, &keys.map()).await {
-            let m = trellis_compiler::GradientMap::from_bytes(&bytes).map_err(|e| anyhow!("map: {e}"))?;
-            if m.scenario_hash != hash {
-                return Err(anyhow!(
-                    "the compiler serves a map of another scenario (hash {:016x}, expected {hash:016x})",
-                    m.scenario_hash
-                ));
-            }
-            break m;
-        }
-        if start.elapsed() > patience {
-            return Err(anyhow!("no map on {} after {} s: is the compiler running?", keys.map(), a.start_timeout));
-        }
-        tokio::time::sleep(Duration::from_millis(100)).await;
-    };
+    let map = trellis_compiler::process::fetch_map(&session, &keys, patience).await?;
+    if map.scenario_hash != hash {
+        return Err(anyhow!(
+            "the compiler serves a map of another scenario (hash {:016x}, expected {hash:016x})",
+            map.scenario_hash
+        ));
+    }
 
     let mut auth = Authority::new(scenario.clone(), &map, a.sim.failures, a.sim.seed, a.sim.radius)
         .inform(a.sim.information, a.sim.comm_radius);
@@ -340,21 +331,16 @@ fn note_liveliness(
     }
 }
 
-/// Prints the report as one JSON line on stdout (the launcher reads it) and
-/// turns the outcome into the exit code: 0 complete, 1 otherwise.
-pub fn exit(r: anyhow::Result<RunReport>) -> std::process::ExitCode {
-    match r {
-        Ok(rep) => {
-            println!("{}", serde_json::to_string(&rep).expect("reports serialise"));
-            if rep.summary.complete {
-                std::process::ExitCode::SUCCESS
-            } else {
-                std::process::ExitCode::FAILURE
-            }
-        }
-        Err(e) => {
-            eprintln!("error: {e:#}");
+/// The server process, from its parsed options to its exit status (the
+/// `lattice-server` binary and `trellis server`): the report as one JSON
+/// line on stdout, status 0 when the run completed, 1 otherwise.
+pub fn main(a: &ServerArgs) -> std::process::ExitCode {
+    trellis_wire::run_process(2, serve(a), |rep| {
+        println!("{}", serde_json::to_string(&rep).expect("reports serialise"));
+        if rep.summary.complete {
+            std::process::ExitCode::SUCCESS
+        } else {
             std::process::ExitCode::FAILURE
         }
-    }
+    })
 }

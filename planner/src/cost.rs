@@ -58,23 +58,21 @@ impl FromStr for Weights {
     /// `move=1,detach=2,attach=2,take=1,clear=1,wait=1`; kinds left out keep weight 1.
     fn from_str(s: &str) -> Result<Self, String> {
         let mut w = Weights::default();
-        for part in s.split(',').filter(|p| !p.trim().is_empty()) {
-            let (k, v) = part.split_once('=').ok_or_else(|| format!("`{part}`: expected KIND=WEIGHT"))?;
-            let v: u32 = v.trim().parse().map_err(|_| format!("`{part}`: the weight must be a whole number"))?;
-            if v == 0 {
-                return Err(format!("`{part}`: weights must be at least 1"));
+        let kinds = ["move", "detach", "attach", "take", "clear", "wait"];
+        for (k, v) in trellis_core::key_values::split(s, "KIND=WEIGHT", "action kind", &kinds)? {
+            let n: u32 = v.parse().map_err(|_| format!("`{k}={v}`: the weight must be a whole number"))?;
+            if n == 0 {
+                return Err(format!("`{k}={v}`: weights must be at least 1"));
             }
-            match k.trim() {
-                "move" => w.moves = v,
-                "detach" => w.detach = v,
-                "attach" => w.attach = v,
-                "take" => w.take = v,
-                "clear" => w.clear = v,
-                "wait" => w.wait = v,
-                other => {
-                    return Err(format!("unknown action kind `{other}` (move, detach, attach, take, clear, wait)"))
-                }
-            }
+            let slot = match k {
+                "move" => &mut w.moves,
+                "detach" => &mut w.detach,
+                "attach" => &mut w.attach,
+                "take" => &mut w.take,
+                "clear" => &mut w.clear,
+                _ => &mut w.wait,
+            };
+            *slot = n;
         }
         Ok(w)
     }

@@ -32,6 +32,7 @@ use trellis_core::{Cell, Configuration, Robot};
 
 /// Which heuristic guides the search.
 #[derive(Clone, Copy, PartialEq, Eq, Debug, serde::Serialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "kebab-case")]
 pub enum HeuristicKind {
     /// The study's dynamic bipartite matching.
@@ -42,19 +43,6 @@ pub enum HeuristicKind {
     Gradient,
     /// Admissible lower bound.
     LowerBound,
-}
-
-impl std::str::FromStr for HeuristicKind {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "matching" => Ok(HeuristicKind::Matching),
-            "com" => Ok(HeuristicKind::Com),
-            "gradient" => Ok(HeuristicKind::Gradient),
-            "lower-bound" => Ok(HeuristicKind::LowerBound),
-            _ => Err(format!("unknown heuristic `{s}` (matching, com, gradient, lower-bound)")),
-        }
-    }
 }
 
 /// A heuristic with its tables and caches.

@@ -2,7 +2,7 @@
 
 use clap::Parser;
 use std::process::ExitCode;
-use trellis_robot_agent::process::{run, AgentArgs};
+use trellis_robot_agent::process::{main as process_main, AgentArgs};
 
 /// One robot of a Trellis swarm run.
 #[derive(Parser, Debug)]
@@ -12,14 +12,6 @@ struct Cli {
     args: AgentArgs,
 }
 
-#[tokio::main(flavor = "multi_thread", worker_threads = 1)]
-async fn main() -> ExitCode {
-    trellis_wire::logging::init();
-    match run(&Cli::parse().args).await {
-        Ok(_) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            ExitCode::FAILURE
-        }
-    }
+fn main() -> ExitCode {
+    process_main(&Cli::parse().args)
 }

@@ -14,7 +14,6 @@ use crate::{policy, Mind, WorkList};
 use anyhow::anyhow;
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
-use trellis_compiler::GradientMap;
 use trellis_core::Robot;
 use trellis_core::{Action, RobotId};
 use trellis_wire::gossip::Round1Msg;
@@ -83,15 +82,9 @@ pub async fn run(a: &AgentArgs) -> anyhow::Result<Exit> {
         .map_err(z)?;
 
     let start = Instant::now();
-    let map = loop {
-        if let Some(bytes) = trellis_wire::fetch(&session, &keys.map()).await {
-            break GradientMap::from_bytes(&bytes).map_err(|e| anyhow!("robot {me}: map: {e}"))?;
-        }
-        if start.elapsed() > patience {
-            return Err(anyhow!("robot {me}: no map on {} after {} s", keys.map(), a.start_timeout));
-        }
-        tokio::time::sleep(Duration::from_millis(100)).await;
-    };
+    let map = trellis_compiler::process::fetch_map(&session, &keys, patience)
+        .await
+        .map_err(|e| anyhow!("robot {me}: {e}"))?;
     tracing::info!(
         "robot {me}: map {:016x} fetched from {} in {} ms",
         map.scenario_hash,
@@ -245,4 +238,10 @@ fn note_intent(s: &zenoh::sample::Sample, heard: &mut BTreeMap<(u64, RobotId), R
         Ok(_) => {}
         Err(e) => tracing::warn!("{}: {e}", s.key_expr()),
     }
+}
+
+/// The agent process, from its parsed options to its exit status (the
+/// `robot-agent` binary and `trellis agent`).
+pub fn main(a: &AgentArgs) -> std::process::ExitCode {
+    trellis_wire::run_process(1, run(a), |_| std::process::ExitCode::SUCCESS)
 }

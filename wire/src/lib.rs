@@ -34,7 +34,7 @@ pub use gossip::{Digest, Round1Msg};
 pub use keys::Keys;
 pub use msg::{decode, encode, EndMsg, EventsMsg, IntentMsg, StateMsg, StepMsg, WireError};
 #[cfg(feature = "process")]
-pub use session::{fetch, free_port, open, Endpoints};
+pub use session::{fetch, free_port, open, run_process, runtime, Endpoints};
 #[cfg(feature = "process")]
 pub use shutdown::Shutdown;
 pub use view::{Guidance, View, ViewMsg};

@@ -73,3 +73,36 @@ pub async fn fetch(session: &zenoh::Session, key: &str) -> Option<Vec<u8>> {
     }
     None
 }
+
+/// A tokio runtime as zenoh needs it (multi-threaded; it refuses the
+/// current-thread flavour), with `workers` threads.
+pub fn runtime(workers: usize) -> std::io::Result<tokio::runtime::Runtime> {
+    tokio::runtime::Builder::new_multi_thread().worker_threads(workers).enable_all().build()
+}
+
+/// A process's whole life: logs installed, `body` run on a runtime of
+/// `workers` threads, an error printed as one line (`error: ...`, with its
+/// causes) and turned into exit status 1, a result into the status `done`
+/// gives. The standalone binaries and the `trellis` subcommands of the
+/// same process both call it, through their crate's `process::main`.
+pub fn run_process<T, E: std::fmt::Display>(
+    workers: usize,
+    body: impl std::future::Future<Output = Result<T, E>>,
+    done: impl FnOnce(T) -> std::process::ExitCode,
+) -> std::process::ExitCode {
+    crate::logging::init();
+    let result = match runtime(workers) {
+        Ok(rt) => rt.block_on(body),
+        Err(e) => {
+            eprintln!("error: starting the runtime: {e}");
+            return std::process::ExitCode::FAILURE;
+        }
+    };
+    match result {
+        Ok(v) => done(v),
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}

@@ -4,31 +4,19 @@
 
 use std::process::ExitCode;
 
-/// A tokio runtime as zenoh needs it (multi-threaded; it refuses the
-/// current-thread flavour).
-pub fn runtime(workers: usize) -> anyhow::Result<tokio::runtime::Runtime> {
-    Ok(tokio::runtime::Builder::new_multi_thread().worker_threads(workers).enable_all().build()?)
-}
-
 /// `trellis server`.
 pub fn server(a: &trellis_lattice_server::process::ServerArgs) -> anyhow::Result<ExitCode> {
-    trellis_wire::logging::init();
-    let r = runtime(2)?.block_on(trellis_lattice_server::process::serve(a));
-    Ok(trellis_lattice_server::process::exit(r))
+    Ok(trellis_lattice_server::process::main(a))
 }
 
 /// `trellis agent`.
 pub fn agent(a: &trellis_robot_agent::process::AgentArgs) -> anyhow::Result<ExitCode> {
-    trellis_wire::logging::init();
-    runtime(1)?.block_on(trellis_robot_agent::process::run(a))?;
-    Ok(ExitCode::SUCCESS)
+    Ok(trellis_robot_agent::process::main(a))
 }
 
 /// `trellis compiler`.
 pub fn compiler(a: &trellis_compiler::process::CompilerArgs) -> anyhow::Result<ExitCode> {
-    trellis_wire::logging::init();
-    runtime(1)?.block_on(trellis_compiler::process::serve(a))?;
-    Ok(ExitCode::SUCCESS)
+    Ok(trellis_compiler::process::main(a))
 }
 
 /// `trellis router`.
@@ -43,7 +31,7 @@ pub struct RouterArgs {
 /// (`--connect`) when no `zenohd` is at hand. It stops on Ctrl-C or SIGTERM.
 pub fn router(a: &RouterArgs) -> anyhow::Result<ExitCode> {
     trellis_wire::logging::init();
-    runtime(1)?.block_on(async {
+    trellis_wire::runtime(1)?.block_on(async {
         // Before the session opens: zenoh serves clients before `open`
         // returns, and a run through the router can be over by then (in
         // release builds it was, and the SIGTERM that followed killed the

@@ -119,7 +119,7 @@ struct Proc {
 
 /// Runs the subcommand.
 pub fn run(a: &RunCmd) -> anyhow::Result<ExitCode> {
-    super::process::runtime(2)?.block_on(launch(a))
+    trellis_wire::runtime(2)?.block_on(launch(a))
 }
 
 async fn launch(a: &RunCmd) -> anyhow::Result<ExitCode> {

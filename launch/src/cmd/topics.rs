@@ -28,7 +28,7 @@ pub struct TopicsCmd {
 
 /// Runs the subcommand.
 pub fn run(a: &TopicsCmd) -> anyhow::Result<ExitCode> {
-    super::process::runtime(1)?.block_on(watch(a))
+    trellis_wire::runtime(1)?.block_on(watch(a))
 }
 
 async fn watch(a: &TopicsCmd) -> anyhow::Result<ExitCode> {
