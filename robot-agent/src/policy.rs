@@ -219,153 +219,224 @@ fn local_fronts(view: &View, front: trellis_wire::Front, l: &Lattice, map: &Grad
     LocalFronts { remove: r.1, add: a.1, next }
 }
 
-/// Round 1: the robot's ranked actions from its view and its guidance
-/// (its own, from its belief, or the oracle's).
-pub fn propose(view: &View, guidance: &Guidance, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rng) -> Proposal {
-    let me = view.me;
-    // Drawn every step whatever happens, so that every runtime consumes the
-    // generator identically.
-    let noise: [f32; 4] = [rng.gen(), rng.gen(), rng.gen(), rng.gen()];
-    if me.failed {
-        return Proposal { ranked: vec![Action::Wait] };
-    }
-    let l = view.lattice();
-    let n = me.pose.normal;
-    let foot = me.pose.foot;
-    let occupied = |c: Cell| view.robots.iter().any(|r| r.body() == c);
-    let mut ranked: Vec<(i64, Action)> = Vec::new();
+/// What a robot reads off its view and guidance in one step: what every
+/// stage of [`propose`] weighs.
+struct Reading<'a> {
+    view: &'a View,
+    guidance: &'a Guidance,
+    map: &'a GradientMap,
+    /// The view's voxels.
+    l: Lattice,
+    /// The work in view next in order.
+    fronts: LocalFronts,
+    /// The work the robot heads for, if it sees any.
+    goal: Option<Cell>,
+    /// With nothing left to remove that the guide knows of, an empty robot
+    /// only gets in the carriers' way: it parks, away from the cells still
+    /// to fill.
+    parking: bool,
+}
 
-    // The live guide at `p`: (moves to removal work, moves to filling work).
-    let guide_at = |p: Pose| guidance.at(p);
-    // Which of two poses is nearer the cells to fill: by the live guide
-    // where it knows both, else by the map's static field. (By the static
-    // field alone, two robots beside the last cell of test3, seed 0, both
-    // read 0, and the empty one, which stood where the cell is filled
-    // from, never took the voxel from the carrier below it.)
-    let nearer_fill = |a: Pose, b: Pose| match (guide_at(a).1, guide_at(b).1) {
-        (x, y) if x != FAR && y != FAR => x < y,
-        _ => map.to_assembly(a) < map.to_assembly(b),
-    };
-    // Handoffs: to an empty neighbour nearer the assembly front, or from a
-    // carrying neighbour farther from it (or failed).
-    for o in &view.robots {
-        if !o.body().is_adjacent(me.body()) {
-            continue;
+impl<'a> Reading<'a> {
+    fn new(view: &'a View, guidance: &'a Guidance, map: &'a GradientMap) -> Self {
+        let me = view.me;
+        let l = view.lattice();
+        let fronts = local_fronts(view, guidance.front, &l, map, me.pose.foot);
+        // A failed robot's voxel is already detached: an empty robot that sees
+        // one heads for it before anything else (it takes it when adjacent),
+        // and then for a failed robot that blocks work (it clears it when
+        // adjacent).
+        let stranded_voxel = view.robots.iter().filter(|o| o.failed && o.carrying).map(|o| o.body()).next();
+        let blocker = || {
+            view.robots
+                .iter()
+                .filter(|o| o.failed && blocks_work(map, |c| l.contains(c), o.pose))
+                .map(|o| o.body())
+                .next()
+        };
+        let goal = if me.carrying { fronts.add } else { stranded_voxel.or_else(blocker).or(fronts.remove) };
+        let mut r = Reading { view, guidance, map, l, fronts, goal, parking: false };
+        r.parking = !me.carrying && goal.is_none() && r.live(me.pose) == FAR;
+        r
+    }
+
+    /// The guide at `p` toward the robot's own kind of work.
+    fn live(&self, p: Pose) -> u16 {
+        let (d, a) = self.guidance.at(p);
+        if self.view.me.carrying {
+            a
+        } else {
+            d
         }
-        if me.carrying && !o.carrying && !o.failed && nearer_fill(o.pose, me.pose) {
+    }
+
+    /// Which of two poses is nearer the cells to fill: by the guide where
+    /// it knows both, else by the map's static field. (By the static field
+    /// alone, two robots beside the last cell of test3, seed 0, both read
+    /// 0, and the empty one, which stood where the cell is filled from,
+    /// never took the voxel from the carrier below it.)
+    fn nearer_fill(&self, a: Pose, b: Pose) -> bool {
+        match (self.guidance.at(a).1, self.guidance.at(b).1) {
+            (x, y) if x != FAR && y != FAR => x < y,
+            _ => self.map.to_assembly(a) < self.map.to_assembly(b),
+        }
+    }
+
+    fn plane_ok(&self, d: Dir) -> bool {
+        self.map.plane.is_none_or(|p| p.contains(d))
+    }
+
+    fn occupied(&self, c: Cell) -> bool {
+        self.view.robots.iter().any(|r| r.body() == c)
+    }
+}
+
+/// Handoffs and clearing, with their ranking keys: a give to an empty
+/// neighbour nearer the assembly front or a take from a carrying neighbour
+/// farther from it (or failed), the lowest-id partner only, so that both
+/// sides of a pair pick each other; and for an empty robot, pushing off a
+/// failed neighbour with empty hands: one that blocks work first, then the
+/// lowest id (see [`CLEAR_BLOCKING`]).
+fn exchanges(r: &Reading) -> Vec<(i64, Action)> {
+    let me = r.view.me;
+    let mut ranked: Vec<(i64, Action)> = Vec::new();
+    for o in r.view.robots.iter().filter(|o| o.body().is_adjacent(me.body())) {
+        if me.carrying && !o.carrying && !o.failed && r.nearer_fill(o.pose, me.pose) {
             ranked.push((HANDOFF - o.id as i64, Action::Give(o.id)));
         }
-        if !me.carrying && o.carrying && (o.failed || nearer_fill(me.pose, o.pose)) {
+        if !me.carrying && o.carrying && (o.failed || r.nearer_fill(me.pose, o.pose)) {
             ranked.push((HANDOFF - o.id as i64, Action::Take(o.id)));
         }
     }
-    // Only the lowest-id partner of each kind is proposed, so that both
-    // sides of a pair pick each other.
     ranked.sort_by_key(|(k, _)| std::cmp::Reverse(*k));
     ranked.truncate(1);
-    // A failed neighbour with empty hands can be pushed off: one that blocks
-    // work first, then the lowest id (see [`CLEAR_BLOCKING`]).
     if !me.carrying {
-        let clear = view
+        let clear = r
+            .view
             .robots
             .iter()
             .filter(|o| o.failed && !o.carrying && o.body().is_adjacent(me.body()))
             .map(|o| {
-                let key = if blocks_work(map, |c| l.contains(c), o.pose) { CLEAR_BLOCKING } else { CLEAR_HARMLESS };
+                let key = if blocks_work(r.map, |c| r.l.contains(c), o.pose) { CLEAR_BLOCKING } else { CLEAR_HARMLESS };
                 (key + o.id as i64, Action::Clear(o.id))
             })
             .min_by_key(|(k, _)| *k);
         ranked.extend(clear);
     }
+    ranked
+}
 
-    let fronts = local_fronts(view, guidance.front, &l, map, foot);
-    let (rcell, acell) = (fronts.remove, fronts.add);
-    // A body next to work that is next in order stands in its lifting cell
-    // (or on the voxel itself): on the 100,000-voxel box most of the robots
-    // in place to act found their lifting cell taken by one waiting there.
-    // Only work another robot is next to counts: alone, a robot is in no
-    // one's way (test1's single robot took 265 steps, not 163, avoiding
-    // such cells on its path).
-    let others_near = |c: &Cell| view.robots.iter().any(|o| (o.pose.foot - *c).manhattan() <= 2);
-    let in_the_way_of_work = |p: Pose| fronts.next.iter().any(|c| c.is_adjacent(p.body()) && others_near(c));
-    // A failed robot's voxel is already detached: an empty robot that sees
-    // one heads for it before anything else (it takes it when adjacent),
-    // and then for a failed robot that blocks work (it clears it when
-    // adjacent).
-    let stranded_voxel = view.robots.iter().filter(|o| o.failed && o.carrying).map(|o| o.body()).next();
-    let blocker = || {
-        view.robots.iter().filter(|o| o.failed && blocks_work(map, |c| l.contains(c), o.pose)).map(|o| o.body()).next()
-    };
-    let goal = if me.carrying { acell } else { stranded_voxel.or_else(blocker).or(rcell) };
-    // Work of my kind that another robot has taken: with none of its own in
-    // view, a robot keeps away from it (see [`CROWDING`]).
-    let taken: Vec<Cell> =
-        fronts.next.iter().copied().filter(|&c| l.contains(c) != me.carrying && taken_by_another(view, c)).collect();
-    let crowding_at =
-        |p: Pose| taken.iter().map(|c| (KEEP_OFF + 1 - (p.foot - *c).manhattan()).max(0) as i64).max().unwrap_or(0);
-    let live = |p: Pose| if me.carrying { guide_at(p).1 } else { guide_at(p).0 };
-    // With nothing left to remove that the guide knows of, an empty robot
-    // only gets in the carriers' way: it parks, away from the cells still
-    // to fill.
-    let parking = !me.carrying && goal.is_none() && live(me.pose) == FAR;
-    let front = guidance.front;
-    let seen = view.window();
-    // The cells a robot can act on are in its view: `fronts` has them.
-    let next = |c: Cell| fronts.next.contains(&c);
-    let may_remove = |c: Cell| !safety::strands(map, front, &l, seen, c);
-    let may_add = |c: Cell| !safety::seals(map, front, &l, seen, c);
-    let plane_ok = |d: Dir| map.plane.is_none_or(|p| p.contains(d));
-    // The robots in the way of acting on `c` (see [`escape::Claim`]).
-    let in_the_way_of = |work: Cell, lift: Cell, removal: bool| {
-        let claim = escape::Claim { work, lift, removal };
-        view.robots.iter().filter(move |o| claim.blocked_by(o.pose))
-    };
-    // Whether live robots alone keep me from acting on my goal from here.
+/// Detaches and attaches of work next in order from where the robot
+/// stands, ranked by the work's rank, that no robot is in the way of; and
+/// whether live robots alone keep it from acting on its goal from here
+/// (held up).
+fn work_here(r: &Reading, mem: &Memory) -> (Vec<(i64, Action)>, bool) {
+    let (me, map, l) = (r.view.me, r.map, &r.l);
+    let (foot, n) = (me.pose.foot, me.pose.normal);
+    let (front, seen) = (r.guidance.front, r.view.window());
+    let mut ranked = Vec::new();
     let mut held_up = false;
-    for d in n.tangents() {
-        if !plane_ok(d) {
-            continue;
-        }
+    for d in n.tangents().into_iter().filter(|&d| r.plane_ok(d)) {
         let c = foot.step(d);
         let lift = c.step(n);
-        if l.contains(lift) || mem.avoids(c, view.t) {
+        if l.contains(lift) || mem.avoids(c, r.view.t) {
             continue;
         }
-        let removable = !me.carrying && l.contains(c) && map.is_disassembly(c) && next(c) && may_remove(c);
-        let fillable = me.carrying && !l.contains(c) && map.is_assembly(c) && next(c) && may_add(c);
+        // The cells a robot can act on are in its view: `fronts` has them.
+        let next = r.fronts.next.contains(&c);
+        let removable =
+            !me.carrying && l.contains(c) && map.is_disassembly(c) && next && !safety::strands(map, front, l, seen, c);
+        let fillable =
+            me.carrying && !l.contains(c) && map.is_assembly(c) && next && !safety::seals(map, front, l, seen, c);
         if !removable && !fillable {
             continue;
         }
-        let mut in_the_way = in_the_way_of(c, lift, removable).peekable();
+        // The robots in the way of acting on `c` (see [`escape::Claim`]).
+        let claim = escape::Claim { work: c, lift, removal: removable };
+        let mut in_the_way = r.view.robots.iter().filter(|o| claim.blocked_by(o.pose)).peekable();
         if in_the_way.peek().is_none() {
             let rank = if removable { map.remove_rank(c) } else { map.add_rank(c) };
             ranked.push((ACT + rank as i64, if removable { Action::Detach(d) } else { Action::Attach(d) }));
-        } else if goal == Some(c) && !in_the_way.any(|o| o.failed) && mem.visits(foot) < VISITED {
+        } else if r.goal == Some(c) && !in_the_way.any(|o| o.failed) && mem.visits(foot) < VISITED {
             held_up = true;
         }
     }
-    // A robot that only waits for robots to clear its goal stays by it for
-    // a while: neither its flipped charge nor its memory of the faces it
-    // visited drives it off, until it has stood there for all the faces it
-    // remembers; it waits there (see the end) while the robots in the way
-    // get out of it ([`escape`]). Failed robots never clear, so they hold up
-    // nobody. On the box, over seeds 0 to 9, this and the rule-6 check
-    // above took the mean of the completed runs from 5,467 steps to 3,610,
-    // both completing 8 of 10 (while it still stepped off and back instead
-    // of waiting; waiting alone, before the robots in the way got out of
-    // it, deadlocked seeds 0 and 1).
-    let flip = mem.flipped > 0 && !held_up;
-    // Poses a robot must not take, and must leave: those that keep another
-    // robot from the work it stands ready to do, and for a parked robot the
-    // cells still to fill.
-    let claims = escape::claims(view, &l, map, &fronts.next);
-    let blocks_work = |p: Pose| claims.iter().any(|c| c.blocked_by(p));
-    let bad = |p: Pose| blocks_work(p) || (parking && map.is_assembly(p.body()) && !l.contains(p.body()));
-    let escaping = bad(me.pose);
-    let value = |p: Pose| -> i64 {
-        let f = live(p);
+    (ranked, held_up)
+}
+
+/// How a robot values the poses it may take this step (lower is better).
+struct Values<'r, 'a> {
+    r: &'r Reading<'a>,
+    mem: &'r Memory,
+    held_up: bool,
+    /// The robot's charge is flipped (see [`Memory::flipped`]).
+    flip: bool,
+    /// Work of the robot's kind that another robot has taken: with none of
+    /// its own in view, a robot keeps away from it (see [`CROWDING`]).
+    taken: Vec<Cell>,
+}
+
+impl<'r, 'a> Values<'r, 'a> {
+    fn new(r: &'r Reading<'a>, mem: &'r Memory, held_up: bool) -> Self {
+        let me = r.view.me;
+        // A robot that only waits for robots to clear its goal stays by it
+        // for a while: neither its flipped charge nor its memory of the
+        // faces it visited drives it off, until it has stood there for all
+        // the faces it remembers; it waits there while the robots in the
+        // way get out of it ([`escape`]). Failed robots never clear, so they
+        // hold up nobody. (Stepping off and back instead of waiting, or
+        // waiting before the robots in the way got out of it, deadlocked
+        // the 100,000-voxel box.)
+        let flip = mem.flipped > 0 && !held_up;
+        let taken = r
+            .fronts
+            .next
+            .iter()
+            .copied()
+            .filter(|&c| r.l.contains(c) != me.carrying && taken_by_another(r.view, c))
+            .collect();
+        Values { r, mem, held_up, flip, taken }
+    }
+
+    fn crowding_at(&self, p: Pose) -> i64 {
+        self.taken.iter().map(|c| (KEEP_OFF + 1 - (p.foot - *c).manhattan()).max(0) as i64).max().unwrap_or(0)
+    }
+
+    /// A body next to work that is next in order stands in its lifting
+    /// cell (or on the voxel itself): on the 100,000-voxel box most of the
+    /// robots in place to act found their lifting cell taken by one waiting
+    /// there. Only work another robot is next to counts: alone, a robot is
+    /// in no one's way (test1's single robot took 265 steps, not 163,
+    /// avoiding such cells on its path).
+    fn in_the_way_of_work(&self, p: Pose) -> bool {
+        let others_near = |c: &Cell| self.r.view.robots.iter().any(|o| (o.pose.foot - *c).manhattan() <= 2);
+        self.r.fronts.next.iter().any(|c| c.is_adjacent(p.body()) && others_near(c))
+    }
+
+    /// A parked robot's value of `p`: away from the fill work, out of the
+    /// cells still to fill, aside for carriers.
+    fn parked(&self, p: Pose) -> i64 {
+        let (r, map) = (self.r, self.r.map);
+        // Unknown counts as next to the work: the faces the guide does not
+        // reach include the pits that are still to be filled.
+        let away = match r.guidance.at(p).1 {
+            FAR => 0,
+            f => f.min(PARKED_AWAY) as i64,
+        };
+        let in_the_way = if map.is_assembly(p.body()) { 8000 } else { 0 };
+        let carrier_near =
+            r.view.robots.iter().any(|o| o.carrying && !o.failed && (o.body() - p.body()).manhattan() <= 2);
+        in_the_way + if carrier_near { YIELD_TO_CARRIER } else { 0 } - 4 * away
+    }
+
+    fn value(&self, p: Pose) -> i64 {
+        let (r, map, me) = (self.r, self.r.map, self.r.view.me);
+        if r.parking {
+            return self.parked(p);
+        }
+        let f = r.live(p);
         let f = if f == u16::MAX { 4000 } else { f as i64 * 4 };
-        let f = if flip { -f } else { f };
+        let f = if self.flip { -f } else { f };
         // Φ: positive toward assembly, negative toward disassembly.
         let phi = map.potential(p);
         let phi = if me.carrying { -phi } else { phi };
@@ -374,46 +445,46 @@ pub fn propose(view: &View, guidance: &Guidance, map: &GradientMap, mem: &Memory
         // guide and holds carriers back.
         let phi = phi.clamp(-1.5, 1.5);
         // In sight of its front, a robot heads for the voxel (cell) next in order.
-        let pull = goal.map_or(0, |g| 3 * (p.foot - g).manhattan() as i64);
-        if parking {
-            // Unknown counts as next to the work: the faces the guide does not
-            // reach include the pits that are still to be filled.
-            let away = match guide_at(p).1 {
-                FAR => 0,
-                f => f.min(PARKED_AWAY) as i64,
-            };
-            let in_the_way = if map.is_assembly(p.body()) { 8000 } else { 0 };
-            let carrier_near =
-                view.robots.iter().any(|o| o.carrying && !o.failed && (o.body() - p.body()).manhattan() <= 2);
-            return in_the_way + if carrier_near { YIELD_TO_CARRIER } else { 0 } - 4 * away;
-        }
-        let blocking = if in_the_way_of_work(p) { BLOCKING } else { 0 };
-        let crowding = if goal.is_none() { CROWDING * crowding_at(p) } else { 0 };
-        let visits = if held_up && p == me.pose { 0 } else { 3 * mem.visits(p.foot) as i64 };
+        let pull = r.goal.map_or(0, |g| 3 * (p.foot - g).manhattan() as i64);
+        let blocking = if self.in_the_way_of_work(p) { BLOCKING } else { 0 };
+        let crowding = if r.goal.is_none() { CROWDING * self.crowding_at(p) } else { 0 };
+        let visits = if self.held_up && p == me.pose { 0 } else { 3 * self.mem.visits(p.foot) as i64 };
         // Not where the robot's own work is done: it must stand there to act.
-        let at_work = goal.is_some_and(|g| (p.foot - g).manhattan() <= 1);
-        let risky = !at_work && (me.carrying || (l.contains(p.foot) && map.is_disassembly(p.foot)));
-        let out_of_reach = if risky && out_of_reach(&l, seen, map.plane, p) { OUT_OF_REACH } else { 0 };
+        let at_work = r.goal.is_some_and(|g| (p.foot - g).manhattan() <= 1);
+        let risky = !at_work && (me.carrying || (r.l.contains(p.foot) && map.is_disassembly(p.foot)));
+        let unreachable = risky && out_of_reach(&r.l, r.view.window(), map.plane, p);
+        let out_of_reach = if unreachable { OUT_OF_REACH } else { 0 };
         f + pull + blocking + crowding + (phi * 2.0) as i64 + visits + out_of_reach
-    };
-    // A robot waits (rather than take its next best move) only where that
-    // can change something: a live robot is where it would go, or holds up
-    // its work, or it is parked (standing is what a parked robot is for;
-    // always taking its best move, a parked robot beside the last cell to
-    // fill stepped back and forth across the only way a carrier had to it).
-    // Alone, waiting only loses time (test1's one robot took 171 steps
-    // instead of 160).
-    let mut waits_for_robot = held_up || parking;
+    }
+}
+
+/// The moves and the wait, with their values (`noise` breaks ties among
+/// moves); and whether waiting can change something: a live robot is
+/// where the robot would go, or holds up its work, or it is parked
+/// (standing is what a parked robot is for; always taking its best move, a
+/// parked robot beside the last cell to fill stepped back and forth across
+/// the only way a carrier had to it). Alone, waiting only loses time
+/// (test1's one robot took 171 steps instead of 160).
+fn moves_and_wait(r: &Reading, v: &Values, noise: &[f32; 4]) -> (Vec<(i64, Action)>, bool) {
+    let (me, map, l) = (r.view.me, r.map, &r.l);
+    // Poses a robot must not take, and must leave: those that keep another
+    // robot from the work it stands ready to do, and for a parked robot the
+    // cells still to fill.
+    let claims = escape::claims(r.view, l, map, &r.fronts.next);
+    let blocks_work = |p: Pose| claims.iter().any(|c| c.blocked_by(p));
+    let bad = |p: Pose| blocks_work(p) || (r.parking && map.is_assembly(p.body()) && !l.contains(p.body()));
+    let escaping = bad(me.pose);
+    let mut waits_for_robot = v.held_up || r.parking;
     let mut moves: Vec<(usize, Dir, Pose)> = Vec::new();
-    for (k, d) in n.tangents().into_iter().enumerate() {
-        if !plane_ok(d) {
+    for (k, d) in me.pose.normal.tangents().into_iter().enumerate() {
+        if !r.plane_ok(d) {
             continue;
         }
-        let (np, _) = me.pose.moved(d, &l);
-        if view.robots.iter().any(|o| !o.failed && o.body() == np.body()) {
+        let (np, _) = me.pose.moved(d, l);
+        if r.view.robots.iter().any(|o| !o.failed && o.body() == np.body()) {
             waits_for_robot = true;
         }
-        if occupied(np.body()) || !map.bounds.contains(np.body()) || !l.contains(np.foot) || (!escaping && bad(np)) {
+        if r.occupied(np.body()) || !map.bounds.contains(np.body()) || !l.contains(np.foot) || (!escaping && bad(np)) {
             continue;
         }
         moves.push((k, d, np));
@@ -424,29 +495,35 @@ pub fn propose(view: &View, guidance: &Guidance, map: &GradientMap, mem: &Memory
     // within its view, and stood in the cell a carrier waited to fill).
     let mut ways_out: Vec<Option<u16>> = vec![None; moves.len()];
     if escaping {
+        let seen = r.view.window();
+        let occupied = |c: Cell| r.occupied(c);
         for bad in [&bad as &dyn Fn(Pose) -> bool, &blocks_work] {
-            ways_out = moves.iter().map(|m| escape::moves_out(m.2, &l, &seen, map.plane, &occupied, bad)).collect();
+            ways_out = moves.iter().map(|m| escape::moves_out(m.2, l, &seen, map.plane, &occupied, bad)).collect();
             if ways_out.iter().any(Option::is_some) {
                 break;
             }
         }
     }
+    let mut ranked = Vec::new();
     for (&(k, d, np), way_out) in moves.iter().zip(&ways_out) {
         let getting_out = if escaping { ESCAPE * way_out.map_or(ESCAPE_UNKNOWN, i64::from) } else { 0 };
-        let v = getting_out + value(np) + (noise[k] * 3.0) as i64;
-        ranked.push((v, Action::Move(d)));
+        ranked.push((getting_out + v.value(np) + (noise[k] * 3.0) as i64, Action::Move(d)));
     }
-    let stay = value(me.pose) + if parking { -2 } else { 1 } + if escaping { ESCAPE * ESCAPE_UNKNOWN } else { 0 };
+    let stay = v.value(me.pose) + if r.parking { -2 } else { 1 } + if escaping { ESCAPE * ESCAPE_UNKNOWN } else { 0 };
     ranked.push((stay, Action::Wait));
+    (ranked, waits_for_robot)
+}
+
+/// The proposal from every ranked action: best first, and past the wait
+/// only the next move, as a fallback for when a lower id takes the robot's
+/// cell. Where waiting can change nothing (`waits_for_robot` false) the
+/// fallback goes before the wait: a robot that can move does. Where a robot
+/// is in the way, waiting goes first: held up beside their work, robots
+/// that always moved stepped off and back, and another came in. Waiting
+/// pays because robots in the way get out of it ([`escape`]).
+fn ranked_proposal(mut ranked: Vec<(i64, Action)>, waits_for_robot: bool) -> Proposal {
     ranked.sort_by_key(|(k, _)| *k);
     let mut out: Vec<Action> = ranked.into_iter().map(|(_, a)| a).collect();
-    // Past the wait only the next move is kept, as a fallback for when a
-    // lower id takes the robot's cell. Where waiting can change nothing
-    // (no live robot in the way, see `waits_for_robot`) the fallback goes
-    // before the wait: a robot that can move does. Where a robot is in
-    // the way, waiting goes first: held up beside their work, robots that
-    // always moved stepped off and back, and another came in. Waiting pays
-    // because robots in the way get out of it ([`escape`]).
     if let Some(w) = out.iter().position(|a| *a == Action::Wait) {
         out.truncate((w + 2).min(out.len()));
         if out.last() != Some(&Action::Wait) {
@@ -457,6 +534,25 @@ pub fn propose(view: &View, guidance: &Guidance, map: &GradientMap, mem: &Memory
         }
     }
     Proposal { ranked: out }
+}
+
+/// Round 1: the robot's ranked actions from its view and its guidance
+/// (its own, from its belief, or the oracle's).
+pub fn propose(view: &View, guidance: &Guidance, map: &GradientMap, mem: &Memory, rng: &mut ChaCha8Rng) -> Proposal {
+    // Drawn every step whatever happens, so that every runtime consumes the
+    // generator identically.
+    let noise: [f32; 4] = [rng.gen(), rng.gen(), rng.gen(), rng.gen()];
+    if view.me.failed {
+        return Proposal { ranked: vec![Action::Wait] };
+    }
+    let r = Reading::new(view, guidance, map);
+    let mut ranked = exchanges(&r);
+    let (work, held_up) = work_here(&r, mem);
+    ranked.extend(work);
+    let values = Values::new(&r, mem, held_up);
+    let (moves, waits_for_robot) = moves_and_wait(&r, &values, &noise);
+    ranked.extend(moves);
+    ranked_proposal(ranked, waits_for_robot)
 }
 
 /// Where an action leaves a robot's body and foot, in the robot's view.
