@@ -7,11 +7,14 @@
 //! the next commit; so do robots that miss `missed_steps` deadlines in a row.
 
 use crate::authority::Authority;
+use crate::roster::Roster;
 use anyhow::{anyhow, Context};
-use rustc_hash::{FxHashMap, FxHashSet};
+use rustc_hash::FxHashMap;
 use serde::Serialize;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
+use trellis_compiler::GradientMap;
+use trellis_core::Scenario;
 use trellis_core::{Action, Header, RobotAction, RobotId, Summary, TraceFile};
 use trellis_wire::{decode, encode, EndMsg, EventsMsg, IntentMsg, Keys, NetArgs, ScenarioArgs, StateMsg, StepMsg};
 use zenoh::qos::CongestionControl;
@@ -76,80 +79,177 @@ pub struct RunReport {
     pub late_steps: u64,
 }
 
-/// Runs the server until the run ends.
-pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
-    a.sim.params().check().map_err(|e| anyhow!(e))?;
-    let scenario = a.scenario.load()?;
-    let keys = a.net.keys().map_err(|e| anyhow!(e))?;
-    let hash = trellis_compiler::map::scenario_hash(&scenario);
-    let session = trellis_wire::open(&a.net.hosting(), Duration::from_secs(a.start_timeout))
-        .await
-        .map_err(|e| anyhow!("opening the zenoh session: {e}"))?;
-    let z = |e: zenoh::Error| anyhow!("zenoh: {e}");
-    let _token = session.liveliness().declare_token(keys.server_alive()).await.map_err(z)?;
-    let alive_sub = session.liveliness().declare_subscriber(keys.alives()).history(true).await.map_err(z)?;
-    let intents = session.declare_subscriber(keys.final_intents()).await.map_err(z)?;
-    let state_q = session.declare_queryable(keys.state()).await.map_err(z)?;
+/// What the server says and hears on zenoh in one run.
+struct Net {
+    session: zenoh::Session,
+    keys: Keys,
+    alive: zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>,
+    intents: zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>,
+    state: zenoh::query::Queryable<zenoh::handlers::FifoChannelHandler<zenoh::query::Query>>,
+    views: FxHashMap<RobotId, zenoh::pubsub::Publisher<'static>>,
+    step: zenoh::pubsub::Publisher<'static>,
+    events: zenoh::pubsub::Publisher<'static>,
+    /// The server's own liveliness token, held for the run.
+    _token: zenoh::liveliness::LivelinessToken,
+}
 
-    let ids: Vec<RobotId> = scenario.robots.iter().map(|r| r.id).collect();
-    let mut views = FxHashMap::default();
-    for &id in &ids {
-        let p =
-            session.declare_publisher(keys.view(id)).congestion_control(CongestionControl::Block).await.map_err(z)?;
-        views.insert(id, p);
+fn z(e: zenoh::Error) -> anyhow::Error {
+    anyhow!("zenoh: {e}")
+}
+
+impl Net {
+    /// Opens the session and declares everything the server uses.
+    async fn open(a: &ServerArgs, keys: &Keys, ids: &[RobotId]) -> anyhow::Result<Self> {
+        let session = trellis_wire::open(&a.net.hosting(), Duration::from_secs(a.start_timeout))
+            .await
+            .map_err(|e| anyhow!("opening the zenoh session: {e}"))?;
+        let _token = session.liveliness().declare_token(keys.server_alive()).await.map_err(z)?;
+        let alive = session.liveliness().declare_subscriber(keys.alives()).history(true).await.map_err(z)?;
+        let intents = session.declare_subscriber(keys.final_intents()).await.map_err(z)?;
+        let state = session.declare_queryable(keys.state()).await.map_err(z)?;
+        let publisher = |key: String| {
+            let s = session.clone();
+            async move { s.declare_publisher(key).congestion_control(CongestionControl::Block).await.map_err(z) }
+        };
+        let mut views = FxHashMap::default();
+        for &id in ids {
+            views.insert(id, publisher(keys.view(id)).await?);
+        }
+        let step = publisher(keys.step()).await?;
+        let events = publisher(keys.events()).await?;
+        Ok(Net { session: session.clone(), keys: keys.clone(), alive, intents, state, views, step, events, _token })
     }
-    let step_pub =
-        session.declare_publisher(keys.step()).congestion_control(CongestionControl::Block).await.map_err(z)?;
-    let events_pub =
-        session.declare_publisher(keys.events()).congestion_control(CongestionControl::Block).await.map_err(z)?;
 
-    // The map tells which ordering the compiler chose, and proves it was
-    // compiled from the same scenario.
-    let start = Instant::now();
-    let patience = Duration::from_secs(a.start_timeout);
-    let map = trellis_compiler::process::fetch_map(&session, &keys, patience).await?;
+    /// Waits until every robot's agent is up (its token declared once it
+    /// has the map and its subscriptions), for at most `patience`: step 1
+    /// must find them all, or the seeded run would not be the simulator's.
+    /// The agents still absent then fail at step 1.
+    async fn await_agents(&self, roster: &mut Roster, patience: Duration) -> anyhow::Result<()> {
+        let until = tokio::time::Instant::now() + patience;
+        while !roster.all_up() {
+            match tokio::time::timeout_at(until, self.alive.recv_async()).await {
+                Ok(Ok(s)) => note_liveliness(&s, roster),
+                Ok(Err(_)) => return Err(anyhow!("the liveliness subscription closed")),
+                Err(_) => break,
+            }
+        }
+        let absent = roster.give_up_on_absent();
+        if !absent.is_empty() {
+            tracing::warn!("agents of robots {absent:?} never came up; they fail at step 1");
+        }
+        Ok(())
+    }
+
+    /// Announces a step (`begin`) and sends every robot whose agent is up
+    /// its view.
+    async fn announce(&self, auth: &mut Authority, roster: &Roster, begin: &StepMsg) -> anyhow::Result<()> {
+        self.step.put(encode(begin)).await.map_err(z)?;
+        for v in auth.views() {
+            if roster.is_up(v.view.me.id) {
+                self.views[&v.view.me.id].put(encode(&v)).await.map_err(z)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Collects the final intents of step `t` until every agent that is up
+    /// has sent one or `deadline` has passed, answering state queries and
+    /// following tokens meanwhile. `None` when a signal came.
+    async fn collect(
+        &self,
+        auth: &Authority,
+        roster: &mut Roster,
+        t: u64,
+        deadline: Duration,
+        shutdown: &mut trellis_wire::Shutdown,
+    ) -> Option<FxHashMap<RobotId, Action>> {
+        let mut finals = FxHashMap::default();
+        let due = tokio::time::Instant::now() + deadline;
+        while roster.awaits(&finals) {
+            tokio::select! {
+                s = self.intents.recv_async() => {
+                    let Ok(s) = s else { break };
+                    note_intent(&s, t, &mut finals);
+                }
+                s = self.alive.recv_async() => {
+                    if let Ok(s) = s {
+                        note_liveliness(&s, roster);
+                    }
+                }
+                q = self.state.recv_async() => {
+                    if let Ok(q) = q {
+                        answer_state(&q, auth).await;
+                    }
+                }
+                _ = tokio::time::sleep_until(due) => break,
+                _ = shutdown.recv() => return None,
+            }
+        }
+        Some(finals)
+    }
+
+    /// Publishes a committed step: its events and, if it cleared robots,
+    /// their leave.
+    async fn publish(&self, ev: EventsMsg, gone: Vec<RobotId>) -> anyhow::Result<()> {
+        let t = ev.t;
+        self.events.put(encode(&ev)).await.map_err(z)?;
+        if !gone.is_empty() {
+            self.step.put(encode(&StepMsg::Cleared { t, robots: gone })).await.map_err(z)?;
+        }
+        Ok(())
+    }
+
+    /// Announces the end and closes the session.
+    async fn close(self, end: EndMsg) -> anyhow::Result<()> {
+        self.step.put(encode(&StepMsg::End(end))).await.map_err(z)?;
+        // Let the end announcement reach everyone before the router goes.
+        tokio::time::sleep(Duration::from_millis(100)).await;
+        self.session.close().await.map_err(z)
+    }
+}
+
+/// Takes a final intent of step `t` when it is one, for the robot whose key
+/// it came on.
+fn note_intent(s: &zenoh::sample::Sample, t: u64, finals: &mut FxHashMap<RobotId, Action>) {
+    match decode::<IntentMsg>(&s.payload().to_bytes(), "intent") {
+        Ok(i) if i.t == t && i.round == 2 && Keys::robot_of(s.key_expr().as_str()) == Some(i.robot) => {
+            finals.insert(i.robot, i.action);
+        }
+        Ok(_) => {}
+        Err(e) => tracing::warn!("{}: {e}", s.key_expr()),
+    }
+}
+
+/// Answers a query of the whole state.
+async fn answer_state(q: &zenoh::query::Query, auth: &Authority) {
+    let c = auth.configuration();
+    let m = StateMsg {
+        t: auth.t(),
+        bounds: *c.lattice.bounds(),
+        cells: c.lattice.iter().collect(),
+        robots: c.robots().to_vec(),
+        complete: auth.is_complete(),
+    };
+    if let Err(e) = q.reply(q.key_expr().clone(), encode(&m)).await {
+        tracing::warn!("state reply: {e}");
+    }
+}
+
+/// Fetches the map and checks it was compiled from `scenario`.
+async fn fetch_checked_map(net: &Net, scenario: &Scenario, patience: Duration) -> anyhow::Result<GradientMap> {
+    let hash = trellis_compiler::map::scenario_hash(scenario);
+    let map = trellis_compiler::process::fetch_map(&net.session, &net.keys, patience).await?;
     if map.scenario_hash != hash {
         return Err(anyhow!(
             "the compiler serves a map of another scenario (hash {:016x}, expected {hash:016x})",
             map.scenario_hash
         ));
     }
+    Ok(map)
+}
 
-    let mut auth = Authority::new(scenario.clone(), &map, a.sim.failures, a.sim.seed, a.sim.radius)
-        .inform(a.sim.information, a.sim.comm_radius);
-
-    // Every robot's agent must be up (its token declared once it has the
-    // map and its subscriptions) before step 1, or the seeded run would not
-    // be the simulator's.
-    let mut alive: FxHashSet<RobotId> = FxHashSet::default();
-    let mut lost_at: FxHashMap<RobotId, Instant> = FxHashMap::default();
-    // Robots cleared off the structure: out of the run for good, whatever
-    // their agents' tokens do.
-    let mut cleared: FxHashSet<RobotId> = FxHashSet::default();
-    let mut cleared_report: Vec<(RobotId, u64)> = Vec::new();
-    while ids.iter().any(|id| !alive.contains(id)) {
-        let left = patience.saturating_sub(start.elapsed());
-        match tokio::time::timeout(left, alive_sub.recv_async()).await {
-            Ok(Ok(s)) => note_liveliness(&s, &mut alive, &mut lost_at, &cleared),
-            Ok(Err(_)) => return Err(anyhow!("the liveliness subscription closed")),
-            Err(_) => break,
-        }
-    }
-    let absent: Vec<RobotId> = ids.iter().copied().filter(|id| !alive.contains(id)).collect();
-    if !absent.is_empty() {
-        tracing::warn!("agents of robots {absent:?} never came up; they fail at step 1");
-        for &id in &absent {
-            lost_at.insert(id, Instant::now());
-        }
-    }
-    tracing::info!(
-        "run {}: {} agents up after {} ms; map ordering {:?}",
-        keys.run(),
-        alive.len(),
-        start.elapsed().as_millis(),
-        map.ordering
-    );
-
+/// Creates the run's trace, its header saying how the run was made.
+fn create_trace(a: &ServerArgs, scenario: &Scenario, map: &GradientMap) -> anyhow::Result<TraceFile> {
     trellis_core::trace::create_parent(&a.output)?;
     let params = serde_json::json!({
         "runtime": "zenoh", "ordering": map.ordering, "radius": a.sim.radius, "failures": a.sim.failures,
@@ -158,17 +258,73 @@ pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
         "step_timeout_ms": a.step_timeout_ms,
     });
     let header = Header::new(scenario.to_file(), "gradient", params, a.sim.seed);
-    let mut trace = TraceFile::create(&a.output, &header).with_context(|| a.output.display().to_string())?;
+    TraceFile::create(&a.output, &header).with_context(|| a.output.display().to_string())
+}
 
+/// Commits one step from its final intents: the robots lost fail, the rest
+/// act; the line goes to the trace. Returns the step's events and the
+/// robots it cleared.
+fn commit(
+    auth: &mut Authority,
+    roster: &mut Roster,
+    finals: &FxHashMap<RobotId, Action>,
+    trace: &mut TraceFile,
+    a: &ServerArgs,
+) -> anyhow::Result<(EventsMsg, Vec<RobotId>)> {
+    let d = roster.deadline(finals);
+    for id in &d.timed_out {
+        tracing::warn!("robot {id} missed {} deadlines: declared failed", a.missed_steps);
+    }
+    let mut requested: Vec<RobotAction> = finals
+        .iter()
+        .filter(|(id, act)| **act != Action::Wait && d.lost.binary_search(id).is_err())
+        .map(|(&id, &act)| RobotAction::new(id, act))
+        .collect();
+    requested.sort_by_key(|r| r.robot);
+    let (rec, rejected) = auth.commit_with(&requested, &d.lost);
+    let gone = auth.last_cleared().to_vec();
+    roster.committed(rec.t, &d.lost, &gone);
+    trace.step(&rec).and_then(|_| trace.flush()).with_context(|| a.output.display().to_string())?;
+    let ev = EventsMsg {
+        t: rec.t,
+        record: serde_json::to_string(&rec).expect("steps serialise"),
+        rejected: rejected.iter().map(|r| (r.robot, r.action, r.rule)).collect(),
+        lost: roster.lost_at_step(rec.t),
+        missing: d.missing,
+        complete: auth.is_complete(),
+    };
+    Ok((ev, gone))
+}
+
+/// Runs the server until the run ends.
+pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
+    a.sim.params().check().map_err(|e| anyhow!(e))?;
+    let scenario = a.scenario.load()?;
+    let keys = a.net.keys().map_err(|e| anyhow!(e))?;
+    let ids: Vec<RobotId> = scenario.robots.iter().map(|r| r.id).collect();
+    let start = Instant::now();
+    let patience = Duration::from_secs(a.start_timeout);
+    let net = Net::open(a, &keys, &ids).await?;
+    // The map tells which ordering the compiler chose, and proves it was
+    // compiled from the same scenario.
+    let map = fetch_checked_map(&net, &scenario, patience).await?;
+    let mut auth = Authority::new(scenario.clone(), &map, a.sim.failures, a.sim.seed, a.sim.radius)
+        .inform(a.sim.information, a.sim.comm_radius);
+    let mut roster = Roster::new(ids.clone(), a.missed_steps);
+    net.await_agents(&mut roster, patience.saturating_sub(start.elapsed())).await?;
+    tracing::info!(
+        "run {}: {} agents up after {} ms; map ordering {:?}",
+        keys.run(),
+        roster.up_count(),
+        start.elapsed().as_millis(),
+        map.ordering
+    );
+    let mut trace = create_trace(a, &scenario, &map)?;
     let mut shutdown = trellis_wire::Shutdown::listen()?;
     let deadline = Duration::from_millis(a.step_timeout_ms);
-    let mut missed: FxHashMap<RobotId, u32> = FxHashMap::default();
     let mut step_ms: Vec<f64> = Vec::new();
-    let mut lost_report = Vec::new();
-    let mut late_steps = 0;
     let loop_start = Instant::now();
     let mut stopped = None;
-    let mut finals: FxHashMap<RobotId, Action> = FxHashMap::default();
     while !auth.is_complete() {
         if let Some(why) = auth.stop_reason(a.sim.max_steps, a.sim.stall_steps) {
             stopped = Some(why);
@@ -176,156 +332,62 @@ pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
         }
         let t0 = Instant::now();
         let t = auth.t() + 1;
-        step_pub
-            .put(encode(&StepMsg::Begin { t, deadline_ms: a.step_timeout_ms, scenario_hash: hash }))
-            .await
-            .map_err(z)?;
-        for v in auth.views() {
-            if alive.contains(&v.view.me.id) {
-                views[&v.view.me.id].put(encode(&v)).await.map_err(z)?;
-            }
-        }
-        finals.clear();
-        let due = tokio::time::Instant::now() + deadline;
-        let mut interrupted = false;
-        while alive.iter().any(|id| !finals.contains_key(id)) {
-            tokio::select! {
-                s = intents.recv_async() => {
-                    let Ok(s) = s else { break };
-                    match decode::<IntentMsg>(&s.payload().to_bytes(), "intent") {
-                        Ok(i) if i.t == t && i.round == 2 && Keys::robot_of(s.key_expr().as_str()) == Some(i.robot) => {
-                            finals.insert(i.robot, i.action);
-                        }
-                        Ok(_) => {}
-                        Err(e) => tracing::warn!("{}: {e}", s.key_expr()),
-                    }
-                }
-                s = alive_sub.recv_async() => {
-                    if let Ok(s) = s {
-                        note_liveliness(&s, &mut alive, &mut lost_at, &cleared);
-                    }
-                }
-                q = state_q.recv_async() => {
-                    if let Ok(q) = q {
-                        let c = auth.configuration();
-                        let m = StateMsg {
-                            t: auth.t(),
-                            bounds: *c.lattice.bounds(),
-                            cells: c.lattice.iter().collect(),
-                            robots: c.robots().to_vec(),
-                            complete: auth.is_complete(),
-                        };
-                        if let Err(e) = q.reply(q.key_expr().clone(), encode(&m)).await {
-                            tracing::warn!("state reply: {e}");
-                        }
-                    }
-                }
-                _ = tokio::time::sleep_until(due) => break,
-                _ = shutdown.recv() => { interrupted = true; break }
-            }
-        }
-        if interrupted {
+        let begin = StepMsg::Begin { t, deadline_ms: a.step_timeout_ms, scenario_hash: map.scenario_hash };
+        net.announce(&mut auth, &roster, &begin).await?;
+        let Some(finals) = net.collect(&auth, &mut roster, t, deadline, &mut shutdown).await else {
             stopped = Some(format!("interrupted at t={}", auth.t()));
             break;
-        }
-        let missing: Vec<RobotId> = alive.iter().copied().filter(|id| !finals.contains_key(id)).collect();
-        if !missing.is_empty() {
-            late_steps += 1;
-        }
-        let mut lost: Vec<RobotId> = lost_at.keys().copied().collect();
-        for &id in &ids {
-            let m = missed.entry(id).or_default();
-            if missing.contains(&id) {
-                *m += 1;
-                if *m >= a.missed_steps && !lost.contains(&id) {
-                    tracing::warn!("robot {id} missed {} deadlines: declared failed", a.missed_steps);
-                    alive.remove(&id);
-                    lost_at.insert(id, Instant::now());
-                    lost.push(id);
-                }
-            } else {
-                *m = 0;
-            }
-        }
-        lost.sort_unstable();
-        let mut requested: Vec<RobotAction> = finals
-            .iter()
-            .filter(|(id, act)| **act != Action::Wait && !lost.contains(id))
-            .map(|(&id, &act)| RobotAction::new(id, act))
-            .collect();
-        requested.sort_by_key(|r| r.robot);
-        let (rec, rejected) = auth.commit_with(&requested, &lost);
-        for id in lost.drain(..) {
-            if let Some(at) = lost_at.remove(&id) {
-                lost_report.push((id, rec.t, at.elapsed().as_millis() as u64));
-            }
-        }
-        let gone = auth.last_cleared().to_vec();
-        for &id in &gone {
-            alive.remove(&id);
-            lost_at.remove(&id);
-            cleared.insert(id);
-            cleared_report.push((id, rec.t));
-        }
-        let line = serde_json::to_string(&rec).expect("steps serialise");
-        trace.step(&rec).and_then(|_| trace.flush()).with_context(|| a.output.display().to_string())?;
-        let ev = EventsMsg {
-            t: rec.t,
-            record: line,
-            rejected: rejected.iter().map(|r| (r.robot, r.action, r.rule)).collect(),
-            lost: lost_report.iter().filter(|l| l.1 == rec.t).map(|l| l.0).collect(),
-            missing,
-            complete: auth.is_complete(),
         };
-        events_pub.put(encode(&ev)).await.map_err(z)?;
-        if !gone.is_empty() {
-            step_pub.put(encode(&StepMsg::Cleared { t: rec.t, robots: gone })).await.map_err(z)?;
-        }
+        let (ev, gone) = commit(&mut auth, &mut roster, &finals, &mut trace, a)?;
+        net.publish(ev, gone).await?;
         step_ms.push(t0.elapsed().as_secs_f64() * 1e3);
     }
     let loop_s = loop_start.elapsed().as_secs_f64();
     let mut summary = auth.metrics().summary(0);
     summary.wall_ms = start.elapsed().as_millis() as u64;
-    let end = EndMsg { t: auth.t(), stopped: stopped.clone(), summary };
-    step_pub.put(encode(&StepMsg::End(end))).await.map_err(z)?;
+    net.close(EndMsg { t: auth.t(), stopped: stopped.clone(), summary }).await?;
     trace.commit(&summary).with_context(|| a.output.display().to_string())?;
-    // Let the end announcement reach everyone before the router goes.
-    tokio::time::sleep(Duration::from_millis(100)).await;
-    session.close().await.map_err(z)?;
+    Ok(report(a, &keys, &auth, roster, stopped, summary, step_ms, loop_s))
+}
+
+/// The run's report.
+#[allow(clippy::too_many_arguments)]
+fn report(
+    a: &ServerArgs,
+    keys: &Keys,
+    auth: &Authority,
+    roster: Roster,
+    stopped: Option<String>,
+    summary: Summary,
+    mut step_ms: Vec<f64>,
+    loop_s: f64,
+) -> RunReport {
     step_ms.sort_by(f64::total_cmp);
     let pct = |p: f64| step_ms.get(((step_ms.len() as f64 - 1.0) * p).round() as usize).copied().unwrap_or(0.0);
-    Ok(RunReport {
+    RunReport {
         run: keys.run().to_string(),
         trace: a.output.display().to_string(),
         stopped,
         summary,
-        robots: ids.len(),
+        robots: roster.robot_count(),
         steps_per_s: if loop_s > 0.0 { step_ms.len() as f64 / loop_s } else { 0.0 },
         step_ms_p50: pct(0.5),
         step_ms_p99: pct(0.99),
-        lost: lost_report,
+        lost: roster.lost_report,
         failed: auth.failed(),
-        cleared: cleared_report,
-        late_steps,
-    })
+        cleared: roster.cleared_report,
+        late_steps: roster.late_steps,
+    }
 }
 
-/// Tracks the agents' liveliness tokens (those of cleared robots no longer count).
-fn note_liveliness(
-    s: &zenoh::sample::Sample,
-    alive: &mut FxHashSet<RobotId>,
-    lost_at: &mut FxHashMap<RobotId, Instant>,
-    cleared: &FxHashSet<RobotId>,
-) {
-    let Some(id) = Keys::robot_of(s.key_expr().as_str()).filter(|id| !cleared.contains(id)) else { return };
+/// Follows the agents' liveliness tokens.
+fn note_liveliness(s: &zenoh::sample::Sample, roster: &mut Roster) {
+    let Some(id) = Keys::robot_of(s.key_expr().as_str()) else { return };
     match s.kind() {
-        SampleKind::Put => {
-            alive.insert(id);
-        }
+        SampleKind::Put => roster.up(id),
         SampleKind::Delete => {
-            if alive.remove(&id) {
+            if roster.down(id) {
                 tracing::warn!("agent of robot {id} is gone");
-                lost_at.insert(id, Instant::now());
             }
         }
     }
