@@ -212,7 +212,26 @@ impl Belief {
         self.outbox.len()
     }
 
+    /// Marks work `c` done, and the work it implies
+    /// ([`WorkList::implied_by`]); only `c` is relayed: a robot that hears
+    /// of it infers the rest itself.
     fn learn_done(&mut self, work: &WorkList, c: Cell) -> bool {
+        let Some((removal, i)) = work.place(c) else { return false };
+        if !self.mark_done(work, c) {
+            return false;
+        }
+        self.relay(News::Done(work.items(removal)[i as usize].0, c));
+        let mut stack: Vec<Cell> = work.implied_by(c).to_vec();
+        while let Some(x) = stack.pop() {
+            if self.mark_done(work, x) {
+                stack.extend_from_slice(work.implied_by(x));
+            }
+        }
+        true
+    }
+
+    /// Marks work `c` done; whether that was news.
+    fn mark_done(&mut self, work: &WorkList, c: Cell) -> bool {
         let Some((removal, i)) = work.place(c) else { return false };
         let (k, i) = (removal as usize, i as usize);
         if self.done[k][i] {
@@ -225,7 +244,6 @@ impl Belief {
             self.lattice.insert(c);
         }
         self.changed.push(c);
-        self.relay(News::Done(work.items(removal)[i].0, c));
         if i >= self.lo[k] && i < self.end[k] {
             self.open[k] -= 1;
         }

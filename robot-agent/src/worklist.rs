@@ -17,6 +17,9 @@ pub struct WorkList {
     place: FxHashMap<Cell, (bool, u32)>,
     /// The start shape as the map has it (every belief starts from it).
     start: Lattice,
+    /// Work cell -> the work that must be done once it is (see
+    /// [`WorkList::implied_by`]).
+    implied: FxHashMap<Cell, Vec<Cell>>,
 }
 
 impl WorkList {
@@ -41,7 +44,21 @@ impl WorkList {
                 place.insert(c, (kind == 1, i as u32));
             }
         }
-        WorkList { items, place, start }
+        let implied = if map.ways { implications(map, &place) } else { FxHashMap::default() };
+        WorkList { items, place, start, implied }
+    }
+
+    /// The work that must be done once work `c` is, by the two rules that
+    /// keep the dry run's ways open (`trellis_compiler::way`), which every
+    /// robot's policy keeps over what it sees: a cell is not filled while
+    /// it is the body or the lifting cell of the way of work still to do,
+    /// and a voxel is not removed while it is the foot of one. So a cell
+    /// found filled (a voxel found removed) tells that the work whose way
+    /// it is in was done before; and news of the last cells of a region,
+    /// which robots on its surface see, tells of the cells under them that
+    /// no robot can see any more. Empty for a map without ways.
+    pub fn implied_by(&self, c: Cell) -> &[Cell] {
+        self.implied.get(&c).map_or(&[], Vec::as_slice)
     }
 
     /// The start shape: the voxels of the map's intersection and disassembly regions.
@@ -68,4 +85,25 @@ impl WorkList {
     pub fn is_empty(&self) -> bool {
         self.place.is_empty()
     }
+}
+
+/// The implications of [`WorkList::implied_by`]: for each work cell, the
+/// work whose way has it as body or lifting cell (when it is a cell to
+/// fill) or as foot (when it is a voxel to remove).
+fn implications(map: &GradientMap, place: &FxHashMap<Cell, (bool, u32)>) -> FxHashMap<Cell, Vec<Cell>> {
+    let mut implied: FxHashMap<Cell, Vec<Cell>> = FxHashMap::default();
+    let mut imply = |by: Cell, removal: bool, x: Cell| {
+        if place.get(&by).is_some_and(|p| p.0 == removal) {
+            implied.entry(by).or_default().push(x);
+        }
+    };
+    let mut work: Vec<Cell> = place.keys().copied().collect();
+    work.sort_unstable();
+    for x in work {
+        let Some(w) = map.way(x) else { continue };
+        imply(w.body(x), false, x);
+        imply(w.lift(x), false, x);
+        imply(w.foot(x), true, x);
+    }
+    implied
 }
