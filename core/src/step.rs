@@ -438,7 +438,19 @@ impl Stepper {
     /// step's result (the robots are updated by `commit`); on error `cfg` is
     /// as it was.
     fn evaluate(&mut self, cfg: &mut Configuration, rules: &Rules) -> Result<StepStats, Violation> {
-        let mut stats = StepStats::default();
+        self.reset(cfg);
+        let stats = self.effects(cfg, rules)?;
+        let robots: &[Robot] = cfg.robots();
+        self.check_bodies(robots)?;
+        self.check_requests(robots)?;
+        self.check_attached_cells(robots)?;
+        self.check_detached_voxels(robots)?;
+        self.apply_checked(cfg)?;
+        Ok(stats)
+    }
+
+    /// Empties the buffers of the last step.
+    fn reset(&mut self, cfg: &Configuration) {
         self.end_pose.clear();
         self.end_carry.clear();
         self.end_pose.extend(cfg.robots().iter().map(|r| r.pose));
@@ -453,155 +465,181 @@ impl Stepper {
         self.cleared.clear();
         self.cleared.resize(cfg.robots().len(), false);
         self.requested_clear.clear();
-        {
-            let robots: &[Robot] = cfg.robots();
-            for (i, r) in robots.iter().enumerate() {
-                if let Some(v) = self.local_violation(cfg, rules, i) {
-                    return Err(v);
-                }
-                let foot = r.pose.foot;
-                match self.acts[i] {
-                    Action::Wait => {
-                        if !self.failed[i] {
-                            stats.waits += 1;
-                        }
-                    }
-                    Action::Move(d) => {
-                        self.end_pose[i] = r.pose.moved(d, &cfg.lattice).0;
-                        stats.moves += 1;
-                    }
-                    Action::Detach(d) => {
-                        self.requested_detach.push((foot.step(d), i));
-                        if self.conn_failed[i] {
-                            stats.failed_actions += 1;
-                        } else {
-                            self.removed.push(foot.step(d));
-                            self.removed_by.push(i);
-                            self.end_carry[i] = true;
-                        }
-                    }
-                    Action::Attach(d) => {
-                        self.requested_attach.push((foot.step(d), i));
-                        if self.conn_failed[i] {
-                            stats.failed_actions += 1;
-                        } else {
-                            self.added.push(foot.step(d));
-                            self.added_by.push(i);
-                            self.end_carry[i] = false;
-                        }
-                    }
-                    Action::Clear(to) => {
-                        let j = cfg.robot_index(to).expect("checked by local_violation");
-                        self.requested_clear.push((j, i));
-                        if self.conn_failed[i] {
-                            stats.failed_actions += 1;
-                        } else {
-                            self.cleared[j] = true;
-                            stats.cleared += 1;
-                        }
-                    }
-                    Action::Give(_) => self.end_carry[i] = false,
-                    Action::Take(from) => {
-                        let j = cfg.robot_index(from).expect("checked by local_violation");
-                        self.end_carry[i] = true;
-                        stats.handoffs += 1;
-                        if self.failed[j] {
-                            self.end_carry[j] = false;
-                            self.taken_failed.push((j, i));
-                        }
-                    }
-                }
-            }
-            stats.detaches = self.removed.len() as u64;
-            stats.attaches = self.added.len() as u64;
+    }
 
-            // Rule 2: distinct body cells at the end; rule 3: no swaps. A
-            // robot cleared in this step has a body in S and none in E.
-            self.start_body.clear();
-            self.end_body.clear();
-            for (i, r) in robots.iter().enumerate() {
-                self.start_body.insert(r.body(), i);
-                if self.cleared[i] {
-                    continue;
-                }
-                if let Some(j) = self.end_body.insert(self.end_pose[i].body(), i) {
-                    return Err(violation(
-                        2,
-                        vec![j, i],
-                        format!("robots {} and {} both end in {}", robots[j].id, r.id, self.end_pose[i].body()),
-                    ));
-                }
+    /// Rule 1 for each robot alone ([`Self::local_violation`]), and what
+    /// each action does: the poses and hands at the end, the voxels
+    /// removed and added, the requests (rule 4's input), the robots cleared.
+    fn effects(&mut self, cfg: &Configuration, rules: &Rules) -> Result<StepStats, Violation> {
+        let mut stats = StepStats::default();
+        let robots: &[Robot] = cfg.robots();
+        for (i, r) in robots.iter().enumerate() {
+            if let Some(v) = self.local_violation(cfg, rules, i) {
+                return Err(v);
             }
-            for (i, r) in robots.iter().enumerate() {
-                let eb = self.end_pose[i].body();
-                if eb != r.body() {
-                    if let Some(&j) = self.start_body.get(&eb) {
-                        if j != i && !self.cleared[j] && self.end_pose[j].body() == r.body() {
-                            return Err(violation(
-                                3,
-                                vec![i, j],
-                                format!("robots {} and {} swap body cells {} and {}", r.id, robots[j].id, r.body(), eb),
-                            ));
-                        }
+            let foot = r.pose.foot;
+            match self.acts[i] {
+                Action::Wait => {
+                    if !self.failed[i] {
+                        stats.waits += 1;
+                    }
+                }
+                Action::Move(d) => {
+                    self.end_pose[i] = r.pose.moved(d, &cfg.lattice).0;
+                    stats.moves += 1;
+                }
+                Action::Detach(d) => {
+                    self.requested_detach.push((foot.step(d), i));
+                    if self.conn_failed[i] {
+                        stats.failed_actions += 1;
+                    } else {
+                        self.removed.push(foot.step(d));
+                        self.removed_by.push(i);
+                        self.end_carry[i] = true;
+                    }
+                }
+                Action::Attach(d) => {
+                    self.requested_attach.push((foot.step(d), i));
+                    if self.conn_failed[i] {
+                        stats.failed_actions += 1;
+                    } else {
+                        self.added.push(foot.step(d));
+                        self.added_by.push(i);
+                        self.end_carry[i] = false;
+                    }
+                }
+                Action::Clear(to) => {
+                    let j = cfg.robot_index(to).expect("checked by local_violation");
+                    self.requested_clear.push((j, i));
+                    if self.conn_failed[i] {
+                        stats.failed_actions += 1;
+                    } else {
+                        self.cleared[j] = true;
+                        stats.cleared += 1;
+                    }
+                }
+                Action::Give(_) => self.end_carry[i] = false,
+                Action::Take(from) => {
+                    let j = cfg.robot_index(from).expect("checked by local_violation");
+                    self.end_carry[i] = true;
+                    stats.handoffs += 1;
+                    if self.failed[j] {
+                        self.end_carry[j] = false;
+                        self.taken_failed.push((j, i));
                     }
                 }
             }
-            // Rule 4: one request per cell and voxel.
-            for list in [&mut self.requested_detach, &mut self.requested_attach] {
-                list.sort_unstable();
-                for w in list.windows(2) {
-                    if w[0].0 == w[1].0 {
+        }
+        stats.detaches = self.removed.len() as u64;
+        stats.attaches = self.added.len() as u64;
+        Ok(stats)
+    }
+
+    /// Rule 2: distinct body cells at the end; rule 3: no swaps. A robot
+    /// cleared in this step has a body in S and none in E.
+    fn check_bodies(&mut self, robots: &[Robot]) -> Result<(), Violation> {
+        self.start_body.clear();
+        self.end_body.clear();
+        for (i, r) in robots.iter().enumerate() {
+            self.start_body.insert(r.body(), i);
+            if self.cleared[i] {
+                continue;
+            }
+            if let Some(j) = self.end_body.insert(self.end_pose[i].body(), i) {
+                return Err(violation(
+                    2,
+                    vec![j, i],
+                    format!("robots {} and {} both end in {}", robots[j].id, r.id, self.end_pose[i].body()),
+                ));
+            }
+        }
+        for (i, r) in robots.iter().enumerate() {
+            let eb = self.end_pose[i].body();
+            if eb != r.body() {
+                if let Some(&j) = self.start_body.get(&eb) {
+                    if j != i && !self.cleared[j] && self.end_pose[j].body() == r.body() {
                         return Err(violation(
-                            4,
-                            vec![w[0].1, w[1].1],
-                            format!("robots {} and {} both act on {}", robots[w[0].1].id, robots[w[1].1].id, w[0].0),
-                        ));
-                    }
-                }
-            }
-            // One clear per robot, and one take per failed robot's voxel.
-            for (list, what) in
-                [(&mut self.requested_clear, "clear robot"), (&mut self.taken_failed, "take the voxel of failed robot")]
-            {
-                if let Some((j, a, b)) = first_repeat(list) {
-                    let (a_id, b_id, j_id) = (robots[a].id, robots[b].id, robots[j].id);
-                    return Err(violation(4, vec![a, b], format!("robots {a_id} and {b_id} both {what} {j_id}")));
-                }
-            }
-            // Rule 5: an attached cell is nobody's body cell.
-            for (k, &c) in self.added.iter().enumerate() {
-                if let Some(&j) = self.start_body.get(&c).or_else(|| self.end_body.get(&c)) {
-                    let i = self.added_by[k];
-                    return Err(violation(
-                        5,
-                        vec![i, j],
-                        format!("robot {} attaches at {}, the body cell of robot {}", robots[i].id, c, robots[j].id),
-                    ));
-                }
-            }
-            // Rule 6: a detached voxel is nobody's foot (a robot cleared in
-            // this step keeps its foot in S).
-            if !self.removed.is_empty() {
-                self.feet.clear();
-                for (i, r) in robots.iter().enumerate() {
-                    self.feet.entry(r.pose.foot).or_insert(i);
-                    if !self.cleared[i] {
-                        self.feet.entry(self.end_pose[i].foot).or_insert(i);
-                    }
-                }
-                for (k, &c) in self.removed.iter().enumerate() {
-                    if let Some(&j) = self.feet.get(&c) {
-                        let i = self.removed_by[k];
-                        return Err(violation(
-                            6,
+                            3,
                             vec![i, j],
-                            format!("robot {} detaches {}, the foot of robot {}", robots[i].id, c, robots[j].id),
+                            format!("robots {} and {} swap body cells {} and {}", r.id, robots[j].id, r.body(), eb),
                         ));
                     }
                 }
             }
         }
-        // Rules 7 and 8 look at the resulting lattice: build it in place.
+        Ok(())
+    }
+
+    /// Rule 4: one request per cell and voxel; one clear per robot, and one
+    /// take per failed robot's voxel.
+    fn check_requests(&mut self, robots: &[Robot]) -> Result<(), Violation> {
+        for list in [&mut self.requested_detach, &mut self.requested_attach] {
+            list.sort_unstable();
+            for w in list.windows(2) {
+                if w[0].0 == w[1].0 {
+                    return Err(violation(
+                        4,
+                        vec![w[0].1, w[1].1],
+                        format!("robots {} and {} both act on {}", robots[w[0].1].id, robots[w[1].1].id, w[0].0),
+                    ));
+                }
+            }
+        }
+        // One clear per robot, and one take per failed robot's voxel.
+        for (list, what) in
+            [(&mut self.requested_clear, "clear robot"), (&mut self.taken_failed, "take the voxel of failed robot")]
+        {
+            if let Some((j, a, b)) = first_repeat(list) {
+                let (a_id, b_id, j_id) = (robots[a].id, robots[b].id, robots[j].id);
+                return Err(violation(4, vec![a, b], format!("robots {a_id} and {b_id} both {what} {j_id}")));
+            }
+        }
+        Ok(())
+    }
+
+    /// Rule 5: an attached cell is nobody's body cell.
+    fn check_attached_cells(&self, robots: &[Robot]) -> Result<(), Violation> {
+        for (k, &c) in self.added.iter().enumerate() {
+            if let Some(&j) = self.start_body.get(&c).or_else(|| self.end_body.get(&c)) {
+                let i = self.added_by[k];
+                return Err(violation(
+                    5,
+                    vec![i, j],
+                    format!("robot {} attaches at {}, the body cell of robot {}", robots[i].id, c, robots[j].id),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Rule 6: a detached voxel is nobody's foot (a robot cleared in this
+    /// step keeps its foot in S).
+    fn check_detached_voxels(&mut self, robots: &[Robot]) -> Result<(), Violation> {
+        if !self.removed.is_empty() {
+            self.feet.clear();
+            for (i, r) in robots.iter().enumerate() {
+                self.feet.entry(r.pose.foot).or_insert(i);
+                if !self.cleared[i] {
+                    self.feet.entry(self.end_pose[i].foot).or_insert(i);
+                }
+            }
+            for (k, &c) in self.removed.iter().enumerate() {
+                if let Some(&j) = self.feet.get(&c) {
+                    let i = self.removed_by[k];
+                    return Err(violation(
+                        6,
+                        vec![i, j],
+                        format!("robot {} detaches {}, the foot of robot {}", robots[i].id, c, robots[j].id),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Rules 7 and 8 look at the resulting lattice: it is built in place,
+    /// and put back when either is broken.
+    fn apply_checked(&self, cfg: &mut Configuration) -> Result<(), Violation> {
         for &c in &self.removed {
             cfg.lattice.remove(c);
         }
@@ -645,7 +683,7 @@ impl Stepper {
             }
             return Err(v);
         }
-        Ok(stats)
+        Ok(())
     }
 
     fn commit(&self, cfg: &mut Configuration) {

@@ -104,7 +104,12 @@ pub struct PlanCmd {
     /// Action weights, e.g. move=1,detach=2,attach=2 (default all 1: cost = makespan).
     #[arg(long, default_value = "")]
     pub weights: trellis_planner::Weights,
-    /// Give up a search after this many seconds.
+    /// Give up a search after this many expansions (the deterministic
+    /// budget: the same plan on any machine).
+    #[arg(long, value_name = "N")]
+    pub expansions: Option<u64>,
+    /// Give up a search after this many seconds: a safety stop; when it
+    /// fires the plan depends on the machine's speed, and the summary says so.
     #[arg(long, value_name = "SECS")]
     pub time_limit: Option<f64>,
     /// Bounded mode: do not restrict detaches and attaches to the next voxels

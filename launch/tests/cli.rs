@@ -162,7 +162,7 @@ fn test2_s_proven_optimal_plan_takes_29_steps() {
 }
 
 #[test]
-fn plan_finds_test2_in_at_most_39_steps_and_the_trace_validates() {
+fn plan_finds_test2_in_29_steps_on_any_machine_and_the_trace_validates() {
     let dir = std::env::temp_dir().join(format!("trellis-cli-parts-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let trace = dir.join("test2.jsonl");
@@ -170,15 +170,15 @@ fn plan_finds_test2_in_at_most_39_steps_and_the_trace_validates() {
         trellis(&["plan", "scenarios/test2-rotation-2robots-3dof.toml", "--quiet", "-o", trace.to_str().unwrap()]);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    // 39 by parts at worst; 29 where the pair's weighted exact search ends
-    // within its 10 s (in a release build, 1.8 s; not always in a debug one).
+    // The pair's weighted exact search finds 29 within its budget of
+    // expansions, whatever the build's or the machine's speed.
     let steps: u64 = stdout
         .split("complete in ")
         .nth(1)
         .and_then(|r| r.split(' ').next())
         .and_then(|n| n.parse().ok())
         .unwrap_or_else(|| panic!("no makespan in {stdout}"));
-    assert!((29..=39).contains(&steps), "{stdout}");
+    assert_eq!(steps, 29, "{stdout}");
     let check = trellis(&["validate", trace.to_str().unwrap()]);
     assert!(check.status.success(), "{}", String::from_utf8_lossy(&check.stderr));
     // Without refinement, only the joint search: longer.

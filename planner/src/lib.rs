@@ -15,6 +15,7 @@
 #![warn(missing_docs)]
 
 pub mod assignment;
+pub mod astar;
 pub mod bucket_queue;
 pub mod clear_way;
 pub mod closed;

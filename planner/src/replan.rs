@@ -89,15 +89,16 @@ pub fn execute(
             // once more without the compiler's order, whose next voxels may
             // all wait behind the failed robot.
             let found = search(scenario, &cfg, &quick, progress).or_else(|e| match e {
-                SearchError::NotFound { .. } | SearchError::Memory { .. } | SearchError::Time { .. } => {
-                    match crate::clear_way::clear_way(scenario, &cfg) {
-                        Some(steps) => Ok((Plan { steps }, SearchStats::default())),
-                        None if quick.ordered && cfg.robots().iter().any(|r| r.failed) => {
-                            search(scenario, &cfg, &SearchParams { ordered: false, ..quick.clone() }, progress)
-                        }
-                        None => Err(e),
+                SearchError::NotFound { .. }
+                | SearchError::Memory { .. }
+                | SearchError::Budget { .. }
+                | SearchError::Time { .. } => match crate::clear_way::clear_way(scenario, &cfg) {
+                    Some(steps) => Ok((Plan { steps }, SearchStats::default())),
+                    None if quick.ordered && cfg.robots().iter().any(|r| r.failed) => {
+                        search(scenario, &cfg, &SearchParams { ordered: false, ..quick.clone() }, progress)
                     }
-                }
+                    None => Err(e),
+                },
                 e => Err(e),
             });
             match found {

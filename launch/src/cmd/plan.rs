@@ -19,6 +19,7 @@ pub fn run(a: &PlanCmd) -> anyhow::Result<ExitCode> {
         branch: a.branch,
         weight: a.greedy_weight,
         suboptimality: a.suboptimality,
+        expansions: a.expansions,
         time_limit: a.time_limit.map(Duration::from_secs_f64),
         ordered: !a.no_order,
         refine: !a.no_refine,
@@ -77,6 +78,12 @@ pub fn run(a: &PlanCmd) -> anyhow::Result<ExitCode> {
         if first.proven_optimal { "proven optimal" } else { "not proven optimal" },
         a.output.display(),
     );
+    if exec.searches.iter().any(|s| s.timed_out) {
+        eprintln!(
+            "warning: the time limit stopped a search: this plan depends on the machine's speed (budgets in \
+             expansions, --expansions, do not)"
+        );
+    }
     if let Some(why) = &exec.stopped {
         eprintln!("error: {why}");
         return Ok(ExitCode::FAILURE);
