@@ -14,6 +14,7 @@ use crate::{policy, Mind, WorkList};
 use anyhow::anyhow;
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
+use trellis_compiler::GradientMap;
 use trellis_core::Robot;
 use trellis_core::{Action, RobotId};
 use trellis_wire::gossip::Round1Msg;
@@ -60,161 +61,262 @@ pub enum Exit {
     Signalled,
 }
 
+type Samples = zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>;
+
+/// One robot's agent in a run.
+struct Agent {
+    me: RobotId,
+    keys: Keys,
+    session: zenoh::Session,
+    views: Samples,
+    intents: crate::zones::Zones,
+    steps: Samples,
+    server: Samples,
+    agents: Samples,
+    fin_out: zenoh::pubsub::Publisher<'static>,
+    map: GradientMap,
+    work: WorkList,
+    mind: Mind,
+    /// Round-1 messages by (step, robot); they may arrive before our own view.
+    heard: BTreeMap<(u64, RobotId), Round1Msg>,
+    /// Our last step: the pose before it, its step and the action chosen.
+    last: Option<(Robot, u64, Action)>,
+    /// How long round 1 waits for the neighbours (half the step's deadline).
+    round_wait: Duration,
+    server_seen: bool,
+    /// Agents whose tokens went.
+    gone: Vec<RobotId>,
+    /// The step of the last view.
+    now: u64,
+    crash_at: Option<u64>,
+}
+
+/// What woke the agent.
+enum Event {
+    View(Option<zenoh::sample::Sample>),
+    Intent(Option<zenoh::sample::Sample>),
+    Agent(Option<zenoh::sample::Sample>),
+    Step(Option<zenoh::sample::Sample>),
+    Server(Option<zenoh::sample::Sample>),
+    Signal,
+}
+
+fn z(e: zenoh::Error) -> anyhow::Error {
+    anyhow!("zenoh: {e}")
+}
+
+impl Agent {
+    /// Joins the run and fetches the map (the token, which says the agent
+    /// is ready, is declared by the caller once this returns).
+    async fn connect(a: &AgentArgs) -> anyhow::Result<Self> {
+        let keys = a.net.keys().map_err(|e| anyhow!(e))?;
+        let me = a.robot;
+        let patience = Duration::from_secs(a.start_timeout);
+        let session = trellis_wire::open(&a.net.joining(), patience)
+            .await
+            .map_err(|e| anyhow!("robot {me}: opening the zenoh session: {e}"))?;
+        let views = session.declare_subscriber(keys.view(me)).await.map_err(z)?;
+        let intents = crate::zones::Zones::new(&session, &keys).await.map_err(z)?;
+        let steps = session.declare_subscriber(keys.step()).await.map_err(z)?;
+        let server = session.liveliness().declare_subscriber(keys.server_alive()).history(true).await.map_err(z)?;
+        let agents = session.liveliness().declare_subscriber(keys.alives()).history(true).await.map_err(z)?;
+        let fin_out = session
+            .declare_publisher(keys.final_intent(me))
+            .congestion_control(CongestionControl::Block)
+            .await
+            .map_err(z)?;
+        let start = Instant::now();
+        let map = trellis_compiler::process::fetch_map(&session, &keys, patience)
+            .await
+            .map_err(|e| anyhow!("robot {me}: {e}"))?;
+        tracing::info!(
+            "robot {me}: map {:016x} fetched from {} in {} ms",
+            map.scenario_hash,
+            keys.map(),
+            start.elapsed().as_millis()
+        );
+        let work = WorkList::new(&map);
+        let mind = Mind::new(me, a.seed, &map, &work);
+        Ok(Agent {
+            me,
+            keys,
+            session,
+            views,
+            intents,
+            steps,
+            server,
+            agents,
+            fin_out,
+            map,
+            work,
+            mind,
+            heard: BTreeMap::new(),
+            last: None,
+            round_wait: Duration::from_millis(1_000),
+            server_seen: false,
+            gone: Vec::new(),
+            now: 0,
+            crash_at: a.crash_at,
+        })
+    }
+
+    /// Waits for the next thing to act on.
+    async fn next_event(&mut self, shutdown: &mut trellis_wire::Shutdown) -> Event {
+        tokio::select! {
+            v = self.views.recv_async() => Event::View(v.ok()),
+            s = self.intents.recv() => Event::Intent(s),
+            s = self.agents.recv_async() => Event::Agent(s.ok()),
+            s = self.steps.recv_async() => Event::Step(s.ok()),
+            s = self.server.recv_async() => Event::Server(s.ok()),
+            _ = shutdown.recv() => Event::Signal,
+        }
+    }
+
+    /// Handles one event; `Some` when the run is over for the agent.
+    async fn handle(&mut self, e: Event) -> anyhow::Result<Option<Exit>> {
+        match e {
+            Event::View(None) | Event::Step(None) | Event::Server(None) => return Ok(Some(Exit::ServerGone)),
+            Event::View(Some(s)) => self.on_view(&s).await?,
+            Event::Intent(s) => {
+                if let Some(s) = s {
+                    note_intent(&s, &mut self.heard, self.now)
+                }
+            }
+            Event::Agent(s) => {
+                if let Some(s) = s {
+                    note_agent(&s, &mut self.gone)
+                }
+            }
+            Event::Step(Some(s)) => return self.on_step(&s),
+            Event::Server(Some(s)) => match s.kind() {
+                SampleKind::Put => self.server_seen = true,
+                SampleKind::Delete if self.server_seen => return Ok(Some(Exit::ServerGone)),
+                SampleKind::Delete => {}
+            },
+            Event::Signal => return Ok(Some(Exit::Signalled)),
+        }
+        Ok(None)
+    }
+
+    /// A step announcement: its deadline, the end, or robots cleared.
+    fn on_step(&mut self, s: &zenoh::sample::Sample) -> anyhow::Result<Option<Exit>> {
+        let me = self.me;
+        match decode::<StepMsg>(&s.payload().to_bytes(), "step") {
+            Ok(StepMsg::Begin { scenario_hash, deadline_ms, .. }) => {
+                if scenario_hash != self.map.scenario_hash {
+                    return Err(anyhow!(
+                        "robot {me}: the server runs scenario {scenario_hash:016x}, the map is of {:016x}",
+                        self.map.scenario_hash
+                    ));
+                }
+                self.round_wait = Duration::from_millis(deadline_ms / 2);
+            }
+            Ok(StepMsg::End(_)) => return Ok(Some(Exit::Ended)),
+            Ok(StepMsg::Cleared { t, robots }) if robots.contains(&me) => return Ok(Some(Exit::Cleared(t))),
+            Ok(StepMsg::Cleared { .. }) => {}
+            Err(e) => tracing::warn!("robot {me}: {e}"),
+        }
+        Ok(None)
+    }
+
+    /// A view: one step of the robot, round 1 to round 2.
+    async fn on_view(&mut self, s: &zenoh::sample::Sample) -> anyhow::Result<()> {
+        let me = self.me;
+        let msg: ViewMsg = match decode(&s.payload().to_bytes(), "view") {
+            Ok(v) => v,
+            Err(e) => {
+                tracing::warn!("robot {me}: {e}");
+                return Ok(());
+            }
+        };
+        let view = &msg.view;
+        if view.me.id != me || view.t <= self.now {
+            tracing::warn!("robot {me}: a view of robot {} at step {} dropped", view.me.id, view.t);
+            return Ok(());
+        }
+        self.now = view.t;
+        if self.crash_at == Some(view.t) {
+            tracing::warn!("robot {me}: crashing at step {} (--crash-at)", view.t);
+            // Exit without closing the session or dropping the
+            // token: the router sees the connection drop, as for a kill.
+            std::process::exit(137);
+        }
+        if let Some((prev, pt, chose)) = self.last.take() {
+            // The outcome of our last step is the `me` of this view.
+            let chose = if pt + 1 == view.t { chose } else { Action::Wait };
+            self.mind.observe(&prev, &view.me, chose, &self.map, pt);
+        }
+        let (proposal, news) = self.mind.propose(&msg, &self.map, &self.work);
+        let t = view.t;
+        let first = Round1Msg { t, robot: me, action: proposal.first(), news };
+        let zone = trellis_wire::keys::zone_of(view.me.body());
+        let key = self.keys.zone_intent(zone);
+        self.session.put(key, encode(&first)).congestion_control(CongestionControl::Block).await.map_err(z)?;
+        self.heard.retain(|&(ht, _), _| ht >= t);
+        self.await_round1(&msg).await;
+        let local: Vec<(RobotId, Action)> =
+            view.robots.iter().map(|r| (r.id, self.heard.get(&(t, r.id)).map_or(Action::Wait, |m| m.action))).collect();
+        let fin = policy::resolve(view, &proposal, &local);
+        // The neighbours' news, taken in at the next step, in id order
+        // as the simulator delivers it.
+        for &o in &msg.hears {
+            if let Some(m) = self.heard.remove(&(t, o)) {
+                if let Err(e) = self.mind.hear(&msg, o, m.news, &self.map, &self.work) {
+                    tracing::warn!("robot {me}: {e}");
+                }
+            }
+        }
+        // Before the round-2 intent: see the zones module.
+        let hearing = view.radius.max(msg.comm_radius.clamp(0, trellis_wire::gossip::MAX_COMM_RADIUS));
+        self.intents.follow(&self.session, &self.keys, view.me.body(), hearing).await.map_err(z)?;
+        self.fin_out.put(encode(&IntentMsg { t, round: 2, robot: me, action: fin })).await.map_err(z)?;
+        self.last = Some((view.me, t, fin));
+        Ok(())
+    }
+
+    /// Waits for the round-1 messages of the live robots in view and of
+    /// those in radio range, for at most `round_wait`: one whose agent is
+    /// gone is not waited for (the server fails it), and one that is late
+    /// counts as waiting.
+    async fn await_round1(&mut self, msg: &ViewMsg) {
+        let t = msg.view.t;
+        let mut waiting: Vec<RobotId> = msg.view.robots.iter().filter(|r| !r.failed).map(|r| r.id).collect();
+        waiting.extend(msg.hears.iter().copied());
+        let due = tokio::time::Instant::now() + self.round_wait;
+        while waiting.iter().any(|id| !self.heard.contains_key(&(t, *id)) && !self.gone.contains(id)) {
+            tokio::select! {
+                s = self.intents.recv() => match s {
+                    Some(s) => note_intent(&s, &mut self.heard, self.now),
+                    None => break,
+                },
+                s = self.agents.recv_async() => {
+                    if let Ok(s) = s { note_agent(&s, &mut self.gone) }
+                }
+                _ = tokio::time::sleep_until(due) => {
+                    tracing::warn!("robot {}: step {t}: round-1 intents missing; those neighbours wait", self.me);
+                    break;
+                }
+            }
+        }
+    }
+}
+
 /// Runs the agent until the run ends, the server goes, or a signal comes.
 pub async fn run(a: &AgentArgs) -> anyhow::Result<Exit> {
-    let keys = a.net.keys().map_err(|e| anyhow!(e))?;
-    let me = a.robot;
-    let patience = Duration::from_secs(a.start_timeout);
-    let session = trellis_wire::open(&a.net.joining(), patience)
-        .await
-        .map_err(|e| anyhow!("robot {me}: opening the zenoh session: {e}"))?;
-    let z = |e: zenoh::Error| anyhow!("zenoh: {e}");
-    let views = session.declare_subscriber(keys.view(me)).await.map_err(z)?;
-    let mut intents = crate::zones::Zones::new(&session, &keys).await.map_err(z)?;
-    let steps = session.declare_subscriber(keys.step()).await.map_err(z)?;
-    let server = session.liveliness().declare_subscriber(keys.server_alive()).history(true).await.map_err(z)?;
-    let agents = session.liveliness().declare_subscriber(keys.alives()).history(true).await.map_err(z)?;
-
-    let fin_out = session
-        .declare_publisher(keys.final_intent(me))
-        .congestion_control(CongestionControl::Block)
-        .await
-        .map_err(z)?;
-
-    let start = Instant::now();
-    let map = trellis_compiler::process::fetch_map(&session, &keys, patience)
-        .await
-        .map_err(|e| anyhow!("robot {me}: {e}"))?;
-    tracing::info!(
-        "robot {me}: map {:016x} fetched from {} in {} ms",
-        map.scenario_hash,
-        keys.map(),
-        start.elapsed().as_millis()
-    );
-    let _token = session.liveliness().declare_token(keys.alive(me)).await.map_err(z)?;
-
-    let work = WorkList::new(&map);
-    let mut mind = Mind::new(me, a.seed, &map, &work);
-    // Round-1 messages by (step, robot); they may arrive before our own view.
-    let mut heard: BTreeMap<(u64, RobotId), Round1Msg> = BTreeMap::new();
-    let mut last: Option<(Robot, u64, Action)> = None;
-    let mut round_wait = Duration::from_millis(1_000);
+    let mut agent = Agent::connect(a).await?;
+    let token = agent.session.liveliness().declare_token(agent.keys.alive(agent.me)).await.map_err(z)?;
     let mut shutdown = trellis_wire::Shutdown::listen()?;
-    let mut server_seen = false;
-    let mut gone: Vec<RobotId> = Vec::new();
-    let mut now = 0;
     let exit = loop {
-        tokio::select! {
-            v = views.recv_async() => {
-                let Ok(s) = v else { break Exit::ServerGone };
-                let msg: ViewMsg = match decode(&s.payload().to_bytes(), "view") {
-                    Ok(v) => v,
-                    Err(e) => { tracing::warn!("robot {me}: {e}"); continue }
-                };
-                let view = &msg.view;
-                if view.me.id != me || view.t <= now {
-                    tracing::warn!("robot {me}: a view of robot {} at step {} dropped", view.me.id, view.t);
-                    continue;
-                }
-                now = view.t;
-                if a.crash_at == Some(view.t) {
-                    tracing::warn!("robot {me}: crashing at step {} (--crash-at)", view.t);
-                    // Exit without closing the session or dropping the
-                    // token: the router sees the connection drop, as for a kill.
-                    std::process::exit(137);
-                }
-                if let Some((prev, pt, chose)) = last.take() {
-                    // The outcome of our last step is the `me` of this view.
-                    let chose = if pt + 1 == view.t { chose } else { Action::Wait };
-                    mind.observe(&prev, &view.me, chose, &map, pt);
-                }
-                let (proposal, news) = mind.propose(&msg, &map, &work);
-                let t = view.t;
-                let first = Round1Msg { t, robot: me, action: proposal.first(), news };
-                let zone = trellis_wire::keys::zone_of(view.me.body());
-                session.put(keys.zone_intent(zone), encode(&first)).congestion_control(CongestionControl::Block).await.map_err(z)?;
-                heard.retain(|&(ht, _), _| ht >= t);
-                // Only live neighbours propose anything but `wait`; one whose
-                // agent is gone is not waited for (the server fails it).
-                let mut waiting: Vec<RobotId> = view.robots.iter().filter(|r| !r.failed).map(|r| r.id).collect();
-                waiting.extend(msg.hears.iter().copied());
-                let due = tokio::time::Instant::now() + round_wait;
-                while waiting.iter().any(|id| !heard.contains_key(&(t, *id)) && !gone.contains(id)) {
-                    tokio::select! {
-                        s = intents.recv() => match s {
-                            Some(s) => note_intent(&s, &mut heard, now),
-                            None => break,
-                        },
-                        s = agents.recv_async() => {
-                            if let Ok(s) = s { note_agent(&s, &mut gone) }
-                        }
-                        _ = tokio::time::sleep_until(due) => {
-                            tracing::warn!("robot {me}: step {t}: round-1 intents missing; those neighbours wait");
-                            break;
-                        }
-                    }
-                }
-                let local: Vec<(RobotId, Action)> = view
-                    .robots
-                    .iter()
-                    .map(|r| (r.id, heard.get(&(t, r.id)).map_or(Action::Wait, |m| m.action)))
-                    .collect();
-                let fin = policy::resolve(view, &proposal, &local);
-                // The neighbours' news, taken in at the next step, in id order
-                // as the simulator delivers it.
-                for &o in &msg.hears {
-                    if let Some(m) = heard.remove(&(t, o)) {
-                        if let Err(e) = mind.hear(&msg, o, m.news, &map, &work) {
-                            tracing::warn!("robot {me}: {e}");
-                        }
-                    }
-                }
-                // Before the round-2 intent: see the zones module.
-                let hearing = view.radius.max(msg.comm_radius.clamp(0, trellis_wire::gossip::MAX_COMM_RADIUS));
-                intents.follow(&session, &keys, view.me.body(), hearing).await.map_err(z)?;
-                fin_out.put(encode(&IntentMsg { t, round: 2, robot: me, action: fin })).await.map_err(z)?;
-                last = Some((view.me, t, fin));
-            }
-            s = intents.recv() => {
-                if let Some(s) = s { note_intent(&s, &mut heard, now) }
-            }
-            s = agents.recv_async() => {
-                if let Ok(s) = s { note_agent(&s, &mut gone) }
-            }
-            s = steps.recv_async() => {
-                let Ok(s) = s else { break Exit::ServerGone };
-                match decode::<StepMsg>(&s.payload().to_bytes(), "step") {
-                    Ok(StepMsg::Begin { scenario_hash, deadline_ms, .. }) => {
-                        if scenario_hash != map.scenario_hash {
-                            return Err(anyhow!(
-                                "robot {me}: the server runs scenario {scenario_hash:016x}, the map is of {:016x}",
-                                map.scenario_hash
-                            ));
-                        }
-                        round_wait = Duration::from_millis(deadline_ms / 2);
-                    }
-                    Ok(StepMsg::End(_)) => break Exit::Ended,
-                    Ok(StepMsg::Cleared { t, robots }) if robots.contains(&me) => break Exit::Cleared(t),
-                    Ok(StepMsg::Cleared { .. }) => {}
-                    Err(e) => tracing::warn!("robot {me}: {e}"),
-                }
-            }
-            s = server.recv_async() => {
-                let Ok(s) = s else { break Exit::ServerGone };
-                match s.kind() {
-                    SampleKind::Put => server_seen = true,
-                    SampleKind::Delete if server_seen => break Exit::ServerGone,
-                    SampleKind::Delete => {}
-                }
-            }
-            _ = shutdown.recv() => break Exit::Signalled,
+        let e = agent.next_event(&mut shutdown).await;
+        if let Some(exit) = agent.handle(e).await? {
+            break exit;
         }
     };
     if let Exit::Cleared(t) = exit {
-        tracing::info!("robot {me}: failed, and cleared off the structure at step {t}: leaving");
+        tracing::info!("robot {}: failed, and cleared off the structure at step {t}: leaving", agent.me);
     }
-    drop(_token);
-    session.close().await.map_err(z)?;
+    drop(token);
+    agent.session.close().await.map_err(z)?;
     Ok(exit)
 }
 

@@ -127,40 +127,102 @@ async fn launch(a: &RunCmd) -> anyhow::Result<ExitCode> {
     // being started is kept for the loop below.
     let mut shutdown = trellis_wire::Shutdown::listen().context("listening for Ctrl-C")?;
     a.sim.params().check().map_err(|e| anyhow!(e))?;
+    let (scenario_args, scenario) = scenario_of(a)?;
+    let ids: Vec<RobotId> = scenario.robots.iter().map(|r| r.id).collect();
+    if let Some(k) = a.kill.iter().find(|k| !ids.contains(&k.robot)) {
+        return Err(anyhow!("--kill {}@{}: the scenario has no robot {}", k.robot, k.step, k.robot));
+    }
+    let run = a.run.clone().unwrap_or_else(|| format!("r{}", std::process::id()));
+    let keys = Keys::new(&run).map_err(|e| anyhow!("--run: {e}"))?;
+    let (host, join) = endpoints(a, &run)?;
+    super::ensure_parent(&a.output)?;
+    let logs = a.output.with_extension("logs");
+    std::fs::create_dir_all(&logs).with_context(|| logs.display().to_string())?;
+    let mut started = start(a, &scenario_args, &host, &join, &ids, &logs)?;
+    if !a.quiet {
+        eprintln!(
+            "run {run}: server pid {}, compiler and {} agent processes started; logs in {}",
+            started.server_pid,
+            started.local,
+            logs.display()
+        );
+    }
+    let outcome = follow(a, &keys, &join, &ids, &mut started.server, &mut started.procs, &mut shutdown).await;
+    // Every way out reaps every child.
+    let (kills, interrupted) = match outcome {
+        Ok(x) => x,
+        Err(e) => {
+            let _ = started.server.start_kill();
+            reap(&mut started.procs, Duration::from_millis(0)).await;
+            let _ = started.server.wait().await;
+            return Err(e);
+        }
+    };
+    if interrupted {
+        stop_all(&mut started).await;
+        eprintln!("interrupted: every process of run {run} stopped");
+        return Ok(ExitCode::from(130));
+    }
+    finish(a, &scenario.name, started, kills, &logs).await
+}
+
+/// The scenario as the run's processes load it: `--agents` re-places the
+/// robots when it changes their number.
+fn scenario_of(a: &RunCmd) -> anyhow::Result<(ScenarioArgs, trellis_core::Scenario)> {
     let mut scenario_args = a.scenario.clone();
     let base = scenario_args.load()?;
     if let Some(n) = a.agents.filter(|&n| n != base.robots.len() || scenario_args.robots.is_some()) {
         scenario_args.robots = Some(n);
     }
     let scenario = scenario_args.load()?;
-    let ids: Vec<RobotId> = scenario.robots.iter().map(|r| r.id).collect();
-    for k in &a.kill {
-        if !ids.contains(&k.robot) {
-            return Err(anyhow!("--kill {}@{}: the scenario has no robot {}", k.robot, k.step, k.robot));
-        }
+    Ok((scenario_args, scenario))
+}
+
+/// Where the server hosts the run and where the others join it: a router
+/// given by --connect, or the server itself listening (on a free loopback
+/// port unless --listen says where).
+fn endpoints(a: &RunCmd, run: &str) -> anyhow::Result<(NetArgs, NetArgs)> {
+    if !a.connect.is_empty() {
+        let n = NetArgs { run: run.to_string(), connect: a.connect.clone(), listen: vec![] };
+        return Ok((n.clone(), n));
     }
-    let run = a.run.clone().unwrap_or_else(|| format!("r{}", std::process::id()));
-    let keys = Keys::new(&run).map_err(|e| anyhow!("--run: {e}"))?;
-    let (host, join) = if !a.connect.is_empty() {
-        let n = NetArgs { run: run.clone(), connect: a.connect.clone(), listen: vec![] };
-        (n.clone(), n)
+    let listen = if a.listen.is_empty() {
+        vec![format!("tcp/127.0.0.1:{}", trellis_wire::free_port().context("finding a free port")?)]
     } else {
-        let listen = if a.listen.is_empty() {
-            vec![format!("tcp/127.0.0.1:{}", trellis_wire::free_port().context("finding a free port")?)]
-        } else {
-            a.listen.clone()
-        };
-        (
-            NetArgs { run: run.clone(), connect: vec![], listen: listen.clone() },
-            NetArgs { run: run.clone(), connect: listen, listen: vec![] },
-        )
+        a.listen.clone()
     };
-    super::ensure_parent(&a.output)?;
-    let logs = a.output.with_extension("logs");
-    std::fs::create_dir_all(&logs).with_context(|| logs.display().to_string())?;
+    Ok((
+        NetArgs { run: run.to_string(), connect: vec![], listen: listen.clone() },
+        NetArgs { run: run.to_string(), connect: listen, listen: vec![] },
+    ))
+}
+
+/// The processes of a run, once started.
+struct Started {
+    server: Child,
+    server_pid: u32,
+    /// The server's stdout, read to its end (its report is the last line).
+    reader: tokio::task::JoinHandle<String>,
+    /// The compiler and the local agents.
+    procs: Vec<Proc>,
+    /// Agents started here.
+    local: usize,
+    /// (role, pid) of every process.
+    pids: Vec<(String, u32)>,
+}
+
+/// Starts the server, the compiler and the local agents, each running this
+/// executable (so the processes of one run are built from the same sources).
+fn start(
+    a: &RunCmd,
+    scenario_args: &ScenarioArgs,
+    host: &NetArgs,
+    join: &NetArgs,
+    ids: &[RobotId],
+    logs: &Path,
+) -> anyhow::Result<Started> {
     let exe = std::env::current_exe().context("locating the trellis executable")?;
     let scen = scenario_args.to_args();
-
     let mut server_args = vec!["server".to_string()];
     server_args.extend(scen.iter().cloned());
     server_args.extend(host.to_args());
@@ -168,7 +230,6 @@ async fn launch(a: &RunCmd) -> anyhow::Result<ExitCode> {
         ["-o", &a.output.display().to_string(), "--step-timeout-ms", &a.step_timeout_ms.to_string()].map(String::from),
     );
     server_args.extend(a.sim.to_args());
-    let mut procs = Vec::new();
     let mut server = spawn(&exe, &server_args, &logs.join("server.log"), true)?;
     let mut server_out = server.stdout.take().expect("piped");
     let server_pid = server.id().unwrap_or(0);
@@ -182,13 +243,13 @@ async fn launch(a: &RunCmd) -> anyhow::Result<ExitCode> {
     compiler_args.extend(join.to_args());
     compiler_args.extend(["--ordering".into(), format!("{:?}", a.ordering).to_lowercase()]);
     let compiler = spawn(&exe, &compiler_args, &logs.join("compiler.log"), false)?;
-    procs.push(Proc {
+    let mut procs = vec![Proc {
         role: "compiler".into(),
         robot: None,
         pid: compiler.id().unwrap_or(0),
         child: compiler,
         rss_max_kib: 0,
-    });
+    }];
     let local = a.local_agents.unwrap_or(ids.len()).min(ids.len());
     for &id in &ids[..local] {
         let mut args =
@@ -213,40 +274,35 @@ async fn launch(a: &RunCmd) -> anyhow::Result<ExitCode> {
     for (role, pid) in &pids {
         tracing::debug!("{role}: pid {pid}");
     }
-    if !a.quiet {
-        eprintln!(
-            "run {run}: server pid {server_pid}, compiler and {local} agent processes started; logs in {}",
-            logs.display()
-        );
-    }
+    Ok(Started { server, server_pid, reader, procs, local, pids })
+}
 
-    let outcome = follow(a, &keys, &join, &ids, &mut server, &mut procs, &mut shutdown).await;
-    // Every way out reaps every child.
-    let (kills, interrupted) = match outcome {
-        Ok(x) => x,
-        Err(e) => {
-            let _ = server.start_kill();
-            reap(&mut procs, Duration::from_millis(0)).await;
-            let _ = server.wait().await;
-            return Err(e);
-        }
-    };
-    if interrupted {
-        signal(server_pid, libc::SIGTERM);
-        for p in &procs {
-            signal(p.pid, libc::SIGTERM);
-        }
-        if tokio::time::timeout(Duration::from_secs(3), server.wait()).await.is_err() {
-            let _ = server.start_kill();
-            let _ = server.wait().await;
-        }
-        reap(&mut procs, Duration::from_secs(3)).await;
-        eprintln!("interrupted: every process of run {run} stopped");
-        return Ok(ExitCode::from(130));
+/// Stops every process of an interrupted run: SIGTERM, then SIGKILL for
+/// what has not gone within 3 s.
+async fn stop_all(started: &mut Started) {
+    signal(started.server_pid, libc::SIGTERM);
+    for p in &started.procs {
+        signal(p.pid, libc::SIGTERM);
     }
-    let status = server.wait().await?;
-    reap(&mut procs, Duration::from_secs(5)).await;
-    let out = reader.await.unwrap_or_default();
+    if tokio::time::timeout(Duration::from_secs(3), started.server.wait()).await.is_err() {
+        let _ = started.server.start_kill();
+        let _ = started.server.wait().await;
+    }
+    reap(&mut started.procs, Duration::from_secs(3)).await;
+}
+
+/// After the server's exit: every child reaped, the report and the summary
+/// file written and printed, the replay page beside the trace.
+async fn finish(
+    a: &RunCmd,
+    name: &str,
+    mut started: Started,
+    kills: Vec<(RobotId, u64, Option<u64>)>,
+    logs: &Path,
+) -> anyhow::Result<ExitCode> {
+    let status = started.server.wait().await?;
+    reap(&mut started.procs, Duration::from_secs(5)).await;
+    let out = started.reader.await.unwrap_or_default();
     let line = out.lines().rev().find(|l| l.starts_with('{'));
     let Some(line) = line else {
         return Err(anyhow!(
@@ -255,24 +311,25 @@ async fn launch(a: &RunCmd) -> anyhow::Result<ExitCode> {
         ));
     };
     let server_report: serde_json::Value = serde_json::from_str(line).context("the server's report")?;
-    let rss: Vec<f64> = procs
+    let rss: Vec<f64> = started
+        .procs
         .iter()
         .filter(|p| p.robot.is_some() && p.rss_max_kib > 0)
         .map(|p| p.rss_max_kib as f64 / 1024.0)
         .collect();
     let report = LaunchReport {
         server: server_report,
-        local_agents: local,
+        local_agents: started.local,
         kills,
         agent_rss_mib_max: rss.iter().copied().fold(0.0, f64::max),
         agent_rss_mib_mean: if rss.is_empty() { 0.0 } else { rss.iter().sum::<f64>() / rss.len() as f64 },
-        pids,
+        pids: started.pids,
         logs: logs.display().to_string(),
     };
     let summary_path = a.output.with_extension("summary.json");
     std::fs::write(&summary_path, serde_json::to_string_pretty(&report)? + "\n")
         .with_context(|| summary_path.display().to_string())?;
-    print_report(&scenario.name, &report, &summary_path);
+    print_report(name, &report, &summary_path);
     // The replay page beside the trace, so the run can be watched at once.
     let html = a.output.with_extension("html");
     let trace_file = std::fs::File::open(&a.output).with_context(|| a.output.display().to_string())?;
