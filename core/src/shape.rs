@@ -188,26 +188,34 @@ impl Shape {
             }
             Shape::Translate { by, shape } => Ok(shape.eval()?.into_iter().map(|c| c + *by).collect()),
             Shape::Rotate { axis, turns, about, shape } => {
-                let t = turns.rem_euclid(4);
+                let cells = shape.eval()?;
+                if turns.rem_euclid(4) == 0 {
+                    return Ok(cells);
+                }
+                // In doubled coordinates a half-integer `about` is an integer
+                // one; a turn maps cells onto cells exactly when `about` is
+                // half-integer on the two axes it turns.
+                let along = match axis {
+                    Axis::X => 0,
+                    Axis::Y => 1,
+                    Axis::Z => 2,
+                };
+                let twice = about.map(|a| (2.0 * a).round());
+                let aligned = (0..3).all(|k| k == along || (2.0 * about[k] - twice[k]).abs() <= 1e-6);
+                let a2 = Cell::new(twice[0] as i32, twice[1] as i32, twice[2] as i32);
+                let a2 = Cell::new(
+                    if along == 0 { 0 } else { a2.x },
+                    if along == 1 { 0 } else { a2.y },
+                    if along == 2 { 0 } else { a2.z },
+                );
+                let turn = crate::isometry::Iso::quarter_turns(*axis, *turns);
                 let mut out = BTreeSet::new();
-                for c in shape.eval()? {
-                    let mut v = [c.x as f64 - about[0], c.y as f64 - about[1], c.z as f64 - about[2]];
-                    let (i, j) = match axis {
-                        Axis::X => (1, 2),
-                        Axis::Y => (2, 0),
-                        Axis::Z => (0, 1),
-                    };
-                    for _ in 0..t {
-                        let (a, b) = (v[i], v[j]);
-                        v[i] = -b;
-                        v[j] = a;
-                    }
-                    let w = [v[0] + about[0], v[1] + about[1], v[2] + about[2]];
-                    let r = w.map(|x| x.round());
-                    if w.iter().zip(&r).any(|(x, y)| (x - y).abs() > 1e-6) {
+                for c in cells {
+                    let w = turn.turn(c + c - a2) + a2;
+                    if !aligned || [w.x, w.y, w.z].iter().any(|v| v.rem_euclid(2) != 0) {
                         return Err(format!("rotate: `about` {about:?} does not map cell {c} onto a cell"));
                     }
-                    out.insert(Cell::new(r[0] as i32, r[1] as i32, r[2] as i32));
+                    out.insert(Cell::new(w.x / 2, w.y / 2, w.z / 2));
                 }
                 Ok(out)
             }

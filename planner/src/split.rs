@@ -157,8 +157,11 @@ pub fn by_parts(
         for (i, a) in parts.iter().enumerate() {
             let Some(iso) = (i != j).then(|| crate::symmetry::onto(a, b)).flatten() else { continue };
             let id = b.robots[0].id;
-            candidates[j]
-                .extend(own[i].iter().map(|p| Plan { steps: p.steps.iter().map(|s| iso.step(s, id)).collect() }));
+            candidates[j].extend(
+                own[i]
+                    .iter()
+                    .map(|p| Plan { steps: p.steps.iter().map(|s| crate::symmetry::step(&iso, s, id)).collect() }),
+            );
         }
     }
     if candidates.iter().any(|c| c.is_empty()) {
@@ -275,7 +278,9 @@ mod tests {
         // Robot 1's plan and its image for robot 0 run side by side; with a
         // step that breaks a rule (a detach along the normal) they do not.
         let iso = crate::symmetry::onto(&ps[1], &ps[0]).expect("the parts are images of each other");
-        let image = Plan { steps: plans[1].steps.iter().map(|st| iso.step(st, ps[0].robots[0].id)).collect() };
+        let image = Plan {
+            steps: plans[1].steps.iter().map(|st| crate::symmetry::step(&iso, st, ps[0].robots[0].id)).collect(),
+        };
         let mut good = vec![image, plans[1].clone()];
         assert_eq!(run(&s, &start, &good, &[0, 1]).map(|p| p.steps.len()), Some(39));
         good[0].steps[0] = vec![RobotAction::new(ps[0].robots[0].id, Action::Detach(Dir::PosZ))];
