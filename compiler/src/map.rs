@@ -227,7 +227,10 @@ impl GradientMap {
     /// Decodes the wire form (at most 1 GiB).
     pub fn from_bytes(b: &[u8]) -> Result<Self, String> {
         let cfg = bincode::config::standard().with_limit::<{ 1 << 30 }>();
-        let (m, _): (GradientMap, usize) = bincode::serde::decode_from_slice(b, cfg).map_err(|e| e.to_string())?;
+        let (m, used): (GradientMap, usize) = bincode::serde::decode_from_slice(b, cfg).map_err(|e| e.to_string())?;
+        if used != b.len() {
+            return Err(format!("{} bytes left over after the map's {used}", b.len() - used));
+        }
         if m.version != MAP_VERSION {
             return Err(format!("map version {} is not supported (expected {MAP_VERSION})", m.version));
         }

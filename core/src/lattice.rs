@@ -43,17 +43,15 @@ impl Bounds {
 
     /// Side lengths.
     pub fn dims(&self) -> [usize; 3] {
-        [
-            (self.max.x - self.min.x + 1).max(0) as usize,
-            (self.max.y - self.min.y + 1).max(0) as usize,
-            (self.max.z - self.min.z + 1).max(0) as usize,
-        ]
+        // In i64: a box spanning the whole i32 range has 2^32 cells a side.
+        let side = |lo: i32, hi: i32| (hi as i64 - lo as i64 + 1).max(0) as usize;
+        [side(self.min.x, self.max.x), side(self.min.y, self.max.y), side(self.min.z, self.max.z)]
     }
 
-    /// Number of cells.
+    /// Number of cells (saturating: a volume past `usize` is past every limit).
     pub fn volume(&self) -> usize {
         let d = self.dims();
-        d[0] * d[1] * d[2]
+        d[0].saturating_mul(d[1]).saturating_mul(d[2])
     }
 
     /// The box grown by `k` on every side.

@@ -19,6 +19,11 @@ use std::path::Path;
 /// How far the default bounds reach beyond the initial and target shapes.
 pub const DEFAULT_MARGIN: i32 = 3;
 
+/// How far from the origin a cell or a corner of the bounds may lie on any
+/// axis: far inside `i32`, so that growing a box by a margin or a view
+/// radius, and every difference of two coordinates, stays exact.
+pub const MAX_COORD: i32 = 1 << 24;
+
 /// The largest bounds volume accepted (one bit a cell: 512 MiB of grid).
 pub const MAX_BOUNDS_VOLUME: usize = 1 << 32;
 
@@ -200,10 +205,21 @@ impl Scenario {
             return Err(err("target", "shape is empty"));
         }
         let shapes_box = Bounds::around(initial_cells.iter().chain(&target_cells).copied()).expect("non-empty");
+        let far = |b: &Bounds| {
+            [b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z].iter().any(|v| v.unsigned_abs() > MAX_COORD as u32)
+        };
+        for (field, cells) in [("initial", &initial_cells), ("target", &target_cells)] {
+            if cells.iter().any(|c| far(&Bounds::new(*c, *c))) {
+                return Err(err(field, format!("a cell lies farther than {MAX_COORD} from the origin on some axis")));
+            }
+        }
         let bounds = match f.bounds {
             Some(b) => {
                 if !b.is_valid() {
                     return Err(err("bounds", format!("min {} is above max {} on some axis", b.min, b.max)));
+                }
+                if far(&b) {
+                    return Err(err("bounds", format!("a corner lies farther than {MAX_COORD} from the origin")));
                 }
                 b
             }
@@ -331,7 +347,9 @@ impl Scenario {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         faces.shuffle(&mut rng);
         let mut used = rustc_hash::FxHashSet::default();
-        let mut robots = Vec::with_capacity(count);
+        // At most one robot per free face: a count past them fails below,
+        // and must not size the vector first.
+        let mut robots = Vec::with_capacity(count.min(faces.len()));
         for p in faces {
             if robots.len() == count {
                 break;

@@ -64,6 +64,9 @@ fn malformed_scenarios_are_refused_with_file_and_field() {
         ("robot-outside-plane", "robots[0].normal", "outside plane xy"),
         ("robot-outside-bounds", "robots[0].foot", "outside the bounds"),
         ("too-many-robots", "robots.count", "free faces for 100 robots"),
+        ("robot-count-past-memory", "robots.count", "free faces for 9223372036854775807 robots"),
+        ("bounds-whole-i32-range", "bounds", "farther than"),
+        ("cell-past-max-coord", "initial", "farther than"),
     ];
     let dir = repo().join("core/tests/data/bad");
     assert_eq!(std::fs::read_dir(&dir).unwrap().count(), cases.len(), "every bad file is listed here");

@@ -118,9 +118,9 @@ fn validate_fails_clearly_on_a_missing_or_garbled_file() {
 
 #[test]
 fn a_closed_pipe_ends_validate_quietly() {
-    // `trellis validate T | head -1` used to end in a panic once `head` had
-    // gone: the rest of the report hit a closed pipe. Here the pipe is
-    // closed before the first line.
+    // `trellis validate T | head -1`: once `head` has gone, the rest of the
+    // report hits a closed pipe, which must end the process as SIGPIPE
+    // does, not in a panic. Here the pipe is closed before the first line.
     let (reader, writer) = std::io::pipe().expect("a pipe");
     drop(reader);
     let out = Command::new(env!("CARGO_BIN_EXE_trellis"))

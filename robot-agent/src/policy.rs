@@ -52,9 +52,9 @@ use trellis_wire::view::{Guidance, View};
 
 /// The ranking keys of handoffs (less the partner's id) and of attaches and
 /// detaches (plus the rank): below every move's value, whatever the number
-/// of robots and ranks. (They were -2000 and -1000: past rank 1,000 a
-/// detach ranked below moving, so on large structures robots next to
-/// removable voxels walked on.)
+/// of robots and ranks (a key that a rank could reach would rank a detach
+/// below moving past that rank, and robots next to removable voxels of a
+/// large structure would walk on).
 const HANDOFF: i64 = -(1 << 42);
 const ACT: i64 = -(1 << 40);
 

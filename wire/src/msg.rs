@@ -26,10 +26,17 @@ pub fn encode<T: Serialize>(m: &T) -> Vec<u8> {
     bincode::serde::encode_to_vec(m, bincode::config::standard()).expect("wire messages always encode")
 }
 
-/// Decodes a message of kind `what`.
+/// Decodes a message of kind `what`: the whole payload, nothing left over
+/// (a prefix that happens to decode is not a message).
 pub fn decode<T: DeserializeOwned>(bytes: &[u8], what: &'static str) -> Result<T, WireError> {
     let cfg = bincode::config::standard().with_limit::<MAX_MESSAGE>();
-    bincode::serde::decode_from_slice(bytes, cfg).map(|(v, _)| v).map_err(|e| WireError { what, detail: e.to_string() })
+    let (v, used) =
+        bincode::serde::decode_from_slice(bytes, cfg).map_err(|e| WireError { what, detail: e.to_string() })?;
+    if used != bytes.len() {
+        let detail = format!("{} bytes left over after the message's {used}", bytes.len() - used);
+        return Err(WireError { what, detail });
+    }
+    Ok(v)
 }
 
 /// On `trellis/R/step`.
@@ -133,5 +140,9 @@ mod tests {
         assert_eq!(decode::<StateMsg>(&encode(&st), "state").unwrap(), st);
         let err = decode::<StateMsg>(&[0xff, 0xff, 0xff], "state").unwrap_err();
         assert!(err.to_string().starts_with("undecodable state"), "{err}");
+        let mut long = encode(&s);
+        long.push(0);
+        let err = decode::<StepMsg>(&long, "step").unwrap_err();
+        assert!(err.to_string().contains("1 bytes left over"), "{err}");
     }
 }
