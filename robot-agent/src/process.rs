@@ -315,6 +315,9 @@ pub async fn run(a: &AgentArgs) -> anyhow::Result<Exit> {
     if let Exit::Cleared(t) = exit {
         tracing::info!("robot {}: failed, and cleared off the structure at step {t}: leaving", agent.me);
     }
+    if agent.intents.dropped() > 0 {
+        tracing::warn!("robot {}: {} round-1 intents dropped (queue full)", agent.me, agent.intents.dropped());
+    }
     drop(token);
     agent.session.close().await.map_err(z)?;
     Ok(exit)
@@ -329,12 +332,16 @@ fn note_agent(s: &zenoh::sample::Sample, gone: &mut Vec<RobotId>) {
     }
 }
 
-/// Keeps a round-1 message (the first one of a robot in a step).
-/// Only this step's and the next one's are kept (`now`: the step of the
-/// last view), so what is kept stays bounded by the robots of two steps.
+/// The most round-1 messages an agent keeps: this step's and the next
+/// one's from at most [`crate::zones::QUEUE`] robots each.
+const HEARD: usize = 2 * crate::zones::QUEUE;
+
+/// Keeps a round-1 message (the first one of a robot in a step). Only this
+/// step's and the next one's are kept (`now`: the step of the last view),
+/// and at most [`HEARD`] of them.
 fn note_intent(s: &zenoh::sample::Sample, heard: &mut BTreeMap<(u64, RobotId), Round1Msg>, now: u64) {
     match decode::<Round1Msg>(&s.payload().to_bytes(), "round-1 intent") {
-        Ok(i) if i.t >= now && i.t <= now + 1 => {
+        Ok(i) if i.t >= now && i.t <= now + 1 && heard.len() < HEARD => {
             heard.entry((i.t, i.robot)).or_insert(i);
         }
         Ok(_) => {}

@@ -14,16 +14,25 @@
 //! until then.
 
 use std::collections::BTreeMap;
-use tokio::sync::mpsc::{unbounded_channel, UnboundedReceiver, UnboundedSender};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+use tokio::sync::mpsc::{channel, Receiver, Sender};
 use trellis_core::Cell;
 use trellis_wire::keys::{zone_of, Keys};
 use zenoh::pubsub::Subscriber;
 use zenoh::sample::Sample;
 
-/// The zone subscriptions of one agent, feeding one queue.
+/// The most intents waiting to be read. Past it an intent is dropped (and
+/// counted): a flood cannot grow the agent's memory, and a dropped
+/// neighbour's intent only makes the agent treat it as waiting.
+pub const QUEUE: usize = 8192;
+
+/// The zone subscriptions of one agent, feeding one bounded queue.
 pub struct Zones {
-    tx: UnboundedSender<Sample>,
-    rx: UnboundedReceiver<Sample>,
+    tx: Sender<Sample>,
+    rx: Receiver<Sample>,
+    /// Intents dropped because the queue was full.
+    dropped: Arc<AtomicU64>,
     zones: BTreeMap<[i32; 3], Subscriber<()>>,
     everything: Option<Subscriber<()>>,
 }
@@ -31,10 +40,11 @@ pub struct Zones {
 impl Zones {
     /// Listens to every zone of the run until [`Zones::follow`] narrows it.
     pub async fn new(session: &zenoh::Session, keys: &Keys) -> zenoh::Result<Self> {
-        let (tx, rx) = unbounded_channel();
-        let t = tx.clone();
-        let everything = session.declare_subscriber(keys.zone_intents()).callback(move |s| drop(t.send(s))).await?;
-        Ok(Zones { tx, rx, zones: BTreeMap::new(), everything: Some(everything) })
+        let (tx, rx) = channel(QUEUE);
+        let dropped = Arc::new(AtomicU64::new(0));
+        let feed = feeder(&tx, &dropped);
+        let everything = session.declare_subscriber(keys.zone_intents()).callback(feed).await?;
+        Ok(Zones { tx, rx, dropped, zones: BTreeMap::new(), everything: Some(everything) })
     }
 
     /// Listens to the zones of the box of radius `radius + 1` around `body`
@@ -54,11 +64,8 @@ impl Zones {
             for y in lo[1]..=hi[1] {
                 for z in lo[2]..=hi[2] {
                     if !self.zones.contains_key(&[x, y, z]) {
-                        let t = self.tx.clone();
-                        let s = session
-                            .declare_subscriber(keys.zone_intent([x, y, z]))
-                            .callback(move |s| drop(t.send(s)))
-                            .await?;
+                        let feed = feeder(&self.tx, &self.dropped);
+                        let s = session.declare_subscriber(keys.zone_intent([x, y, z])).callback(feed).await?;
                         self.zones.insert([x, y, z], s);
                     }
                 }
@@ -73,5 +80,21 @@ impl Zones {
     /// The next intent heard.
     pub async fn recv(&mut self) -> Option<Sample> {
         self.rx.recv().await
+    }
+
+    /// Intents dropped so far because the queue was full.
+    pub fn dropped(&self) -> u64 {
+        self.dropped.load(Ordering::Relaxed)
+    }
+}
+
+/// A subscription's callback: the sample into the queue, or counted as
+/// dropped when the queue is full.
+fn feeder(tx: &Sender<Sample>, dropped: &Arc<AtomicU64>) -> impl Fn(Sample) + Send + Sync + 'static {
+    let (tx, dropped) = (tx.clone(), dropped.clone());
+    move |s| {
+        if tx.try_send(s).is_err() {
+            dropped.fetch_add(1, Ordering::Relaxed);
+        }
     }
 }
