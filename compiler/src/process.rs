@@ -21,7 +21,7 @@ pub struct CompilerArgs {
     #[arg(long, default_value = "auto")]
     pub ordering: Ordering,
     /// How long to wait for the router, in seconds.
-    #[arg(long, value_name = "SECS", default_value_t = 60)]
+    #[arg(long, value_name = "SECS", default_value_t = trellis_wire::args::DEFAULT_START_TIMEOUT_S)]
     pub start_timeout: u64,
 }
 

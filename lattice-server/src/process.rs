@@ -45,7 +45,7 @@ pub struct ServerArgs {
     #[arg(long, value_name = "K", default_value_t = 3)]
     pub missed_steps: u32,
     /// How long to wait for the map and for every agent before step 1, in seconds.
-    #[arg(long, value_name = "SECS", default_value_t = 60)]
+    #[arg(long, value_name = "SECS", default_value_t = trellis_wire::args::DEFAULT_START_TIMEOUT_S)]
     pub start_timeout: u64,
 }
 

@@ -36,7 +36,7 @@ pub struct AgentArgs {
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// How long to wait for the router and the map, in seconds.
-    #[arg(long, value_name = "SECS", default_value_t = 60)]
+    #[arg(long, value_name = "SECS", default_value_t = trellis_wire::args::DEFAULT_START_TIMEOUT_S)]
     pub start_timeout: u64,
     /// Fault injection: end the process abruptly, telling no one, when the
     /// view of this step arrives, as a robot dying then would. Unlike a

@@ -43,6 +43,10 @@ impl ScenarioArgs {
     }
 }
 
+/// How long a process of a run waits for the router, the map and (the
+/// server) every agent, in seconds, when told nothing.
+pub const DEFAULT_START_TIMEOUT_S: u64 = 60;
+
 /// Where a lattice-server listens when told nothing (zenoh's usual port).
 pub const DEFAULT_ENDPOINT: &str = "tcp/127.0.0.1:7447";
 
