@@ -95,40 +95,14 @@ impl Shape {
                 if min.x > max.x || min.y > max.y || min.z > max.z {
                     return Err(format!("box: min {min} is above max {max} on some axis"));
                 }
-                let vol = (max.x - min.x + 1) as u64 * (max.y - min.y + 1) as u64 * (max.z - min.z + 1) as u64;
-                if vol > MAX_SHAPE_CELLS as u64 {
-                    return Err(format!("box: {vol} cells, more than the limit of {MAX_SHAPE_CELLS}"));
-                }
                 let b = crate::lattice::Bounds::new(*min, *max);
+                if b.volume() > MAX_SHAPE_CELLS {
+                    return Err(format!("box: {} cells, more than the limit of {MAX_SHAPE_CELLS}", b.volume()));
+                }
                 Ok(b.cells().collect())
             }
             Shape::Cells(v) => Ok(v.iter().copied().collect()),
-            Shape::Layers { origin, grid } => {
-                let mut out = BTreeSet::new();
-                for (k, layer) in grid.iter().enumerate() {
-                    let rows = layer.len() as i32;
-                    for (r, row) in layer.iter().enumerate() {
-                        for (col, ch) in row.chars().enumerate() {
-                            match ch {
-                                '#' => {
-                                    out.insert(Cell::new(
-                                        origin.x + col as i32,
-                                        origin.y + rows - 1 - r as i32,
-                                        origin.z + k as i32,
-                                    ));
-                                }
-                                '.' | ' ' => {}
-                                other => {
-                                    return Err(format!(
-                                        "layers: grid[{k}][{r}] has `{other}`; use `#` for a voxel and `.` for none"
-                                    ))
-                                }
-                            }
-                        }
-                    }
-                }
-                Ok(out)
-            }
+            Shape::Layers { origin, grid } => layers(origin, grid),
             Shape::Sphere { center, radius } => {
                 if !(radius.is_finite() && *radius >= 0.0 && center.iter().all(|c| c.is_finite())) {
                     return Err("sphere: center and radius must be finite, radius >= 0".into());
@@ -187,40 +161,72 @@ impl Shape {
                 Ok(out)
             }
             Shape::Translate { by, shape } => Ok(shape.eval()?.into_iter().map(|c| c + *by).collect()),
-            Shape::Rotate { axis, turns, about, shape } => {
-                let cells = shape.eval()?;
-                if turns.rem_euclid(4) == 0 {
-                    return Ok(cells);
-                }
-                // In doubled coordinates a half-integer `about` is an integer
-                // one; a turn maps cells onto cells exactly when `about` is
-                // half-integer on the two axes it turns.
-                let along = match axis {
-                    Axis::X => 0,
-                    Axis::Y => 1,
-                    Axis::Z => 2,
-                };
-                let twice = about.map(|a| (2.0 * a).round());
-                let aligned = (0..3).all(|k| k == along || (2.0 * about[k] - twice[k]).abs() <= 1e-6);
-                let a2 = Cell::new(twice[0] as i32, twice[1] as i32, twice[2] as i32);
-                let a2 = Cell::new(
-                    if along == 0 { 0 } else { a2.x },
-                    if along == 1 { 0 } else { a2.y },
-                    if along == 2 { 0 } else { a2.z },
-                );
-                let turn = crate::isometry::Iso::quarter_turns(*axis, *turns);
-                let mut out = BTreeSet::new();
-                for c in cells {
-                    let w = turn.turn(c + c - a2) + a2;
-                    if !aligned || [w.x, w.y, w.z].iter().any(|v| v.rem_euclid(2) != 0) {
-                        return Err(format!("rotate: `about` {about:?} does not map cell {c} onto a cell"));
+            Shape::Rotate { axis, turns, about, shape } => rotate(shape.eval()?, *axis, *turns, *about),
+        }
+    }
+}
+
+/// The cells of a `layers` grid (`#` a voxel, `.` or a space none; row 0
+/// on top) placed at `origin`.
+fn layers(origin: &Cell, grid: &[Vec<String>]) -> Result<BTreeSet<Cell>, String> {
+    let mut out = BTreeSet::new();
+    for (k, layer) in grid.iter().enumerate() {
+        let rows = layer.len() as i32;
+        for (r, row) in layer.iter().enumerate() {
+            for (col, ch) in row.chars().enumerate() {
+                match ch {
+                    '#' => {
+                        out.insert(Cell::new(
+                            origin.x + col as i32,
+                            origin.y + rows - 1 - r as i32,
+                            origin.z + k as i32,
+                        ));
                     }
-                    out.insert(Cell::new(w.x / 2, w.y / 2, w.z / 2));
+                    '.' | ' ' => {}
+                    other => {
+                        return Err(format!(
+                            "layers: grid[{k}][{r}] has `{other}`; use `#` for a voxel and `.` for none"
+                        ))
+                    }
                 }
-                Ok(out)
             }
         }
     }
+    Ok(out)
+}
+
+/// `cells` turned by `turns` quarter turns about the line through `about`
+/// parallel to `axis`.
+fn rotate(cells: BTreeSet<Cell>, axis: Axis, turns: i32, about: [f64; 3]) -> Result<BTreeSet<Cell>, String> {
+    if turns.rem_euclid(4) == 0 {
+        return Ok(cells);
+    }
+    // In doubled coordinates a half-integer `about` is an integer
+    // one; a turn maps cells onto cells exactly when `about` is
+    // half-integer on the two axes it turns.
+    let along = match axis {
+        Axis::X => 0,
+        Axis::Y => 1,
+        Axis::Z => 2,
+    };
+    let twice = about.map(|a| (2.0 * a).round());
+    let aligned = (0..3).all(|k| k == along || (2.0 * about[k] - twice[k]).abs() <= 1e-6);
+    let a2 = Cell::new(twice[0] as i32, twice[1] as i32, twice[2] as i32);
+    let a2 = Cell::new(
+        if along == 0 { 0 } else { a2.x },
+        if along == 1 { 0 } else { a2.y },
+        if along == 2 { 0 } else { a2.z },
+    );
+    let turn = crate::isometry::Iso::quarter_turns(axis, turns);
+    let mut out = BTreeSet::new();
+    for c in cells {
+        let w = turn.turn(c + c - a2) + a2;
+        if !aligned || [w.x, w.y, w.z].iter().any(|v| v.rem_euclid(2) != 0) {
+            return Err(format!("rotate: `about` {about:?} does not map cell {c} onto a cell"));
+        }
+        out.insert(Cell::new(w.x / 2, w.y / 2, w.z / 2));
+    }
+    Ok(out)
 }
 
 #[cfg(test)]

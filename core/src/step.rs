@@ -288,10 +288,11 @@ impl Stepper {
         })
     }
 
+    /// Rules 11 and 10 (a failed robot only waits; a planar run stays in
+    /// its plane), a move direction tangent to the normal, then
+    /// [`Self::action_violation`].
     fn request_violation(&self, cfg: &Configuration, rules: &Rules, i: usize) -> Option<Violation> {
-        let robots = cfg.robots();
-        let l = &cfg.lattice;
-        let r = &robots[i];
+        let r = &cfg.robots()[i];
         let a = self.acts[i];
         if a == Action::Wait {
             return None;
@@ -318,6 +319,21 @@ impl Stepper {
                 }
             }
         }
+        if let Some(d) = a.dir().filter(|d| !d.is_perpendicular(n)) {
+            let why = format!("robot {}: {a}: {d} is not tangent to the normal {n}", r.id);
+            return Some(violation(1, vec![i], why));
+        }
+        self.action_violation(cfg, i)
+    }
+
+    /// Rule 1's preconditions of robot `i`'s action, and rule 9 (the bounds).
+    fn action_violation(&self, cfg: &Configuration, i: usize) -> Option<Violation> {
+        let robots = cfg.robots();
+        let l = &cfg.lattice;
+        let r = &robots[i];
+        let a = self.acts[i];
+        let n = r.pose.normal;
+        let foot = r.pose.foot;
         // The reason is written only for a request that breaks the rule:
         // most requests are legal, and the planner checks thousands a second.
         let pre = |ok: bool, why: &dyn Fn() -> String| {
@@ -327,12 +343,6 @@ impl Stepper {
                 Some(violation(1, vec![i], format!("robot {}: {a}: {}", r.id, why())))
             }
         };
-        let foot = r.pose.foot;
-        if let Some(d) = a.dir() {
-            if let Some(v) = pre(d.is_perpendicular(n), &|| format!("{d} is not tangent to the normal {n}")) {
-                return Some(v);
-            }
-        }
         let bounds = l.bounds();
         match a {
             Action::Wait => {}
@@ -377,6 +387,27 @@ impl Stepper {
                     ));
                 }
             }
+            Action::Clear(_) | Action::Give(_) | Action::Take(_) => return self.exchange_violation(cfg, i),
+        }
+        None
+    }
+
+    /// Rule 1's preconditions of robot `i`'s clear, give or take: its
+    /// partner, their hands, their agreement, adjacent bodies.
+    fn exchange_violation(&self, cfg: &Configuration, i: usize) -> Option<Violation> {
+        let robots = cfg.robots();
+        let r = &robots[i];
+        let a = self.acts[i];
+        // The reason is written only for a request that breaks the rule:
+        // most requests are legal, and the planner checks thousands a second.
+        let pre = |ok: bool, why: &dyn Fn() -> String| {
+            if ok {
+                None
+            } else {
+                Some(violation(1, vec![i], format!("robot {}: {a}: {}", r.id, why())))
+            }
+        };
+        match a {
             Action::Clear(to) => {
                 let Some(j) = cfg.robot_index(to).filter(|&j| j != i) else {
                     return pre(false, &|| format!("no other robot {to}"));
@@ -430,6 +461,7 @@ impl Stepper {
                     ));
                 }
             }
+            _ => {}
         }
         None
     }
