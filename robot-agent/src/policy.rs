@@ -100,10 +100,16 @@ const ESCAPE_UNKNOWN: i64 = 10;
 /// is where its own work is done): one move. A failure there could never
 /// be mended: no live robot could take the voxel or clear the robot (both
 /// need the bodies adjacent), so the voxel it holds, or the one it stands
-/// on, would stay for good. Only a tie-breaker among ways of equal length:
-/// in a one-layer (2-DOF) structure many edge poses are out of reach, and
-/// a larger cost kept carriers off the only ways along the edges.
+/// on, would stay for good. In a planar (2-DOF) run only a tie-breaker
+/// among ways of equal length: there many edge poses are out of reach, and
+/// a larger cost kept carriers off the only ways along the edges. In three
+/// dimensions a way over a face is nearly always at hand, so it costs four
+/// moves ([`OUT_OF_REACH_3D`]): a carrier that failed in such a pose
+/// beside test5's neck left its voxel where no robot could take it.
 const OUT_OF_REACH: i64 = 4;
+
+/// [`OUT_OF_REACH`] where robots move in three dimensions.
+const OUT_OF_REACH_3D: i64 = 16;
 
 /// Whether no robot could have its body next to the body of a robot in
 /// pose `p` on `l`: every cell beside the body is a voxel, outside the
@@ -453,7 +459,8 @@ impl<'r, 'a> Values<'r, 'a> {
         let at_work = r.goal.is_some_and(|g| (p.foot - g).manhattan() <= 1);
         let risky = !at_work && (me.carrying || (r.l.contains(p.foot) && map.is_disassembly(p.foot)));
         let unreachable = risky && out_of_reach(&r.l, r.view.window(), map.plane, p);
-        let out_of_reach = if unreachable { OUT_OF_REACH } else { 0 };
+        let cost = if map.plane.is_some() { OUT_OF_REACH } else { OUT_OF_REACH_3D };
+        let out_of_reach = if unreachable { cost } else { 0 };
         f + pull + blocking + crowding + (phi * 2.0) as i64 + visits + out_of_reach
     }
 }
