@@ -8,7 +8,7 @@
 //! again every K steps. Each new plan is marked by a `replan` event.
 
 use crate::search::{search, Plan, Progress, SearchError, SearchParams, SearchStats};
-use trellis_core::{Event, FailureDraw, FailureRates, Metrics, Scenario, StepRecord, Stepper, Summary};
+use trellis_core::{Configuration, Event, FailureDraw, FailureRates, Metrics, Scenario, StepRecord, Stepper, Summary};
 
 /// How to execute.
 #[derive(Clone, Debug)]
@@ -79,29 +79,7 @@ pub fn execute(
                 stopped = Some(format!("{why} (at t={t})"));
                 break;
             }
-            // A replan takes the first plan it finds: the run is waiting.
-            let quick = SearchParams { refine: false, ..params.search.clone() };
-            // A failed robot on the work can leave the joint search with no
-            // plan within its budget: a live robot then walks to a failed
-            // robot and clears it (or takes its voxel) first
-            // ([`crate::clear_way`]), and the search plans the rest when
-            // that is done. Where no robot can, bounded mode searches
-            // once more without the compiler's order, whose next voxels may
-            // all wait behind the failed robot.
-            let found = search(scenario, &cfg, &quick, progress).or_else(|e| match e {
-                SearchError::NotFound { .. }
-                | SearchError::Memory { .. }
-                | SearchError::Budget { .. }
-                | SearchError::Time { .. } => match crate::clear_way::clear_way(scenario, &cfg) {
-                    Some(steps) => Ok((Plan { steps }, SearchStats::default())),
-                    None if quick.ordered && cfg.robots().iter().any(|r| r.failed) => {
-                        search(scenario, &cfg, &SearchParams { ordered: false, ..quick.clone() }, progress)
-                    }
-                    None => Err(e),
-                },
-                e => Err(e),
-            });
-            match found {
+            match replan(scenario, &cfg, &params.search, progress) {
                 Ok((plan, st)) => {
                     searches.push(st);
                     steps = plan.steps.into_iter();
@@ -119,15 +97,7 @@ pub fn execute(
         t += 1;
         let failures = draw.draw(&cfg, &step);
         if !failures.is_empty() {
-            let what: Vec<String> = failures
-                .iter()
-                .map(|e| match e {
-                    Event::RobotFailed { robot } => format!("robot {robot} failed"),
-                    Event::ConnectionFailed { robot } => format!("robot {robot}'s connection failed"),
-                    Event::Replan { .. } => String::new(),
-                })
-                .collect();
-            replan_reason = Some(what.join(", "));
+            replan_reason = Some(describe(&failures));
         }
         events.extend(failures);
         let arb = stepper
@@ -140,4 +110,47 @@ pub fn execute(
         records.push(StepRecord { t, actions: arb.accepted, events });
     }
     Ok(Execution { records, summary: metrics.summary(0), searches, stopped })
+}
+
+/// A plan from `cfg` after a failure or at the end of a window. A replan
+/// takes the first plan it finds: the run is waiting. A failed robot on
+/// the work can leave the joint search with no plan within its budget: a
+/// live robot then walks to a failed robot and clears it (or takes its
+/// voxel) first ([`crate::clear_way`]), and the search plans the rest when
+/// that is done. Where no robot can, bounded mode searches once more
+/// without the compiler's order, whose next voxels may all wait behind the
+/// failed robot.
+fn replan(
+    scenario: &Scenario,
+    cfg: &Configuration,
+    search_params: &SearchParams,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<(Plan, SearchStats), SearchError> {
+    let quick = SearchParams { refine: false, ..search_params.clone() };
+    search(scenario, cfg, &quick, progress).or_else(|e| match e {
+        SearchError::NotFound { .. }
+        | SearchError::Memory { .. }
+        | SearchError::Budget { .. }
+        | SearchError::Time { .. } => match crate::clear_way::clear_way(scenario, cfg) {
+            Some(steps) => Ok((Plan { steps }, SearchStats::default())),
+            None if quick.ordered && cfg.robots().iter().any(|r| r.failed) => {
+                search(scenario, cfg, &SearchParams { ordered: false, ..quick.clone() }, progress)
+            }
+            None => Err(e),
+        },
+        e => Err(e),
+    })
+}
+
+/// The failures of a step, in words (the replan's reason).
+fn describe(failures: &[Event]) -> String {
+    let what: Vec<String> = failures
+        .iter()
+        .map(|e| match e {
+            Event::RobotFailed { robot } => format!("robot {robot} failed"),
+            Event::ConnectionFailed { robot } => format!("robot {robot}'s connection failed"),
+            Event::Replan { .. } => String::new(),
+        })
+        .collect();
+    what.join(", ")
 }

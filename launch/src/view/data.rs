@@ -125,13 +125,7 @@ pub fn build<R: BufRead>(input: R, path: &str, live: bool) -> anyhow::Result<Vie
                 _ => {}
             }
         }
-        for e in &rec.events {
-            match e {
-                Event::RobotFailed { robot } => d.f.push(idx(*robot)),
-                Event::ConnectionFailed { robot } => d.c.push(idx(*robot)),
-                _ => {}
-            }
-        }
+        note_failures(&rec.events, &idx, &mut d);
         for r in cfg.robots() {
             let k = idx(r.id) as usize;
             if *r != prev[k] {
@@ -171,6 +165,17 @@ pub fn build<R: BufRead>(input: R, path: &str, live: bool) -> anyhow::Result<Vie
         final_voxels: validation.last.lattice.len(),
         live,
     })
+}
+
+/// A step's failures into its diff (robots by their index at the start).
+fn note_failures(events: &[Event], idx: &dyn Fn(u32) -> u32, d: &mut StepDiff) {
+    for e in events {
+        match e {
+            Event::RobotFailed { robot } => d.f.push(idx(*robot)),
+            Event::ConnectionFailed { robot } => d.c.push(idx(*robot)),
+            _ => {}
+        }
+    }
 }
 
 #[cfg(test)]
