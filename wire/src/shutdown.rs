@@ -43,9 +43,4 @@ impl Shutdown {
         self.got = Some(s);
         s
     }
-
-    /// The signal received so far, if any.
-    pub fn received(&self) -> Option<Stop> {
-        self.got
-    }
 }

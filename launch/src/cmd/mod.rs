@@ -29,8 +29,3 @@ pub fn spinner(quiet: bool) -> Option<indicatif::ProgressBar> {
     pb.set_style(indicatif::ProgressStyle::with_template("{spinner} {elapsed} {msg}").expect("valid template"));
     Some(pb)
 }
-
-/// Creates the parent folder of an output file.
-pub fn ensure_parent(path: &std::path::Path) -> anyhow::Result<()> {
-    Ok(trellis_core::trace::create_parent(path)?)
-}

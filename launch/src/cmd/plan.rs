@@ -39,7 +39,7 @@ pub fn run(a: &PlanCmd) -> anyhow::Result<ExitCode> {
     }
     let mut summary = exec.summary;
     summary.wall_ms = t0.elapsed().as_millis() as u64;
-    super::ensure_parent(&a.output)?;
+    trellis_core::trace::create_parent(&a.output)?;
     let header_params = serde_json::json!({
         "search": params.search, "failures": params.failures, "window": params.window,
     });

@@ -135,7 +135,7 @@ async fn launch(a: &RunCmd) -> anyhow::Result<ExitCode> {
     let run = a.run.clone().unwrap_or_else(|| format!("r{}", std::process::id()));
     let keys = Keys::new(&run).map_err(|e| anyhow!("--run: {e}"))?;
     let (host, join) = endpoints(a, &run)?;
-    super::ensure_parent(&a.output)?;
+    trellis_core::trace::create_parent(&a.output)?;
     let logs = a.output.with_extension("logs");
     std::fs::create_dir_all(&logs).with_context(|| logs.display().to_string())?;
     let mut started = start(a, &scenario_args, &host, &join, &ids, &logs)?;

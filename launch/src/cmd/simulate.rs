@@ -22,7 +22,7 @@ pub fn run(a: &SimulateCmd) -> anyhow::Result<ExitCode> {
         p.kills.push((k.robot, k.step));
     }
     let p = &p;
-    super::ensure_parent(&a.output)?;
+    trellis_core::trace::create_parent(&a.output)?;
     let mut params = serde_json::json!({
         "ordering": map.ordering, "radius": p.radius, "failures": p.failures,
         "information": p.information, "comm_radius": p.comm_radius,

@@ -32,7 +32,7 @@ pub fn run(a: &ViewCmd) -> anyhow::Result<ExitCode> {
     let f = std::fs::File::open(&a.trace).with_context(|| a.trace.display().to_string())?;
     let d = data::build(BufReader::new(f), &a.trace.display().to_string(), false)?;
     let out = a.output.clone().unwrap_or_else(|| a.trace.with_extension("html"));
-    super::ensure_parent(&out)?;
+    trellis_core::trace::create_parent(&out)?;
     std::fs::write(&out, page(&d)).with_context(|| out.display().to_string())?;
     println!(
         "{}: {} steps, {} cells, {} robots; open {} in a browser",
