@@ -273,20 +273,40 @@ fn search(
     (f, targets)
 }
 
-/// The dense arrays one thread's searches share: a distance per face of
-/// the map's bounds, valid where its stamp is the search's. Written here
-/// rather than kept per robot: a dense field per robot of the
+/// The dense array one thread's searches share: per face of the map's
+/// bounds, the search's stamp in the high half and the face's distance in
+/// the low, so that one load tells whether and how far a face is settled.
+/// Written here rather than kept per robot: a dense field per robot of the
 /// 100,000-voxel box would be 5 MB each, and a hash map per search cost
-/// most of a step.
+/// most of a step. A query's stamp (`QUERY` set) marks the faces whose
+/// settling the search waits for.
 #[derive(Default)]
 struct Scratch {
-    stamp: Vec<u32>,
-    dist: Vec<u16>,
-    epoch: u32,
+    faces: Vec<u32>,
+    epoch: u16,
 }
+
+/// The mark of a face the search waits for, in a settled face's low half.
+const QUERY: u32 = 1 << 15;
 
 thread_local! {
     static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::new(Scratch::default());
+}
+
+impl Scratch {
+    /// A new stamp for a search over `faces` faces.
+    fn next_epoch(&mut self, faces: usize) -> u32 {
+        if self.faces.len() < faces {
+            self.faces = vec![0; faces];
+            self.epoch = 0;
+        }
+        self.epoch = self.epoch.wrapping_add(1);
+        if self.epoch == 0 {
+            self.faces.fill(0);
+            self.epoch = 1;
+        }
+        u32::from(self.epoch) << 16
+    }
 }
 
 /// Breadth-first search over the faces of `l` from `sources` (see
@@ -303,18 +323,7 @@ fn bfs(
 ) -> Field {
     SCRATCH.with(|cell| {
         let s = &mut *cell.borrow_mut();
-        let faces = l.capacity() * 6;
-        if s.stamp.len() < faces {
-            s.stamp = vec![0; faces];
-            s.dist = vec![0; faces];
-            s.epoch = 0;
-        }
-        s.epoch = s.epoch.wrapping_add(1);
-        if s.epoch == 0 {
-            s.stamp.fill(0);
-            s.epoch = 1;
-        }
-        let epoch = s.epoch;
+        let epoch = s.next_epoch(l.capacity() * 6);
         let bounds = *l.bounds();
         let clear = |p: Pose| {
             bounds.contains(p.body()) && (obstacles.is_empty() || obstacles.binary_search(&p.body()).is_err())
@@ -326,14 +335,34 @@ fn bfs(
         };
         let mut f = Field { valid: true, ..Field::default() };
         let mut q = VecDeque::new();
-        let mut pending: Vec<Pose> = queries.to_vec();
+        // The queries not settled yet; a face out of bounds never is.
+        let mut pending = 0usize;
+        let mut unreachable = false;
+        for &p in queries {
+            match face_index(l, p).filter(|_| clear(p)) {
+                Some(i) if s.faces[i] != epoch | QUERY => {
+                    s.faces[i] = epoch | QUERY;
+                    pending += 1;
+                }
+                Some(_) => {}
+                None => unreachable = true,
+            }
+        }
+        if unreachable {
+            // Some query can never be settled: the search runs to the end.
+            pending = usize::MAX;
+        }
         let mut stop_after = FAR;
         let mut lo = [i32::MAX; 3];
         let mut hi = [i32::MIN; 3];
-        // Settles `p` at `k`; whether that was the last query left.
-        let mut settle = |s: &mut Scratch, f: &mut Field, i: usize, p: Pose, k: u16| -> bool {
-            s.stamp[i] = epoch;
-            s.dist[i] = k;
+        // Settles `p` at `k` if it is not yet; whether it was, and whether
+        // it was the last query left.
+        let mut settle = |s: &mut Scratch, f: &mut Field, i: usize, p: Pose, k: u16| -> (bool, bool) {
+            let was = s.faces[i];
+            if was & 0xffff_0000 == epoch && was != epoch | QUERY {
+                return (false, false);
+            }
+            s.faces[i] = epoch | u32::from(k);
             for (a, v) in [p.foot.x, p.foot.y, p.foot.z].into_iter().enumerate() {
                 lo[a] = lo[a].min(v);
                 hi[a] = hi[a].max(v);
@@ -341,20 +370,23 @@ fn bfs(
             if kept(p) {
                 f.dist.insert(p, k);
             }
-            let before = pending.len();
-            pending.retain(|&x| x != p);
-            before != pending.len() && pending.is_empty()
+            let last = was == epoch | QUERY && {
+                pending -= 1;
+                pending == 0
+            };
+            (true, last)
         };
         for &p in sources {
             if !valid(p) {
                 continue;
             }
             let i = face_index(l, p).expect("a valid face is in bounds");
-            if s.stamp[i] != epoch {
+            let (new, last) = settle(s, &mut f, i, p, 0);
+            if new {
                 q.push_back((p, 0));
-                if settle(s, &mut f, i, p, 0) {
-                    stop_after = MARGIN;
-                }
+            }
+            if last {
+                stop_after = MARGIN;
             }
         }
         let mut expanded = 0;
@@ -376,11 +408,12 @@ fn bfs(
                     continue;
                 }
                 let i = face_index(l, np).expect("a face with its body in bounds has its foot in the grid");
-                if s.stamp[i] != epoch {
+                let (new, last) = settle(s, &mut f, i, np, k + 1);
+                if new {
                     q.push_back((np, k + 1));
-                    if settle(s, &mut f, i, np, k + 1) {
-                        stop_after = k + 1 + MARGIN;
-                    }
+                }
+                if last {
+                    stop_after = k + 1 + MARGIN;
                 }
             }
         }
