@@ -5,7 +5,7 @@
 use crate::{compile, Ordering};
 use anyhow::anyhow;
 use std::time::{Duration, Instant};
-use trellis_wire::{decode, Keys, NetArgs, ScenarioArgs, StepMsg};
+use trellis_wire::{decode, AuthArgs, Guard, Identity, Keys, Login, NetArgs, Reject, ScenarioArgs, StepMsg};
 use zenoh::sample::SampleKind;
 
 /// The options of `compiler` (and `trellis compiler`).
@@ -17,6 +17,9 @@ pub struct CompilerArgs {
     /// The run and its endpoints.
     #[command(flatten)]
     pub net: NetArgs,
+    /// Its credential.
+    #[command(flatten)]
+    pub auth: AuthArgs,
     /// The ordering: frontier, skeleton, frep, safe or auto.
     #[arg(long, default_value = "auto")]
     pub ordering: Ordering,
@@ -29,6 +32,7 @@ pub struct CompilerArgs {
 pub async fn serve(a: &CompilerArgs) -> anyhow::Result<u64> {
     let s = a.scenario.load()?;
     let keys: Keys = a.net.keys().map_err(|e| anyhow!(e))?;
+    let mut guard = a.auth.guard().map_err(|e| anyhow!(e))?;
     let t0 = Instant::now();
     let map = compile(&s, a.ordering);
     let bytes = map.to_bytes();
@@ -40,7 +44,8 @@ pub async fn serve(a: &CompilerArgs) -> anyhow::Result<u64> {
         bytes.len(),
         map.scenario_hash
     );
-    let session = trellis_wire::open(&a.net.joining(), Duration::from_secs(a.start_timeout))
+    let seal = guard.seal(&keys.map(), &bytes);
+    let session = trellis_wire::open(&a.net.joining(), &Login::of(&guard), Duration::from_secs(a.start_timeout))
         .await
         .map_err(|e| anyhow!("opening the zenoh session: {e}"))?;
     let z = |e: zenoh::Error| anyhow!("zenoh: {e}");
@@ -54,14 +59,14 @@ pub async fn serve(a: &CompilerArgs) -> anyhow::Result<u64> {
         tokio::select! {
             q = queries.recv_async() => {
                 let Ok(q) = q else { break };
-                if let Err(e) = q.reply(keys.map(), bytes.clone()).await {
+                if let Err(e) = q.reply(keys.map(), bytes.clone()).attachment(seal.clone()).await {
                     tracing::warn!("map reply: {e}");
                 }
                 served += 1;
             }
             s = steps.recv_async() => {
                 let Ok(s) = s else { break };
-                if let Ok(StepMsg::End(_)) = decode::<StepMsg>(&s.payload().to_bytes(), "step") {
+                if is_end(&s, &keys, &mut guard) {
                     break;
                 }
             }
@@ -76,20 +81,43 @@ pub async fn serve(a: &CompilerArgs) -> anyhow::Result<u64> {
             _ = shutdown.recv() => break,
         }
     }
+    if let Some(news) = guard.rejected.news() {
+        tracing::warn!("messages rejected: {news}");
+    }
     session.close().await.map_err(z)?;
     Ok(served)
 }
 
-/// Fetches the run's map from the compiler's queryable, trying again until
+/// Whether a step message is the server's End (one from anyone else is
+/// counted and ignored).
+fn is_end(s: &zenoh::sample::Sample, keys: &Keys, guard: &mut Guard) -> bool {
+    let (payload, seal) = trellis_wire::opened(s);
+    if !guard.admits(&keys.step(), &payload, seal.as_deref(), Identity::Server) {
+        return false;
+    }
+    match decode::<StepMsg>(&payload, "step") {
+        Ok(m) => matches!(m, StepMsg::End(_)),
+        Err(_) => {
+            guard.reject(Reject::Undecodable);
+            false
+        }
+    }
+}
+
+/// Fetches the run's map from the compiler's queryable (a reply not
+/// sealed by the compiler is counted and passed over), trying again until
 /// `patience` has passed (the compiler may still be compiling).
 pub async fn fetch_map(
     session: &zenoh::Session,
     keys: &Keys,
+    guard: &mut Guard,
     patience: Duration,
 ) -> anyhow::Result<crate::GradientMap> {
     let start = Instant::now();
+    let key = keys.map();
     loop {
-        if let Some(bytes) = trellis_wire::fetch(session, &keys.map()).await {
+        let take = |p: &[u8], seal: Option<&[u8]>| guard.admits(&key, p, seal, Identity::Compiler);
+        if let Some(bytes) = trellis_wire::fetch(session, &key, take).await {
             return crate::GradientMap::from_bytes(&bytes).map_err(|e| anyhow!("map: {e}"));
         }
         if start.elapsed() > patience {

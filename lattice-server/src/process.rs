@@ -16,7 +16,10 @@ use std::time::{Duration, Instant};
 use trellis_compiler::GradientMap;
 use trellis_core::Scenario;
 use trellis_core::{Action, Header, RobotAction, RobotId, Summary, TraceFile};
-use trellis_wire::{decode, encode, EndMsg, EventsMsg, IntentMsg, Keys, NetArgs, ScenarioArgs, StateMsg, StepMsg};
+use trellis_wire::{
+    decode, encode, AuthArgs, EndMsg, EventsMsg, Guard, Identity, IntentMsg, Keys, Login, NetArgs, Reject,
+    ScenarioArgs, StateMsg, StepMsg,
+};
 use zenoh::qos::CongestionControl;
 use zenoh::sample::SampleKind;
 
@@ -32,6 +35,14 @@ pub struct ServerArgs {
     /// The run and its endpoints.
     #[command(flatten)]
     pub net: NetArgs,
+    /// Its credential.
+    #[command(flatten)]
+    pub auth: AuthArgs,
+    /// As the run's router, admit only the processes in this zenoh user
+    /// dictionary (`user:password` lines; the launcher and `trellis
+    /// credentials` write it).
+    #[arg(long, value_name = "FILE")]
+    pub zenoh_users: Option<PathBuf>,
     /// Where to write the trace.
     #[arg(short, long, value_name = "TRACE", default_value = "out/run.jsonl")]
     pub output: PathBuf,
@@ -77,6 +88,8 @@ pub struct RunReport {
     pub cleared: Vec<(RobotId, u64)>,
     /// Steps that ended at the deadline with intents missing.
     pub late_steps: u64,
+    /// Messages the server turned away, by kind.
+    pub rejected: std::collections::BTreeMap<&'static str, u64>,
 }
 
 /// What the server says and hears on zenoh in one run.
@@ -89,6 +102,10 @@ struct Net {
     views: FxHashMap<RobotId, zenoh::pubsub::Publisher<'static>>,
     step: zenoh::pubsub::Publisher<'static>,
     events: zenoh::pubsub::Publisher<'static>,
+    /// Its seal and checks.
+    guard: Guard,
+    /// Every other process of the run, for what all of them read.
+    everyone: Vec<Identity>,
     /// The server's own liveliness token, held for the run.
     _token: zenoh::liveliness::LivelinessToken,
 }
@@ -99,8 +116,16 @@ fn z(e: zenoh::Error) -> anyhow::Error {
 
 impl Net {
     /// Opens the session and declares everything the server uses.
-    async fn open(a: &ServerArgs, keys: &Keys, ids: &[RobotId]) -> anyhow::Result<Self> {
-        let session = trellis_wire::open(&a.net.hosting(), Duration::from_secs(a.start_timeout))
+    async fn open(a: &ServerArgs, keys: &Keys, ids: &[RobotId], guard: Guard) -> anyhow::Result<Self> {
+        let mut login = Login::of(&guard);
+        login.dictionary = a.zenoh_users.clone();
+        if guard.is_secure()
+            && login.dictionary.is_none()
+            && matches!(a.net.hosting(), trellis_wire::Endpoints::Listen(_))
+        {
+            return Err(anyhow!("--zenoh-users FILE is required to host a run with credentials"));
+        }
+        let session = trellis_wire::open(&a.net.hosting(), &login, Duration::from_secs(a.start_timeout))
             .await
             .map_err(|e| anyhow!("opening the zenoh session: {e}"))?;
         let _token = session.liveliness().declare_token(keys.server_alive()).await.map_err(z)?;
@@ -117,18 +142,45 @@ impl Net {
         }
         let step = publisher(keys.step()).await?;
         let events = publisher(keys.events()).await?;
-        Ok(Net { session: session.clone(), keys: keys.clone(), alive, intents, state, views, step, events, _token })
+        let everyone = guard
+            .credential()
+            .map(|c| c.publics().identities().filter(|&w| w != Identity::Server).collect())
+            .unwrap_or_default();
+        let (keys, session) = (keys.clone(), session.clone());
+        Ok(Net { session, keys, alive, intents, state, views, step, events, guard, everyone, _token })
+    }
+
+    /// Puts `m` on `p` for every process of the run: paired with each
+    /// while they are few enough (one tag each checks in a microsecond,
+    /// where every agent checking a signature each step cost a tenth of
+    /// the steps per second with 32 agents), signed when they are more.
+    async fn put<T: Serialize>(&self, p: &zenoh::pubsub::Publisher<'static>, m: &T) -> anyhow::Result<()> {
+        let bytes = encode(m);
+        let seal = self.guard.seal_for(&self.everyone, p.key_expr().as_str(), &bytes);
+        p.put(bytes).attachment(seal).await.map_err(z)
+    }
+
+    /// Puts `m` on `p`, sealed for `to` alone.
+    async fn put_for<T: Serialize>(
+        &self,
+        p: &zenoh::pubsub::Publisher<'static>,
+        to: Identity,
+        m: &T,
+    ) -> anyhow::Result<()> {
+        let bytes = encode(m);
+        let seal = self.guard.seal_for(&[to], p.key_expr().as_str(), &bytes);
+        p.put(bytes).attachment(seal).await.map_err(z)
     }
 
     /// Waits until every robot's agent is up (its token declared once it
     /// has the map and its subscriptions), for at most `patience`: step 1
     /// must find them all, or the seeded run would not be the simulator's.
     /// The agents still absent then fail at step 1.
-    async fn await_agents(&self, roster: &mut Roster, patience: Duration) -> anyhow::Result<()> {
+    async fn await_agents(&mut self, roster: &mut Roster, patience: Duration) -> anyhow::Result<()> {
         let until = tokio::time::Instant::now() + patience;
         while !roster.all_up() {
             match tokio::time::timeout_at(until, self.alive.recv_async()).await {
-                Ok(Ok(s)) => note_liveliness(&s, roster),
+                Ok(Ok(s)) => note_liveliness(&s, roster, &mut self.guard),
                 Ok(Err(_)) => return Err(anyhow!("the liveliness subscription closed")),
                 Err(_) => break,
             }
@@ -143,10 +195,11 @@ impl Net {
     /// Announces a step (`begin`) and sends every robot whose agent is up
     /// its view.
     async fn announce(&self, auth: &mut Authority, roster: &Roster, begin: &StepMsg) -> anyhow::Result<()> {
-        self.step.put(encode(begin)).await.map_err(z)?;
+        self.put(&self.step, begin).await?;
         for v in auth.views() {
             if roster.is_up(v.view.me.id) {
-                self.views[&v.view.me.id].put(encode(&v)).await.map_err(z)?;
+                let id = v.view.me.id;
+                self.put_for(&self.views[&id], Identity::Robot(id), &v).await?;
             }
         }
         Ok(())
@@ -156,7 +209,7 @@ impl Net {
     /// has sent one or `deadline` has passed, answering state queries and
     /// following tokens meanwhile. `None` when a signal came.
     async fn collect(
-        &self,
+        &mut self,
         auth: &Authority,
         roster: &mut Roster,
         t: u64,
@@ -169,16 +222,16 @@ impl Net {
             tokio::select! {
                 s = self.intents.recv_async() => {
                     let Ok(s) = s else { break };
-                    note_intent(&s, t, &mut finals);
+                    note_intent(&s, t, &mut finals, &mut self.guard);
                 }
                 s = self.alive.recv_async() => {
                     if let Ok(s) = s {
-                        note_liveliness(&s, roster);
+                        note_liveliness(&s, roster, &mut self.guard);
                     }
                 }
                 q = self.state.recv_async() => {
                     if let Ok(q) = q {
-                        answer_state(&q, auth).await;
+                        answer_state(&q, auth, &self.guard).await;
                     }
                 }
                 _ = tokio::time::sleep_until(due) => break,
@@ -190,38 +243,64 @@ impl Net {
 
     /// Publishes a committed step: its events and, if it cleared robots,
     /// their leave.
-    async fn publish(&self, ev: EventsMsg, gone: Vec<RobotId>) -> anyhow::Result<()> {
+    async fn publish(&mut self, ev: EventsMsg, gone: Vec<RobotId>) -> anyhow::Result<()> {
         let t = ev.t;
-        self.events.put(encode(&ev)).await.map_err(z)?;
+        self.put(&self.events, &ev).await?;
         if !gone.is_empty() {
-            self.step.put(encode(&StepMsg::Cleared { t, robots: gone })).await.map_err(z)?;
+            self.put(&self.step, &StepMsg::Cleared { t, robots: gone }).await?;
+        }
+        if let Some(news) = self.guard.rejected.news() {
+            // One line per step, whatever came: a flood does not flood the log.
+            tracing::warn!("step {t}: messages rejected: {news}");
         }
         Ok(())
     }
 
-    /// Announces the end and closes the session.
-    async fn close(self, end: EndMsg) -> anyhow::Result<()> {
-        self.step.put(encode(&StepMsg::End(end))).await.map_err(z)?;
+    /// Announces the end and closes the session. The run is over by then:
+    /// a session that does not close cleanly (a flood can hold it) is
+    /// logged, not the run's failure.
+    async fn close(self, end: EndMsg) -> anyhow::Result<Guard> {
+        self.put(&self.step, &StepMsg::End(end)).await?;
         // Let the end announcement reach everyone before the router goes.
         tokio::time::sleep(Duration::from_millis(100)).await;
-        self.session.close().await.map_err(z)
-    }
-}
-
-/// Takes a final intent of step `t` when it is one, for the robot whose key
-/// it came on.
-fn note_intent(s: &zenoh::sample::Sample, t: u64, finals: &mut FxHashMap<RobotId, Action>) {
-    match decode::<IntentMsg>(&s.payload().to_bytes(), "intent") {
-        Ok(i) if i.t == t && i.round == 2 && Keys::robot_of(s.key_expr().as_str()) == Some(i.robot) => {
-            finals.insert(i.robot, i.action);
+        if let Err(e) = self.session.close().await {
+            tracing::warn!("closing the zenoh session: {e}");
         }
-        Ok(_) => {}
-        Err(e) => tracing::warn!("{}: {e}", s.key_expr()),
+        Ok(self.guard)
     }
 }
 
-/// Answers a query of the whole state.
-async fn answer_state(q: &zenoh::query::Query, auth: &Authority) {
+/// Takes a final intent of step `t` when it is one: sealed by the robot
+/// whose key it came on, of this step, the robot's first of the step.
+/// Anything else is counted by kind.
+fn note_intent(s: &zenoh::sample::Sample, t: u64, finals: &mut FxHashMap<RobotId, Action>, guard: &mut Guard) {
+    let key = s.key_expr().as_str();
+    let Some(id) = Keys::robot_of(key).filter(|&id| guard.knows_robot(id)) else {
+        return guard.reject(Reject::UnknownRobot);
+    };
+    let (payload, seal) = trellis_wire::opened(s);
+    let Ok(i) = decode::<IntentMsg>(&payload, "intent") else {
+        return guard.reject(Reject::Undecodable);
+    };
+    let verdict = match () {
+        _ if i.robot != id || i.round != 2 => Err(Reject::UnknownRobot),
+        _ if i.t < t => Err(Reject::Stale),
+        _ if i.t > t => Err(Reject::Ahead),
+        _ if finals.contains_key(&id) => Err(Reject::OverBound),
+        _ => Ok(()),
+    };
+    match verdict {
+        // The signature last: the cheap checks turn most garbage away first.
+        Ok(()) if guard.admits(key, &payload, seal.as_deref(), Identity::Robot(id)) => {
+            finals.insert(id, i.action);
+        }
+        Ok(()) => {}
+        Err(r) => guard.reject(r),
+    }
+}
+
+/// Answers a query of the whole state, sealed.
+async fn answer_state(q: &zenoh::query::Query, auth: &Authority, guard: &Guard) {
     let c = auth.configuration();
     let m = StateMsg {
         t: auth.t(),
@@ -230,15 +309,17 @@ async fn answer_state(q: &zenoh::query::Query, auth: &Authority) {
         robots: c.robots().to_vec(),
         complete: auth.is_complete(),
     };
-    if let Err(e) = q.reply(q.key_expr().clone(), encode(&m)).await {
+    let bytes = encode(&m);
+    let seal = guard.seal(q.key_expr().as_str(), &bytes);
+    if let Err(e) = q.reply(q.key_expr().clone(), bytes).attachment(seal).await {
         tracing::warn!("state reply: {e}");
     }
 }
 
 /// Fetches the map and checks it was compiled from `scenario`.
-async fn fetch_checked_map(net: &Net, scenario: &Scenario, patience: Duration) -> anyhow::Result<GradientMap> {
+async fn fetch_checked_map(net: &mut Net, scenario: &Scenario, patience: Duration) -> anyhow::Result<GradientMap> {
     let hash = trellis_compiler::map::scenario_hash(scenario);
-    let map = trellis_compiler::process::fetch_map(&net.session, &net.keys, patience).await?;
+    let map = trellis_compiler::process::fetch_map(&net.session, &net.keys, &mut net.guard, patience).await?;
     if map.scenario_hash != hash {
         return Err(anyhow!(
             "the compiler serves a map of another scenario (hash {:016x}, expected {hash:016x})",
@@ -304,10 +385,11 @@ pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
     let ids: Vec<RobotId> = scenario.robots.iter().map(|r| r.id).collect();
     let start = Instant::now();
     let patience = Duration::from_secs(a.start_timeout);
-    let net = Net::open(a, &keys, &ids).await?;
+    let guard = a.auth.guard().map_err(|e| anyhow!(e))?;
+    let mut net = Net::open(a, &keys, &ids, guard).await?;
     // The map tells which ordering the compiler chose, and proves it was
     // compiled from the same scenario.
-    let map = fetch_checked_map(&net, &scenario, patience).await?;
+    let map = fetch_checked_map(&mut net, &scenario, patience).await?;
     let mut auth = Authority::new(scenario.clone(), &map, a.sim.failures, a.sim.seed, a.sim.radius)
         .inform(a.sim.information, a.sim.comm_radius);
     let mut roster = Roster::new(ids.clone(), a.missed_steps);
@@ -345,9 +427,11 @@ pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
     let loop_s = loop_start.elapsed().as_secs_f64();
     let mut summary = auth.metrics().summary(0);
     summary.wall_ms = start.elapsed().as_millis() as u64;
-    net.close(EndMsg { t: auth.t(), stopped: stopped.clone(), summary }).await?;
+    let guard = net.close(EndMsg { t: auth.t(), stopped: stopped.clone(), summary }).await?;
     trace.commit(&summary).with_context(|| a.output.display().to_string())?;
-    Ok(report(a, &keys, &auth, roster, stopped, summary, step_ms, loop_s))
+    let mut r = report(a, &keys, &auth, roster, stopped, summary, step_ms, loop_s);
+    r.rejected = guard.rejected.nonzero();
+    Ok(r)
 }
 
 /// The run's report.
@@ -377,12 +461,15 @@ fn report(
         failed: auth.failed(),
         cleared: roster.cleared_report,
         late_steps: roster.late_steps,
+        rejected: Default::default(),
     }
 }
 
-/// Follows the agents' liveliness tokens.
-fn note_liveliness(s: &zenoh::sample::Sample, roster: &mut Roster) {
-    let Some(id) = Keys::robot_of(s.key_expr().as_str()) else { return };
+/// Follows the agents' liveliness tokens: only the run's robots' count.
+fn note_liveliness(s: &zenoh::sample::Sample, roster: &mut Roster, guard: &mut Guard) {
+    let Some(id) = Keys::robot_of(s.key_expr().as_str()).filter(|&id| roster.has(id)) else {
+        return guard.reject(Reject::UnknownRobot);
+    };
     match s.kind() {
         SampleKind::Put => roster.up(id),
         SampleKind::Delete => {

@@ -56,9 +56,15 @@ impl Roster {
         }
     }
 
-    /// Robot `id`'s agent declared its token (ignored once it is cleared).
+    /// Whether robot `id` is one of the run's.
+    pub fn has(&self, id: RobotId) -> bool {
+        self.ids.contains(&id)
+    }
+
+    /// Robot `id`'s agent declared its token (ignored once it is cleared,
+    /// and for a robot not in the run, which no step may wait for).
     pub fn up(&mut self, id: RobotId) {
-        if !self.cleared.contains(&id) {
+        if self.has(id) && !self.cleared.contains(&id) {
             self.alive.insert(id);
         }
     }

@@ -32,6 +32,8 @@ pub enum Command {
     Experiments(crate::cmd::experiments::ExperimentsCmd),
     /// Measure: the multi-process swarm (`bench run`) or the planner (`bench planner`).
     Bench(crate::cmd::bench::BenchCmd),
+    /// Write a run's credential files from its secret, for runs across hosts.
+    Credentials(crate::cmd::credentials::CredentialsCmd),
     /// Print every message of a run's zenoh topics, decoded, one line each.
     Topics(crate::cmd::topics::TopicsCmd),
     /// A process of a run: the lattice-server (as the `lattice-server` binary).

@@ -20,6 +20,7 @@ fn main() -> ExitCode {
         Command::Simulate(a) => cmd::simulate::run(a),
         Command::Run(a) => cmd::run::run(a),
         Command::Topics(a) => cmd::topics::run(a),
+        Command::Credentials(a) => cmd::credentials::run(a),
         Command::Bench(a) => cmd::bench::run(a),
         Command::View(a) => cmd::view::run(a),
         Command::Experiments(a) => cmd::experiments::run(a),
@@ -47,6 +48,7 @@ fn writes_only_to_the_terminal(c: &Command) -> bool {
             | Command::Plan(_)
             | Command::Simulate(_)
             | Command::Topics(_)
+            | Command::Credentials(_)
             | Command::Bench(_)
             | Command::Experiments(_)
     )

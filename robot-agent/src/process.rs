@@ -19,7 +19,7 @@ use trellis_core::Robot;
 use trellis_core::{Action, RobotId};
 use trellis_wire::gossip::Round1Msg;
 use trellis_wire::ViewMsg;
-use trellis_wire::{decode, encode, IntentMsg, Keys, NetArgs, StepMsg};
+use trellis_wire::{decode, encode, AuthArgs, Guard, Identity, IntentMsg, Keys, Login, NetArgs, Reject, StepMsg};
 use zenoh::qos::CongestionControl;
 use zenoh::sample::SampleKind;
 
@@ -29,6 +29,9 @@ pub struct AgentArgs {
     /// The run and its endpoints.
     #[command(flatten)]
     pub net: NetArgs,
+    /// Its credential (the robot's own: it signs as that robot only).
+    #[command(flatten)]
+    pub auth: AuthArgs,
     /// The robot this process is.
     #[arg(long, value_name = "ID")]
     pub robot: RobotId,
@@ -89,6 +92,8 @@ struct Agent {
     /// The step of the last view.
     now: u64,
     crash_at: Option<u64>,
+    /// Its seal and checks.
+    guard: Guard,
 }
 
 /// What woke the agent.
@@ -111,10 +116,16 @@ impl Agent {
     async fn connect(a: &AgentArgs) -> anyhow::Result<Self> {
         let keys = a.net.keys().map_err(|e| anyhow!(e))?;
         let me = a.robot;
+        let mut guard = a.auth.guard().map_err(|e| anyhow!(e))?;
+        if guard.credential().is_some_and(|c| c.who() != Identity::Robot(me)) {
+            let who = guard.credential().map(|c| c.who().to_string()).unwrap_or_default();
+            return Err(anyhow!("--robot {me}: the credential is {who}'s"));
+        }
         let patience = Duration::from_secs(a.start_timeout);
-        let session = trellis_wire::open(&a.net.joining(), patience)
+        let session = trellis_wire::open(&a.net.joining(), &Login::of(&guard), patience)
             .await
             .map_err(|e| anyhow!("robot {me}: opening the zenoh session: {e}"))?;
+        refuse_a_second_agent(&session, &keys, me).await?;
         let views = session.declare_subscriber(keys.view(me)).await.map_err(z)?;
         let intents = crate::zones::Zones::new(&session, &keys).await.map_err(z)?;
         let steps = session.declare_subscriber(keys.step()).await.map_err(z)?;
@@ -126,7 +137,7 @@ impl Agent {
             .await
             .map_err(z)?;
         let start = Instant::now();
-        let map = trellis_compiler::process::fetch_map(&session, &keys, patience)
+        let map = trellis_compiler::process::fetch_map(&session, &keys, &mut guard, patience)
             .await
             .map_err(|e| anyhow!("robot {me}: {e}"))?;
         tracing::info!(
@@ -157,6 +168,7 @@ impl Agent {
             gone: Vec::new(),
             now: 0,
             crash_at: a.crash_at,
+            guard,
         })
     }
 
@@ -179,7 +191,7 @@ impl Agent {
             Event::View(Some(s)) => self.on_view(&s).await?,
             Event::Intent(s) => {
                 if let Some(s) = s {
-                    note_intent(&s, &mut self.heard, self.now)
+                    note_intent(&s, &mut self.heard, self.now, &mut self.guard)
                 }
             }
             Event::Agent(s) => {
@@ -201,7 +213,11 @@ impl Agent {
     /// A step announcement: its deadline, the end, or robots cleared.
     fn on_step(&mut self, s: &zenoh::sample::Sample) -> anyhow::Result<Option<Exit>> {
         let me = self.me;
-        match decode::<StepMsg>(&s.payload().to_bytes(), "step") {
+        let (payload, seal) = trellis_wire::opened(s);
+        if !self.guard.admits(&self.keys.step(), &payload, seal.as_deref(), Identity::Server) {
+            return Ok(None);
+        }
+        match decode::<StepMsg>(&payload, "step") {
             Ok(StepMsg::Begin { scenario_hash, deadline_ms, .. }) => {
                 if scenario_hash != self.map.scenario_hash {
                     return Err(anyhow!(
@@ -214,7 +230,7 @@ impl Agent {
             Ok(StepMsg::End(_)) => return Ok(Some(Exit::Ended)),
             Ok(StepMsg::Cleared { t, robots }) if robots.contains(&me) => return Ok(Some(Exit::Cleared(t))),
             Ok(StepMsg::Cleared { .. }) => {}
-            Err(e) => tracing::warn!("robot {me}: {e}"),
+            Err(_) => self.guard.reject(Reject::Undecodable),
         }
         Ok(None)
     }
@@ -222,17 +238,25 @@ impl Agent {
     /// A view: one step of the robot, round 1 to round 2.
     async fn on_view(&mut self, s: &zenoh::sample::Sample) -> anyhow::Result<()> {
         let me = self.me;
-        let msg: ViewMsg = match decode(&s.payload().to_bytes(), "view") {
+        let (payload, seal) = trellis_wire::opened(s);
+        if !self.guard.admits(&self.keys.view(me), &payload, seal.as_deref(), Identity::Server) {
+            return Ok(());
+        }
+        let msg: ViewMsg = match decode(&payload, "view") {
             Ok(v) => v,
-            Err(e) => {
-                tracing::warn!("robot {me}: {e}");
+            Err(_) => {
+                self.guard.reject(Reject::Undecodable);
                 return Ok(());
             }
         };
         let view = &msg.view;
         if view.me.id != me || view.t <= self.now {
-            tracing::warn!("robot {me}: a view of robot {} at step {} dropped", view.me.id, view.t);
+            self.guard.reject(if view.me.id != me { Reject::UnknownRobot } else { Reject::Stale });
             return Ok(());
+        }
+        if let Some(news) = self.guard.rejected.news() {
+            // One line per step, whatever came: a flood does not flood the log.
+            tracing::warn!("robot {me}: step {}: messages rejected: {news}", view.t);
         }
         self.now = view.t;
         if self.crash_at == Some(view.t) {
@@ -251,7 +275,15 @@ impl Agent {
         let first = Round1Msg { t, robot: me, action: proposal.first(), news };
         let zone = trellis_wire::keys::zone_of(view.me.body());
         let key = self.keys.zone_intent(zone);
-        self.session.put(key, encode(&first)).congestion_control(CongestionControl::Block).await.map_err(z)?;
+        let bytes = encode(&first);
+        // For the robots that wait for it: those in view and in radio range
+        // (both relations are symmetric among live robots).
+        let mut to: Vec<Identity> = view.robots.iter().filter(|r| !r.failed).map(|r| Identity::Robot(r.id)).collect();
+        to.extend(msg.hears.iter().map(|&id| Identity::Robot(id)));
+        to.sort_unstable();
+        to.dedup();
+        let seal = self.guard.seal_for(&to, &key, &bytes);
+        self.session.put(key, bytes).attachment(seal).congestion_control(CongestionControl::Block).await.map_err(z)?;
         self.heard.retain(|&(ht, _), _| ht >= t);
         self.await_round1(&msg).await;
         let local: Vec<(RobotId, Action)> =
@@ -269,7 +301,9 @@ impl Agent {
         // Before the round-2 intent: see the zones module.
         let hearing = view.radius.max(msg.comm_radius.clamp(0, trellis_wire::gossip::MAX_COMM_RADIUS));
         self.intents.follow(&self.session, &self.keys, view.me.body(), hearing).await.map_err(z)?;
-        self.fin_out.put(encode(&IntentMsg { t, round: 2, robot: me, action: fin })).await.map_err(z)?;
+        let bytes = encode(&IntentMsg { t, round: 2, robot: me, action: fin });
+        let seal = self.guard.seal_for(&[Identity::Server], self.fin_out.key_expr().as_str(), &bytes);
+        self.fin_out.put(bytes).attachment(seal).await.map_err(z)?;
         self.last = Some((view.me, t, fin));
         Ok(())
     }
@@ -286,7 +320,7 @@ impl Agent {
         while waiting.iter().any(|id| !self.heard.contains_key(&(t, *id)) && !self.gone.contains(id)) {
             tokio::select! {
                 s = self.intents.recv() => match s {
-                    Some(s) => note_intent(&s, &mut self.heard, self.now),
+                    Some(s) => note_intent(&s, &mut self.heard, self.now, &mut self.guard),
                     None => break,
                 },
                 s = self.agents.recv_async() => {
@@ -318,6 +352,9 @@ pub async fn run(a: &AgentArgs) -> anyhow::Result<Exit> {
     if agent.intents.dropped() > 0 {
         tracing::warn!("robot {}: {} round-1 intents dropped (queue full)", agent.me, agent.intents.dropped());
     }
+    if agent.guard.rejected.total() > 0 {
+        tracing::warn!("robot {}: messages rejected in all: {:?}", agent.me, agent.guard.rejected.nonzero());
+    }
     drop(token);
     agent.session.close().await.map_err(z)?;
     Ok(exit)
@@ -336,17 +373,53 @@ fn note_agent(s: &zenoh::sample::Sample, gone: &mut Vec<RobotId>) {
 /// one's from at most [`crate::zones::QUEUE`] robots each.
 const HEARD: usize = 2 * crate::zones::QUEUE;
 
-/// Keeps a round-1 message (the first one of a robot in a step). Only this
-/// step's and the next one's are kept (`now`: the step of the last view),
-/// and at most [`HEARD`] of them.
-fn note_intent(s: &zenoh::sample::Sample, heard: &mut BTreeMap<(u64, RobotId), Round1Msg>, now: u64) {
-    match decode::<Round1Msg>(&s.payload().to_bytes(), "round-1 intent") {
-        Ok(i) if i.t >= now && i.t <= now + 1 && heard.len() < HEARD => {
-            heard.entry((i.t, i.robot)).or_insert(i);
+/// Keeps a round-1 message: the first one sealed by its robot in a step.
+/// Only this step's and the next one's are kept (`now`: the step of the
+/// last view), and at most [`HEARD`] of them. The signature is checked
+/// before the message takes its robot's place for the step, so a forgery
+/// cannot keep the robot's own message out.
+fn note_intent(
+    s: &zenoh::sample::Sample,
+    heard: &mut BTreeMap<(u64, RobotId), Round1Msg>,
+    now: u64,
+    guard: &mut Guard,
+) {
+    let (payload, seal) = trellis_wire::opened(s);
+    let Ok(i) = decode::<Round1Msg>(&payload, "round-1 intent") else {
+        return guard.reject(Reject::Undecodable);
+    };
+    let verdict = match () {
+        _ if i.t < now => Err(Reject::Stale),
+        _ if i.t > now + 1 => Err(Reject::Ahead),
+        _ if !guard.knows_robot(i.robot) => Err(Reject::UnknownRobot),
+        // The same message again (two subscriptions overlap while the
+        // agent changes zones) is no rejection.
+        _ if heard.get(&(i.t, i.robot)) == Some(&i) => return,
+        _ if heard.len() >= HEARD || heard.contains_key(&(i.t, i.robot)) => Err(Reject::OverBound),
+        _ => Ok(()),
+    };
+    let verdict =
+        verdict.and_then(|()| guard.check(s.key_expr().as_str(), &payload, seal.as_deref(), Identity::Robot(i.robot)));
+    match verdict {
+        Ok(()) => {
+            heard.insert((i.t, i.robot), i);
         }
-        Ok(_) => {}
-        Err(e) => tracing::warn!("{}: {e}", s.key_expr()),
+        // Meant for other robots: a zone carries every robot's in it.
+        Err(Reject::NotAddressed) => {}
+        Err(r) => guard.reject(r),
     }
+}
+
+/// Refuses to be a robot's second agent: another process holding the
+/// robot's liveliness token is its agent already.
+async fn refuse_a_second_agent(session: &zenoh::Session, keys: &Keys, me: RobotId) -> anyhow::Result<()> {
+    let replies = session.liveliness().get(keys.alive(me)).timeout(Duration::from_millis(300)).await.map_err(z)?;
+    while let Ok(reply) = replies.recv_async().await {
+        if reply.result().is_ok() {
+            return Err(anyhow!("robot {me} has an agent already (its token {} is held)", keys.alive(me)));
+        }
+    }
+    Ok(())
 }
 
 /// The agent process, from its parsed options to its exit status (the

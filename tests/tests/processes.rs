@@ -161,6 +161,8 @@ fn a_late_agent_fetches_the_map_from_the_queryable() {
     let port = free_port();
     let listen = format!("tcp/127.0.0.1:{port}");
     let log = |name: &str| std::fs::File::create(dir.join(name)).unwrap();
+    let creds = credentials(&dir, TEST4);
+    let cred = |who: &str| creds.join(format!("{who}.toml")).display().to_string();
     let mut procs = Reaper(Vec::new());
     let spawn = |exe: &str, args: &[&str], logname: &str| {
         Command::new(bin(exe))
@@ -171,22 +173,33 @@ fn a_late_agent_fetches_the_map_from_the_queryable() {
             .spawn()
             .unwrap_or_else(|e| panic!("{exe}: {e}"))
     };
+    let users = creds.join("zenoh-users.txt").display().to_string();
     let server = Command::new(bin("lattice-server"))
         .args([TEST4, "--run", "late", "--listen", &listen, "-o", trace.to_str().unwrap()])
+        .args(["--credential", &cred("server"), "--zenoh-users", &users])
         .current_dir(repo())
         .stdout(Stdio::piped())
         .stderr(log("server.log"))
         .spawn()
         .unwrap();
     procs.0.push(server);
-    procs.0.push(spawn("compiler", &[TEST4, "--run", "late", "--connect", &listen], "compiler.log"));
+    procs.0.push(spawn(
+        "compiler",
+        &[TEST4, "--run", "late", "--connect", &listen, "--credential", &cred("compiler")],
+        "compiler.log",
+    ));
+    let agent = |id: &str| {
+        let c = cred(&format!("robot-{id}"));
+        let args = ["--run", "late", "--robot", id, "--connect", &listen, "--credential", &c];
+        spawn("robot-agent", &args, &format!("agent{id}.log"))
+    };
     for id in ["0", "1", "2"] {
-        procs.0.push(spawn("robot-agent", &["--run", "late", "--robot", id, "--connect", &listen], "agent.log"));
+        procs.0.push(agent(id));
     }
     // The map was served long before this agent starts: it can only have it
     // from the queryable.
     std::thread::sleep(Duration::from_millis(1500));
-    procs.0.push(spawn("robot-agent", &["--run", "late", "--robot", "3", "--connect", &listen], "agent3.log"));
+    procs.0.push(agent("3"));
     let st = wait_for(&mut procs.0[0], Duration::from_secs(60), "the lattice-server");
     let mut report = String::new();
     std::io::Read::read_to_string(procs.0[0].stdout.as_mut().unwrap(), &mut report).unwrap();
@@ -256,11 +269,23 @@ fn a_run_joins_an_outside_router_with_connect() {
     let run = dir.join("run.jsonl");
     let port = free_port();
     let endpoint = format!("tcp/127.0.0.1:{port}");
-    let router = trellis().args(["router", "--listen", &endpoint]).stderr(Stdio::null()).spawn().unwrap();
+    // The hosts share the run's secret; the router admits the processes
+    // whose credentials it makes.
+    let creds = credentials(&dir, TEST4);
+    let users = creds.join("zenoh-users.txt");
+    let router = trellis()
+        .args(["router", "--listen", &endpoint])
+        .arg("--zenoh-users")
+        .arg(&users)
+        .stderr(Stdio::null())
+        .spawn();
+    let router = router.unwrap();
     let mut guard = Reaper(vec![router]);
     // Two agents here, two started by hand as if on another host.
     let mut launcher = trellis()
         .args(["run", TEST4, "--connect", &endpoint, "--run", "hosts", "--local-agents", "2", "-q"])
+        .arg("--secret")
+        .arg(dir.join("secret"))
         .arg("-o")
         .arg(&run)
         .stdout(Stdio::null())
@@ -272,6 +297,8 @@ fn a_run_joins_an_outside_router_with_connect() {
         remote.push(
             Command::new(bin("robot-agent"))
                 .args(["--run", "hosts", "--robot", id, "--connect", &endpoint])
+                .arg("--credential")
+                .arg(creds.join(format!("robot-{id}.toml")))
                 .stderr(Stdio::null())
                 .spawn()
                 .unwrap(),
@@ -372,4 +399,20 @@ fn with_failures_drawn_by_the_server_the_process_run_matches_the_simulator_step_
     assert_eq!(a, b, "the same steps, failures and clears");
     let text = a.join("\n");
     assert!(text.contains("robot_failed") && text.contains(r#""op":"clear""#), "a run with failures and clears");
+}
+
+/// The credentials of a run of `scenario` in `dir/credentials`, from a new
+/// secret in `dir/secret` (`trellis credentials`).
+fn credentials(dir: &std::path::Path, scenario: &str) -> std::path::PathBuf {
+    let out = dir.join("credentials");
+    let st = trellis()
+        .args(["credentials", scenario, "--secret"])
+        .arg(dir.join("secret"))
+        .arg("--out")
+        .arg(&out)
+        .stdout(Stdio::null())
+        .status()
+        .unwrap();
+    assert!(st.success(), "trellis credentials");
+    out
 }

@@ -43,6 +43,30 @@ impl ScenarioArgs {
     }
 }
 
+/// Who the process is in its run: its credential, or none at all.
+#[derive(Args, Debug, Clone, Default)]
+pub struct AuthArgs {
+    /// This process's credential file (the launcher writes one per process;
+    /// `trellis credentials` writes them for runs across hosts).
+    #[arg(long, value_name = "FILE")]
+    pub credential: Option<PathBuf>,
+    /// Run without credentials: nothing signed or checked, the router open
+    /// to anyone who reaches it. A baseline to measure their cost.
+    #[arg(long, conflicts_with = "credential")]
+    pub insecure: bool,
+}
+
+impl AuthArgs {
+    /// The process's guard; an error names the credential file and field.
+    pub fn guard(&self) -> Result<crate::Guard, String> {
+        match (&self.credential, self.insecure) {
+            (Some(p), _) => crate::Credential::load(p).map(crate::Guard::new),
+            (None, true) => Ok(crate::Guard::insecure()),
+            (None, false) => Err("--credential FILE is required (or --insecure, to run without credentials)".into()),
+        }
+    }
+}
+
 /// How long a process of a run waits for the router, the map and (the
 /// server) every agent, in seconds, when told nothing.
 pub const DEFAULT_START_TIMEOUT_S: u64 = 60;

@@ -4,7 +4,8 @@
 //! a run ([`Keys`]), the messages and their bincode form ([`msg`]): the
 //! step announcements, a robot's [`view`] and the guidance the oracle adds
 //! to it, where the order stands ([`front`]), the robots' round-1 news
-//! ([`gossip`]). With the `process` feature, also what every process does
+//! ([`gossip`]), who may say what ([`credential`]), how it is sealed
+//! ([`seal`]) and each process's check of it ([`guard`]). With the `process` feature, also what every process does
 //! the same way: its command-line options (`args`), its logs (`logging`),
 //! its zenoh session (`session`) and its shutdown signal (`shutdown`).
 //!
@@ -15,12 +16,15 @@
 
 #[cfg(feature = "process")]
 pub mod args;
+pub mod credential;
 pub mod front;
 pub mod gossip;
+pub mod guard;
 pub mod keys;
 #[cfg(feature = "process")]
 pub mod logging;
 pub mod msg;
+pub mod seal;
 #[cfg(feature = "process")]
 pub mod session;
 #[cfg(feature = "process")]
@@ -28,13 +32,16 @@ pub mod shutdown;
 pub mod view;
 
 #[cfg(feature = "process")]
-pub use args::{NetArgs, ScenarioArgs};
+pub use args::{AuthArgs, NetArgs, ScenarioArgs};
+pub use credential::{Credential, Identity, Publics, RunSecret};
 pub use front::Front;
 pub use gossip::{Digest, Round1Msg};
+pub use guard::Guard;
 pub use keys::Keys;
 pub use msg::{decode, encode, EndMsg, EventsMsg, IntentMsg, StateMsg, StepMsg, WireError};
+pub use seal::{Reject, Rejections};
 #[cfg(feature = "process")]
-pub use session::{fetch, free_port, open, run_process, runtime, Endpoints};
+pub use session::{fetch, free_port, open, opened, run_process, runtime, Endpoints, Login};
 #[cfg(feature = "process")]
 pub use shutdown::Shutdown;
 pub use view::{Guidance, View, ViewMsg};

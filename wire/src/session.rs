@@ -12,10 +12,35 @@ pub enum Endpoints {
     Connect(Vec<String>),
 }
 
+/// How a process proves to the run's router that it belongs to the run
+/// (zenoh's user-password authentication): a router without it takes
+/// anyone who reaches its endpoint.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Login {
+    /// This process's user and password.
+    pub user: Option<(String, String)>,
+    /// The router's dictionary of every process's (`user:password` lines).
+    pub dictionary: Option<std::path::PathBuf>,
+}
+
+impl Login {
+    /// The login of the process `guard` is of (none in an insecure run).
+    pub fn of(guard: &crate::Guard) -> Self {
+        Login { user: guard.credential().map(|c| c.zenoh_login()), dictionary: None }
+    }
+}
+
 impl Endpoints {
     /// The zenoh configuration.
-    pub fn config(&self) -> zenoh::Result<zenoh::Config> {
+    pub fn config(&self, login: &Login) -> zenoh::Result<zenoh::Config> {
         let mut c = zenoh::Config::default();
+        if let Some((user, password)) = &login.user {
+            c.insert_json5("transport/auth/usrpwd/user", &format!("{user:?}"))?;
+            c.insert_json5("transport/auth/usrpwd/password", &format!("{password:?}"))?;
+        }
+        if let Some(d) = &login.dictionary {
+            c.insert_json5("transport/auth/usrpwd/dictionary_file", &format!("{:?}", d.display().to_string()))?;
+        }
         let list = |v: &[String]| serde_json_list(v);
         match self {
             Endpoints::Listen(l) => {
@@ -43,10 +68,10 @@ fn serde_json_list(v: &[String]) -> String {
 /// Opens a session. A client retries until `patience` has passed, because
 /// the router it joins may still be starting (client mode fails at once
 /// when nothing listens yet).
-pub async fn open(e: &Endpoints, patience: Duration) -> zenoh::Result<zenoh::Session> {
+pub async fn open(e: &Endpoints, login: &Login, patience: Duration) -> zenoh::Result<zenoh::Session> {
     let start = Instant::now();
     loop {
-        match zenoh::open(e.config()?).await {
+        match zenoh::open(e.config(login)?).await {
             Ok(s) => return Ok(s),
             Err(err) if matches!(e, Endpoints::Connect(_)) && start.elapsed() < patience => {
                 tracing::debug!("waiting for the router: {err}");
@@ -63,12 +88,26 @@ pub fn free_port() -> std::io::Result<u16> {
     Ok(std::net::TcpListener::bind("127.0.0.1:0")?.local_addr()?.port())
 }
 
-/// The first reply to a get on `key`, if one comes within a second.
-pub async fn fetch(session: &zenoh::Session, key: &str) -> Option<Vec<u8>> {
+/// A sample's payload and the seal attached to it.
+pub fn opened(s: &zenoh::sample::Sample) -> (Vec<u8>, Option<Vec<u8>>) {
+    (s.payload().to_bytes().into_owned(), s.attachment().map(|a| a.to_bytes().into_owned()))
+}
+
+/// The first reply to a get on `key` that `take` accepts (given the
+/// payload and its seal), if one comes within a second: a reply from a
+/// process not entitled to answer does not hide the right one.
+pub async fn fetch(
+    session: &zenoh::Session,
+    key: &str,
+    mut take: impl FnMut(&[u8], Option<&[u8]>) -> bool,
+) -> Option<Vec<u8>> {
     let replies = session.get(key).timeout(Duration::from_secs(1)).await.ok()?;
     while let Ok(reply) = replies.recv_async().await {
         if let Ok(sample) = reply.result() {
-            return Some(sample.payload().to_bytes().into_owned());
+            let (payload, seal) = opened(sample);
+            if take(&payload, seal.as_deref()) {
+                return Some(payload);
+            }
         }
     }
     None

@@ -96,37 +96,57 @@ fn bench_run(a: &BenchRun) -> anyhow::Result<ExitCode> {
         a.information,
         trellis_wire::gossip::MAX_DIGEST_BYTES
     );
-    println!("| agents | steps | steps/s | step p50 ms | step p99 ms | agent RSS mean MiB | agent RSS max MiB |");
-    println!("|---:|---:|---:|---:|---:|---:|---:|");
+    println!(
+        "Each count runs twice: with credentials (messages sealed and checked, the router admitting the run's \
+         processes only) and with --insecure (nothing signed or checked)."
+    );
+    println!(
+        "| agents | steps | steps/s | step p50 ms | step p99 ms | agent RSS mean MiB | agent RSS max MiB | \
+         steps/s insecure | step p50 ms insecure | with / without |"
+    );
+    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for &n in &a.agents {
-        let trace = a.out.join(format!("run-{n}.jsonl"));
-        let st = std::process::Command::new(&exe)
-            .arg("run")
-            .arg(&a.scenario)
-            .args(["--information", a.information.name()])
-            .args(["--agents", &n.to_string(), "--max-steps", &a.steps.to_string(), "-q", "-o"])
-            .arg(&trace)
-            .stdout(std::process::Stdio::null())
-            .stderr(std::process::Stdio::null())
-            .status()
-            .context("starting trellis run")?;
-        let summary = trace.with_extension("summary.json");
-        let text = std::fs::read_to_string(&summary)
-            .with_context(|| format!("{} (trellis run exited with {st})", summary.display()))?;
-        let r: serde_json::Value = serde_json::from_str(&text).with_context(|| summary.display().to_string())?;
-        let s = &r["server"];
+        let secure = one_run(&exe, a, n, false)?;
+        let open = one_run(&exe, a, n, true)?;
+        let s = &secure["server"];
         let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
         println!(
-            "| {n} | {} | {:.0} | {:.2} | {:.2} | {:.1} | {:.1} |",
+            "| {n} | {} | {:.0} | {:.2} | {:.2} | {:.1} | {:.1} | {:.0} | {:.2} | {:.2} |",
             s["summary"]["makespan"],
             f(&s["steps_per_s"]),
             f(&s["step_ms_p50"]),
             f(&s["step_ms_p99"]),
-            f(&r["agent_rss_mib_mean"]),
-            f(&r["agent_rss_mib_max"]),
+            f(&secure["agent_rss_mib_mean"]),
+            f(&secure["agent_rss_mib_max"]),
+            f(&open["server"]["steps_per_s"]),
+            f(&open["server"]["step_ms_p50"]),
+            f(&s["steps_per_s"]) / f(&open["server"]["steps_per_s"]),
         );
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// One `trellis run` of `n` agents; its summary.
+fn one_run(exe: &std::path::Path, a: &BenchRun, n: usize, insecure: bool) -> anyhow::Result<serde_json::Value> {
+    let trace = a.out.join(format!("run-{n}{}.jsonl", if insecure { "-insecure" } else { "" }));
+    let mut c = std::process::Command::new(exe);
+    c.arg("run")
+        .arg(&a.scenario)
+        .args(["--information", a.information.name()])
+        .args(["--agents", &n.to_string(), "--max-steps", &a.steps.to_string(), "-q", "-o"])
+        .arg(&trace);
+    if insecure {
+        c.arg("--insecure");
+    }
+    let st = c
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .status()
+        .context("starting trellis run")?;
+    let summary = trace.with_extension("summary.json");
+    let text = std::fs::read_to_string(&summary)
+        .with_context(|| format!("{} (trellis run exited with {st})", summary.display()))?;
+    serde_json::from_str(&text).with_context(|| summary.display().to_string())
 }
 
 fn bench_planner(a: &BenchPlanner) -> anyhow::Result<ExitCode> {

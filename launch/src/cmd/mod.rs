@@ -1,6 +1,7 @@
 //! One module a subcommand.
 
 pub mod bench;
+pub mod credentials;
 pub mod experiments;
 pub mod plan;
 pub mod process;

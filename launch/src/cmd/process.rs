@@ -25,6 +25,11 @@ pub struct RouterArgs {
     /// Where to listen.
     #[arg(long, value_name = "ENDPOINT", default_value = trellis_wire::args::DEFAULT_ENDPOINT)]
     pub listen: Vec<String>,
+    /// Admit only the processes in this zenoh user dictionary (`user:password`
+    /// lines, as `trellis credentials` writes it); without it the router
+    /// admits anyone who reaches it.
+    #[arg(long, value_name = "FILE")]
+    pub zenoh_users: Option<std::path::PathBuf>,
 }
 
 /// `trellis router`: a bare zenoh router, for runs whose processes join one
@@ -38,7 +43,8 @@ pub fn router(a: &RouterArgs) -> anyhow::Result<ExitCode> {
         // router by default, exit 143, instead of closing it).
         let mut shutdown = trellis_wire::Shutdown::listen()?;
         let e = trellis_wire::Endpoints::Listen(a.listen.clone());
-        let session = trellis_wire::open(&e, std::time::Duration::ZERO)
+        let login = trellis_wire::Login { user: None, dictionary: a.zenoh_users.clone() };
+        let session = trellis_wire::open(&e, &login, std::time::Duration::ZERO)
             .await
             .map_err(|e| anyhow::anyhow!("listening on {}: {e}", a.listen.join(", ")))?;
         eprintln!("zenoh router listening on {}", a.listen.join(", "));

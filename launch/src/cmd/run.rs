@@ -19,7 +19,7 @@ use std::time::{Duration, Instant};
 use tokio::io::AsyncReadExt;
 use tokio::process::{Child, Command};
 use trellis_core::RobotId;
-use trellis_wire::{decode, EventsMsg, Keys, NetArgs, StepMsg};
+use trellis_wire::{decode, EventsMsg, Guard, Identity, Keys, Login, NetArgs, StepMsg};
 
 /// `trellis run`.
 #[derive(clap::Args, Debug, Clone)]
@@ -64,9 +64,78 @@ pub struct RunCmd {
     /// How long a step waits for intents, in milliseconds.
     #[arg(long, value_name = "MS", default_value_t = trellis_lattice_server::process::DEFAULT_STEP_TIMEOUT_MS)]
     pub step_timeout_ms: u64,
+    /// The run's secret (64 hexadecimal digits; see `trellis credentials`),
+    /// for runs whose agents on other hosts hold credentials made from it.
+    /// Default: a fresh one, which only this launcher's processes know.
+    #[arg(long, value_name = "FILE")]
+    pub secret: Option<PathBuf>,
+    /// Run without credentials: nothing signed or checked, the router open
+    /// to anyone who reaches it. A baseline to measure their cost.
+    #[arg(long, conflicts_with = "secret")]
+    pub insecure: bool,
     /// No progress display.
     #[arg(long, short)]
     pub quiet: bool,
+}
+
+/// The credentials of a run's processes, in a folder beside the trace
+/// (readable by its owner only) that goes when the run does: they are of
+/// no use after it, and they are secrets.
+struct Credentials {
+    dir: Option<PathBuf>,
+}
+
+impl Credentials {
+    /// Writes them (none with `--insecure`).
+    fn write(a: &RunCmd, ids: &[RobotId]) -> anyhow::Result<Self> {
+        if a.insecure {
+            return Ok(Credentials { dir: None });
+        }
+        let secret = match &a.secret {
+            Some(p) => trellis_wire::RunSecret::load(p).map_err(|e| anyhow!("--secret {e}"))?,
+            None => super::credentials::new_secret(),
+        };
+        let dir = a.output.with_extension("credentials");
+        super::credentials::write_all(&secret, ids, &dir)?;
+        Ok(Credentials { dir: Some(dir) })
+    }
+
+    /// The options that give process `who` its credential.
+    fn args(&self, who: Identity) -> Vec<String> {
+        match &self.dir {
+            Some(d) => vec!["--credential".into(), super::credentials::file_of(d, who).display().to_string()],
+            None => vec!["--insecure".into()],
+        }
+    }
+
+    /// The router's user dictionary, when the server is the router.
+    fn users_args(&self, host: &NetArgs) -> Vec<String> {
+        match &self.dir {
+            Some(d) if host.connect.is_empty() => {
+                vec!["--zenoh-users".into(), d.join(super::credentials::USERS).display().to_string()]
+            }
+            _ => vec![],
+        }
+    }
+
+    /// The launcher's own guard: a watcher that checks the server's seal.
+    fn watcher(&self) -> anyhow::Result<Guard> {
+        match &self.dir {
+            Some(d) => {
+                let c = trellis_wire::Credential::load(&super::credentials::file_of(d, Identity::Watcher));
+                Ok(Guard::new(c.map_err(|e| anyhow!(e))?))
+            }
+            None => Ok(Guard::insecure()),
+        }
+    }
+}
+
+impl Drop for Credentials {
+    fn drop(&mut self) {
+        if let Some(d) = &self.dir {
+            let _ = std::fs::remove_dir_all(d);
+        }
+    }
 }
 
 /// A scheduled kill: robot `robot`'s agent when step `step` begins.
@@ -138,7 +207,8 @@ async fn launch(a: &RunCmd) -> anyhow::Result<ExitCode> {
     trellis_core::trace::create_parent(&a.output)?;
     let logs = a.output.with_extension("logs");
     std::fs::create_dir_all(&logs).with_context(|| logs.display().to_string())?;
-    let mut started = start(a, &scenario_args, &host, &join, &ids, &logs)?;
+    let credentials = Credentials::write(a, &ids)?;
+    let mut started = start(a, &scenario_args, &host, &join, &ids, &logs, &credentials)?;
     if !a.quiet {
         eprintln!(
             "run {run}: server pid {}, compiler and {} agent processes started; logs in {}",
@@ -147,7 +217,9 @@ async fn launch(a: &RunCmd) -> anyhow::Result<ExitCode> {
             logs.display()
         );
     }
-    let outcome = follow(a, &keys, &join, &ids, &mut started.server, &mut started.procs, &mut shutdown).await;
+    let mut watcher = credentials.watcher()?;
+    let f = Follow { a, keys: &keys, join: &join, ids: &ids, guard: &mut watcher };
+    let outcome = follow(f, &mut started.server, &mut started.procs, &mut shutdown).await;
     // Every way out reaps every child.
     let (kills, interrupted) = match outcome {
         Ok(x) => x,
@@ -220,6 +292,7 @@ fn start(
     join: &NetArgs,
     ids: &[RobotId],
     logs: &Path,
+    credentials: &Credentials,
 ) -> anyhow::Result<Started> {
     let exe = std::env::current_exe().context("locating the trellis executable")?;
     let scen = scenario_args.to_args();
@@ -230,6 +303,8 @@ fn start(
         ["-o", &a.output.display().to_string(), "--step-timeout-ms", &a.step_timeout_ms.to_string()].map(String::from),
     );
     server_args.extend(a.sim.to_args());
+    server_args.extend(credentials.args(Identity::Server));
+    server_args.extend(credentials.users_args(host));
     let mut server = spawn(&exe, &server_args, &logs.join("server.log"), true)?;
     let mut server_out = server.stdout.take().expect("piped");
     let server_pid = server.id().unwrap_or(0);
@@ -242,6 +317,7 @@ fn start(
     compiler_args.extend(scen.iter().cloned());
     compiler_args.extend(join.to_args());
     compiler_args.extend(["--ordering".into(), format!("{:?}", a.ordering).to_lowercase()]);
+    compiler_args.extend(credentials.args(Identity::Compiler));
     let compiler = spawn(&exe, &compiler_args, &logs.join("compiler.log"), false)?;
     let mut procs = vec![Proc {
         role: "compiler".into(),
@@ -255,6 +331,7 @@ fn start(
         let mut args =
             vec!["agent".to_string(), "--robot".into(), id.to_string(), "--seed".into(), a.sim.seed.to_string()];
         args.extend(join.to_args());
+        args.extend(credentials.args(Identity::Robot(id)));
         // A scheduled kill is the agent's own crash at that step, so that
         // the failure lands on the step asked for however loaded the machine.
         if let Some(k) = a.kill.iter().find(|k| k.robot == id) {
@@ -336,21 +413,45 @@ async fn finish(
     let view = crate::view::data::build(std::io::BufReader::new(trace_file), &a.output.display().to_string(), false)?;
     std::fs::write(&html, crate::view::page(&view)).with_context(|| html.display().to_string())?;
     println!("viewer: open {} in a browser", html.display());
-    Ok(if status.success() { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+    // The report tells how the run ended; the exit path does not (a server
+    // that reported a complete run and then closed its session badly still
+    // ran it).
+    let complete = report.server["summary"]["complete"].as_bool().unwrap_or(false);
+    if complete && !status.success() {
+        tracing::warn!("the lattice-server reported a complete run and exited with {status}");
+    }
+    Ok(if complete { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+}
+
+/// What the launcher follows a run with.
+struct Follow<'a> {
+    a: &'a RunCmd,
+    keys: &'a Keys,
+    join: &'a NetArgs,
+    ids: &'a [RobotId],
+    /// Takes only the server's step announcements and events.
+    guard: &'a mut Guard,
+}
+
+/// The server's message on `key`, if it is one.
+fn from_server<T: serde::de::DeserializeOwned>(s: &zenoh::sample::Sample, key: &str, guard: &mut Guard) -> Option<T> {
+    let (payload, seal) = trellis_wire::opened(s);
+    if !guard.admits(key, &payload, seal.as_deref(), Identity::Server) {
+        return None;
+    }
+    decode::<T>(&payload, "message").ok()
 }
 
 /// Follows the run until the server exits (false) or Ctrl-C (true); kills
 /// agents on schedule and samples their memory.
 async fn follow(
-    a: &RunCmd,
-    keys: &Keys,
-    join: &NetArgs,
-    ids: &[RobotId],
+    f: Follow<'_>,
     server: &mut Child,
     procs: &mut [Proc],
     shutdown: &mut trellis_wire::Shutdown,
 ) -> anyhow::Result<(Vec<(RobotId, u64, Option<u64>)>, bool)> {
-    let session = trellis_wire::open(&join.joining(), Duration::from_secs(30))
+    let Follow { a, keys, join, ids, guard } = f;
+    let session = trellis_wire::open(&join.joining(), &Login::of(guard), Duration::from_secs(30))
         .await
         .map_err(|e| anyhow!("the launcher's zenoh session: {e}"))?;
     let z = |e: zenoh::Error| anyhow!("zenoh: {e}");
@@ -366,7 +467,7 @@ async fn follow(
             _ = shutdown.recv() => break true,
             s = steps.recv_async() => {
                 let Ok(s) = s else { continue };
-                let Ok(StepMsg::Begin { t, .. }) = decode::<StepMsg>(&s.payload().to_bytes(), "step") else { continue };
+                let Some(StepMsg::Begin { t, .. }) = from_server(&s, &keys.step(), guard) else { continue };
                 if let Some(b) = &bar {
                     b.set_message(format!("run {}: step {t}", keys.run()));
                     b.tick();
@@ -402,7 +503,7 @@ async fn follow(
             }
             e = events.recv_async() => {
                 let Ok(e) = e else { continue };
-                let Ok(ev) = decode::<EventsMsg>(&e.payload().to_bytes(), "events") else { continue };
+                let Some(ev) = from_server::<EventsMsg>(&e, &keys.events(), guard) else { continue };
                 for id in ev.lost {
                     if let Some((_, at)) = killed_at.iter().find(|k| k.0 == id) {
                         if let Some(k) = kills.iter_mut().find(|k| k.0 == id) {

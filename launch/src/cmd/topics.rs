@@ -24,6 +24,11 @@ pub struct TopicsCmd {
     /// Stop after this many lines.
     #[arg(long, value_name = "N")]
     pub count: Option<u64>,
+    /// A credential of the run (a watcher's: `trellis credentials` writes
+    /// watcher.toml): it lets this process in, and each line then says who
+    /// sealed the message, or why its seal fails.
+    #[command(flatten)]
+    pub auth: trellis_wire::AuthArgs,
 }
 
 /// Runs the subcommand.
@@ -37,9 +42,12 @@ async fn watch(a: &TopicsCmd) -> anyhow::Result<ExitCode> {
         Some(r) => format!("trellis/{}/**", Keys::new(r).map_err(|e| anyhow!("--run: {e}"))?.run()),
         None => "trellis/**".to_string(),
     };
-    let session = trellis_wire::open(&trellis_wire::Endpoints::Connect(a.connect.clone()), Duration::from_secs(10))
-        .await
-        .map_err(|e| anyhow!("joining {}: {e}", a.connect.join(", ")))?;
+    let guard = a.auth.guard().map_err(|e| anyhow!(e))?;
+    let login = trellis_wire::Login::of(&guard);
+    let session =
+        trellis_wire::open(&trellis_wire::Endpoints::Connect(a.connect.clone()), &login, Duration::from_secs(10))
+            .await
+            .map_err(|e| anyhow!("joining {}: {e}", a.connect.join(", ")))?;
     let z = |e: zenoh::Error| anyhow!("zenoh: {e}");
     let sub = session.declare_subscriber(&pattern).await.map_err(z)?;
     let live = session.liveliness().declare_subscriber(&pattern).history(true).await.map_err(z)?;
@@ -53,7 +61,8 @@ async fn watch(a: &TopicsCmd) -> anyhow::Result<ExitCode> {
                 if a.quiet_robots && key.contains("/robot/") {
                     continue;
                 }
-                format!("{key} {}", describe(&key, &s.payload().to_bytes()))
+                let (payload, seal) = trellis_wire::opened(&s);
+                format!("{key} {}{}", describe(&key, &payload), sealed_by(&guard, &key, &payload, seal.as_deref()))
             }
             s = live.recv_async() => {
                 let Ok(s) = s else { break };
@@ -70,6 +79,17 @@ async fn watch(a: &TopicsCmd) -> anyhow::Result<ExitCode> {
     }
     let _ = session.close().await;
     Ok(ExitCode::SUCCESS)
+}
+
+/// Who sealed a message, or why its seal fails (nothing without a credential).
+fn sealed_by(guard: &trellis_wire::Guard, key: &str, payload: &[u8], seal: Option<&[u8]>) -> String {
+    match guard.credential() {
+        None => String::new(),
+        Some(c) => match trellis_wire::seal::open(c, key, payload, seal) {
+            Ok(who) => format!(" [sealed by {who}]"),
+            Err(r) => format!(" [REJECTED: {}]", r.name()),
+        },
+    }
 }
 
 /// One message, decoded by the last chunk of its key.

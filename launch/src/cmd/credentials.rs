@@ -1,0 +1,103 @@
+//! `trellis credentials`: the credential files of a run, one per process,
+//! and the router's zenoh user dictionary, from the run's secret. The
+//! launcher writes the same files for the processes it starts; for a run
+//! across hosts, each host gets only the files of its own processes.
+
+use crate::cli::ScenarioArgs;
+use anyhow::{anyhow, Context};
+use rand::RngCore;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use trellis_core::RobotId;
+use trellis_wire::{Identity, RunSecret};
+
+/// `trellis credentials`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct CredentialsCmd {
+    /// The scenario (its robots are the run's).
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// The run's secret: 64 hexadecimal digits. Made (readable by its owner
+    /// only) when the file does not exist.
+    #[arg(long, value_name = "FILE")]
+    pub secret: PathBuf,
+    /// Where to write the files (made readable by its owner only).
+    #[arg(long, value_name = "DIR", default_value = "out/credentials")]
+    pub out: PathBuf,
+}
+
+/// Runs the subcommand.
+pub fn run(a: &CredentialsCmd) -> anyhow::Result<ExitCode> {
+    let scenario = a.scenario.load()?;
+    let secret = if a.secret.exists() {
+        RunSecret::load(&a.secret).map_err(|e| anyhow!(e))?
+    } else {
+        let s = new_secret();
+        write_private(&a.secret, &(s.to_hex() + "\n"))?;
+        println!("new secret: {}", a.secret.display());
+        s
+    };
+    let ids: Vec<RobotId> = scenario.robots.iter().map(|r| r.id).collect();
+    write_all(&secret, &ids, &a.out)?;
+    println!(
+        "credentials of {} processes in {} (server.toml, compiler.toml, watcher.toml, robot-<id>.toml) \
+         and the router's {}",
+        ids.len() + 3,
+        a.out.display(),
+        USERS
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The file of the router's zenoh user dictionary in a credentials folder.
+pub const USERS: &str = "zenoh-users.txt";
+
+/// A fresh secret from the operating system's generator.
+pub fn new_secret() -> RunSecret {
+    let mut b = [0u8; 32];
+    rand::rngs::OsRng.fill_bytes(&mut b);
+    RunSecret::from_bytes(b)
+}
+
+/// The credential file of `who` in `dir`.
+pub fn file_of(dir: &Path, who: Identity) -> PathBuf {
+    dir.join(format!("{}.toml", who.zenoh_user()))
+}
+
+/// Writes every process's credential and the router's dictionary to `dir`.
+pub fn write_all(secret: &RunSecret, ids: &[RobotId], dir: &Path) -> anyhow::Result<()> {
+    make_private_dir(dir)?;
+    let publics = secret.publics(ids.iter().copied());
+    let mut who = vec![Identity::Server, Identity::Compiler, Identity::Watcher];
+    who.extend(ids.iter().map(|&id| Identity::Robot(id)));
+    for w in who {
+        write_private(&file_of(dir, w), &secret.credential(w, publics.clone()).to_toml())?;
+    }
+    write_private(&dir.join(USERS), &secret.zenoh_users(ids.iter().copied()))
+}
+
+fn make_private_dir(dir: &Path) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| dir.display().to_string())?;
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(dir, std::fs::Permissions::from_mode(0o700))
+            .with_context(|| dir.display().to_string())?;
+    }
+    Ok(())
+}
+
+/// Writes `text` to `path`, readable and writable by its owner only (from
+/// its creation, so that no one else can open it in between).
+fn write_private(path: &Path, text: &str) -> anyhow::Result<()> {
+    let mut o = std::fs::OpenOptions::new();
+    o.write(true).create(true).truncate(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        o.mode(0o600);
+    }
+    let mut f = o.open(path).with_context(|| path.display().to_string())?;
+    f.write_all(text.as_bytes()).with_context(|| path.display().to_string())
+}
