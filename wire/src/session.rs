@@ -101,7 +101,10 @@ pub async fn fetch(
     key: &str,
     mut take: impl FnMut(&[u8], Option<&[u8]>) -> bool,
 ) -> Option<Vec<u8>> {
-    let replies = session.get(key).timeout(Duration::from_secs(1)).await.ok()?;
+    // Every queryable, not the best matching one: a process that declares
+    // one on the same key must not stand between the asker and the right
+    // one.
+    let replies = session.get(key).target(zenoh::query::QueryTarget::All).timeout(Duration::from_secs(1)).await.ok()?;
     while let Ok(reply) = replies.recv_async().await {
         if let Ok(sample) = reply.result() {
             let (payload, seal) = opened(sample);

@@ -1,0 +1,232 @@
+//! The outside attacker: a process that joins a run through zenoh and
+//! forges what the run's processes say. It holds robot 1's credential (a
+//! compromised robot host), which gets it past the router's login, and
+//! speaks for everyone else: the server, the compiler, robot 0 and robots
+//! that do not exist. The run must end exactly as a clean one, and the
+//! processes' counters must show what they turned away.
+
+use std::process::{Command, Stdio};
+use std::time::Duration;
+use trellis_core::{Action, Dir, Summary};
+use trellis_tests::*;
+use trellis_wire::gossip::Round1Msg;
+use trellis_wire::{encode, Credential, EndMsg, Endpoints, Guard, Identity, IntentMsg, Keys, Login, StepMsg, ViewMsg};
+
+const TEST4: &str = "scenarios/test4-translation-4robots-3dof.toml";
+const RUN: &str = "atk";
+
+/// The credentials of the run in `dir/credentials` from a secret in `dir/secret`.
+fn credentials(dir: &std::path::Path) -> std::path::PathBuf {
+    let out = dir.join("credentials");
+    let st = trellis()
+        .args(["credentials", TEST4, "--secret"])
+        .arg(dir.join("secret"))
+        .arg("--out")
+        .arg(&out)
+        .stdout(Stdio::null())
+        .status()
+        .unwrap();
+    assert!(st.success(), "trellis credentials");
+    out
+}
+
+/// What the attacker sends, each with the current step `t`.
+struct Attacker {
+    session: zenoh::Session,
+    keys: Keys,
+    /// Robot 1's own: it seals as robot 1, never as anyone else.
+    guard: Guard,
+}
+
+impl Attacker {
+    async fn put(&self, key: String, bytes: Vec<u8>, seal: Option<Vec<u8>>) {
+        self.session.put(key, bytes).attachment(seal).await.unwrap();
+    }
+
+    /// One round of every forgery of a message, at step `t`.
+    async fn forge(&self, t: u64, view0: Option<&(ViewMsg, Option<Vec<u8>>)>) {
+        let k = &self.keys;
+        // Round-2 intents for robot 0: unsealed, and sealed by robot 1.
+        let fin = encode(&IntentMsg { t, round: 2, robot: 0, action: Action::Move(Dir::PosX) });
+        self.put(k.final_intent(0), fin.clone(), None).await;
+        let seal = self.guard.seal_for(&[Identity::Server], &k.final_intent(0), &fin);
+        self.put(k.final_intent(0), fin, seal).await;
+        // The server's step: an End, a Begin of another scenario, one with
+        // no time to answer, and random bytes that decode as a Begin.
+        let end = encode(&StepMsg::End(EndMsg { t, stopped: Some("forged".into()), summary: Summary::default() }));
+        let everyone: Vec<Identity> =
+            (0..4).map(Identity::Robot).chain([Identity::Compiler, Identity::Watcher]).collect();
+        let seal = self.guard.seal_for(&everyone, &k.step(), &end);
+        self.put(k.step(), end.clone(), None).await;
+        self.put(k.step(), end, seal).await;
+        for begin in [
+            StepMsg::Begin { t: t + 1, deadline_ms: 2_000, scenario_hash: 42 },
+            StepMsg::Begin { t: t + 1, deadline_ms: 0, scenario_hash: 42 },
+        ] {
+            self.put(k.step(), encode(&begin), None).await;
+        }
+        let mut garbage = vec![0u8, 3, 0, 0];
+        garbage.extend((0..40).map(|i| (i * 37 + t) as u8));
+        self.put(k.step(), garbage.clone(), None).await;
+        // A view for robot 0: its own, rewritten, under its old seal; and
+        // one sealed by robot 1.
+        if let Some((v, old_seal)) = view0 {
+            let mut v = v.clone();
+            v.view.t = t + 1;
+            self.put(k.view(0), encode(&v), old_seal.clone()).await;
+            let seal = self.guard.seal_for(&[Identity::Robot(0)], &k.view(0), &encode(&v));
+            self.put(k.view(0), encode(&v), seal).await;
+        }
+        // Round-1 intents speaking for robot 0 and for a robot not in the
+        // run, in every zone near the structure.
+        for zone in zones() {
+            for robot in [0, 99] {
+                let r1 = encode(&Round1Msg { t, robot, action: Action::Wait, news: Default::default() });
+                let seal = self.guard.seal_for(&everyone, &k.zone_intent(zone), &r1);
+                self.put(k.zone_intent(zone), r1, seal).await;
+            }
+        }
+        // Random bytes on every key the processes read.
+        for key in [k.final_intent(2), k.view(3), k.events(), k.zone_intent([0, 0, 0])] {
+            self.put(key, garbage.clone(), None).await;
+        }
+    }
+
+    /// A flood: round-1 intents from a future step, and final intents.
+    async fn flood(&self, t: u64, n: u64) {
+        let k = &self.keys;
+        for i in 0..n {
+            let r1 = encode(&Round1Msg { t: t + 2 + i, robot: 2, action: Action::Wait, news: Default::default() });
+            let zone = zones()[i as usize % 27];
+            self.put(k.zone_intent(zone), r1, None).await;
+            let fin = encode(&IntentMsg { t, round: 2, robot: 3, action: Action::Wait });
+            self.put(k.final_intent(3), fin, None).await;
+        }
+    }
+}
+
+/// The zones around test4's structure (its cells are near the origin).
+fn zones() -> Vec<[i32; 3]> {
+    let r = -1..=1;
+    r.clone().flat_map(|x| r.clone().flat_map(move |y| (-1..=1).map(move |z| [x, y, z]))).collect()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn forgeries_from_a_robot_host_change_nothing_and_are_counted() {
+    let dir = scratch("forgeries");
+    let creds = credentials(&dir);
+    let endpoint = format!("tcp/127.0.0.1:{}", trellis_wire::free_port().unwrap());
+    // A router that admits the run's processes, so that the attacker is in
+    // place (its fake map served) before any process of the run starts.
+    let router = trellis()
+        .args(["router", "--listen", &endpoint])
+        .arg("--zenoh-users")
+        .arg(creds.join("zenoh-users.txt"))
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut procs = Reaper(vec![router]);
+    let join = Endpoints::Connect(vec![endpoint.clone()]);
+    // An outsider without the run's credentials is not let in.
+    let outsider = Login { user: Some(("robot-1".into(), "guessed".into())), dictionary: None };
+    let patience = Duration::from_secs(10);
+    assert!(trellis_wire::open(&join, &Login::default(), Duration::ZERO).await.is_err(), "no login, no session");
+    assert!(trellis_wire::open(&join, &outsider, Duration::ZERO).await.is_err(), "a wrong password, no session");
+    let cred = Credential::load(&creds.join("robot-1.toml")).unwrap();
+    let session = trellis_wire::open(&join, &Login { user: Some(cred.zenoh_login()), dictionary: None }, patience)
+        .await
+        .expect("robot 1's credential lets the attacker in");
+    let keys = Keys::new(RUN).unwrap();
+    let attacker = Attacker { session, keys: keys.clone(), guard: Guard::new(cred) };
+    // A fake map, and a token for a robot that does not exist.
+    let fake_map = attacker.session.declare_queryable(keys.map()).await.unwrap();
+    tokio::spawn(async move {
+        while let Ok(q) = fake_map.recv_async().await {
+            let _ = q.reply(q.key_expr().clone(), vec![0u8; 64]).await;
+        }
+    });
+    let _ghost = attacker.session.liveliness().declare_token(keys.alive(99)).await.unwrap();
+    let steps_seen = attacker.session.declare_subscriber(keys.step()).await.unwrap();
+    let views_seen = attacker.session.declare_subscriber(keys.view(0)).await.unwrap();
+
+    let run = dir.join("run.jsonl");
+    let launcher = trellis()
+        .args(["run", TEST4, "--seed", "3", "--connect", &endpoint, "--run", RUN, "-q", "--secret"])
+        .arg(dir.join("secret"))
+        .arg("-o")
+        .arg(&run)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    procs.0.push(launcher);
+    let mut t = 0;
+    let mut view0: Option<(ViewMsg, Option<Vec<u8>>)> = None;
+    let mut second_agent = None;
+    let mut flooded = false;
+    let until = std::time::Instant::now() + Duration::from_secs(120);
+    while procs.0[1].try_wait().unwrap().is_none() {
+        assert!(std::time::Instant::now() < until, "the run did not end");
+        while let Ok(Some(s)) = steps_seen.try_recv() {
+            // The server's own (robot 1 can check them), not the attacker's.
+            let (payload, seal) = trellis_wire::opened(&s);
+            let ok = attacker.guard.check(&keys.step(), &payload, seal.as_deref(), Identity::Server).is_ok();
+            if let (true, Ok(StepMsg::Begin { t: b, .. })) = (ok, trellis_wire::decode::<StepMsg>(&payload, "step")) {
+                t = t.max(b);
+            }
+        }
+        while let Ok(Some(s)) = views_seen.try_recv() {
+            let (payload, seal) = trellis_wire::opened(&s);
+            view0 = trellis_wire::decode(&payload, "view").ok().map(|v| (v, seal));
+        }
+        attacker.forge(t, view0.as_ref()).await;
+        if t > 20 && second_agent.is_none() {
+            // A second agent for live robot 0, with robot 0's own credential.
+            let c = creds.join("robot-0.toml");
+            let mut a = Command::new(bin("robot-agent"));
+            a.args(["--run", RUN, "--robot", "0", "--connect", &endpoint, "--credential", c.to_str().unwrap()]);
+            second_agent = Some(a.stderr(Stdio::piped()).spawn().unwrap());
+        }
+        if t > 40 && !flooded {
+            attacker.flood(t, 5_000).await;
+            flooded = true;
+        }
+        tokio::time::sleep(Duration::from_millis(1)).await;
+    }
+    let st = procs.0[1].wait().unwrap();
+    assert!(st.success(), "the launcher exits 0: {st}");
+    assert!(flooded && view0.is_some(), "the attack ran through the run (t = {t})");
+    let out = second_agent.expect("a second agent was tried").wait_with_output().unwrap();
+    let said = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && said.contains("has an agent already"), "the second agent: {said}");
+
+    // Exactly the clean run: the simulator's trace of the same seed.
+    let sim = dir.join("sim.jsonl");
+    let st = trellis().args(["simulate", TEST4, "--seed", "3", "-o"]).arg(&sim).stdout(Stdio::null()).status();
+    assert!(st.unwrap().success());
+    assert_eq!(steps(&run), steps(&sim), "the forgeries changed the run");
+    assert_eq!(summary(&run)["complete"], true);
+
+    // The server's counters show what it turned away.
+    let rep: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.with_extension("summary.json")).unwrap()).unwrap();
+    let rejected = &rep["server"]["rejected"];
+    for kind in ["unsealed", "not_entitled", "unknown_robot", "undecodable"] {
+        assert!(rejected[kind].as_u64().unwrap_or(0) > 0, "server rejections {rejected} lack {kind}");
+    }
+    // And the agents': the forged steps, map, views and round-1 intents.
+    let logs = run.with_extension("logs");
+    let agent0 = std::fs::read_to_string(logs.join("agent-0.log")).unwrap();
+    let totals = agent0.lines().find(|l| l.contains("messages rejected in all")).unwrap_or_else(|| panic!("{agent0}"));
+    for kind in ["unsealed", "not_entitled", "bad_signature", "unknown_robot"] {
+        assert!(totals.contains(kind), "agent 0's rejections lack {kind}: {totals}");
+    }
+    let all: String = (0..4).map(|i| std::fs::read_to_string(logs.join(format!("agent-{i}.log"))).unwrap()).collect();
+    assert!(all.contains("ahead="), "no agent counted the flood from future steps");
+    // One line per step at most, whatever came.
+    let lines = agent0.lines().filter(|l| l.contains("messages rejected")).count() as u64;
+    assert!(lines <= summary(&run)["makespan"].as_u64().unwrap() + 1, "{lines} log lines of rejections");
+    let compiler = std::fs::read_to_string(logs.join("compiler.log")).unwrap();
+    assert!(compiler.contains("messages rejected"), "the compiler ignored the forged End: {compiler}");
+    drop(procs);
+}
