@@ -118,12 +118,14 @@ impl Net {
     /// Opens the session and declares everything the server uses.
     async fn open(a: &ServerArgs, keys: &Keys, ids: &[RobotId], guard: Guard) -> anyhow::Result<Self> {
         let mut login = Login::of(&guard);
-        login.dictionary = a.zenoh_users.clone();
-        if guard.is_secure()
-            && login.dictionary.is_none()
-            && matches!(a.net.hosting(), trellis_wire::Endpoints::Listen(_))
-        {
-            return Err(anyhow!("--zenoh-users FILE is required to host a run with credentials"));
+        if let (Some(c), trellis_wire::Endpoints::Listen(_)) = (guard.credential(), a.net.hosting()) {
+            // The run's router: it admits the run's processes only, and
+            // lets each say only what is its to say.
+            let users = a.zenoh_users.clone();
+            let need = || anyhow!("--zenoh-users FILE is required to host a run with credentials");
+            login.dictionary = Some(users.ok_or_else(need)?);
+            let who: Vec<Identity> = c.publics().identities().collect();
+            login.acl = Some(trellis_wire::acl::access_control(keys, &who));
         }
         let session = trellis_wire::open(&a.net.hosting(), &login, Duration::from_secs(a.start_timeout))
             .await

@@ -128,12 +128,12 @@ async fn forgeries_from_a_robot_host_change_nothing_and_are_counted() {
     let mut procs = Reaper(vec![router]);
     let join = Endpoints::Connect(vec![endpoint.clone()]);
     // An outsider without the run's credentials is not let in.
-    let outsider = Login { user: Some(("robot-1".into(), "guessed".into())), dictionary: None };
+    let outsider = Login { user: Some(("robot-1".into(), "guessed".into())), ..Login::default() };
     let patience = Duration::from_secs(10);
     assert!(trellis_wire::open(&join, &Login::default(), Duration::ZERO).await.is_err(), "no login, no session");
     assert!(trellis_wire::open(&join, &outsider, Duration::ZERO).await.is_err(), "a wrong password, no session");
     let cred = Credential::load(&creds.join("robot-1.toml")).unwrap();
-    let session = trellis_wire::open(&join, &Login { user: Some(cred.zenoh_login()), dictionary: None }, patience)
+    let session = trellis_wire::open(&join, &Login { user: Some(cred.zenoh_login()), ..Login::default() }, patience)
         .await
         .expect("robot 1's credential lets the attacker in");
     let keys = Keys::new(RUN).unwrap();
@@ -229,4 +229,53 @@ async fn forgeries_from_a_robot_host_change_nothing_and_are_counted() {
     let compiler = std::fs::read_to_string(logs.join("compiler.log")).unwrap();
     assert!(compiler.contains("messages rejected"), "the compiler ignored the forged End: {compiler}");
     drop(procs);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_routers_rules_let_a_robot_host_put_on_its_own_keys_only() {
+    let dir = scratch("acl");
+    let creds = credentials(&dir);
+    let endpoint = format!("tcp/127.0.0.1:{}", trellis_wire::free_port().unwrap());
+    let router = trellis()
+        .args(["router", "--listen", &endpoint])
+        .arg("--zenoh-users")
+        .arg(creds.join("zenoh-users.txt"))
+        .arg("--acl")
+        .arg(creds.join("zenoh-acl.json5"))
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let _procs = Reaper(vec![router]);
+    let join = Endpoints::Connect(vec![endpoint]);
+    let login = |who: &str| {
+        let c = Credential::load(&creds.join(format!("{who}.toml"))).unwrap();
+        Login { user: Some(c.zenoh_login()), ..Login::default() }
+    };
+    let patience = Duration::from_secs(10);
+    let attacker = trellis_wire::open(&join, &login("robot-1"), patience).await.unwrap();
+    let listener = trellis_wire::open(&join, &login("watcher"), patience).await.unwrap();
+    // The run's name is `default` (trellis credentials' default).
+    let keys = Keys::new("default").unwrap();
+    let heard = listener.declare_subscriber("trellis/default/**").await.unwrap();
+    let tokens = listener.liveliness().declare_subscriber("trellis/default/**").await.unwrap();
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    for key in [keys.step(), keys.events(), keys.view(0), keys.final_intent(0), keys.map(), keys.state()] {
+        attacker.put(key, vec![1u8]).await.unwrap();
+    }
+    let _forged = attacker.liveliness().declare_token(keys.alive(0)).await.unwrap();
+    // What is robot 1's to say goes through.
+    attacker.put(keys.final_intent(1), vec![2u8]).await.unwrap();
+    attacker.put(keys.zone_intent([0, 0, 0]), vec![3u8]).await.unwrap();
+    let _own = attacker.liveliness().declare_token(keys.alive(1)).await.unwrap();
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    let mut got = Vec::new();
+    while let Ok(Some(s)) = heard.try_recv() {
+        got.push(s.key_expr().as_str().to_string());
+    }
+    assert_eq!(got, [keys.final_intent(1), keys.zone_intent([0, 0, 0])], "the router let through {got:?}");
+    let mut alive = Vec::new();
+    while let Ok(Some(s)) = tokens.try_recv() {
+        alive.push(s.key_expr().as_str().to_string());
+    }
+    assert_eq!(alive, [keys.alive(1)], "tokens the router let through");
 }

@@ -40,6 +40,11 @@ impl Keys {
         format!("trellis/{}/step", self.run)
     }
 
+    /// Every robot's view.
+    pub fn view_all(&self) -> String {
+        format!("trellis/{}/robot/*/view", self.run)
+    }
+
     /// `trellis/R/robot/<id>/view`.
     pub fn view(&self, id: RobotId) -> String {
         format!("trellis/{}/robot/{id}/view", self.run)

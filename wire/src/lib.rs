@@ -14,6 +14,7 @@
 
 #![warn(missing_docs)]
 
+pub mod acl;
 #[cfg(feature = "process")]
 pub mod args;
 pub mod credential;

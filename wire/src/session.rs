@@ -21,12 +21,14 @@ pub struct Login {
     pub user: Option<(String, String)>,
     /// The router's dictionary of every process's (`user:password` lines).
     pub dictionary: Option<std::path::PathBuf>,
+    /// The router's access control (see [`crate::acl`]), as JSON.
+    pub acl: Option<String>,
 }
 
 impl Login {
     /// The login of the process `guard` is of (none in an insecure run).
     pub fn of(guard: &crate::Guard) -> Self {
-        Login { user: guard.credential().map(|c| c.zenoh_login()), dictionary: None }
+        Login { user: guard.credential().map(|c| c.zenoh_login()), ..Login::default() }
     }
 }
 
@@ -40,6 +42,9 @@ impl Endpoints {
         }
         if let Some(d) = &login.dictionary {
             c.insert_json5("transport/auth/usrpwd/dictionary_file", &format!("{:?}", d.display().to_string()))?;
+        }
+        if let Some(acl) = &login.acl {
+            c.insert_json5("access_control", acl)?;
         }
         let list = |v: &[String]| serde_json_list(v);
         match self {

@@ -25,6 +25,10 @@ pub struct CredentialsCmd {
     /// Where to write the files (made readable by its owner only).
     #[arg(long, value_name = "DIR", default_value = "out/credentials")]
     pub out: PathBuf,
+    /// The run's name (for the router's access control, whose rules name
+    /// the run's keys).
+    #[arg(long, value_name = "RUN", default_value = "default")]
+    pub run: String,
 }
 
 /// Runs the subcommand.
@@ -38,20 +42,26 @@ pub fn run(a: &CredentialsCmd) -> anyhow::Result<ExitCode> {
         println!("new secret: {}", a.secret.display());
         s
     };
+    let keys = trellis_wire::Keys::new(&a.run).map_err(|e| anyhow!("--run: {e}"))?;
     let ids: Vec<RobotId> = scenario.robots.iter().map(|r| r.id).collect();
     write_all(&secret, &ids, &a.out)?;
+    let acl = trellis_wire::acl::access_control(&keys, &Identity::of_run(ids.iter().copied()));
+    write_private(&a.out.join(ACL), &(acl + "\n"))?;
     println!(
-        "credentials of {} processes in {} (server.toml, compiler.toml, watcher.toml, robot-<id>.toml) \
-         and the router's {}",
+        "credentials of {} processes in {} (server.toml, compiler.toml, watcher.toml, robot-<id>.toml), \
+         and for a router of run {}: {USERS} and {ACL}",
         ids.len() + 3,
         a.out.display(),
-        USERS
+        a.run,
     );
     Ok(ExitCode::SUCCESS)
 }
 
 /// The file of the router's zenoh user dictionary in a credentials folder.
 pub const USERS: &str = "zenoh-users.txt";
+
+/// The file of the router's access control of the run.
+pub const ACL: &str = "zenoh-acl.json5";
 
 /// A fresh secret from the operating system's generator.
 pub fn new_secret() -> RunSecret {

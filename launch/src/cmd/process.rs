@@ -30,6 +30,10 @@ pub struct RouterArgs {
     /// admits anyone who reaches it.
     #[arg(long, value_name = "FILE")]
     pub zenoh_users: Option<std::path::PathBuf>,
+    /// Let each process say only what is its to say: the access control
+    /// `trellis credentials` writes (zenoh-acl.json5).
+    #[arg(long, value_name = "FILE", requires = "zenoh_users")]
+    pub acl: Option<std::path::PathBuf>,
 }
 
 /// `trellis router`: a bare zenoh router, for runs whose processes join one
@@ -43,7 +47,11 @@ pub fn router(a: &RouterArgs) -> anyhow::Result<ExitCode> {
         // router by default, exit 143, instead of closing it).
         let mut shutdown = trellis_wire::Shutdown::listen()?;
         let e = trellis_wire::Endpoints::Listen(a.listen.clone());
-        let login = trellis_wire::Login { user: None, dictionary: a.zenoh_users.clone() };
+        let acl = match &a.acl {
+            Some(p) => Some(std::fs::read_to_string(p).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?),
+            None => None,
+        };
+        let login = trellis_wire::Login { user: None, dictionary: a.zenoh_users.clone(), acl };
         let session = trellis_wire::open(&e, &login, std::time::Duration::ZERO)
             .await
             .map_err(|e| anyhow::anyhow!("listening on {}: {e}", a.listen.join(", ")))?;
