@@ -282,6 +282,17 @@ impl Credential {
         Some(k)
     }
 
+    /// Agrees the pair keys with every process of the run now (an X25519
+    /// multiplication each, tens of microseconds): done before the run
+    /// starts, so that no step pays for the first message to a new
+    /// neighbour.
+    pub fn agree_all(&self) {
+        let peers: Vec<Identity> = self.publics.identities().filter(|&w| w != self.who).collect();
+        for w in peers {
+            self.pair_key(w);
+        }
+    }
+
     /// The credential file's text (TOML). It holds the secret keys: the
     /// launcher writes it readable by its owner only.
     pub fn to_toml(&self) -> String {

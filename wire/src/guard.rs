@@ -20,6 +20,7 @@ pub struct Guard {
 impl Guard {
     /// A guard that seals with `credential` and checks against its public keys.
     pub fn new(credential: Credential) -> Self {
+        credential.agree_all();
         Guard { credential: Some(credential), rejected: Rejections::default() }
     }
 

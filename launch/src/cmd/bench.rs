@@ -59,6 +59,10 @@ pub struct BenchRun {
     /// What the robots may know (see `trellis run --information`).
     #[arg(long, value_name = "MODE", default_value_t = trellis_robot_agent::Information::Gossip)]
     pub information: trellis_robot_agent::Information,
+    /// Runs per agent count and setting (the medians are reported: one
+    /// run's steps per second vary by a tenth and more on a loaded machine).
+    #[arg(long, value_name = "K", default_value_t = 3)]
+    pub repeat: usize,
 }
 
 /// `trellis bench planner`.
@@ -97,8 +101,10 @@ fn bench_run(a: &BenchRun) -> anyhow::Result<ExitCode> {
         trellis_wire::gossip::MAX_DIGEST_BYTES
     );
     println!(
-        "Each count runs twice: with credentials (messages sealed and checked, the router admitting the run's \
-         processes only) and with --insecure (nothing signed or checked)."
+        "Each count runs {} times with credentials (messages sealed and checked, the router admitting the run's \
+         processes only and filtering what each may say) and as often with --insecure (nothing signed or \
+         checked), alternating; the figures are the medians.",
+        a.repeat
     );
     println!(
         "| agents | steps | steps/s | step p50 ms | step p99 ms | agent RSS mean MiB | agent RSS max MiB | \
@@ -106,21 +112,28 @@ fn bench_run(a: &BenchRun) -> anyhow::Result<ExitCode> {
     );
     println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for &n in &a.agents {
-        let secure = one_run(&exe, a, n, false)?;
-        let open = one_run(&exe, a, n, true)?;
-        let s = &secure["server"];
-        let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
+        let (mut secure, mut open) = (Vec::new(), Vec::new());
+        for _ in 0..a.repeat.max(1) {
+            secure.push(one_run(&exe, a, n, false)?);
+            open.push(one_run(&exe, a, n, true)?);
+        }
+        // The median of a figure (a JSON pointer into the summaries).
+        let median = |runs: &[serde_json::Value], at: &str| {
+            let mut v: Vec<f64> =
+                runs.iter().map(|r| r.pointer(at).and_then(|x| x.as_f64()).unwrap_or(f64::NAN)).collect();
+            v.sort_by(f64::total_cmp);
+            v[v.len() / 2]
+        };
+        let (with, without) = (median(&secure, "/server/steps_per_s"), median(&open, "/server/steps_per_s"));
         println!(
-            "| {n} | {} | {:.0} | {:.2} | {:.2} | {:.1} | {:.1} | {:.0} | {:.2} | {:.2} |",
-            s["summary"]["makespan"],
-            f(&s["steps_per_s"]),
-            f(&s["step_ms_p50"]),
-            f(&s["step_ms_p99"]),
-            f(&secure["agent_rss_mib_mean"]),
-            f(&secure["agent_rss_mib_max"]),
-            f(&open["server"]["steps_per_s"]),
-            f(&open["server"]["step_ms_p50"]),
-            f(&s["steps_per_s"]) / f(&open["server"]["steps_per_s"]),
+            "| {n} | {} | {with:.0} | {:.2} | {:.2} | {:.1} | {:.1} | {without:.0} | {:.2} | {:.2} |",
+            secure[0]["server"]["summary"]["makespan"],
+            median(&secure, "/server/step_ms_p50"),
+            median(&secure, "/server/step_ms_p99"),
+            median(&secure, "/agent_rss_mib_mean"),
+            median(&secure, "/agent_rss_mib_max"),
+            median(&open, "/server/step_ms_p50"),
+            with / without,
         );
     }
     Ok(ExitCode::SUCCESS)
