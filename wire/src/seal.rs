@@ -136,8 +136,6 @@ pub enum Reject {
     BadSignature,
     /// The payload does not decode (wrong version, trailing bytes, garbage).
     Undecodable,
-    /// Of another run or scenario.
-    WrongRun,
     /// Of a step already over.
     Stale,
     /// Of a step too far ahead.
@@ -150,14 +148,13 @@ pub enum Reject {
 
 impl Reject {
     /// Every kind, in the order counters print.
-    pub const ALL: [Reject; 11] = [
+    pub const ALL: [Reject; 10] = [
         Reject::Unsealed,
         Reject::NotAddressed,
         Reject::UnknownSender,
         Reject::NotEntitled,
         Reject::BadSignature,
         Reject::Undecodable,
-        Reject::WrongRun,
         Reject::Stale,
         Reject::Ahead,
         Reject::UnknownRobot,
@@ -173,7 +170,6 @@ impl Reject {
             Reject::NotEntitled => "not_entitled",
             Reject::BadSignature => "bad_signature",
             Reject::Undecodable => "undecodable",
-            Reject::WrongRun => "wrong_run",
             Reject::Stale => "stale",
             Reject::Ahead => "ahead",
             Reject::UnknownRobot => "unknown_robot",
