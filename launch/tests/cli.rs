@@ -58,6 +58,18 @@ fn robots_option_replaces_the_robots() {
     let out = trellis(&["scenario", "scenarios/test1-rotation-1robot-2dof.toml", "--robots", "500"]);
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--robots 500"));
+    // A count past any memory: one line, exit 1, for every command taking it.
+    let huge = "18446744073709551615";
+    for args in [vec!["scenario", "--robots", huge], vec!["simulate", "--robots", huge], vec!["run", "--agents", huge]]
+    {
+        let mut a = vec![args[0], "scenarios/test1-rotation-1robot-2dof.toml"];
+        a.extend(&args[1..]);
+        let out = trellis(&a);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {stderr}");
+        assert_eq!(stderr.trim().lines().count(), 1, "one line: {stderr}");
+        assert!(stderr.contains(huge) && !stderr.contains("panicked"), "{stderr}");
+    }
 }
 
 #[test]
