@@ -105,3 +105,31 @@ pub fn trellis() -> Command {
 pub fn free_port() -> u16 {
     std::net::TcpListener::bind("127.0.0.1:0").and_then(|l| l.local_addr()).expect("a free port").port()
 }
+
+/// The credentials of a run of `scenario` named `run` in
+/// `dir/credentials`, from a new secret in `dir/secret` (`trellis
+/// credentials`).
+pub fn credentials(dir: &Path, scenario: &str, run: &str) -> PathBuf {
+    let out = dir.join("credentials");
+    let st = trellis()
+        .args(["credentials", scenario, "--run", run, "--secret"])
+        .arg(dir.join("secret"))
+        .arg("--out")
+        .arg(&out)
+        .stdout(std::process::Stdio::null())
+        .status()
+        .expect("trellis credentials runs");
+    assert!(st.success(), "trellis credentials");
+    out
+}
+
+/// `trellis router` on `endpoint`, admitting the processes of the
+/// credentials in `creds`, with the run's access control or without.
+pub fn router(endpoint: &str, creds: &Path, acl: bool) -> Child {
+    let mut c = trellis();
+    c.args(["router", "--listen", endpoint]).arg("--zenoh-users").arg(creds.join("zenoh-users.txt"));
+    if acl {
+        c.arg("--acl").arg(creds.join("zenoh-acl.json5"));
+    }
+    c.stderr(std::process::Stdio::null()).spawn().expect("trellis router starts")
+}

@@ -41,13 +41,19 @@ pub struct DeadEnds {
     plane: Option<Plane>,
 }
 
+/// Whether `c` is in `from` and not in `to`: a disassembly cell from the
+/// initial shape to the target, an assembly cell the other way.
+fn only_in(from: &Lattice, to: &Lattice, c: Cell) -> bool {
+    from.contains(c) && !to.contains(c)
+}
+
 impl Regions for DeadEnds {
     fn is_disassembly(&self, c: Cell) -> bool {
-        self.initial.contains(c) && !self.target.contains(c)
+        only_in(&self.initial, &self.target, c)
     }
 
     fn is_assembly(&self, c: Cell) -> bool {
-        self.target.contains(c) && !self.initial.contains(c)
+        only_in(&self.target, &self.initial, c)
     }
 
     fn plane(&self) -> Option<Plane> {
@@ -57,11 +63,11 @@ impl Regions for DeadEnds {
 
 impl Regions for Scenario {
     fn is_disassembly(&self, c: Cell) -> bool {
-        self.initial.contains(c) && !self.target.contains(c)
+        only_in(&self.initial, &self.target, c)
     }
 
     fn is_assembly(&self, c: Cell) -> bool {
-        self.target.contains(c) && !self.initial.contains(c)
+        only_in(&self.target, &self.initial, c)
     }
 
     fn plane(&self) -> Option<Plane> {

@@ -15,21 +15,6 @@ use trellis_wire::{encode, Credential, EndMsg, Endpoints, Guard, Identity, Inten
 const TEST4: &str = "scenarios/test4-translation-4robots-3dof.toml";
 const RUN: &str = "atk";
 
-/// The credentials of the run in `dir/credentials` from a secret in `dir/secret`.
-fn credentials(dir: &std::path::Path) -> std::path::PathBuf {
-    let out = dir.join("credentials");
-    let st = trellis()
-        .args(["credentials", TEST4, "--secret"])
-        .arg(dir.join("secret"))
-        .arg("--out")
-        .arg(&out)
-        .stdout(Stdio::null())
-        .status()
-        .unwrap();
-    assert!(st.success(), "trellis credentials");
-    out
-}
-
 /// What the attacker sends, each with the current step `t`.
 struct Attacker {
     session: zenoh::Session,
@@ -114,18 +99,13 @@ fn zones() -> Vec<[i32; 3]> {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn forgeries_from_a_robot_host_change_nothing_and_are_counted() {
     let dir = scratch("forgeries");
-    let creds = credentials(&dir);
+    let creds = credentials(&dir, TEST4, RUN);
     let endpoint = format!("tcp/127.0.0.1:{}", trellis_wire::free_port().unwrap());
     // A router that admits the run's processes, so that the attacker is in
-    // place (its fake map served) before any process of the run starts.
-    let router = trellis()
-        .args(["router", "--listen", &endpoint])
-        .arg("--zenoh-users")
-        .arg(creds.join("zenoh-users.txt"))
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut procs = Reaper(vec![router]);
+    // place (its fake map served) before any process of the run starts;
+    // without the run's access control, so that every forgery reaches the
+    // processes and their seals are what stops it.
+    let mut procs = Reaper(vec![router(&endpoint, &creds, false)]);
     let join = Endpoints::Connect(vec![endpoint.clone()]);
     // An outsider without the run's credentials is not let in.
     let outsider = Login { user: Some(("robot-1".into(), "guessed".into())), ..Login::default() };
@@ -234,18 +214,9 @@ async fn forgeries_from_a_robot_host_change_nothing_and_are_counted() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_routers_rules_let_a_robot_host_put_on_its_own_keys_only() {
     let dir = scratch("acl");
-    let creds = credentials(&dir);
+    let creds = credentials(&dir, TEST4, RUN);
     let endpoint = format!("tcp/127.0.0.1:{}", trellis_wire::free_port().unwrap());
-    let router = trellis()
-        .args(["router", "--listen", &endpoint])
-        .arg("--zenoh-users")
-        .arg(creds.join("zenoh-users.txt"))
-        .arg("--acl")
-        .arg(creds.join("zenoh-acl.json5"))
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let _procs = Reaper(vec![router]);
+    let _procs = Reaper(vec![router(&endpoint, &creds, true)]);
     let join = Endpoints::Connect(vec![endpoint]);
     let login = |who: &str| {
         let c = Credential::load(&creds.join(format!("{who}.toml"))).unwrap();
@@ -254,10 +225,9 @@ async fn the_routers_rules_let_a_robot_host_put_on_its_own_keys_only() {
     let patience = Duration::from_secs(10);
     let attacker = trellis_wire::open(&join, &login("robot-1"), patience).await.unwrap();
     let listener = trellis_wire::open(&join, &login("watcher"), patience).await.unwrap();
-    // The run's name is `default` (trellis credentials' default).
-    let keys = Keys::new("default").unwrap();
-    let heard = listener.declare_subscriber("trellis/default/**").await.unwrap();
-    let tokens = listener.liveliness().declare_subscriber("trellis/default/**").await.unwrap();
+    let keys = Keys::new(RUN).unwrap();
+    let heard = listener.declare_subscriber(format!("trellis/{RUN}/**")).await.unwrap();
+    let tokens = listener.liveliness().declare_subscriber(format!("trellis/{RUN}/**")).await.unwrap();
     tokio::time::sleep(Duration::from_millis(300)).await;
     for key in [keys.step(), keys.events(), keys.view(0), keys.final_intent(0), keys.map(), keys.state()] {
         attacker.put(key, vec![1u8]).await.unwrap();

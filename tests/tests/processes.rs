@@ -161,7 +161,7 @@ fn a_late_agent_fetches_the_map_from_the_queryable() {
     let port = free_port();
     let listen = format!("tcp/127.0.0.1:{port}");
     let log = |name: &str| std::fs::File::create(dir.join(name)).unwrap();
-    let creds = credentials(&dir, TEST4);
+    let creds = credentials(&dir, TEST4, "late");
     let cred = |who: &str| creds.join(format!("{who}.toml")).display().to_string();
     let mut procs = Reaper(Vec::new());
     let spawn = |exe: &str, args: &[&str], logname: &str| {
@@ -270,17 +270,9 @@ fn a_run_joins_an_outside_router_with_connect() {
     let port = free_port();
     let endpoint = format!("tcp/127.0.0.1:{port}");
     // The hosts share the run's secret; the router admits the processes
-    // whose credentials it makes.
-    let creds = credentials(&dir, TEST4);
-    let users = creds.join("zenoh-users.txt");
-    let router = trellis()
-        .args(["router", "--listen", &endpoint])
-        .arg("--zenoh-users")
-        .arg(&users)
-        .stderr(Stdio::null())
-        .spawn();
-    let router = router.unwrap();
-    let mut guard = Reaper(vec![router]);
+    // whose credentials it makes, and lets each say only what is its own.
+    let creds = credentials(&dir, TEST4, "hosts");
+    let mut guard = Reaper(vec![router(&endpoint, &creds, true)]);
     // Two agents here, two started by hand as if on another host.
     let mut launcher = trellis()
         .args(["run", TEST4, "--connect", &endpoint, "--run", "hosts", "--local-agents", "2", "-q"])
@@ -399,20 +391,4 @@ fn with_failures_drawn_by_the_server_the_process_run_matches_the_simulator_step_
     assert_eq!(a, b, "the same steps, failures and clears");
     let text = a.join("\n");
     assert!(text.contains("robot_failed") && text.contains(r#""op":"clear""#), "a run with failures and clears");
-}
-
-/// The credentials of a run of `scenario` in `dir/credentials`, from a new
-/// secret in `dir/secret` (`trellis credentials`).
-fn credentials(dir: &std::path::Path, scenario: &str) -> std::path::PathBuf {
-    let out = dir.join("credentials");
-    let st = trellis()
-        .args(["credentials", scenario, "--secret"])
-        .arg(dir.join("secret"))
-        .arg("--out")
-        .arg(&out)
-        .stdout(Stdio::null())
-        .status()
-        .unwrap();
-    assert!(st.success(), "trellis credentials");
-    out
 }
