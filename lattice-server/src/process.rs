@@ -153,9 +153,9 @@ impl Net {
     }
 
     /// Puts `m` on `p` for every process of the run: paired with each
-    /// while they are few enough (one tag each checks in a microsecond,
-    /// where every agent checking a signature each step cost a tenth of
-    /// the steps per second with 32 agents), signed when they are more.
+    /// while they are few enough, signed when they are more (every agent
+    /// reads this every step, and a tag checks in about a microsecond, a
+    /// signature in tens).
     async fn put<T: Serialize>(&self, p: &zenoh::pubsub::Publisher<'static>, m: &T) -> anyhow::Result<()> {
         let bytes = encode(m);
         let seal = self.guard.seal_for(&self.everyone, p.key_expr().as_str(), &bytes);
@@ -292,7 +292,7 @@ fn note_intent(s: &zenoh::sample::Sample, t: u64, finals: &mut FxHashMap<RobotId
         _ => Ok(()),
     };
     match verdict {
-        // The signature last: the cheap checks turn most garbage away first.
+        // The seal last: the cheap checks turn most garbage away first.
         Ok(()) if guard.admits(key, &payload, seal.as_deref(), Identity::Robot(id)) => {
             finals.insert(id, i.action);
         }

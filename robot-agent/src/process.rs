@@ -29,7 +29,7 @@ pub struct AgentArgs {
     /// The run and its endpoints.
     #[command(flatten)]
     pub net: NetArgs,
-    /// Its credential (the robot's own: it signs as that robot only).
+    /// Its credential (the robot's own: it speaks as that robot only).
     #[command(flatten)]
     pub auth: AuthArgs,
     /// The robot this process is.
@@ -375,7 +375,7 @@ const HEARD: usize = 2 * crate::zones::QUEUE;
 
 /// Keeps a round-1 message: the first one sealed by its robot in a step.
 /// Only this step's and the next one's are kept (`now`: the step of the
-/// last view), and at most [`HEARD`] of them. The signature is checked
+/// last view), and at most [`HEARD`] of them. The seal is checked
 /// before the message takes its robot's place for the step, so a forgery
 /// cannot keep the robot's own message out.
 fn note_intent(

@@ -1,7 +1,8 @@
 //! `trellis credentials`: the credential files of a run, one per process,
-//! and the router's zenoh user dictionary, from the run's secret. The
-//! launcher writes the same files for the processes it starts; for a run
-//! across hosts, each host gets only the files of its own processes.
+//! the router's zenoh user dictionary and its access control, from the
+//! run's secret; and the same files as the launcher writes them for the
+//! processes it starts ([`RunCredentials`]). For a run across hosts, each
+//! host gets only the files of its own processes.
 
 use crate::cli::ScenarioArgs;
 use anyhow::{anyhow, Context};
@@ -10,7 +11,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use trellis_core::RobotId;
-use trellis_wire::{Identity, RunSecret};
+use trellis_wire::{Guard, Identity, NetArgs, RunSecret};
 
 /// `trellis credentials`.
 #[derive(clap::Args, Debug, Clone)]
@@ -110,4 +111,65 @@ fn write_private(path: &Path, text: &str) -> anyhow::Result<()> {
     }
     let mut f = o.open(path).with_context(|| path.display().to_string())?;
     f.write_all(text.as_bytes()).with_context(|| path.display().to_string())
+}
+
+/// The credentials of a run's processes, in a folder beside the trace
+/// (readable by its owner only) that goes when the run does: they are of
+/// no use after it, and they are secrets.
+pub struct RunCredentials {
+    dir: Option<PathBuf>,
+}
+
+impl RunCredentials {
+    /// Writes them beside `trace`, from `secret` or a fresh one (none when
+    /// `insecure`).
+    pub fn write(insecure: bool, secret: Option<&Path>, trace: &Path, ids: &[RobotId]) -> anyhow::Result<Self> {
+        if insecure {
+            return Ok(RunCredentials { dir: None });
+        }
+        let secret = match secret {
+            Some(p) => RunSecret::load(p).map_err(|e| anyhow!("--secret {e}"))?,
+            None => new_secret(),
+        };
+        let dir = trace.with_extension("credentials");
+        write_all(&secret, ids, &dir)?;
+        Ok(RunCredentials { dir: Some(dir) })
+    }
+
+    /// The options that give process `who` its credential.
+    pub fn args(&self, who: Identity) -> Vec<String> {
+        match &self.dir {
+            Some(d) => vec!["--credential".into(), file_of(d, who).display().to_string()],
+            None => vec!["--insecure".into()],
+        }
+    }
+
+    /// The router's user dictionary, when the server is the router.
+    pub fn users_args(&self, host: &NetArgs) -> Vec<String> {
+        match &self.dir {
+            Some(d) if host.connect.is_empty() => {
+                vec!["--zenoh-users".into(), d.join(USERS).display().to_string()]
+            }
+            _ => vec![],
+        }
+    }
+
+    /// The launcher's own guard: a watcher that checks the server's seal.
+    pub fn watcher(&self) -> anyhow::Result<Guard> {
+        match &self.dir {
+            Some(d) => {
+                let c = trellis_wire::Credential::load(&file_of(d, Identity::Watcher));
+                Ok(Guard::new(c.map_err(|e| anyhow!(e))?))
+            }
+            None => Ok(Guard::insecure()),
+        }
+    }
+}
+
+impl Drop for RunCredentials {
+    fn drop(&mut self) {
+        if let Some(d) = &self.dir {
+            let _ = std::fs::remove_dir_all(d);
+        }
+    }
 }

@@ -8,6 +8,7 @@
 //! children also die with the launcher (`PR_SET_PDEATHSIG`) should it be
 //! killed itself.
 
+use super::credentials::RunCredentials;
 use crate::cli::ScenarioArgs;
 use anyhow::{anyhow, Context};
 use rand::{Rng, SeedableRng};
@@ -76,66 +77,6 @@ pub struct RunCmd {
     /// No progress display.
     #[arg(long, short)]
     pub quiet: bool,
-}
-
-/// The credentials of a run's processes, in a folder beside the trace
-/// (readable by its owner only) that goes when the run does: they are of
-/// no use after it, and they are secrets.
-struct Credentials {
-    dir: Option<PathBuf>,
-}
-
-impl Credentials {
-    /// Writes them (none with `--insecure`).
-    fn write(a: &RunCmd, ids: &[RobotId]) -> anyhow::Result<Self> {
-        if a.insecure {
-            return Ok(Credentials { dir: None });
-        }
-        let secret = match &a.secret {
-            Some(p) => trellis_wire::RunSecret::load(p).map_err(|e| anyhow!("--secret {e}"))?,
-            None => super::credentials::new_secret(),
-        };
-        let dir = a.output.with_extension("credentials");
-        super::credentials::write_all(&secret, ids, &dir)?;
-        Ok(Credentials { dir: Some(dir) })
-    }
-
-    /// The options that give process `who` its credential.
-    fn args(&self, who: Identity) -> Vec<String> {
-        match &self.dir {
-            Some(d) => vec!["--credential".into(), super::credentials::file_of(d, who).display().to_string()],
-            None => vec!["--insecure".into()],
-        }
-    }
-
-    /// The router's user dictionary, when the server is the router.
-    fn users_args(&self, host: &NetArgs) -> Vec<String> {
-        match &self.dir {
-            Some(d) if host.connect.is_empty() => {
-                vec!["--zenoh-users".into(), d.join(super::credentials::USERS).display().to_string()]
-            }
-            _ => vec![],
-        }
-    }
-
-    /// The launcher's own guard: a watcher that checks the server's seal.
-    fn watcher(&self) -> anyhow::Result<Guard> {
-        match &self.dir {
-            Some(d) => {
-                let c = trellis_wire::Credential::load(&super::credentials::file_of(d, Identity::Watcher));
-                Ok(Guard::new(c.map_err(|e| anyhow!(e))?))
-            }
-            None => Ok(Guard::insecure()),
-        }
-    }
-}
-
-impl Drop for Credentials {
-    fn drop(&mut self) {
-        if let Some(d) = &self.dir {
-            let _ = std::fs::remove_dir_all(d);
-        }
-    }
 }
 
 /// A scheduled kill: robot `robot`'s agent when step `step` begins.
@@ -207,7 +148,7 @@ async fn launch(a: &RunCmd) -> anyhow::Result<ExitCode> {
     trellis_core::trace::create_parent(&a.output)?;
     let logs = a.output.with_extension("logs");
     std::fs::create_dir_all(&logs).with_context(|| logs.display().to_string())?;
-    let credentials = Credentials::write(a, &ids)?;
+    let credentials = RunCredentials::write(a.insecure, a.secret.as_deref(), &a.output, &ids)?;
     let mut started = start(a, &scenario_args, &host, &join, &ids, &logs, &credentials)?;
     if !a.quiet {
         eprintln!(
@@ -292,7 +233,7 @@ fn start(
     join: &NetArgs,
     ids: &[RobotId],
     logs: &Path,
-    credentials: &Credentials,
+    credentials: &RunCredentials,
 ) -> anyhow::Result<Started> {
     let exe = std::env::current_exe().context("locating the trellis executable")?;
     let scen = scenario_args.to_args();
