@@ -294,6 +294,24 @@ thread_local! {
 }
 
 impl Scratch {
+    /// Marks the faces of `queries` as awaited by the search of `epoch`;
+    /// returns how many it awaits, or `usize::MAX` when one can never be
+    /// settled (out of bounds or blocked: the search then runs to its end).
+    fn mark_queries(&mut self, l: &Lattice, queries: &[Pose], epoch: u32, clear: impl Fn(Pose) -> bool) -> usize {
+        let mut pending = 0usize;
+        for &p in queries {
+            match face_index(l, p).filter(|_| clear(p)) {
+                Some(i) if self.faces[i] != epoch | QUERY => {
+                    self.faces[i] = epoch | QUERY;
+                    pending += 1;
+                }
+                Some(_) => {}
+                None => return usize::MAX,
+            }
+        }
+        pending
+    }
+
     /// A new stamp for a search over `faces` faces.
     fn next_epoch(&mut self, faces: usize) -> u32 {
         if self.faces.len() < faces {
@@ -335,23 +353,7 @@ fn bfs(
         };
         let mut f = Field { valid: true, ..Field::default() };
         let mut q = VecDeque::new();
-        // The queries not settled yet; a face out of bounds never is.
-        let mut pending = 0usize;
-        let mut unreachable = false;
-        for &p in queries {
-            match face_index(l, p).filter(|_| clear(p)) {
-                Some(i) if s.faces[i] != epoch | QUERY => {
-                    s.faces[i] = epoch | QUERY;
-                    pending += 1;
-                }
-                Some(_) => {}
-                None => unreachable = true,
-            }
-        }
-        if unreachable {
-            // Some query can never be settled: the search runs to the end.
-            pending = usize::MAX;
-        }
+        let mut pending = s.mark_queries(l, queries, epoch, clear);
         let mut stop_after = FAR;
         let mut lo = [i32::MAX; 3];
         let mut hi = [i32::MIN; 3];
