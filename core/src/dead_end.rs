@@ -36,38 +36,16 @@ impl Sight<'_> {
 
 /// The dead-end test of one scenario.
 pub struct DeadEnds {
-    initial: Lattice,
-    target: Lattice,
-    plane: Option<Plane>,
-}
-
-/// Whether `c` is in `from` and not in `to`: a disassembly cell from the
-/// initial shape to the target, an assembly cell the other way.
-fn only_in(from: &Lattice, to: &Lattice, c: Cell) -> bool {
-    from.contains(c) && !to.contains(c)
-}
-
-impl Regions for DeadEnds {
-    fn is_disassembly(&self, c: Cell) -> bool {
-        only_in(&self.initial, &self.target, c)
-    }
-
-    fn is_assembly(&self, c: Cell) -> bool {
-        only_in(&self.target, &self.initial, c)
-    }
-
-    fn plane(&self) -> Option<Plane> {
-        self.plane
-    }
+    scenario: Scenario,
 }
 
 impl Regions for Scenario {
     fn is_disassembly(&self, c: Cell) -> bool {
-        only_in(&self.initial, &self.target, c)
+        self.initial.contains(c) && !self.target.contains(c)
     }
 
     fn is_assembly(&self, c: Cell) -> bool {
-        only_in(&self.target, &self.initial, c)
+        self.target.contains(c) && !self.initial.contains(c)
     }
 
     fn plane(&self) -> Option<Plane> {
@@ -78,13 +56,13 @@ impl Regions for Scenario {
 impl DeadEnds {
     /// The test for `s`.
     pub fn new(s: &Scenario) -> Self {
-        DeadEnds { initial: s.initial.clone(), target: s.target.clone(), plane: s.rules().plane }
+        DeadEnds { scenario: s.clone() }
     }
 
     /// Whether the step that changed `changed` left work that no later
     /// step can do in `l` (see [`dead_near`]).
     pub fn seals(&self, l: &Lattice, changed: &[Cell]) -> bool {
-        Sight::whole(l, |sight| dead_near(self, sight, changed))
+        Sight::whole(l, |sight| dead_near(&self.scenario, sight, changed))
     }
 }
 
