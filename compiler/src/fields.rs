@@ -68,8 +68,8 @@ pub fn face_bfs_from(
     // a concave move keeps the body, a flat one puts it into the cell the
     // move found empty, a convex one into the cell in front, found empty
     // too; and the normal stays in the plane. So only the bounds are left
-    // to check (two lattice reads fewer per move: the live guide's
-    // searches were over a third of a swarm step on the 100,000-voxel box).
+    // to check (two lattice reads fewer per move, in the search that is
+    // a large part of a swarm step).
     let next_valid = |p: Pose| u.bounds().contains(p.body()) && clear(p);
     bfs(u, plane, &valid, &next_valid, sources, |p, d, out| out(p.moved(d, u).0))
 }

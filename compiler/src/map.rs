@@ -62,8 +62,7 @@ impl GradientMap {
     /// Compiles `s`.
     pub fn build(s: &Scenario, ordering: Ordering) -> Self {
         // The order (its dry run) and the fields do not depend on each
-        // other: one core each (the 100,000-voxel box compiled in about 1 s
-        // one after the other, 0.5 s of it the dry run).
+        // other, and take similar times on large structures: one core each.
         std::thread::scope(|scope| {
             let order = scope.spawn(|| ranks(s, ordering));
             Self::build_with(s, move || order.join().expect("the order's dry run does not panic"))

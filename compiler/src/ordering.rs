@@ -243,8 +243,8 @@ pub fn dry_run(s: &Scenario, r: &Ranks) -> Result<Sequence, String> {
 
 /// [`dry_run`] taking the cells of one base rank in plain cell order, so
 /// that consecutive ranks are neighbours: the planner's bounded search
-/// takes the next few in the sequence, and with the interleaved order
-/// those were far apart (test7 found no plan in 60 s; 707 steps along rows).
+/// takes the next few in the sequence, which the interleaved order puts
+/// far apart.
 pub fn dry_run_along_rows(s: &Scenario, r: &Ranks) -> Result<Sequence, String> {
     dry_run_by(s, r, |_| (0, 0, 0))
 }
@@ -345,9 +345,8 @@ fn dry_run_by(s: &Scenario, r: &Ranks, tie: fn(Cell) -> (i32, i32, i32)) -> Resu
 
 /// The stride of the dry run's tie-break (see [`interleaved`]): cells of
 /// one pass are this far apart, just past [`crate::front::ORDER_REACH`],
-/// so none waits for another (measured on the box, before robots kept
-/// out of the lifting cells: 5,485 voxels filled in 2,000 steps with 3,
-/// 2,039 with 5).
+/// so none waits for another; farther apart, fewer cells of a region are
+/// in one pass, and fewer robots can work at once.
 pub const INTERLEAVE: i32 = 3;
 
 /// The dry run's preference among cells of one base rank: by their place
@@ -355,9 +354,8 @@ pub const INTERLEAVE: i32 = 3;
 /// one cell of every block, then the next, and so on. Robots keep the order
 /// only among cells within [`crate::front::ORDER_REACH`] of each other, so
 /// consecutive ranks far apart are work that many robots can do at once;
-/// by plain cell order the sequence ran along rows, every voxel waited for
-/// its neighbour, and 2,000 robots on the 100,000-voxel box had about ten
-/// voxels they could take (measured: 296 of 10,000 moved in 36,000 steps).
+/// in plain cell order the sequence runs along rows, and every voxel waits
+/// for its neighbour.
 fn interleaved(c: Cell) -> (i32, i32, i32) {
     (c.x.rem_euclid(INTERLEAVE), c.y.rem_euclid(INTERLEAVE), c.z.rem_euclid(INTERLEAVE))
 }
@@ -428,10 +426,9 @@ fn next_choice(
             l.remove(d);
             let dead = near(d).any(|c| is_present_disassembly(s, l, c) && stranded(s, l, c))
                 || near(d).any(|c| is_empty_assembly(s, l, c) && sealed(s, l, c))
-                // The cluster test as well: the one-cell tests above missed a
-                // pair of voxels left on the intersection's wall, which
-                // stopped the interleaved dry run of the 100,000-voxel box 32
-                // voxels short of the end.
+                // The cluster test as well: the one-cell tests above miss a
+                // pair of voxels left on a wall, which no later step can
+                // remove.
                 || dead_ends.seals(l, &[d])
                 || !any_fillable(l);
             l.insert(d);
@@ -484,11 +481,11 @@ pub fn ranks(s: &Scenario, ordering: Ordering) -> (Ranks, Ordering) {
             // Safe first: its ranks are a dry run's own sequence, one rank per
             // voxel, which a single robot with a window of one rank follows
             // exactly; the coarser orders leave ties a local view resolves
-            // badly (measured with the earlier stage fields: frontier
-            // deadlocked tests 3, 6 and 7, safe completed all seven).
+            // badly (the swarm can deadlock under frontier where it
+            // completes under safe).
             // Safe's ranks are its dry run's own sequence, so when that dry
-            // run succeeds they pass the check by construction (checking
-            // them again doubled the compile time of the 100,000-voxel box).
+            // run succeeds they pass the check by construction, and are not
+            // checked again (it would double the compile time).
             if let Some(r) = safe_sequence(s, dry_run) {
                 return (r, Ordering::Safe);
             }

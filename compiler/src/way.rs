@@ -26,9 +26,8 @@
 //! counted on every test scenario.) Both rules read the cells next to the one acted on, which a robot sees, and
 //! the state before the step, so two robots acting in one step keep them
 //! too. (The dead-end test of `trellis_core::dead_end` over a robot's view
-//! could not: it took clusters reaching past the view for workable, and on
-//! the 100,000-voxel box left pieces of the wall beside the intersection
-//! that no robot could lift out.)
+//! cannot: it takes clusters reaching past the view for workable, and so
+//! lets pieces of a wall be left that no robot can lift out.)
 
 use serde::{Deserialize, Serialize};
 use trellis_core::{Cell, Dir};

@@ -67,10 +67,9 @@ impl DeadEnds {
 }
 
 /// Whether the step that changed `changed` left work that no later step can
-/// do, so that the state is a dead end however long it is searched (on
-/// test3 the bounded search spent its whole time under a sealed cell; on
-/// test6 under a lone voxel stuck to a flat wall; on test7 under a pair of
-/// them).
+/// do, so that the state is a dead end however long it is searched: a
+/// bounded search that does not know it can spend its whole budget under
+/// a sealed cell or a lone voxel stuck to a flat wall.
 ///
 /// Only disassembly voxels are ever detached and only assembly cells
 /// filled, so any other voxel stays and any other empty cell stays empty.

@@ -34,18 +34,17 @@ impl Guide {
     /// next in the order ([`next_in_order`]: in the front's window, none
     /// lower-ranked left near them) and the bodies next to the cells in
     /// `stranded` (the bodies of failed robots that hold a voxel or block
-    /// work: the ones a neighbour must take a voxel from or clear). Leading robots to work
-    /// of the window that must still wait brought them where they could do
-    /// nothing (and on test1 the single robot took 405 steps, now 149).
+    /// work: the ones a neighbour must take a voxel from or clear). Work of
+    /// the window that must still wait is no source: leading robots to it
+    /// brings them where they can do nothing.
     /// `work`: the window's voxels still to remove and cells still to fill
     /// (no other cell is next in the order), from which the sources are
-    /// found; testing every face of the lattice for being one took most of
-    /// a step on the 100,000-voxel box.
+    /// found, instead of testing every face of the lattice for being one
+    /// (most of a step on a large structure).
     /// `obstacles`: the body cells of failed robots (sorted), which the
-    /// fields lead around: led through one, a carrier on test3 (2 DOF)
-    /// walked into a failed robot on the only edge the field showed, back
-    /// and forth for 3,000 steps, while the way around the other side was
-    /// open.
+    /// fields lead around: led through one, a carrier can walk into a
+    /// failed robot on the only edge the field shows, back and forth, while
+    /// the way around the other side is open.
     pub fn build(
         map: &GradientMap,
         l: &Lattice,

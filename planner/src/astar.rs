@@ -317,8 +317,8 @@ impl<'a> Astar<'a> {
         let children = std::mem::take(&mut self.children);
         let mut late = false;
         for (k, s) in children.iter().enumerate() {
-            // One expansion of test7 in exact mode evaluates so many children
-            // that it ran 36 s past a 20 s time limit.
+            // One expansion with many robots can evaluate so many children
+            // that the time limit must be checked within it.
             if k % 1024 == 1023 && self.out_of_time() {
                 late = true;
                 break;

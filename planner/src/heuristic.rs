@@ -275,11 +275,11 @@ impl Heuristic {
     /// Why those columns: the carriers' own way is counted by their
     /// matching to the assembly front, so the voxels must not be matched
     /// into the cells the carriers take, or each attach would push them
-    /// toward farther cells and look like a loss (measured on test4: the
-    /// search stalled in front of every attach); nor into cells already
-    /// filled, or a voxel next to a filled cell looks nearly delivered and
-    /// its detach, after which its carrier's real walk counts, looks like a
-    /// loss (measured on test5). With the order's first cells set aside, an
+    /// toward farther cells and look like a loss, and the search stall in
+    /// front of every attach; nor into cells already filled, or a voxel
+    /// next to a filled cell looks nearly delivered and its detach, after
+    /// which its carrier's real walk counts, looks like a loss. With the
+    /// order's first cells set aside, an
     /// attach into one of them leaves the voxels' columns as they were.
     fn voxel_matching(&mut self, lattice_hash: u64, carried: i64) -> i64 {
         let key = lattice_hash ^ crate::hash::mix(carried as u64);
@@ -522,7 +522,7 @@ impl PairRows {
 }
 
 /// Bytes of kept bound bases before the cache starts over (a base holds a
-/// matrix of voxels left by cells left: about 1 KiB on test2).
+/// matrix of voxels left by cells left: a KiB or so for tens of voxels).
 const BOUND_CACHE_BYTES: usize = 256 << 20;
 
 /// Stands for "no way" in the pick-up matching (as in [`crate::relaxed`]).

@@ -49,9 +49,9 @@ impl Order {
     /// in `l` (whose changeable cells hash to `lattice_hash`).
     ///
     /// Voxels that cannot go yet are left out because they only look like
-    /// work in reach: on test7 five robots stood on a chain of five voxels
-    /// of which only the tip could go, each "next to its voxel", and the
-    /// search found no step that looked like progress.
+    /// work in reach: robots standing on a chain of voxels of which only the
+    /// tip can go are each "next to its voxel", and no step looks like
+    /// progress.
     ///
     /// Nor voxels whose removal now would leave a dead end (`dead`): on
     /// test7, a row of voxels on a wall can only go from its inner end.

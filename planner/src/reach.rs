@@ -3,11 +3,11 @@
 //! stand on, joined by MODEL.md's moves), from the poses that can detach a
 //! given voxel or attach into a given cell.
 //!
-//! The heuristic and the successor ranking used the L1 distance from the
-//! foot to the cell before. That leaves the search on plateaus: a robot next
-//! to the voxel to lift, but on the wrong face of its foot (or on the voxel
-//! itself), is "there" for L1 yet several moves from a pose that can lift it
-//! (measured on test4, where the bounded search never got past such states).
+//! The L1 distance from the foot to the cell leaves the search on
+//! plateaus: a robot next to the voxel to lift, but on the wrong face of
+//! its foot (or on the voxel itself), is "there" for L1 yet several moves
+//! from a pose that can lift it, and a bounded search may never get past
+//! such states.
 //!
 //! Every move has a reverse move (flat `d` by flat `-d`; concave `d` from
 //! normal `n` by concave `-n`; convex `d` by convex `n`), with both poses

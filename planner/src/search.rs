@@ -244,10 +244,10 @@ pub struct Plan {
 /// Bounded mode with `refine` searches a second time, greedier weight
 /// halved, within twice the first search's expansions, and keeps the
 /// shorter plan: restarting weighted A*. One weight does not suit every
-/// test: 1.5 plans test7 in 707 steps where 3 takes 1066, but runs out of
-/// its budget on test6, which 3 plans. Where the work falls apart into
-/// one-robot parts, it also plans by parts ([`crate::split`]; test2: 39
-/// steps, the joint searches' best 48) and keeps that plan if it is shorter.
+/// scenario: a lower one plans shorter where it finishes within its budget,
+/// a higher one finishes where it does not. Where the work falls apart
+/// into one-robot parts, it also plans by parts ([`crate::split`]), and
+/// keeps that plan if it is shorter.
 /// With two, it tries weighted A* with the admissible bound ([`pair`]).
 /// With one robot, it also searches exactly within a small budget
 /// ([`ALONE_EXACT_EXPANSIONS`], 256 MiB): test1's bounded plan took 141
@@ -313,10 +313,9 @@ pub fn search(
     Ok((plan, stats))
 }
 
-/// The weights of exact mode's first searches (see [`exact`]). On test2,
-/// weight 2 alone finds 36 steps in 525 expansions, 1.25 finds 29, and
-/// 1.125 runs out of the 2 GiB budget; on test1 weight 2 finds the
-/// optimum, 119, in 34 k expansions, an eighth of what A* takes.
+/// The weights of exact mode's first searches (see [`exact`]): a quick
+/// incumbent first, then a near-optimal one, each a bound that prunes the
+/// A* after it; lower weights cost nearly as much as A* itself.
 const INCUMBENT_WEIGHTS: [f64; 2] = [2.0, 1.25];
 
 /// Exact mode. With weight 1: restarting weighted A* with pruning. Each
@@ -391,12 +390,11 @@ fn exact(
 /// Bounded mode's last tries with two live robots: weighted A* with the
 /// admissible bound, which guides two robots better than the matching
 /// does. Where the plan is short (the start's bound at most
-/// [`PAIR_EXACT_BOUND`]), over every joint step and within a small budget:
-/// test2 in 29 steps (95 k expansions, 143 MiB) where the searches
-/// before take 39. Else, or where that runs out, in bounded mode within twice
-/// the expansions spent so far ([`PAIR_MIN_EXPANSIONS`] at least): test3 in
-/// 312 steps where they take 406. With three to five robots (tests 4 to 7) neither
-/// found a plan within 30 s at weights 1.25 and 2, so neither is tried.
+/// [`PAIR_EXACT_BOUND`]), over every joint step and within a small budget.
+/// Else, or where that runs out, in bounded mode within twice the
+/// expansions spent so far ([`PAIR_MIN_EXPANSIONS`] at least). With more
+/// than two robots the joint space is too large for either within such
+/// budgets, so neither is tried.
 fn pair(
     scenario: &Scenario,
     start: &Configuration,
@@ -432,11 +430,12 @@ fn pair(
     merge(plan, stats, search_once(scenario, start, &bounded, None, progress), |new, old| new < old);
 }
 
-/// The weight of [`pair`]'s searches (test3 in bounded mode: 1.5 takes 322
-/// steps, 1.25 312, 1.125 311 but in ten times as long).
+/// The weight of [`pair`]'s searches: lower weights plan hardly shorter
+/// for many times the expansions.
 const PAIR_WEIGHT: f64 = 1.25;
-/// [`pair`]'s exact search: the start's bound at most this (test2's is 22,
-/// test3's 258, for which 192 MiB ran out after 5 s), and its budget.
+/// [`pair`]'s exact search: the start's bound at most this (a plan of a
+/// few tens of steps; the joint space of a longer one outgrows memory
+/// within seconds), and its budget.
 const PAIR_EXACT_BOUND: u64 = 100;
 const PAIR_EXACT_EXPANSIONS: u64 = 400_000;
 const PAIR_EXACT_MEMORY: usize = 192 << 20;

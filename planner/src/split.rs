@@ -1,9 +1,9 @@
 //! Reconfigurations that fall apart into one-robot parts.
 //!
-//! On test2 each robot's arm goes to an arm of its own, yet the joint
-//! search's plans take 45 to 48 steps. Two copies of the one-robot half's
-//! optimal plan, run side by side, take 39 (docs/results/test2-mirrored.jsonl),
-//! and no option of the joint search got below 45.
+//! Where each robot's part of the work goes to a part of its own (test2:
+//! each arm to an arm), the joint search finds long plans, while copies of
+//! one part's plan run side by side are short
+//! (docs/results/test2-mirrored.jsonl).
 //!
 //! So, where the work falls apart, this module plans the parts apart. The
 //! condition: the voxels left to remove form as many connected groups as
@@ -167,7 +167,7 @@ pub fn by_parts(
     if candidates.iter().any(|c| c.is_empty()) {
         return None;
     }
-    // Every choice of one candidate per part (16 on test2), but not
+    // Every choice of one candidate per part (a few tens), but not
     // thousands: with many parts, the last images go first.
     while candidates.iter().map(|c| c.len()).product::<usize>() > MAX_CHOICES {
         let widest = (0..candidates.len()).max_by_key(|&k| candidates[k].len()).expect("some part");

@@ -246,9 +246,7 @@ impl<'a> Expander<'a> {
         // Seen or not, for all of them before any is applied, and each
         // announced once before that: each asks the closed table, one cache
         // miss, which the search starts loading on the announcement. Asked
-        // in turn between the steps applied, they were a sixth of test1's
-        // exact search; this way test1 takes about 4% less time and test2
-        // expands about 3% more a second.
+        // in turn between the steps applied, each would wait for its miss.
         for acts in joint.chunks(n.max(1)) {
             skip(cfg, acts, true);
         }

@@ -9,11 +9,10 @@ use trellis_core::Cell;
 pub use trellis_wire::front::Front;
 
 /// How far (L1) the order binds: a voxel (cell) waits only for the
-/// lower-ranked ones this close to it. The whole view was too far: the
-/// dry run's sequence runs along the structure, so every voxel of a view
-/// but the one next in sequence waited, and 2,000 robots on the
-/// 100,000-voxel box removed one voxel at a time (296 in 36,000 steps).
-/// Within two cells is what the dead-end test looks at (see
+/// lower-ranked ones this close to it. Not the whole view: the dry run's
+/// sequence runs along the structure, so binding a whole view would make
+/// every voxel of it but the one next in sequence wait, and a swarm work
+/// one voxel at a time. Within two cells is what the dead-end test looks at (see
 /// `trellis_core::dead_end::dead_near`), so work farther apart does not
 /// interact through it.
 pub const ORDER_REACH: i32 = 2;
@@ -50,8 +49,7 @@ pub fn next_in_order(
     // Only work that could be done now holds work near it back: a voxel
     // that waits for one that must itself wait for it (a lone voxel on a
     // wall still to go, freed only by the wall's voxels after it) would
-    // wait for good (on the box 2,000 robots were down to 21 voxels they
-    // could take, with 4,500 left).
+    // wait for good, and with it the work that waits for it.
     let waits_for = |x: Cell| can_act_on(map, filled, x);
     !(-r..=r).any(|dx| {
         (-r..=r).any(|dy| {

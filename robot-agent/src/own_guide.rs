@@ -14,12 +14,12 @@
 //! the robot aims at it: [`AIM_BASE`], plus twice the map's static field
 //! toward work of that kind, plus the L1 distance to the nearest such work.
 //! That is a direction still, and always worse than a value the search
-//! found. Each half alone stalls robots on the 100,000-voxel box: by the
-//! L1 distance, carriers behind the box stood on the face nearest the cells
-//! left to fill (every way around it leads away in L1 first); by the static
-//! field, which leads to where work was at the start, carriers among the
-//! cells already filled had no direction to the last ones. Doubled, the
-//! static field's descent outweighs the L1 distance's rise on the way
+//! found. Each half alone has places where robots stall: by the L1
+//! distance, a carrier behind a large structure stands on the face nearest
+//! the cells left to fill (every way around leads away in L1 first); by the
+//! static field, which leads to where work was at the start, carriers among
+//! the cells already filled have no direction to the last ones. Doubled,
+//! the static field's descent outweighs the L1 distance's rise on the way
 //! around, and where it is flat the L1 distance leads on.
 
 use crate::belief::Belief;
@@ -150,8 +150,8 @@ const SHUNNED_MAX: usize = 64;
 /// of faces before it came to the robot. Work the robot believes still to
 /// do but that is done, deep in the structure where no robot sees it and
 /// news of it went astray, is such work: in the believed lattice its faces
-/// form a pocket no real face leads into. Aimed at, it held carriers over
-/// it on the 100,000-voxel box; shunned, the robot goes for other work.
+/// form a pocket no real face leads into. Aimed at, it holds carriers over
+/// it for good; shunned, the robot goes for other work.
 fn shun(shunned: &mut Vec<(Cell, u64)>, targets: &[Cell], t: u64) {
     shunned.retain(|s| s.1 + SHUNNED_FOR > t && !targets.contains(&s.0));
     shunned.extend(targets.iter().map(|&c| (c, t)));
@@ -192,8 +192,8 @@ impl OwnGuide {
                 // of faces without coming to the robot (with none to start
                 // from, the work is only not ready yet). Failed robots wall
                 // off ways until they are cleared, so with any known the
-                // work is not shunned: under failures, work so shunned was
-                // left undone for good on test3 and test5.
+                // work is not shunned: it may be reachable once they are,
+                // and shunned it could be left undone for good.
                 let walled = belief.failed().iter().any(|k| k.state != trellis_wire::gossip::Stranded::Cleared);
                 if f.exhausted && f.covered.is_some() && !walled && !f.dist.contains_key(&me) {
                     shun(&mut self.shunned, &targets, t);
@@ -235,8 +235,7 @@ fn search(
     // in order within the reach start the search, and the nearest next in
     // order anywhere is aimed at.
     // A heap, not a sort: a search looks at a few of the window's items,
-    // and the window holds one per robot (sorting 2,000 of them was most
-    // of a search on the 100,000-voxel box).
+    // and the window holds one per robot (thousands in a large swarm).
     let mut by_distance: BinaryHeap<Reverse<(i32, Cell)>> = belief
         .window_items(work, removal)
         .filter(|c| !shunned.iter().any(|s| s.0 == *c))
@@ -276,9 +275,9 @@ fn search(
 /// The dense array one thread's searches share: per face of the map's
 /// bounds, the search's stamp in the high half and the face's distance in
 /// the low, so that one load tells whether and how far a face is settled.
-/// Written here rather than kept per robot: a dense field per robot of the
-/// 100,000-voxel box would be 5 MB each, and a hash map per search cost
-/// most of a step. A query's stamp (`QUERY` set) marks the faces whose
+/// Written here rather than kept per robot: a dense field per robot is 12
+/// bytes per cell of the bounds (megabytes each on a large structure), and
+/// a hash map per search would cost more than the search. A query's stamp (`QUERY` set) marks the faces whose
 /// settling the search waits for.
 #[derive(Default)]
 struct Scratch {

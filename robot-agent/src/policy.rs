@@ -71,16 +71,15 @@ const CLEAR_BLOCKING: i64 = -(1 << 41);
 const CLEAR_HARMLESS: i64 = -(1 << 39);
 
 /// What standing in the way of work next in order costs a pose: as much as
-/// two moves farther along the guide (measured: with four, the two robots
-/// of test3, seed 3, kept giving way to each other in 2 DOF and
-/// deadlocked; with two the box moved more, 9,958 voxels in 2,500 steps
-/// against 9,480).
+/// two moves farther along the guide. Much more, and two robots in a plane
+/// can keep giving way to each other for good; much less, and robots stand
+/// in the way of work instead of stepping off it.
 const BLOCKING: i64 = 8;
 
 /// How many moves from the fill work a parked robot is far enough away.
-/// Without a bound, all of them made for the one region farthest from it,
-/// packed it, and on the 100,000-voxel box the carrier of the last voxel,
-/// handed over there, could not move for 3,000 steps.
+/// Without a bound, every parked robot makes for the one region farthest
+/// from the work and packs it, and a carrier handed a voxel there cannot
+/// get out.
 const PARKED_AWAY: u16 = 12;
 
 /// What a pose with its body within two cells of a carrier's costs a parked
@@ -104,8 +103,8 @@ const ESCAPE_UNKNOWN: i64 = 10;
 /// among ways of equal length: there many edge poses are out of reach, and
 /// a larger cost kept carriers off the only ways along the edges. In three
 /// dimensions a way over a face is nearly always at hand, so it costs four
-/// moves ([`OUT_OF_REACH_3D`]): a carrier that failed in such a pose
-/// beside test5's neck left its voxel where no robot could take it.
+/// moves ([`OUT_OF_REACH_3D`]): a carrier that fails in such a pose leaves
+/// its voxel where no robot can take it, for good.
 const OUT_OF_REACH: i64 = 4;
 
 /// [`OUT_OF_REACH`] where robots move in three dimensions.
@@ -168,16 +167,15 @@ const TAKING: i32 = 1;
 
 /// How far (L1) from work another robot has taken a robot without work of
 /// its own keeps: past the cells where the robots that must step off it
-/// step to (with two, robots waiting at three packed them in on the box).
+/// step to (two cells away), so that it does not pack them in.
 const KEEP_OFF: i32 = 3;
 
 /// What a pose near work another robot has taken costs a robot that has no
 /// work of its own in view, per cell nearer than [`KEEP_OFF`] + 1: five
 /// moves, so that it keeps stepping away. Without it, every empty robot
-/// descended the live guide to the last voxels still to remove on the
-/// 100,000-voxel box, and sixteen of them around the last one stood on it
-/// and in its lifting cell, boxed in, for 3,000 steps; with one flat cost,
-/// the five standing on it had no reason to step off.
+/// descends the guide to the last voxels still to remove, and those around
+/// the last one stand on it and in its lifting cell, boxed in; with one
+/// flat cost, those standing on it have no reason to step off.
 const CROWDING: i64 = 20;
 
 /// Whether work `c` (for a robot carrying or not as `me` is) is taken by
@@ -189,8 +187,8 @@ fn taken_by_another(view: &View, c: Cell) -> bool {
     let me = view.me;
     // A robot standing on the voxel cannot lift it (MODEL.md rule 6): it is
     // farther from the work than any robot beside it. Counted as nearest,
-    // the robots on the 100,000-voxel box's last voxels kept them as their
-    // goal and stayed on them, while the one beside waited.
+    // a robot on a voxel keeps it as its goal and stays on it, while the
+    // one beside, which could lift it, waits.
     let mine = if me.pose.foot == c { (i32::MAX, me.id) } else { ((me.pose.foot - c).manhattan(), me.id) };
     view.robots.iter().any(|o| {
         let theirs = ((o.pose.foot - c).manhattan(), o.id);
@@ -278,9 +276,9 @@ impl<'a> Reading<'a> {
 
     /// Which of two poses is nearer the cells to fill: by the guide where
     /// it knows both, else by the map's static field. (By the static field
-    /// alone, two robots beside the last cell of test3, seed 0, both read
-    /// 0, and the empty one, which stood where the cell is filled from,
-    /// never took the voxel from the carrier below it.)
+    /// alone, two robots beside the last cell can both read 0, and the
+    /// empty one, standing where the cell is filled from, never takes the
+    /// voxel from the carrier below it.)
     fn nearer_fill(&self, a: Pose, b: Pose) -> bool {
         match (self.guidance.at(a).1, self.guidance.at(b).1) {
             (x, y) if x != FAR && y != FAR => x < y,
@@ -391,8 +389,8 @@ impl<'r, 'a> Values<'r, 'a> {
         // the faces it remembers; it waits there while the robots in the
         // way get out of it ([`escape`]). Failed robots never clear, so they
         // hold up nobody. (Stepping off and back instead of waiting, or
-        // waiting before the robots in the way got out of it, deadlocked
-        // the 100,000-voxel box.)
+        // waiting before the robots in the way got out of it, can deadlock
+        // a crowded swarm.)
         let flip = mem.flipped > 0 && !held_up;
         let taken = r
             .fronts
@@ -409,11 +407,10 @@ impl<'r, 'a> Values<'r, 'a> {
     }
 
     /// A body next to work that is next in order stands in its lifting
-    /// cell (or on the voxel itself): on the 100,000-voxel box most of the
-    /// robots in place to act found their lifting cell taken by one waiting
-    /// there. Only work another robot is next to counts: alone, a robot is
-    /// in no one's way (test1's single robot took 265 steps, not 163,
-    /// avoiding such cells on its path).
+    /// cell (or on the voxel itself), where a robot waiting keeps the one
+    /// in place to act from acting. Only work another robot is next to
+    /// counts: alone, a robot is in no one's way, and avoiding such cells
+    /// would only lengthen its path.
     fn in_the_way_of_work(&self, p: Pose) -> bool {
         let others_near = |c: &Cell| self.r.view.robots.iter().any(|o| (o.pose.foot - *c).manhattan() <= 2);
         self.r.fronts.next.iter().any(|c| c.is_adjacent(p.body()) && others_near(c))
@@ -470,8 +467,7 @@ impl<'r, 'a> Values<'r, 'a> {
 /// where the robot would go, or holds up its work, or it is parked
 /// (standing is what a parked robot is for; always taking its best move, a
 /// parked robot beside the last cell to fill stepped back and forth across
-/// the only way a carrier had to it). Alone, waiting only loses time
-/// (test1's one robot took 171 steps instead of 160).
+/// the only way a carrier had to it). Alone, waiting only loses time.
 fn moves_and_wait(r: &Reading, v: &Values, noise: &[f32; 4]) -> (Vec<(i64, Action)>, bool) {
     let (me, map, l) = (r.view.me, r.map, &r.l);
     // Poses a robot must not take, and must leave: those that keep another

@@ -1,8 +1,8 @@
 //! The agent's spatial subscription to its neighbours' round-1 intents.
 //!
 //! Listening to every robot's intents costs every agent a wake-up per robot
-//! per step (measured: 32 agents on 2 cores peaked near 100 steps/s, the
-//! agents' CPU being the bound). Intents are therefore published per zone
+//! per step, so the agents' CPU bounds the step rate as the swarm grows.
+//! Intents are therefore published per zone
 //! of the proposer's body cell, and an agent listens to the zones its view
 //! can reach. The subscriptions for step t+1 are declared while step t is
 //! still open (before the round-2 intent goes out): the body moves at most

@@ -18,15 +18,12 @@ pub const FAR: u16 = u16::MAX;
 /// compiler's checked sequence exactly, and a swarm has about one piece of
 /// work each. (What follows is said of the oracle's window; a robot's
 /// belief applies the same rules to what it knows, `trellis_robot_agent::belief`.)
-/// It counts the work still to do, not ranks from the front: a
-/// window of ranks from the lowest left held 2,000 robots on the
-/// 100,000-voxel box to the few voxels near one straggler, which they then
-/// crowded around. The authority widens it when no voxel has moved for a
-/// while: robots that worked out of order can leave work in the window
-/// that only work past it can free (measured: the 40 x 40 x 4 slab with
-/// 200 robots and a fixed window of 200 did not finish in 30,000 steps;
-/// with none it did, but a single robot with a window of 8 then
-/// deadlocked test1).
+/// It counts the work still to do, not ranks from the front: a window of
+/// ranks from the lowest left holds a large swarm to the few voxels near
+/// one straggler, which they then crowd around. The authority widens it
+/// when no voxel has moved for a while: robots that worked out of order
+/// can leave work in the window that only work past it can free, while
+/// without a window a lone robot can take work that deadlocks it.
 #[derive(Clone, Copy, PartialEq, Eq, Debug, Serialize, Deserialize)]
 pub struct Front {
     /// The lowest removal rank whose voxel is still there.
