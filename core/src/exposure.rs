@@ -27,8 +27,8 @@
 //! Each voxel's steps are its own: a robot carries one voxel at a time, and
 //! the detaching robot carries none at the start of its step. The bound
 //! leaves out the walks of empty robots to their work, which robots that
-//! stay among the voxels to remove can share, so it is far from tight:
-//! test5's is 140 robot-steps, its swarm runs spend about 600.
+//! stay among the voxels to remove can share, so it is far from tight (a
+//! swarm's runs spend several times the bound).
 
 use crate::cell::Cell;
 use crate::config::Configuration;

@@ -249,8 +249,8 @@ impl<'a> Astar<'a> {
             order,
             k_next,
             store,
-            // Sized for a typical exact search up front: growing it was a
-            // twentieth of test1's profile.
+            // Sized for a typical exact search up front: growing it costs
+            // a rehash of everything seen.
             closed: Closed::with_capacity(1 << 18),
             children: Vec::new(),
             fresh: Vec::new(),

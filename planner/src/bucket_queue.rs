@@ -1,9 +1,8 @@
 //! Exact mode's open list: states by f, then h, newest first, in buckets.
 //!
-//! f and h are small integers (test1's f runs from 54 to 119), so a bucket
-//! per (f, h) with a stack in each pops in O(1) where a binary heap of a
-//! million entries paid a cache miss per level (its `pop` was a twentieth
-//! of test1's exact profile). Ids are pushed in increasing order, so each
+//! f and h are small integers (a few hundred at most on these scenarios),
+//! so a bucket per (f, h) with a stack in each pops in O(1) where a binary
+//! heap of a million entries pays a cache miss per level. Ids are pushed in increasing order, so each
 //! stack's top is the newest: the same order as the heap's
 //! `(f, h, Reverse(id))`, and the same search.
 

@@ -1,12 +1,12 @@
 //! The closed table: the least cost seen per state hash.
 //!
 //! Open addressing over the Zobrist hash itself, linear probing, at most
-//! three quarters full (at half, test2's exact search ran out of its
-//! memory budget sooner; a slot is 16 bytes). The hashes are uniform already, so their low bits index the
-//! table with no hashing of their own, and a key and its cost share a slot:
-//! a lookup is one cache miss where hashbrown's separate control bytes made
-//! it two (the lookups of the children an expansion has seen were a sixth
-//! of both test1's and test2's exact profiles).
+//! three quarters full (fuller probes longer, emptier spends the memory
+//! budget sooner; a slot is 16 bytes). The hashes are uniform already, so
+//! their low bits index the table with no hashing of their own, and a key
+//! and its cost share a slot: a lookup is one cache miss where hashbrown's
+//! separate control bytes make it two, and the children's lookups are a
+//! large share of an exact search.
 
 /// The empty slot's key. A state whose hash is 0 is stored as 1 (two
 /// states' hashes colliding is as likely as any other pair's).

@@ -13,8 +13,8 @@
 //! lattice of 19 words and two heap blocks), two thirds of its exact
 //! search's memory; packed they take a few words. A configuration is
 //! unpacked into a copy when it is asked for, so nothing is lent out.
-//! (Packed a bit per cell, packing and unpacking were a tenth of test3's
-//! bounded search; whole words are copied, not looped over bit by bit.)
+//! (Whole words are copied, not looped over bit by bit: packing a bit per
+//! cell costs a measurable share of a bounded search.)
 
 use std::collections::VecDeque;
 use trellis_core::{Cell, Configuration, Lattice, Robot};

@@ -475,9 +475,9 @@ fn face_key(face: Option<usize>) -> u64 {
 /// Kept solutions with the first of two robots' rows added, for two
 /// robots: the children of one expansion mostly share the first robot's
 /// row (they differ in the second's action), so with it kept, each adds
-/// only the second, in O(cells) ([`Assignment::plus_one_row`]), where
-/// adding both rows to a copy of the lattice's solution was a fifth of
-/// test2's exact search. A few slots, direct-mapped by key.
+/// only the second, in O(cells) ([`Assignment::plus_one_row`]), instead of
+/// adding both rows to a copy of the lattice's solution. A few slots,
+/// direct-mapped by key.
 #[derive(Default)]
 struct PairRows {
     slots: Vec<Option<OneMore>>,

@@ -1,9 +1,9 @@
 //! Plan compaction: pulling actions into earlier steps where a robot only
 //! waited, as long as nothing else changes, and dropping steps left empty.
 //!
-//! Bounded search is greedy: on the larger tests most robots wait in most
-//! steps (test7's first plans: 4,836 waits in 1,589 steps), often for no
-//! reason but that the search looked at one robot's progress at a time.
+//! Bounded search is greedy: with several robots most of them wait in most
+//! steps, often for no reason but that the search looked at one robot's
+//! progress at a time.
 //! Pulling robot `r`'s action from step `t` into step `t - 1` (where `r`
 //! waited) is kept only when both new steps are legal and the configuration
 //! after them is exactly the one the plan had, so the rest of the plan

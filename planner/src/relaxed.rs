@@ -4,10 +4,9 @@
 //! outside the intersection, every concave, flat and convex move), which
 //! holds every move of every lattice the run can pass through. So they are
 //! lower bounds on the moves between two poses whatever is built or taken
-//! away meanwhile, which exact mode's admissible bound needs; the L∞
-//! distances it used before (less two for the reach of a foot) called most
-//! of test2's carries free, and its bound at the start was 12 steps
-//! against plans of 48.
+//! away meanwhile, which exact mode's admissible bound needs; L∞
+//! distances (less two for the reach of a foot) call most carries free,
+//! and give bounds far below the plans.
 //!
 //! The graph is undirected (every relaxed move has its reverse, as in
 //! [`crate::reach`]), so one search from the poses that can act on a cell

@@ -250,8 +250,8 @@ pub struct Plan {
 /// keeps that plan if it is shorter.
 /// With two, it tries weighted A* with the admissible bound ([`pair`]).
 /// With one robot, it also searches exactly within a small budget
-/// ([`ALONE_EXACT_EXPANSIONS`], 256 MiB): test1's bounded plan took 141
-/// steps, its proven optimum 119 takes 0.28 M expansions.
+/// ([`ALONE_EXACT_EXPANSIONS`], 256 MiB): one robot's optimum is often
+/// within reach of an exact search, and shorter than a bounded plan.
 ///
 /// Every budget is in expansions, within `params.expansions` when given,
 /// so the plan is the same on any machine unless the time limit, a safety
@@ -483,8 +483,8 @@ fn budget(params: &SearchParams, spent: u64, wanted: u64) -> u64 {
     params.expansions.map_or(wanted, |b| wanted.min(b.saturating_sub(spent)))
 }
 
-/// The budget of bounded mode's exact search of a one-robot scenario
-/// (test1's optimum takes 0.28 M expansions).
+/// The budget of bounded mode's exact search of a one-robot scenario: a
+/// few times what the bundled one-robot test's optimum takes.
 const ALONE_EXACT_EXPANSIONS: u64 = 2_000_000;
 const ALONE_EXACT_MEMORY: usize = 256 << 20;
 
