@@ -5,7 +5,7 @@
 //! each other. Planned apart, their optimal plans both walk under the
 //! middle and meet head-on there, which no wait undoes. The image of one
 //! part's plan walks on the other face instead. The two then run side by
-//! side in 39 steps, the best plan known for test2.
+//! side, shorter than any joint plan found.
 
 use trellis_core::isometry::Iso;
 use trellis_core::{Action, RobotAction, Scenario};

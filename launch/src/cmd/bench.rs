@@ -210,7 +210,7 @@ fn bench_planner(a: &BenchPlanner) -> anyhow::Result<ExitCode> {
                 );
             }
             // Expansions per second are worth reporting for a search that
-            // ran out of time too (exact mode on test2).
+            // ran out of time too.
             Err(e @ trellis_planner::SearchError::Time { expanded, .. }) => {
                 println!(
                     "| {} | no plan: {e} | | | {expanded} | {:.0} | | {wall:.2} | | |",
