@@ -132,6 +132,15 @@ pub enum TraceError {
         /// The cause.
         error: std::io::Error,
     },
+    /// The last line stops short of its end (no line break) and does not
+    /// parse: a line being written when the writer stopped.
+    #[error("{path}:{line}: a torn last line")]
+    Torn {
+        /// The file.
+        path: String,
+        /// 1-based line number.
+        line: u64,
+    },
     /// A line is not what the format says.
     #[error("{path}:{line}: {message}")]
     Format {
@@ -219,7 +228,11 @@ impl<R: BufRead> TraceReader<R> {
                 continue;
             }
             let err = |message: String| TraceError::Format { path: self.path.clone(), line: self.line_no, message };
-            let any: AnyLine = serde_json::from_str(line).map_err(|e| err(e.to_string()))?;
+            let torn = !self.buf.ends_with('\n');
+            let any: AnyLine = serde_json::from_str(line).map_err(|e| match torn {
+                true => TraceError::Torn { path: self.path.clone(), line: self.line_no },
+                false => err(e.to_string()),
+            })?;
             return match any {
                 AnyLine { summary: Some(s), t: None, actions: None, events: None } => Ok(Some(Record::Summary(s))),
                 AnyLine { summary: None, t: Some(t), actions, events } => Ok(Some(Record::Step(StepRecord {
@@ -302,9 +315,17 @@ impl TraceFile {
     }
 
     /// Pushes the lines written so far to the file (a live watcher, or a
-    /// crash, then sees every committed step).
+    /// crash of the process, then sees every committed step).
     pub fn flush(&mut self) -> std::io::Result<()> {
         self.writer.as_mut().expect("not committed").flush()
+    }
+
+    /// Pushes the lines written so far to the disk (a crash of the machine
+    /// then loses no committed step): [`TraceFile::flush`] and fsync.
+    pub fn sync(&mut self) -> std::io::Result<()> {
+        let w = self.writer.as_mut().expect("not committed");
+        w.flush()?;
+        w.out.get_ref().sync_data()
     }
 
     /// Writes the summary and moves the file into place.

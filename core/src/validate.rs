@@ -61,8 +61,14 @@ pub struct Validation {
     pub scenario: Scenario,
     /// The summary recomputed from the steps (`wall_ms` 0).
     pub recomputed: Summary,
-    /// The trace's own summary line, if it has one.
+    /// The trace's own summary line, if it has one (a trace without one
+    /// was cut short: its writer stopped before the end).
     pub recorded: Option<Summary>,
+    /// The last step replayed.
+    pub last_t: u64,
+    /// The line number of a torn last line (one being written when the
+    /// writer stopped), left out of the replay.
+    pub torn: Option<u64>,
     /// The configuration after the last step.
     pub last: Configuration,
     /// The robot-steps in which a robot failure would have ended the run
@@ -112,7 +118,17 @@ pub fn replay<R: BufRead>(
     let mut recorded = None;
     let mut expected_t = 1;
     let mut exposure = Exposure::default();
-    while let Some(rec) = reader.next_record()? {
+    let mut torn = None;
+    loop {
+        let rec = match reader.next_record() {
+            Ok(Some(rec)) => rec,
+            Ok(None) => break,
+            Err(TraceError::Torn { line, .. }) => {
+                torn = Some(line);
+                break;
+            }
+            Err(e) => return Err(e.into()),
+        };
         let structure = |message: String| ValidateError::Structure {
             path: reader.path().to_string(),
             line: reader.line_no(),
@@ -145,7 +161,16 @@ pub fn replay<R: BufRead>(
             }
         }
     }
-    Ok(Validation { header, scenario, recomputed: metrics.summary(0), recorded, last: cfg, exposure })
+    Ok(Validation {
+        header,
+        scenario,
+        recomputed: metrics.summary(0),
+        recorded,
+        last_t: expected_t - 1,
+        torn,
+        last: cfg,
+        exposure,
+    })
 }
 
 /// Replays a trace and recomputes its summary.

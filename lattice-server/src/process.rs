@@ -55,6 +55,11 @@ pub struct ServerArgs {
     /// A robot that misses this many deadlines in a row is declared failed.
     #[arg(long, value_name = "K", default_value_t = 3)]
     pub missed_steps: u32,
+    /// Write each step to the trace without waiting for the disk (fsync):
+    /// a crash of the machine may then lose the last steps. For measuring
+    /// what the wait costs.
+    #[arg(long)]
+    pub no_fsync: bool,
     /// How long to wait for the map and for every agent before step 1, in seconds.
     #[arg(long, value_name = "SECS", default_value_t = trellis_wire::args::DEFAULT_START_TIMEOUT_S)]
     pub start_timeout: u64,
@@ -367,7 +372,9 @@ fn commit(
     let (rec, rejected) = auth.commit_with(&requested, &d.lost);
     let gone = auth.last_cleared().to_vec();
     roster.committed(rec.t, &d.lost, &gone);
-    trace.step(&rec).and_then(|_| trace.flush()).with_context(|| a.output.display().to_string())?;
+    // Durable before anyone hears of it: the step's events go out after.
+    let durable = |t: &mut TraceFile| if a.no_fsync { t.flush() } else { t.sync() };
+    trace.step(&rec).and_then(|_| durable(trace)).with_context(|| a.output.display().to_string())?;
     let ev = EventsMsg {
         t: rec.t,
         record: serde_json::to_string(&rec).expect("steps serialise"),

@@ -110,6 +110,30 @@ fn validate_reports_a_summary_mismatch() {
 }
 
 #[test]
+fn validate_says_a_trace_without_its_summary_was_cut_short_and_exits_3() {
+    let whole = std::fs::read_to_string(repo().join("core/tests/data/traces/legal-handoff.jsonl")).unwrap();
+    let lines: Vec<&str> = whole.lines().collect();
+    let dir = std::env::temp_dir().join(format!("trellis-cli-cut-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // The summary line gone, then half of the last step's line gone too.
+    let steps = lines.len() - 2;
+    let cut = lines[..lines.len() - 1].join("\n") + "\n";
+    let last = lines[lines.len() - 2];
+    let torn = lines[..lines.len() - 2].join("\n") + "\n" + &last[..last.len() / 2];
+    for (name, text, t) in [("cut.jsonl", cut, steps), ("torn.jsonl", torn, steps - 1)] {
+        let f = dir.join(name);
+        std::fs::write(&f, text).unwrap();
+        let out = trellis(&["validate", f.to_str().unwrap()]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(3), "{name}: {stderr}");
+        assert!(stderr.contains(&format!("cut short after t={t}")), "{name}: {stderr}");
+    }
+    let out = trellis(&["validate", dir.join("torn.jsonl").to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("torn       line"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn validate_fails_clearly_on_a_missing_or_garbled_file() {
     let out = trellis(&["validate", "no/such/trace.jsonl"]);
     assert_eq!(out.status.code(), Some(1));

@@ -101,21 +101,23 @@ fn bench_run(a: &BenchRun) -> anyhow::Result<ExitCode> {
         trellis_wire::gossip::MAX_DIGEST_BYTES
     );
     println!(
-        "Each count runs {} times with credentials (messages sealed and checked, the router admitting the run's \
-         processes only and filtering what each may say) and as often with --insecure (nothing signed or \
-         checked), alternating; the figures are the medians.",
+        "Each count runs {} times in each setting, alternating, and the figures are the medians: as `trellis run` \
+         does (credentials: messages sealed and checked, the router admitting the run's processes only and \
+         filtering what each may say; each step fsynced to the trace before its events go out), with \
+         --insecure (nothing sealed or checked), and with --no-fsync (each step flushed, not fsynced).",
         a.repeat
     );
     println!(
         "| agents | steps | steps/s | step p50 ms | step p99 ms | agent RSS mean MiB | agent RSS max MiB | \
-         steps/s insecure | step p50 ms insecure | with / without |"
+         steps/s insecure | with / insecure | steps/s no fsync | with / no fsync |"
     );
-    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for &n in &a.agents {
-        let (mut secure, mut open) = (Vec::new(), Vec::new());
+        let (mut secure, mut open, mut unsynced) = (Vec::new(), Vec::new(), Vec::new());
         for _ in 0..a.repeat.max(1) {
-            secure.push(one_run(&exe, a, n, false)?);
-            open.push(one_run(&exe, a, n, true)?);
+            secure.push(one_run(&exe, a, n, "")?);
+            open.push(one_run(&exe, a, n, "--insecure")?);
+            unsynced.push(one_run(&exe, a, n, "--no-fsync")?);
         }
         // The median of a figure (a JSON pointer into the summaries).
         let median = |runs: &[serde_json::Value], at: &str| {
@@ -124,32 +126,35 @@ fn bench_run(a: &BenchRun) -> anyhow::Result<ExitCode> {
             v.sort_by(f64::total_cmp);
             v[v.len() / 2]
         };
-        let (with, without) = (median(&secure, "/server/steps_per_s"), median(&open, "/server/steps_per_s"));
+        let sps = "/server/steps_per_s";
+        let (with, insecure, no_fsync) = (median(&secure, sps), median(&open, sps), median(&unsynced, sps));
         println!(
-            "| {n} | {} | {with:.0} | {:.2} | {:.2} | {:.1} | {:.1} | {without:.0} | {:.2} | {:.2} |",
+            "| {n} | {} | {with:.0} | {:.2} | {:.2} | {:.1} | {:.1} | {insecure:.0} | {:.2} | {no_fsync:.0} | {:.2} |",
             secure[0]["server"]["summary"]["makespan"],
             median(&secure, "/server/step_ms_p50"),
             median(&secure, "/server/step_ms_p99"),
             median(&secure, "/agent_rss_mib_mean"),
             median(&secure, "/agent_rss_mib_max"),
-            median(&open, "/server/step_ms_p50"),
-            with / without,
+            with / insecure,
+            with / no_fsync,
         );
     }
     Ok(ExitCode::SUCCESS)
 }
 
-/// One `trellis run` of `n` agents; its summary.
-fn one_run(exe: &std::path::Path, a: &BenchRun, n: usize, insecure: bool) -> anyhow::Result<serde_json::Value> {
-    let trace = a.out.join(format!("run-{n}{}.jsonl", if insecure { "-insecure" } else { "" }));
+/// One `trellis run` of `n` agents with the option `setting` (or none); its
+/// summary.
+fn one_run(exe: &std::path::Path, a: &BenchRun, n: usize, setting: &str) -> anyhow::Result<serde_json::Value> {
+    let tag = if setting.is_empty() { String::new() } else { format!("-{}", setting.trim_start_matches('-')) };
+    let trace = a.out.join(format!("run-{n}{tag}.jsonl"));
     let mut c = std::process::Command::new(exe);
     c.arg("run")
         .arg(&a.scenario)
         .args(["--information", a.information.name()])
         .args(["--agents", &n.to_string(), "--max-steps", &a.steps.to_string(), "-q", "-o"])
         .arg(&trace);
-    if insecure {
-        c.arg("--insecure");
+    if !setting.is_empty() {
+        c.arg(setting);
     }
     let st = c
         .stdout(std::process::Stdio::null())

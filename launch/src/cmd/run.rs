@@ -74,6 +74,10 @@ pub struct RunCmd {
     /// to anyone who reaches it. A baseline to measure their cost.
     #[arg(long, conflicts_with = "secret")]
     pub insecure: bool,
+    /// Write each step to the trace without waiting for the disk (see
+    /// `trellis server --no-fsync`).
+    #[arg(long)]
+    pub no_fsync: bool,
     /// No progress display.
     #[arg(long, short)]
     pub quiet: bool,
@@ -245,6 +249,9 @@ fn start(
     );
     server_args.extend(a.sim.to_args());
     server_args.extend(credentials.args(Identity::Server));
+    if a.no_fsync {
+        server_args.push("--no-fsync".into());
+    }
     server_args.extend(credentials.users_args(host));
     let mut server = spawn(&exe, &server_args, &logs.join("server.log"), true)?;
     let mut server_out = server.stdout.take().expect("piped");

@@ -6,8 +6,13 @@ use trellis_core::exposure;
 use trellis_core::trace::TraceReader;
 use trellis_core::validate::validate;
 
+/// The exit status of a trace whose every step is legal but that has no
+/// summary line: its writer stopped before the end.
+pub const CUT_SHORT: u8 = 3;
+
 /// Runs the subcommand: exit 0 when every step is legal and the summary
-/// line matches the replay, 1 otherwise.
+/// line matches the replay, [`CUT_SHORT`] when every step present is legal
+/// but the trace has no summary line, 1 otherwise.
 pub fn run(a: &ValidateCmd) -> anyhow::Result<ExitCode> {
     let reader = TraceReader::open(&a.trace)?;
     let v = validate(reader)?;
@@ -29,6 +34,13 @@ pub fn run(a: &ValidateCmd) -> anyhow::Result<ExitCode> {
         exposure::bound(&v.scenario),
         e.in_cells_to_fill
     );
+    if v.recorded.is_none() {
+        if let Some(line) = v.torn {
+            println!("torn       line {line} was being written when the writer stopped: left out");
+        }
+        eprintln!("error: {}: cut short after t={}: every step present is legal", a.trace.display(), v.last_t);
+        return Ok(ExitCode::from(CUT_SHORT));
+    }
     let mismatches = v.mismatches();
     if mismatches.is_empty() {
         println!("summary    matches the trace's summary line");
