@@ -360,7 +360,7 @@ async fn finish(
     let trace_file = std::fs::File::open(&a.output).with_context(|| a.output.display().to_string())?;
     let view = crate::view::data::build(std::io::BufReader::new(trace_file), &a.output.display().to_string(), false)?;
     std::fs::write(&html, crate::view::page(&view)).with_context(|| html.display().to_string())?;
-    println!("viewer: open {} in a browser", html.display());
+    say(format_args!("viewer: open {} in a browser", html.display()));
     // The report tells how the run ended; the exit path does not (a server
     // that reported a complete run and then closed its session badly still
     // ran it).
@@ -520,11 +520,18 @@ fn rss_kib(pid: u32) -> u64 {
         .unwrap_or(0)
 }
 
+/// A line on stdout; a reader that has gone (a closed pipe) does not
+/// stop the launcher, which still has its children to reap.
+fn say(line: std::fmt::Arguments<'_>) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stdout(), "{line}");
+}
+
 fn print_report(name: &str, r: &LaunchReport, summary_path: &Path) {
     let s = &r.server;
     let sm = &s["summary"];
     let complete = sm["complete"].as_bool().unwrap_or(false);
-    println!(
+    say(format_args!(
         "{name}: {} in {} steps with {} robots as {} agent processes (distance {}, {} handoffs; \
          {} agents killed, {} robots failed, {} cleared); \
          {:.0} steps/s, step p50 {:.2} ms, p99 {:.2} ms; agent memory up to {:.1} MiB; trace {}, summary {}",
@@ -543,11 +550,13 @@ fn print_report(name: &str, r: &LaunchReport, summary_path: &Path) {
         r.agent_rss_mib_max,
         s["trace"].as_str().unwrap_or("?"),
         summary_path.display(),
-    );
+    ));
     for (id, t, ms) in &r.kills {
         match ms {
-            Some(ms) => println!("killed agent {id} at step {t}: the server recorded the failure {ms} ms later"),
-            None => println!("killed agent {id} at step {t}: the server never recorded the failure"),
+            Some(ms) => {
+                say(format_args!("killed agent {id} at step {t}: the server recorded the failure {ms} ms later"))
+            }
+            None => say(format_args!("killed agent {id} at step {t}: the server never recorded the failure")),
         }
     }
     if let Some(why) = s["stopped"].as_str() {
