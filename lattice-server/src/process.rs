@@ -250,11 +250,20 @@ impl Net {
 
     /// Publishes a committed step: its events and, if it cleared robots,
     /// their leave.
-    async fn publish(&mut self, ev: EventsMsg, gone: Vec<RobotId>) -> anyhow::Result<()> {
+    async fn publish(
+        &mut self,
+        ev: EventsMsg,
+        gone: Vec<RobotId>,
+        returned: Vec<(RobotId, u64)>,
+    ) -> anyhow::Result<()> {
         let t = ev.t;
         self.put(&self.events, &ev).await?;
         if !gone.is_empty() {
             self.put(&self.step, &StepMsg::Cleared { t, robots: gone }).await?;
+        }
+        if !returned.is_empty() {
+            // Not awaited: their robots failed, as the model says.
+            tracing::warn!("agents back to robots that failed while they were away (robot, step): {returned:?}");
         }
         if let Some(news) = self.guard.rejected.news() {
             // One line per step, whatever came: a flood does not flood the log.
@@ -430,7 +439,7 @@ pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
             break;
         };
         let (ev, gone) = commit(&mut auth, &mut roster, &finals, &mut trace, a)?;
-        net.publish(ev, gone).await?;
+        net.publish(ev, gone, roster.take_returned()).await?;
         step_ms.push(t0.elapsed().as_secs_f64() * 1e3);
     }
     let loop_s = loop_start.elapsed().as_secs_f64();

@@ -35,6 +35,11 @@ pub struct Roster {
     pub lost_report: Vec<(RobotId, u64, u64)>,
     /// Robots cleared off the structure: (robot, step).
     pub cleared_report: Vec<(RobotId, u64)>,
+    /// Robots failed because their agent went away, by the step.
+    failed_at: FxHashMap<RobotId, u64>,
+    /// Robots so failed whose agent came back since the last
+    /// [`Roster::take_returned`]: (robot, the step it failed at).
+    returned: Vec<(RobotId, u64)>,
     /// Steps that ended at the deadline with intents missing.
     pub late_steps: u64,
 }
@@ -52,6 +57,8 @@ impl Roster {
             missed_limit,
             lost_report: Vec::new(),
             cleared_report: Vec::new(),
+            failed_at: FxHashMap::default(),
+            returned: Vec::new(),
             late_steps: 0,
         }
     }
@@ -61,12 +68,22 @@ impl Roster {
         self.ids.contains(&id)
     }
 
-    /// Robot `id`'s agent declared its token (ignored once it is cleared,
-    /// and for a robot not in the run, which no step may wait for).
+    /// Robot `id`'s agent declared its token. Ignored for a robot not in
+    /// the run, which no step may wait for, and once it is cleared; for a
+    /// robot that failed while its agent was away, the agent is noted as
+    /// returned (see [`Roster::take_returned`]), not up.
     pub fn up(&mut self, id: RobotId) {
-        if self.has(id) && !self.cleared.contains(&id) {
+        if let Some(&t) = self.failed_at.get(&id) {
+            self.returned.push((id, t));
+        } else if self.has(id) && !self.cleared.contains(&id) {
             self.alive.insert(id);
         }
+    }
+
+    /// The agents returned to robots that failed while they were away,
+    /// since the last call: (robot, the step it failed at).
+    pub fn take_returned(&mut self) -> Vec<(RobotId, u64)> {
+        std::mem::take(&mut self.returned)
     }
 
     /// Robot `id`'s token went: it fails at the next commit. Returns
@@ -147,6 +164,8 @@ impl Roster {
             if let Some(at) = self.lost_at.remove(id) {
                 self.lost_report.push((*id, t, at.elapsed().as_millis() as u64));
             }
+            self.alive.remove(id);
+            self.failed_at.insert(*id, t);
         }
         for &id in gone {
             self.alive.remove(&id);
@@ -181,6 +200,24 @@ mod tests {
         assert_eq!(r.late_steps, 2);
         // Lost and recorded: not lost again.
         assert_eq!(r.deadline(&finals), Deadline { missing: vec![], lost: vec![], timed_out: vec![] });
+    }
+
+    #[test]
+    fn an_agent_back_to_a_robot_failed_while_it_was_away_is_not_awaited() {
+        let mut r = Roster::new(vec![0, 1], 3);
+        r.up(0);
+        r.up(1);
+        assert!(r.down(1));
+        let d = r.deadline(&FxHashMap::default());
+        assert_eq!(d.lost, vec![1]);
+        r.committed(7, &d.lost, &[]);
+        r.up(1);
+        assert!(!r.is_up(1), "a failed robot's agent is not waited for");
+        assert_eq!(r.take_returned(), vec![(1, 7)]);
+        assert_eq!(r.take_returned(), vec![]);
+        let mut finals = FxHashMap::default();
+        finals.insert(0, Action::Wait);
+        assert!(!r.awaits(&finals));
     }
 
     #[test]
