@@ -5,7 +5,7 @@
 use crate::{compile, Ordering};
 use anyhow::anyhow;
 use std::time::{Duration, Instant};
-use trellis_wire::{decode, AuthArgs, Guard, Identity, Keys, Login, NetArgs, Reject, ScenarioArgs, StepMsg};
+use trellis_wire::{AuthArgs, Guard, Identity, Keys, Login, NetArgs, ScenarioArgs, StepMsg};
 use zenoh::sample::SampleKind;
 
 /// The options of `compiler` (and `trellis compiler`).
@@ -91,17 +91,7 @@ pub async fn serve(a: &CompilerArgs) -> anyhow::Result<u64> {
 /// Whether a step message is the server's End (one from anyone else is
 /// counted and ignored).
 fn is_end(s: &zenoh::sample::Sample, keys: &Keys, guard: &mut Guard) -> bool {
-    let (payload, seal) = trellis_wire::opened(s);
-    if !guard.admits(&keys.step(), &payload, seal.as_deref(), Identity::Server) {
-        return false;
-    }
-    match decode::<StepMsg>(&payload, "step") {
-        Ok(m) => matches!(m, StepMsg::End(_)),
-        Err(_) => {
-            guard.reject(Reject::Undecodable);
-            false
-        }
-    }
+    matches!(trellis_wire::take(guard, &keys.step(), s, Identity::Server, "step"), Some(StepMsg::End(_)))
 }
 
 /// Fetches the run's map from the compiler's queryable (a reply not

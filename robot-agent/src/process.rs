@@ -213,12 +213,8 @@ impl Agent {
     /// A step announcement: its deadline, the end, or robots cleared.
     fn on_step(&mut self, s: &zenoh::sample::Sample) -> anyhow::Result<Option<Exit>> {
         let me = self.me;
-        let (payload, seal) = trellis_wire::opened(s);
-        if !self.guard.admits(&self.keys.step(), &payload, seal.as_deref(), Identity::Server) {
-            return Ok(None);
-        }
-        match decode::<StepMsg>(&payload, "step") {
-            Ok(StepMsg::Begin { scenario_hash, deadline_ms, .. }) => {
+        match trellis_wire::take(&mut self.guard, &self.keys.step(), s, Identity::Server, "step") {
+            Some(StepMsg::Begin { scenario_hash, deadline_ms, .. }) => {
                 if scenario_hash != self.map.scenario_hash {
                     return Err(anyhow!(
                         "robot {me}: the server runs scenario {scenario_hash:016x}, the map is of {:016x}",
@@ -227,10 +223,9 @@ impl Agent {
                 }
                 self.round_wait = Duration::from_millis(deadline_ms / 2);
             }
-            Ok(StepMsg::End(_)) => return Ok(Some(Exit::Ended)),
-            Ok(StepMsg::Cleared { t, robots }) if robots.contains(&me) => return Ok(Some(Exit::Cleared(t))),
-            Ok(StepMsg::Cleared { .. }) => {}
-            Err(_) => self.guard.reject(Reject::Undecodable),
+            Some(StepMsg::End(_)) => return Ok(Some(Exit::Ended)),
+            Some(StepMsg::Cleared { t, robots }) if robots.contains(&me) => return Ok(Some(Exit::Cleared(t))),
+            Some(StepMsg::Cleared { .. }) | None => {}
         }
         Ok(None)
     }
@@ -238,16 +233,10 @@ impl Agent {
     /// A view: one step of the robot, round 1 to round 2.
     async fn on_view(&mut self, s: &zenoh::sample::Sample) -> anyhow::Result<()> {
         let me = self.me;
-        let (payload, seal) = trellis_wire::opened(s);
-        if !self.guard.admits(&self.keys.view(me), &payload, seal.as_deref(), Identity::Server) {
+        let Some(msg) =
+            trellis_wire::take::<ViewMsg>(&mut self.guard, &self.keys.view(me), s, Identity::Server, "view")
+        else {
             return Ok(());
-        }
-        let msg: ViewMsg = match decode(&payload, "view") {
-            Ok(v) => v,
-            Err(_) => {
-                self.guard.reject(Reject::Undecodable);
-                return Ok(());
-            }
         };
         let view = &msg.view;
         if view.me.id != me || view.t <= self.now {

@@ -42,7 +42,7 @@ pub use keys::Keys;
 pub use msg::{decode, encode, EndMsg, EventsMsg, IntentMsg, StateMsg, StepMsg, WireError};
 pub use seal::{Reject, Rejections};
 #[cfg(feature = "process")]
-pub use session::{fetch, free_port, open, opened, run_process, runtime, Endpoints, Login};
+pub use session::{fetch, free_port, open, opened, run_process, runtime, take, Endpoints, Login};
 #[cfg(feature = "process")]
 pub use shutdown::Shutdown;
 pub use view::{Guidance, View, ViewMsg};

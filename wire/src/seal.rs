@@ -40,11 +40,17 @@ fn sealed_bytes(key: &str, payload: &[u8]) -> Vec<u8> {
     m
 }
 
-fn tag(pair_key: &[u8; 32], m: &[u8]) -> [u8; TAG] {
+/// The HMAC-SHA256 of `m` under a pair key.
+fn mac_of(pair_key: &[u8; 32], m: &[u8]) -> Hmac<Sha256> {
     let mut mac = <Hmac<Sha256> as Mac>::new_from_slice(pair_key).expect("HMAC takes any key length");
     mac.update(m);
+    mac
+}
+
+/// A tag: the HMAC's first [`TAG`] bytes.
+fn tag(pair_key: &[u8; 32], m: &[u8]) -> [u8; TAG] {
     let mut t = [0u8; TAG];
-    t.copy_from_slice(&mac.finalize().into_bytes()[..TAG]);
+    t.copy_from_slice(&mac_of(pair_key, m).finalize().into_bytes()[..TAG]);
     t
 }
 
@@ -101,11 +107,10 @@ pub fn open(c: &Credential, key: &str, payload: &[u8], seal: Option<&[u8]>) -> R
             let me = c.who().to_bytes();
             let mine = tags.chunks_exact(5 + TAG).find(|t| t[..5] == me).ok_or(Reject::NotAddressed)?;
             let k = c.pair_key(who).ok_or(Reject::UnknownSender)?;
-            let expected = tag(&k, &sealed_bytes(key, payload));
-            // A comparison in constant time: a tag must not be guessable
-            // byte by byte from how fast it is refused.
-            let ok: bool = subtle::ConstantTimeEq::ct_eq(&expected[..], &mine[5..]).into();
-            ok.then_some(who).ok_or(Reject::BadSignature)
+            // Compared in constant time (the hmac crate's own check): a tag
+            // must not be guessable byte by byte from how fast it is refused.
+            let mac = mac_of(&k, &sealed_bytes(key, payload));
+            mac.verify_truncated_left(&mine[5..]).map(|()| who).map_err(|_| Reject::BadSignature)
         }
         _ => Err(Reject::Unsealed),
     }

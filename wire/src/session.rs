@@ -98,6 +98,26 @@ pub fn opened(s: &zenoh::sample::Sample) -> (Vec<u8>, Option<Vec<u8>>) {
     (s.payload().to_bytes().into_owned(), s.attachment().map(|a| a.to_bytes().into_owned()))
 }
 
+/// The message of kind `what` in sample `s` on `key`, if `from` sealed it
+/// and it decodes; what is neither is counted in `guard`.
+pub fn take<T: serde::de::DeserializeOwned>(
+    guard: &mut crate::Guard,
+    key: &str,
+    s: &zenoh::sample::Sample,
+    from: crate::Identity,
+    what: &'static str,
+) -> Option<T> {
+    let (payload, seal) = opened(s);
+    if !guard.admits(key, &payload, seal.as_deref(), from) {
+        return None;
+    }
+    let m = crate::decode(&payload, what).ok();
+    if m.is_none() {
+        guard.reject(crate::Reject::Undecodable);
+    }
+    m
+}
+
 /// The first reply to a get on `key` that `take` accepts (given the
 /// payload and its seal), if one comes within a second: a reply from a
 /// process not entitled to answer does not hide the right one.

@@ -20,7 +20,7 @@ use std::time::{Duration, Instant};
 use tokio::io::AsyncReadExt;
 use tokio::process::{Child, Command};
 use trellis_core::RobotId;
-use trellis_wire::{decode, EventsMsg, Guard, Identity, Keys, Login, NetArgs, StepMsg};
+use trellis_wire::{EventsMsg, Guard, Identity, Keys, Login, NetArgs, StepMsg};
 
 /// `trellis run`.
 #[derive(clap::Args, Debug, Clone)]
@@ -383,11 +383,7 @@ struct Follow<'a> {
 
 /// The server's message on `key`, if it is one.
 fn from_server<T: serde::de::DeserializeOwned>(s: &zenoh::sample::Sample, key: &str, guard: &mut Guard) -> Option<T> {
-    let (payload, seal) = trellis_wire::opened(s);
-    if !guard.admits(key, &payload, seal.as_deref(), Identity::Server) {
-        return None;
-    }
-    decode::<T>(&payload, "message").ok()
+    trellis_wire::take(guard, key, s, Identity::Server, "message")
 }
 
 /// Follows the run until the server exits (false) or Ctrl-C (true); kills
