@@ -5,7 +5,7 @@
 use crate::{compile, Ordering};
 use anyhow::anyhow;
 use std::time::{Duration, Instant};
-use trellis_wire::{AuthArgs, Guard, Identity, Keys, Login, NetArgs, ScenarioArgs, StepMsg};
+use trellis_wire::{AuthArgs, Guard, Identity, Keys, NetArgs, ScenarioArgs, StepMsg};
 use zenoh::sample::SampleKind;
 
 /// The options of `compiler` (and `trellis compiler`).
@@ -45,7 +45,7 @@ pub async fn serve(a: &CompilerArgs) -> anyhow::Result<u64> {
         map.scenario_hash
     );
     let seal = guard.seal(&keys.map(), &bytes);
-    let session = trellis_wire::open(&a.net.joining(), &Login::of(&guard), Duration::from_secs(a.start_timeout))
+    let session = trellis_wire::open(&a.net.joining(), &a.net.login(&guard), Duration::from_secs(a.start_timeout))
         .await
         .map_err(|e| anyhow!("opening the zenoh session: {e}"))?;
     let z = |e: zenoh::Error| anyhow!("zenoh: {e}");
@@ -55,7 +55,11 @@ pub async fn serve(a: &CompilerArgs) -> anyhow::Result<u64> {
     let mut shutdown = trellis_wire::Shutdown::listen()?;
     let mut served = 0;
     let mut server_seen = false;
+    // Since when the server has been away: it is waited for, for the
+    // grace, as a resumed server asks for the map again.
+    let mut server_lost: Option<tokio::time::Instant> = None;
     loop {
+        let grace_ends = server_lost.map(|t| t + a.net.grace());
         tokio::select! {
             q = queries.recv_async() => {
                 let Ok(q) = q else { break };
@@ -73,10 +77,14 @@ pub async fn serve(a: &CompilerArgs) -> anyhow::Result<u64> {
             s = server.recv_async() => {
                 let Ok(s) = s else { break };
                 match s.kind() {
-                    SampleKind::Put => server_seen = true,
-                    SampleKind::Delete if server_seen => break,
+                    SampleKind::Put => (server_seen, server_lost) = (true, None),
+                    SampleKind::Delete if server_seen => server_lost = server_lost.or(Some(tokio::time::Instant::now())),
                     SampleKind::Delete => {}
                 }
+            }
+            _ = trellis_wire::sleep_until_some(grace_ends) => {
+                tracing::warn!("the server did not come back within {:?}: leaving", a.net.grace());
+                break;
             }
             _ = shutdown.recv() => break,
         }

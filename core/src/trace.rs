@@ -160,6 +160,8 @@ pub struct TraceReader<R> {
     line_no: u64,
     buf: String,
     header: Header,
+    /// Bytes of the file up to the end of the last whole line read.
+    whole: u64,
 }
 
 impl TraceReader<BufReader<File>> {
@@ -193,7 +195,8 @@ impl<R: BufRead> TraceReader<R> {
                 ),
             ));
         }
-        Ok(TraceReader { input, path: path.to_string(), line_no: 1, buf, header })
+        let whole = n as u64;
+        Ok(TraceReader { input, path: path.to_string(), line_no: 1, buf, header, whole })
     }
 
     /// The header.
@@ -211,6 +214,12 @@ impl<R: BufRead> TraceReader<R> {
         self.line_no
     }
 
+    /// The length of the file up to the end of the last line read that
+    /// ended in a newline (where a torn last line begins).
+    pub fn whole_bytes(&self) -> u64 {
+        self.whole
+    }
+
     /// The next record, `None` at the end.
     pub fn next_record(&mut self) -> Result<Option<Record>, TraceError> {
         loop {
@@ -223,6 +232,9 @@ impl<R: BufRead> TraceReader<R> {
                 return Ok(None);
             }
             self.line_no += 1;
+            if self.buf.ends_with('\n') {
+                self.whole += n as u64;
+            }
             let line = self.buf.trim();
             if line.is_empty() {
                 continue;
@@ -286,6 +298,17 @@ pub struct TraceFile {
     writer: Option<TraceWriter<BufWriter<File>>>,
     tmp: PathBuf,
     path: PathBuf,
+    /// Whether the temporary stays when dropped uncommitted: the log of a
+    /// run that may be resumed.
+    keep: bool,
+}
+
+/// The temporary a trace at `path` is written to until it is finished (the
+/// durable log of a lattice-server's run).
+pub fn partial_path(path: &Path) -> PathBuf {
+    let mut name = path.file_name().map(|n| n.to_os_string()).unwrap_or_else(|| "trace".into());
+    name.push(".partial");
+    path.with_file_name(name)
 }
 
 /// Creates the parent folder of an output file (the error names the folder).
@@ -301,12 +324,32 @@ pub fn create_parent(path: &Path) -> std::io::Result<()> {
 impl TraceFile {
     /// Starts writing the trace that will land at `path`.
     pub fn create(path: &Path, header: &Header) -> std::io::Result<Self> {
-        let mut name = path.file_name().map(|n| n.to_os_string()).unwrap_or_else(|| "trace".into());
-        name.push(".partial");
-        let tmp = path.with_file_name(name);
+        let tmp = partial_path(path);
         let f = File::create(&tmp)?;
         let writer = TraceWriter::new(BufWriter::new(f), header)?;
-        Ok(TraceFile { writer: Some(writer), tmp, path: path.to_path_buf() })
+        Ok(TraceFile { writer: Some(writer), tmp, path: path.to_path_buf(), keep: false })
+    }
+
+    /// Goes on writing the unfinished trace that will land at `path`: its
+    /// temporary is cut to its first `whole` bytes (what a reader found in
+    /// whole lines: a torn last line goes) and appended to. It stays when
+    /// dropped, as after [`TraceFile::keep`].
+    pub fn resume(path: &Path, whole: u64) -> std::io::Result<Self> {
+        let tmp = partial_path(path);
+        let f = std::fs::OpenOptions::new().write(true).open(&tmp)?;
+        f.set_len(whole)?;
+        f.sync_data()?;
+        let mut f = std::fs::OpenOptions::new().append(true).open(&tmp)?;
+        f.flush()?;
+        let writer = TraceWriter { out: BufWriter::new(f) };
+        Ok(TraceFile { writer: Some(writer), tmp, path: path.to_path_buf(), keep: true })
+    }
+
+    /// Keeps the temporary when dropped uncommitted: it is the log a
+    /// resumed run goes on from.
+    pub fn keep(mut self) -> Self {
+        self.keep = true;
+        self
     }
 
     /// Appends one step.
@@ -339,7 +382,7 @@ impl TraceFile {
 
 impl Drop for TraceFile {
     fn drop(&mut self) {
-        if self.writer.is_some() {
+        if self.writer.is_some() && !self.keep {
             let _ = std::fs::remove_file(&self.tmp);
         }
     }

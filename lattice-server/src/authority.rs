@@ -181,7 +181,6 @@ impl Authority {
     /// [`Authority::commit`], where the robots in `lost` (whose agents went
     /// away) also fail at the start of the step; returns the rejected requests too.
     pub fn commit_with(&mut self, requested: &[RobotAction], lost: &[RobotId]) -> (StepRecord, Vec<Rejection>) {
-        self.t += 1;
         // The draw comes first and always happens, so that a lost agent does
         // not shift the failure stream of the others.
         let mut events: Vec<Event> = self.draw.draw(&self.cfg, requested);
@@ -191,6 +190,35 @@ impl Authority {
                 events.push(Event::RobotFailed { robot: id });
             }
         }
+        self.apply(requested, events)
+    }
+
+    /// Replays step `rec` of this run's own trace, as a resumed server
+    /// rebuilds its state: the failure stream is drawn as the step drew it
+    /// (it draws the same numbers whatever the requests), the step's events
+    /// are taken from the record, and the record's actions must all be
+    /// accepted again. An error says how the record departs from this run.
+    pub fn replay(&mut self, rec: &StepRecord) -> Result<(), String> {
+        if rec.t != self.t + 1 {
+            return Err(format!("step {} follows step {}", rec.t, self.t));
+        }
+        let drawn = self.draw.draw(&self.cfg, &rec.actions);
+        let drawn_failed = drawn.iter().filter(|e| matches!(e, Event::RobotFailed { .. }));
+        if let Some(e) = drawn_failed.clone().find(|e| !rec.events.contains(e)) {
+            return Err(format!("t={}: this run's seed draws {e:?}, which the record lacks", rec.t));
+        }
+        let (again, rejected) = self.apply(&rec.actions, rec.events.clone());
+        match rejected.first() {
+            Some(r) => Err(format!("t={}: robot {}'s {:?} is refused now ({:?})", rec.t, r.robot, r.action, r.rule)),
+            None if again.actions != rec.actions => Err(format!("t={}: the step does not replay as recorded", rec.t)),
+            None => Ok(()),
+        }
+    }
+
+    /// Runs the next step with `events` (failures first): arbitrates the
+    /// requests, applies them, records them.
+    fn apply(&mut self, requested: &[RobotAction], events: Vec<Event>) -> (StepRecord, Vec<Rejection>) {
+        self.t += 1;
         let carried_before: Vec<bool> = self.cfg.robots().iter().map(|r| r.carrying).collect();
         self.failed += events.iter().filter(|e| matches!(e, Event::RobotFailed { .. })).count();
         let touched: Vec<(Cell, bool)> = requested

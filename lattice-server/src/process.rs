@@ -17,8 +17,8 @@ use trellis_compiler::GradientMap;
 use trellis_core::Scenario;
 use trellis_core::{Action, Header, RobotAction, RobotId, Summary, TraceFile};
 use trellis_wire::{
-    decode, encode, AuthArgs, EndMsg, EventsMsg, Guard, Identity, IntentMsg, Keys, Login, NetArgs, Reject,
-    ScenarioArgs, StateMsg, StepMsg,
+    decode, encode, AuthArgs, EndMsg, EventsMsg, Guard, Identity, IntentMsg, Keys, NetArgs, Reject, ScenarioArgs,
+    StateMsg, StepMsg,
 };
 use zenoh::qos::CongestionControl;
 use zenoh::sample::SampleKind;
@@ -60,6 +60,12 @@ pub struct ServerArgs {
     /// what the wait costs.
     #[arg(long)]
     pub no_fsync: bool,
+    /// Go on with the run whose trace this is (its `.partial` log, cut
+    /// short when the server died): the state is rebuilt from the log and
+    /// the run continues with the next step, written to the same trace
+    /// (which replaces --output). The other options must be the run's.
+    #[arg(long, value_name = "TRACE")]
+    pub resume: Option<PathBuf>,
     /// How long to wait for the map and for every agent before step 1, in seconds.
     #[arg(long, value_name = "SECS", default_value_t = trellis_wire::args::DEFAULT_START_TIMEOUT_S)]
     pub start_timeout: u64,
@@ -95,6 +101,8 @@ pub struct RunReport {
     pub late_steps: u64,
     /// Messages the server turned away, by kind.
     pub rejected: std::collections::BTreeMap<&'static str, u64>,
+    /// When resumed: the steps its log held.
+    pub resumed_after: Option<u64>,
 }
 
 /// What the server says and hears on zenoh in one run.
@@ -122,7 +130,7 @@ fn z(e: zenoh::Error) -> anyhow::Error {
 impl Net {
     /// Opens the session and declares everything the server uses.
     async fn open(a: &ServerArgs, keys: &Keys, ids: &[RobotId], guard: Guard) -> anyhow::Result<Self> {
-        let mut login = Login::of(&guard);
+        let mut login = a.net.login(&guard);
         if let (Some(c), trellis_wire::Endpoints::Listen(_)) = (guard.credential(), a.net.hosting()) {
             // The run's router: it admits the run's processes only, and
             // lets each say only what is its to say.
@@ -262,8 +270,10 @@ impl Net {
             self.put(&self.step, &StepMsg::Cleared { t, robots: gone }).await?;
         }
         if !returned.is_empty() {
-            // Not awaited: their robots failed, as the model says.
+            // Not awaited: their robots failed, as the model says. They
+            // are told, and leave.
             tracing::warn!("agents back to robots that failed while they were away (robot, step): {returned:?}");
+            self.put(&self.step, &StepMsg::Failed { robots: returned }).await?;
         }
         if let Some(news) = self.guard.rejected.news() {
             // One line per step, whatever came: a flood does not flood the log.
@@ -345,17 +355,45 @@ async fn fetch_checked_map(net: &mut Net, scenario: &Scenario, patience: Duratio
     Ok(map)
 }
 
-/// Creates the run's trace, its header saying how the run was made.
-fn create_trace(a: &ServerArgs, scenario: &Scenario, map: &GradientMap) -> anyhow::Result<TraceFile> {
-    trellis_core::trace::create_parent(&a.output)?;
+/// The run's trace header: how the run was made.
+fn trace_header(a: &ServerArgs, scenario: &Scenario, map: &GradientMap) -> Header {
     let params = serde_json::json!({
         "runtime": "zenoh", "ordering": map.ordering, "radius": a.sim.radius, "failures": a.sim.failures,
         "information": a.sim.information, "comm_radius": a.sim.comm_radius,
         "max_steps": a.sim.max_steps, "stall_steps": a.sim.stall_steps, "map_hash": map.scenario_hash,
         "step_timeout_ms": a.step_timeout_ms,
     });
-    let header = Header::new(scenario.to_file(), "gradient", params, a.sim.seed);
-    TraceFile::create(&a.output, &header).with_context(|| a.output.display().to_string())
+    Header::new(scenario.to_file(), "gradient", params, a.sim.seed)
+}
+
+/// Creates the run's trace: its log, kept should the server die, so that a
+/// resumed server goes on from it.
+fn create_trace(a: &ServerArgs, header: &Header) -> anyhow::Result<TraceFile> {
+    trellis_core::trace::create_parent(&a.output)?;
+    Ok(TraceFile::create(&a.output, header).with_context(|| a.output.display().to_string())?.keep())
+}
+
+/// Rebuilds `auth` from the log of the trace `a.output`, and opens the log
+/// to go on writing. Returns the roster of the resumed run too.
+fn resume_trace(
+    a: &ServerArgs,
+    header: &Header,
+    auth: &mut Authority,
+    ids: &[RobotId],
+) -> anyhow::Result<(TraceFile, Roster, u64)> {
+    let log = trellis_core::trace::partial_path(&a.output);
+    if !log.exists() && a.output.exists() {
+        return Err(anyhow!("--resume {}: the run is over (the trace is finished)", a.output.display()));
+    }
+    let r = crate::resume::replay(&log, header, auth).map_err(|e| anyhow!("--resume: {e}"))?;
+    if r.torn {
+        tracing::warn!("{}: a torn last line (a step not yet durable) was dropped", log.display());
+    }
+    tracing::info!("resumed {} after step {} ({} robots failed so far)", log.display(), r.steps, r.failed.len());
+    let present: Vec<RobotId> = auth.configuration().robots().iter().map(|r| r.id).collect();
+    let roster = Roster::new(ids.to_vec(), a.missed_steps).resumed(&r.failed, &present);
+    let trace = TraceFile::resume(&a.output, r.whole).with_context(|| log.display().to_string())?;
+    Ok((trace, roster, r.steps))
 }
 
 /// Commits one step from its final intents: the robots lost fail, the rest
@@ -397,6 +435,11 @@ fn commit(
 
 /// Runs the server until the run ends.
 pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
+    let mut a = a.clone();
+    if let Some(r) = &a.resume {
+        a.output = finished_path(r);
+    }
+    let a = &a;
     a.sim.params().check().map_err(|e| anyhow!(e))?;
     let scenario = a.scenario.load()?;
     let keys = a.net.keys().map_err(|e| anyhow!(e))?;
@@ -410,7 +453,15 @@ pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
     let map = fetch_checked_map(&mut net, &scenario, patience).await?;
     let mut auth = Authority::new(scenario.clone(), &map, a.sim.failures, a.sim.seed, a.sim.radius)
         .inform(a.sim.information, a.sim.comm_radius);
-    let mut roster = Roster::new(ids.clone(), a.missed_steps);
+    let header = trace_header(a, &scenario, &map);
+    let resumed = match a.resume {
+        Some(_) => Some(resume_trace(a, &header, &mut auth, &ids)?),
+        None => None,
+    };
+    let (mut trace, mut roster, resumed_after) = match resumed {
+        Some((trace, roster, steps)) => (Some(trace), roster, Some(steps)),
+        None => (None, Roster::new(ids.clone(), a.missed_steps), None),
+    };
     net.await_agents(&mut roster, patience.saturating_sub(start.elapsed())).await?;
     tracing::info!(
         "run {}: {} agents up after {} ms; map ordering {:?}",
@@ -419,7 +470,10 @@ pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
         start.elapsed().as_millis(),
         map.ordering
     );
-    let mut trace = create_trace(a, &scenario, &map)?;
+    let mut trace = match trace.take() {
+        Some(t) => t,
+        None => create_trace(a, &header)?,
+    };
     let mut shutdown = trellis_wire::Shutdown::listen()?;
     let deadline = Duration::from_millis(a.step_timeout_ms);
     let mut step_ms: Vec<f64> = Vec::new();
@@ -449,7 +503,16 @@ pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
     trace.commit(&summary).with_context(|| a.output.display().to_string())?;
     let mut r = report(a, &keys, &auth, roster, stopped, summary, step_ms, loop_s);
     r.rejected = guard.rejected.nonzero();
+    r.resumed_after = resumed_after;
     Ok(r)
+}
+
+/// The trace whose log is `p` (`p` itself, unless it names the `.partial` log).
+fn finished_path(p: &std::path::Path) -> PathBuf {
+    match p.to_str().and_then(|s| s.strip_suffix(".partial")) {
+        Some(s) => PathBuf::from(s),
+        None => p.to_path_buf(),
+    }
 }
 
 /// The run's report.
@@ -480,6 +543,7 @@ fn report(
         cleared: roster.cleared_report,
         late_steps: roster.late_steps,
         rejected: Default::default(),
+        resumed_after: None,
     }
 }
 

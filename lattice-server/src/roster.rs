@@ -63,6 +63,23 @@ impl Roster {
         }
     }
 
+    /// The roster of a run resumed from its log, where the robots in
+    /// `failed` (robot, step) failed and only those in `present` are
+    /// still on the structure (the others were cleared): neither kind is
+    /// waited for, as after the commits that failed and cleared them.
+    pub fn resumed(mut self, failed: &[(RobotId, u64)], present: &[RobotId]) -> Self {
+        self.failed_at.extend(failed.iter().copied());
+        let gone = self.ids.iter().copied().filter(|id| !present.contains(id));
+        self.cleared.extend(gone);
+        self
+    }
+
+    /// Whether the step clock waits for robot `id`'s agent: one of the
+    /// run's robots, neither cleared nor failed while its agent was away.
+    fn expected(&self, id: RobotId) -> bool {
+        !self.failed_at.contains_key(&id) && !self.cleared.contains(&id)
+    }
+
     /// Whether robot `id` is one of the run's.
     pub fn has(&self, id: RobotId) -> bool {
         self.ids.contains(&id)
@@ -111,15 +128,16 @@ impl Roster {
         self.alive.len()
     }
 
-    /// Whether every robot's agent is up.
+    /// Whether every robot's agent the clock waits for is up.
     pub fn all_up(&self) -> bool {
-        self.ids.iter().all(|id| self.alive.contains(id))
+        self.ids.iter().filter(|&&id| self.expected(id)).all(|id| self.alive.contains(id))
     }
 
     /// Gives up on the agents not up yet: their robots fail at step 1.
     /// Returns them.
     pub fn give_up_on_absent(&mut self) -> Vec<RobotId> {
-        let absent: Vec<RobotId> = self.ids.iter().copied().filter(|id| !self.alive.contains(id)).collect();
+        let absent: Vec<RobotId> =
+            self.ids.iter().copied().filter(|&id| self.expected(id) && !self.alive.contains(&id)).collect();
         for &id in &absent {
             self.lost_at.insert(id, Instant::now());
         }

@@ -19,7 +19,7 @@ use trellis_core::Robot;
 use trellis_core::{Action, RobotId};
 use trellis_wire::gossip::Round1Msg;
 use trellis_wire::ViewMsg;
-use trellis_wire::{decode, encode, AuthArgs, Guard, Identity, IntentMsg, Keys, Login, NetArgs, Reject, StepMsg};
+use trellis_wire::{decode, encode, AuthArgs, Guard, Identity, IntentMsg, Keys, NetArgs, Reject, StepMsg};
 use zenoh::qos::CongestionControl;
 use zenoh::sample::SampleKind;
 
@@ -58,7 +58,10 @@ pub enum Exit {
     Ended,
     /// The robot was cleared off the structure at this step.
     Cleared(u64),
-    /// The server went away.
+    /// The robot failed at this step while the agent was away (stopped or
+    /// cut off past the lease): the server said so when it came back.
+    Failed(u64),
+    /// The server went away and did not come back within the grace.
     ServerGone,
     /// SIGTERM or SIGINT.
     Signalled,
@@ -87,6 +90,17 @@ struct Agent {
     /// How long round 1 waits for the neighbours (half the step's deadline).
     round_wait: Duration,
     server_seen: bool,
+    /// Since when the server has been away, if it is.
+    server_lost: Option<tokio::time::Instant>,
+    /// How long to wait for it to come back.
+    server_grace: Duration,
+    /// Whether a server came back since the last view: only then may a
+    /// view repeat the step of the last one.
+    server_returned: bool,
+    /// The mind and last step as they were before the last view's step,
+    /// with that step: a resumed server that had not committed it sends
+    /// its view again, and the robot redoes the step from here.
+    before: Option<(u64, Mind, Option<(Robot, u64, Action)>)>,
     /// Agents whose tokens went.
     gone: Vec<RobotId>,
     /// The step of the last view.
@@ -103,6 +117,8 @@ enum Event {
     Agent(Option<zenoh::sample::Sample>),
     Step(Option<zenoh::sample::Sample>),
     Server(Option<zenoh::sample::Sample>),
+    /// The server stayed away for the whole grace.
+    ServerStaysAway,
     Signal,
 }
 
@@ -122,7 +138,7 @@ impl Agent {
             return Err(anyhow!("--robot {me}: the credential is {who}'s"));
         }
         let patience = Duration::from_secs(a.start_timeout);
-        let session = trellis_wire::open(&a.net.joining(), &Login::of(&guard), patience)
+        let session = trellis_wire::open(&a.net.joining(), &a.net.login(&guard), patience)
             .await
             .map_err(|e| anyhow!("robot {me}: opening the zenoh session: {e}"))?;
         refuse_a_second_agent(&session, &keys, me).await?;
@@ -165,6 +181,10 @@ impl Agent {
             last: None,
             round_wait: Duration::from_millis(1_000),
             server_seen: false,
+            server_lost: None,
+            server_grace: a.net.grace(),
+            server_returned: false,
+            before: None,
             gone: Vec::new(),
             now: 0,
             crash_at: a.crash_at,
@@ -174,12 +194,14 @@ impl Agent {
 
     /// Waits for the next thing to act on.
     async fn next_event(&mut self, shutdown: &mut trellis_wire::Shutdown) -> Event {
+        let grace_ends = self.server_lost.map(|t| t + self.server_grace);
         tokio::select! {
             v = self.views.recv_async() => Event::View(v.ok()),
             s = self.intents.recv() => Event::Intent(s),
             s = self.agents.recv_async() => Event::Agent(s.ok()),
             s = self.steps.recv_async() => Event::Step(s.ok()),
             s = self.server.recv_async() => Event::Server(s.ok()),
+            _ = trellis_wire::sleep_until_some(grace_ends) => Event::ServerStaysAway,
             _ = shutdown.recv() => Event::Signal,
         }
     }
@@ -200,14 +222,30 @@ impl Agent {
                 }
             }
             Event::Step(Some(s)) => return self.on_step(&s),
-            Event::Server(Some(s)) => match s.kind() {
-                SampleKind::Put => self.server_seen = true,
-                SampleKind::Delete if self.server_seen => return Ok(Some(Exit::ServerGone)),
-                SampleKind::Delete => {}
-            },
+            Event::Server(Some(s)) => self.on_server(s.kind()),
+            Event::ServerStaysAway => return Ok(Some(Exit::ServerGone)),
             Event::Signal => return Ok(Some(Exit::Signalled)),
         }
         Ok(None)
+    }
+
+    /// The server's token came or went: one that goes is waited for, for
+    /// the grace, as a server resumed from its log comes back.
+    fn on_server(&mut self, kind: SampleKind) {
+        match kind {
+            SampleKind::Put => {
+                if self.server_lost.take().is_some() {
+                    tracing::info!("robot {}: the server is back", self.me);
+                    self.server_returned = true;
+                }
+                self.server_seen = true;
+            }
+            SampleKind::Delete if self.server_seen && self.server_lost.is_none() => {
+                tracing::warn!("robot {}: the server went; waiting {:?} for it", self.me, self.server_grace);
+                self.server_lost = Some(tokio::time::Instant::now());
+            }
+            SampleKind::Delete => {}
+        }
     }
 
     /// A step announcement: its deadline, the end, or robots cleared.
@@ -225,6 +263,11 @@ impl Agent {
             }
             Some(StepMsg::End(_)) => return Ok(Some(Exit::Ended)),
             Some(StepMsg::Cleared { t, robots }) if robots.contains(&me) => return Ok(Some(Exit::Cleared(t))),
+            Some(StepMsg::Failed { robots }) => {
+                if let Some(&(_, t)) = robots.iter().find(|r| r.0 == me) {
+                    return Ok(Some(Exit::Failed(t)));
+                }
+            }
             Some(StepMsg::Cleared { .. }) | None => {}
         }
         Ok(None)
@@ -239,10 +282,20 @@ impl Agent {
             return Ok(());
         };
         let view = &msg.view;
-        if view.me.id != me || view.t <= self.now {
+        let redo = self.server_returned && view.t == self.now && self.before.as_ref().is_some_and(|b| b.0 == view.t);
+        if view.me.id != me || (view.t <= self.now && !redo) {
             self.guard.reject(if view.me.id != me { Reject::UnknownRobot } else { Reject::Stale });
             return Ok(());
         }
+        self.server_returned = false;
+        if redo {
+            // The resumed server had not committed the step: do it again
+            // from where the robot stood, as the first time.
+            let (_, mind, last) = self.before.take().expect("checked");
+            (self.mind, self.last) = (mind, last);
+            tracing::info!("robot {me}: step {} again, for the resumed server", view.t);
+        }
+        self.before = Some((view.t, self.mind.clone(), self.last));
         if let Some(news) = self.guard.rejected.news() {
             // One line per step, whatever came: a flood does not flood the log.
             tracing::warn!("robot {me}: step {}: messages rejected: {news}", view.t);
@@ -335,8 +388,16 @@ pub async fn run(a: &AgentArgs) -> anyhow::Result<Exit> {
             break exit;
         }
     };
-    if let Exit::Cleared(t) = exit {
-        tracing::info!("robot {}: failed, and cleared off the structure at step {t}: leaving", agent.me);
+    match exit {
+        Exit::Cleared(t) => {
+            tracing::info!("robot {}: failed, and cleared off the structure at step {t}: leaving", agent.me)
+        }
+        Exit::Failed(t) => tracing::warn!(
+            "robot {}: the server says the robot failed at step {t}, while this agent was away: leaving",
+            agent.me
+        ),
+        Exit::ServerGone => tracing::warn!("robot {}: the server did not come back: leaving", agent.me),
+        Exit::Ended | Exit::Signalled => {}
     }
     if agent.intents.dropped() > 0 {
         tracing::warn!("robot {}: {} round-1 intents dropped (queue full)", agent.me, agent.intents.dropped());

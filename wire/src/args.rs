@@ -88,7 +88,22 @@ pub struct NetArgs {
     /// no --connect is given).
     #[arg(long, value_name = "ENDPOINT")]
     pub listen: Vec<String>,
+    /// The zenoh lease: a process silent for this long (hung, stopped,
+    /// cut off) is taken for dead and its liveliness token withdrawn; the
+    /// server then fails its robot.
+    #[arg(long, value_name = "MS", default_value_t = crate::session::DEFAULT_LEASE_MS,
+          value_parser = clap::value_parser!(u64).range(100..=600_000))]
+    pub lease_ms: u64,
+    /// How long a process that joins the run (an agent, the compiler)
+    /// waits for a lattice-server that went away to come back (resumed
+    /// from its trace) before it leaves, in seconds.
+    #[arg(long, value_name = "SECS", default_value_t = DEFAULT_SERVER_GRACE_S)]
+    pub server_grace: u64,
 }
+
+/// How long the processes that join a run wait for its server's return
+/// when told nothing, in seconds.
+pub const DEFAULT_SERVER_GRACE_S: u64 = 30;
 
 impl NetArgs {
     /// The endpoints of a process that joins the run: --connect, or the
@@ -113,6 +128,16 @@ impl NetArgs {
         }
     }
 
+    /// How `guard`'s process logs in to the run's router, with this lease.
+    pub fn login(&self, guard: &crate::Guard) -> crate::Login {
+        crate::Login::of(guard).with_lease(self.lease_ms)
+    }
+
+    /// How long to wait for a server that went away.
+    pub fn grace(&self) -> std::time::Duration {
+        std::time::Duration::from_secs(self.server_grace)
+    }
+
     /// The run's keys.
     pub fn keys(&self) -> Result<crate::Keys, String> {
         crate::Keys::new(&self.run)
@@ -127,6 +152,8 @@ impl NetArgs {
         for l in &self.listen {
             v.extend(["--listen".into(), l.clone()]);
         }
+        v.extend(["--lease-ms".into(), self.lease_ms.to_string()]);
+        v.extend(["--server-grace".into(), self.server_grace.to_string()]);
         v
     }
 }

@@ -42,7 +42,9 @@ pub use keys::Keys;
 pub use msg::{decode, encode, EndMsg, EventsMsg, IntentMsg, StateMsg, StepMsg, WireError};
 pub use seal::{Reject, Rejections};
 #[cfg(feature = "process")]
-pub use session::{fetch, free_port, open, opened, run_process, runtime, take, Endpoints, Login};
+pub use session::{
+    fetch, free_port, open, opened, run_process, runtime, sleep_until_some, take, Endpoints, Login, DEFAULT_LEASE_MS,
+};
 #[cfg(feature = "process")]
 pub use shutdown::Shutdown;
 pub use view::{Guidance, View, ViewMsg};

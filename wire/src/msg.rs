@@ -60,6 +60,13 @@ pub enum StepMsg {
         /// The robots, by id.
         robots: Vec<RobotId>,
     },
+    /// These robots failed while their agents were away (stopped, cut off
+    /// past the lease): (robot, the step it failed at). Their agents,
+    /// back, leave.
+    Failed {
+        /// The robots and steps.
+        robots: Vec<(RobotId, u64)>,
+    },
 }
 
 /// How a run ended.

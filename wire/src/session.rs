@@ -12,9 +12,10 @@ pub enum Endpoints {
     Connect(Vec<String>),
 }
 
-/// How a process proves to the run's router that it belongs to the run
-/// (zenoh's user-password authentication): a router without it takes
-/// anyone who reaches its endpoint.
+/// How a process joins the run's router: how it proves that it belongs
+/// to the run (zenoh's user-password authentication: a router without it
+/// takes anyone who reaches its endpoint), and how soon a silent peer is
+/// given up.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct Login {
     /// This process's user and password.
@@ -23,12 +24,25 @@ pub struct Login {
     pub dictionary: Option<std::path::PathBuf>,
     /// The router's access control (see [`crate::acl`]), as JSON.
     pub acl: Option<String>,
+    /// The zenoh lease in milliseconds (default [`DEFAULT_LEASE_MS`]): a
+    /// process silent for this long is taken for dead, its liveliness
+    /// token withdrawn.
+    pub lease_ms: Option<u64>,
 }
+
+/// The zenoh lease when told nothing: a hung process is noticed in 2 s
+/// instead of zenoh's default 10 s.
+pub const DEFAULT_LEASE_MS: u64 = 2_000;
 
 impl Login {
     /// The login of the process `guard` is of (none in an insecure run).
     pub fn of(guard: &crate::Guard) -> Self {
         Login { user: guard.credential().map(|c| c.zenoh_login()), ..Login::default() }
+    }
+
+    /// The same, with a lease of `lease_ms`.
+    pub fn with_lease(self, lease_ms: u64) -> Self {
+        Login { lease_ms: Some(lease_ms), ..self }
     }
 }
 
@@ -59,8 +73,14 @@ impl Endpoints {
         }
         // Explicit endpoints keep runs and tests on loopback and deterministic.
         c.insert_json5("scouting/multicast/enabled", "false")?;
-        // A hung process is noticed in 2 s instead of the default 10 s.
-        c.insert_json5("transport/link/tx/lease", "2000")?;
+        let lease = login.lease_ms.unwrap_or(DEFAULT_LEASE_MS);
+        c.insert_json5("transport/link/tx/lease", &lease.to_string())?;
+        // A client whose router went (a lattice-server that died and is
+        // being resumed) tries again every second, not up to every 4 s.
+        c.insert_json5(
+            "connect/retry",
+            r#"{"period_init_ms": 250, "period_max_ms": 1000, "period_increase_factor": 2}"#,
+        )?;
         Ok(c)
     }
 }
@@ -84,6 +104,15 @@ pub async fn open(e: &Endpoints, login: &Login, patience: Duration) -> zenoh::Re
             }
             Err(err) => return Err(err),
         }
+    }
+}
+
+/// Sleeps until `at`; never wakes when there is no `at` (a timer branch of
+/// a `select!` that is off).
+pub async fn sleep_until_some(at: Option<tokio::time::Instant>) {
+    match at {
+        Some(at) => tokio::time::sleep_until(at).await,
+        None => std::future::pending().await,
     }
 }
 

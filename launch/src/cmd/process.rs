@@ -51,7 +51,7 @@ pub fn router(a: &RouterArgs) -> anyhow::Result<ExitCode> {
             Some(p) => Some(std::fs::read_to_string(p).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?),
             None => None,
         };
-        let login = trellis_wire::Login { user: None, dictionary: a.zenoh_users.clone(), acl };
+        let login = trellis_wire::Login { dictionary: a.zenoh_users.clone(), acl, ..Default::default() };
         let session = trellis_wire::open(&e, &login, std::time::Duration::ZERO)
             .await
             .map_err(|e| anyhow::anyhow!("listening on {}: {e}", a.listen.join(", ")))?;

@@ -20,7 +20,7 @@ use std::time::{Duration, Instant};
 use tokio::io::AsyncReadExt;
 use tokio::process::{Child, Command};
 use trellis_core::RobotId;
-use trellis_wire::{EventsMsg, Guard, Identity, Keys, Login, NetArgs, StepMsg};
+use trellis_wire::{EventsMsg, Guard, Identity, Keys, NetArgs, StepMsg};
 
 /// `trellis run`.
 #[derive(clap::Args, Debug, Clone)]
@@ -78,6 +78,18 @@ pub struct RunCmd {
     /// `trellis server --no-fsync`).
     #[arg(long)]
     pub no_fsync: bool,
+    /// The zenoh lease of every process (see `trellis server --lease-ms`).
+    #[arg(long, value_name = "MS", default_value_t = trellis_wire::DEFAULT_LEASE_MS,
+          value_parser = clap::value_parser!(u64).range(100..=600_000))]
+    pub lease_ms: u64,
+    /// How long the agents and the compiler wait for a server that went
+    /// away, in seconds (see `trellis agent --server-grace`).
+    #[arg(long, value_name = "SECS", default_value_t = trellis_wire::args::DEFAULT_SERVER_GRACE_S)]
+    pub server_grace: u64,
+    /// A lattice-server that dies before the run ends is started again,
+    /// resumed from the trace, at most this many times.
+    #[arg(long, value_name = "N", default_value_t = 3)]
+    pub server_restarts: u32,
     /// No progress display.
     #[arg(long, short)]
     pub quiet: bool,
@@ -199,8 +211,15 @@ fn scenario_of(a: &RunCmd) -> anyhow::Result<(ScenarioArgs, trellis_core::Scenar
 /// given by --connect, or the server itself listening (on a free loopback
 /// port unless --listen says where).
 fn endpoints(a: &RunCmd, run: &str) -> anyhow::Result<(NetArgs, NetArgs)> {
+    let net = |connect: Vec<String>, listen: Vec<String>| NetArgs {
+        run: run.to_string(),
+        connect,
+        listen,
+        lease_ms: a.lease_ms,
+        server_grace: a.server_grace,
+    };
     if !a.connect.is_empty() {
-        let n = NetArgs { run: run.to_string(), connect: a.connect.clone(), listen: vec![] };
+        let n = net(a.connect.clone(), vec![]);
         return Ok((n.clone(), n));
     }
     let listen = if a.listen.is_empty() {
@@ -208,10 +227,7 @@ fn endpoints(a: &RunCmd, run: &str) -> anyhow::Result<(NetArgs, NetArgs)> {
     } else {
         a.listen.clone()
     };
-    Ok((
-        NetArgs { run: run.to_string(), connect: vec![], listen: listen.clone() },
-        NetArgs { run: run.to_string(), connect: listen, listen: vec![] },
-    ))
+    Ok((net(vec![], listen.clone()), net(listen, vec![])))
 }
 
 /// The processes of a run, once started.
@@ -395,7 +411,7 @@ async fn follow(
     shutdown: &mut trellis_wire::Shutdown,
 ) -> anyhow::Result<(Vec<(RobotId, u64, Option<u64>)>, bool)> {
     let Follow { a, keys, join, ids, guard } = f;
-    let session = trellis_wire::open(&join.joining(), &Login::of(guard), Duration::from_secs(30))
+    let session = trellis_wire::open(&join.joining(), &join.login(guard), Duration::from_secs(30))
         .await
         .map_err(|e| anyhow!("the launcher's zenoh session: {e}"))?;
     let z = |e: zenoh::Error| anyhow!("zenoh: {e}");

@@ -109,6 +109,7 @@ pub fn describe(key: &str, bytes: &[u8]) -> String {
                 e.stopped.map(|s| format!(" ({s})")).unwrap_or_default()
             ),
             StepMsg::Cleared { t, robots } => format!("cleared t={t} robots={robots:?}"),
+            StepMsg::Failed { robots } => format!("failed while away (robot, step)={robots:?}"),
         }),
         "view" => decode::<ViewMsg>(bytes, "view").map(|m| {
             let v = &m.view;
