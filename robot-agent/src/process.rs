@@ -49,6 +49,18 @@ pub struct AgentArgs {
     /// liveliness goes after the step's deadline).
     #[arg(long, value_name = "STEP")]
     pub crash_at: Option<u64>,
+    /// Fault injection: drop this fraction of the messages the agent sends
+    /// (its round-1 messages and final intents), as a lossy radio would;
+    /// drawn from the seed and the robot's id.
+    #[arg(long, value_name = "P", default_value_t = 0.0, value_parser = fraction)]
+    pub drop: f64,
+}
+
+fn fraction(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(p) if (0.0..=1.0).contains(&p) => Ok(p),
+        _ => Err(format!("`{s}`: expected a fraction between 0 and 1")),
+    }
 }
 
 /// How an agent's run ended.
@@ -106,6 +118,9 @@ struct Agent {
     /// The step of the last view.
     now: u64,
     crash_at: Option<u64>,
+    /// The fraction of its messages dropped, the generator that draws
+    /// which, and how many were.
+    drop: (f64, rand_chacha::ChaCha8Rng, u64),
     /// Its seal and checks.
     guard: Guard,
 }
@@ -188,6 +203,7 @@ impl Agent {
             gone: Vec::new(),
             now: 0,
             crash_at: a.crash_at,
+            drop: (a.drop, rand::SeedableRng::seed_from_u64(a.seed ^ 0xD209_0000_0000_0000 ^ u64::from(me)), 0),
             guard,
         })
     }
@@ -325,7 +341,10 @@ impl Agent {
         to.sort_unstable();
         to.dedup();
         let seal = self.guard.seal_for(&to, &key, &bytes);
-        self.session.put(key, bytes).attachment(seal).congestion_control(CongestionControl::Block).await.map_err(z)?;
+        if !self.drops() {
+            let put = self.session.put(key, bytes).attachment(seal);
+            put.congestion_control(CongestionControl::Block).await.map_err(z)?;
+        }
         self.heard.retain(|&(ht, _), _| ht >= t);
         self.await_round1(&msg).await;
         let local: Vec<(RobotId, Action)> =
@@ -345,9 +364,20 @@ impl Agent {
         self.intents.follow(&self.session, &self.keys, view.me.body(), hearing).await.map_err(z)?;
         let bytes = encode(&IntentMsg { t, round: 2, robot: me, action: fin });
         let seal = self.guard.seal_for(&[Identity::Server], self.fin_out.key_expr().as_str(), &bytes);
-        self.fin_out.put(bytes).attachment(seal).await.map_err(z)?;
+        if !self.drops() {
+            self.fin_out.put(bytes).attachment(seal).await.map_err(z)?;
+        }
         self.last = Some((view.me, t, fin));
         Ok(())
+    }
+
+    /// Whether the next message sent is to be dropped (`--drop`).
+    fn drops(&mut self) -> bool {
+        use rand::Rng;
+        let (p, rng, n) = &mut self.drop;
+        let drop = *p > 0.0 && rng.gen::<f64>() < *p;
+        *n += u64::from(drop);
+        drop
     }
 
     /// Waits for the round-1 messages of the live robots in view and of
@@ -401,6 +431,9 @@ pub async fn run(a: &AgentArgs) -> anyhow::Result<Exit> {
     }
     if agent.intents.dropped() > 0 {
         tracing::warn!("robot {}: {} round-1 intents dropped (queue full)", agent.me, agent.intents.dropped());
+    }
+    if agent.drop.2 > 0 {
+        tracing::warn!("robot {}: {} messages sent dropped (--drop {})", agent.me, agent.drop.2, agent.drop.0);
     }
     if agent.guard.rejected.total() > 0 {
         tracing::warn!("robot {}: messages rejected in all: {:?}", agent.me, agent.guard.rejected.nonzero());

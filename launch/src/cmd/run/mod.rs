@@ -6,21 +6,25 @@
 //! the step announcements to kill agents on schedule, and reaps every child
 //! on every way out: the end of the run, an error, or Ctrl-C. On Linux the
 //! children also die with the launcher (`PR_SET_PDEATHSIG`) should it be
-//! killed itself.
+//! killed itself. A server that dies before the end is started again,
+//! resumed from the trace ([`server`]); [`follow`] injects the faults of
+//! `--kill`, `--kill-rate` and `--chaos` ([`chaos`]).
+
+pub mod chaos;
+mod follow;
+mod server;
 
 use super::credentials::RunCredentials;
 use crate::cli::ScenarioArgs;
 use anyhow::{anyhow, Context};
-use rand::{Rng, SeedableRng};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::process::{ExitCode, Stdio};
 use std::str::FromStr;
-use std::time::{Duration, Instant};
-use tokio::io::AsyncReadExt;
+use std::time::Duration;
 use tokio::process::{Child, Command};
 use trellis_core::RobotId;
-use trellis_wire::{EventsMsg, Guard, Identity, Keys, NetArgs, StepMsg};
+use trellis_wire::{Identity, Keys, NetArgs};
 
 /// `trellis run`.
 #[derive(clap::Args, Debug, Clone)]
@@ -46,6 +50,14 @@ pub struct RunCmd {
     /// At every step, SIGKILL each live agent with this probability (seeded by --seed).
     #[arg(long, value_name = "P", default_value_t = 0.0)]
     pub kill_rate: f64,
+    /// Inject faults, drawn from --seed: kill=F (that fraction of the agents
+    /// crashed), server=K (the server killed K times; server-at=T+T at
+    /// those steps), stall=K:SECS (K agents stopped that long), drop=P (each
+    /// agent drops that fraction of the messages it sends), window=A..B
+    /// (the steps drawn faults fall in; default 10..200). E.g.
+    /// `kill=0.1,server=2`.
+    #[arg(long, value_name = "SPEC")]
+    pub chaos: Option<chaos::ChaosSpec>,
     /// The run's name (the key prefix trellis/RUN/); default: one per launcher.
     #[arg(long)]
     pub run: Option<String>,
@@ -129,6 +141,13 @@ pub struct LaunchReport {
     pub agent_rss_mib_max: f64,
     /// Mean of the agents' largest resident memory, in MiB.
     pub agent_rss_mib_mean: f64,
+    /// What `--chaos` injected, in words.
+    pub chaos: Option<String>,
+    /// Agents stopped: robot, step, seconds.
+    pub stalls: Vec<(RobotId, u64, f64)>,
+    /// The server's deaths before the end of the run, each followed by a
+    /// restart resumed from the trace: the last step it had begun.
+    pub server_restarts: Vec<u64>,
     /// Process ids: server, compiler, agents by robot.
     pub pids: Vec<(String, u32)>,
     /// Where the processes' logs are.
@@ -158,6 +177,14 @@ async fn launch(a: &RunCmd) -> anyhow::Result<ExitCode> {
     if let Some(k) = a.kill.iter().find(|k| !ids.contains(&k.robot)) {
         return Err(anyhow!("--kill {}@{}: the scenario has no robot {}", k.robot, k.step, k.robot));
     }
+    let plan = a.chaos.as_ref().map(|c| c.plan(&ids, a.sim.seed)).unwrap_or_default();
+    if a.chaos.is_some() {
+        eprintln!("chaos: {}", plan.describe());
+    }
+    // The planned crashes are kills at a step, as --kill asks for.
+    let mut with_plan = a.clone();
+    with_plan.kill.extend(plan.kills.iter().map(|&(robot, step)| KillAt { robot, step }));
+    let a = &with_plan;
     let run = a.run.clone().unwrap_or_else(|| format!("r{}", std::process::id()));
     let keys = Keys::new(&run).map_err(|e| anyhow!("--run: {e}"))?;
     let (host, join) = endpoints(a, &run)?;
@@ -165,34 +192,45 @@ async fn launch(a: &RunCmd) -> anyhow::Result<ExitCode> {
     let logs = a.output.with_extension("logs");
     std::fs::create_dir_all(&logs).with_context(|| logs.display().to_string())?;
     let credentials = RunCredentials::write(a.insecure, a.secret.as_deref(), &a.output, &ids)?;
-    let mut started = start(a, &scenario_args, &host, &join, &ids, &logs, &credentials)?;
+    let mut started = start(a, &scenario_args, &host, &join, &ids, &logs, &credentials, plan.drop)?;
     if !a.quiet {
         eprintln!(
             "run {run}: server pid {}, compiler and {} agent processes started; logs in {}",
-            started.server_pid,
+            started.server.pid,
             started.local,
             logs.display()
         );
     }
     let mut watcher = credentials.watcher()?;
-    let f = Follow { a, keys: &keys, join: &join, ids: &ids, guard: &mut watcher };
-    let outcome = follow(f, &mut started.server, &mut started.procs, &mut shutdown).await;
+    let f = follow::Follow { a, keys: &keys, join: &join, ids: &ids, guard: &mut watcher, plan: &plan };
+    let outcome = follow::follow(f, &mut started.server, &mut started.procs, &mut shutdown).await;
     // Every way out reaps every child.
-    let (kills, interrupted) = match outcome {
+    let followed = match outcome {
         Ok(x) => x,
         Err(e) => {
-            let _ = started.server.start_kill();
+            let _ = started.server.child.start_kill();
             reap(&mut started.procs, Duration::from_millis(0)).await;
-            let _ = started.server.wait().await;
+            let _ = started.server.child.wait().await;
             return Err(e);
         }
     };
-    if interrupted {
+    let Some(ended) = followed.ended.as_ref() else {
         stop_all(&mut started).await;
         eprintln!("interrupted: every process of run {run} stopped");
         return Ok(ExitCode::from(130));
-    }
-    finish(a, &scenario.name, started, kills, &logs).await
+    };
+    let Some(line) = ended.report() else {
+        reap(&mut started.procs, Duration::from_secs(5)).await;
+        return Err(anyhow!(
+            "the lattice-server exited ({}) without a report; see {}",
+            ended.status,
+            logs.join(format!("server.{}.log", started.server.restarts.len())).display()
+        ));
+    };
+    let server_report: serde_json::Value = serde_json::from_str(line).context("the server's report")?;
+    let mut report = finish(started, server_report, &followed, &logs).await;
+    report.chaos = a.chaos.as_ref().map(|_| plan.describe());
+    record(a, &scenario.name, &report, ended.status)
 }
 
 /// The scenario as the run's processes load it: `--agents` re-places the
@@ -232,10 +270,7 @@ fn endpoints(a: &RunCmd, run: &str) -> anyhow::Result<(NetArgs, NetArgs)> {
 
 /// The processes of a run, once started.
 struct Started {
-    server: Child,
-    server_pid: u32,
-    /// The server's stdout, read to its end (its report is the last line).
-    reader: tokio::task::JoinHandle<String>,
+    server: server::Server,
     /// The compiler and the local agents.
     procs: Vec<Proc>,
     /// Agents started here.
@@ -254,6 +289,7 @@ fn start(
     ids: &[RobotId],
     logs: &Path,
     credentials: &RunCredentials,
+    drop: f64,
 ) -> anyhow::Result<Started> {
     let exe = std::env::current_exe().context("locating the trellis executable")?;
     let scen = scenario_args.to_args();
@@ -269,14 +305,7 @@ fn start(
         server_args.push("--no-fsync".into());
     }
     server_args.extend(credentials.users_args(host));
-    let mut server = spawn(&exe, &server_args, &logs.join("server.log"), true)?;
-    let mut server_out = server.stdout.take().expect("piped");
-    let server_pid = server.id().unwrap_or(0);
-    let reader = tokio::spawn(async move {
-        let mut s = String::new();
-        let _ = server_out.read_to_string(&mut s).await;
-        s
-    });
+    let server = server::Server::start(&exe, server_args, logs)?;
     let mut compiler_args = vec!["compiler".to_string()];
     compiler_args.extend(scen.iter().cloned());
     compiler_args.extend(join.to_args());
@@ -301,6 +330,9 @@ fn start(
         if let Some(k) = a.kill.iter().find(|k| k.robot == id) {
             args.extend(["--crash-at".to_string(), k.step.to_string()]);
         }
+        if drop > 0.0 {
+            args.extend(["--drop".to_string(), drop.to_string()]);
+        }
         let c = spawn(&exe, &args, &logs.join(format!("agent-{id}.log")), false)?;
         procs.push(Proc {
             role: format!("agent {id}"),
@@ -310,67 +342,65 @@ fn start(
             rss_max_kib: 0,
         });
     }
-    let mut pids = vec![("server".to_string(), server_pid)];
+    let mut pids = vec![("server".to_string(), server.pid)];
     pids.extend(procs.iter().map(|p| (p.role.clone(), p.pid)));
     for (role, pid) in &pids {
         tracing::debug!("{role}: pid {pid}");
     }
-    Ok(Started { server, server_pid, reader, procs, local, pids })
+    Ok(Started { server, procs, local, pids })
 }
 
 /// Stops every process of an interrupted run: SIGTERM, then SIGKILL for
 /// what has not gone within 3 s.
 async fn stop_all(started: &mut Started) {
-    signal(started.server_pid, libc::SIGTERM);
+    signal(started.server.pid, libc::SIGTERM);
     for p in &started.procs {
         signal(p.pid, libc::SIGTERM);
     }
-    if tokio::time::timeout(Duration::from_secs(3), started.server.wait()).await.is_err() {
-        let _ = started.server.start_kill();
-        let _ = started.server.wait().await;
+    let server = &mut started.server.child;
+    if tokio::time::timeout(Duration::from_secs(3), server.wait()).await.is_err() {
+        let _ = server.start_kill();
+        let _ = server.wait().await;
     }
     reap(&mut started.procs, Duration::from_secs(3)).await;
 }
 
-/// After the server's exit: every child reaped, the report and the summary
-/// file written and printed, the replay page beside the trace.
+/// After the server's last exit: every child reaped, and the launcher's
+/// report.
 async fn finish(
-    a: &RunCmd,
-    name: &str,
     mut started: Started,
-    kills: Vec<(RobotId, u64, Option<u64>)>,
+    server: serde_json::Value,
+    followed: &follow::Followed,
     logs: &Path,
-) -> anyhow::Result<ExitCode> {
-    let status = started.server.wait().await?;
+) -> LaunchReport {
     reap(&mut started.procs, Duration::from_secs(5)).await;
-    let out = started.reader.await.unwrap_or_default();
-    let line = out.lines().rev().find(|l| l.starts_with('{'));
-    let Some(line) = line else {
-        return Err(anyhow!(
-            "the lattice-server exited ({status}) without a report; see {}",
-            logs.join("server.log").display()
-        ));
-    };
-    let server_report: serde_json::Value = serde_json::from_str(line).context("the server's report")?;
     let rss: Vec<f64> = started
         .procs
         .iter()
         .filter(|p| p.robot.is_some() && p.rss_max_kib > 0)
         .map(|p| p.rss_max_kib as f64 / 1024.0)
         .collect();
-    let report = LaunchReport {
-        server: server_report,
+    LaunchReport {
+        server,
         local_agents: started.local,
-        kills,
+        kills: followed.kills.clone(),
         agent_rss_mib_max: rss.iter().copied().fold(0.0, f64::max),
         agent_rss_mib_mean: if rss.is_empty() { 0.0 } else { rss.iter().sum::<f64>() / rss.len() as f64 },
+        chaos: None,
+        stalls: followed.stalls.clone(),
+        server_restarts: started.server.restarts.clone(),
         pids: started.pids,
         logs: logs.display().to_string(),
-    };
+    }
+}
+
+/// Writes the summary file and the replay page beside the trace, prints
+/// the report, and says how the run went in the exit status.
+fn record(a: &RunCmd, name: &str, report: &LaunchReport, status: std::process::ExitStatus) -> anyhow::Result<ExitCode> {
     let summary_path = a.output.with_extension("summary.json");
-    std::fs::write(&summary_path, serde_json::to_string_pretty(&report)? + "\n")
+    std::fs::write(&summary_path, serde_json::to_string_pretty(report)? + "\n")
         .with_context(|| summary_path.display().to_string())?;
-    print_report(name, &report, &summary_path);
+    print_report(name, report, &summary_path);
     // The replay page beside the trace, so the run can be watched at once.
     let html = a.output.with_extension("html");
     let trace_file = std::fs::File::open(&a.output).with_context(|| a.output.display().to_string())?;
@@ -385,100 +415,6 @@ async fn finish(
         tracing::warn!("the lattice-server reported a complete run and exited with {status}");
     }
     Ok(if complete { ExitCode::SUCCESS } else { ExitCode::FAILURE })
-}
-
-/// What the launcher follows a run with.
-struct Follow<'a> {
-    a: &'a RunCmd,
-    keys: &'a Keys,
-    join: &'a NetArgs,
-    ids: &'a [RobotId],
-    /// Takes only the server's step announcements and events.
-    guard: &'a mut Guard,
-}
-
-/// The server's message on `key`, if it is one.
-fn from_server<T: serde::de::DeserializeOwned>(s: &zenoh::sample::Sample, key: &str, guard: &mut Guard) -> Option<T> {
-    trellis_wire::take(guard, key, s, Identity::Server, "message")
-}
-
-/// Follows the run until the server exits (false) or Ctrl-C (true); kills
-/// agents on schedule and samples their memory.
-async fn follow(
-    f: Follow<'_>,
-    server: &mut Child,
-    procs: &mut [Proc],
-    shutdown: &mut trellis_wire::Shutdown,
-) -> anyhow::Result<(Vec<(RobotId, u64, Option<u64>)>, bool)> {
-    let Follow { a, keys, join, ids, guard } = f;
-    let session = trellis_wire::open(&join.joining(), &join.login(guard), Duration::from_secs(30))
-        .await
-        .map_err(|e| anyhow!("the launcher's zenoh session: {e}"))?;
-    let z = |e: zenoh::Error| anyhow!("zenoh: {e}");
-    let steps = session.declare_subscriber(keys.step()).await.map_err(z)?;
-    let events = session.declare_subscriber(keys.events()).await.map_err(z)?;
-    let bar = super::spinner(a.quiet);
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(a.sim.seed ^ 0x4B11_0000_0000_0000);
-    let mut kills: Vec<(RobotId, u64, Option<u64>)> = Vec::new();
-    let mut killed_at: Vec<(RobotId, Instant)> = Vec::new();
-    let interrupted = loop {
-        tokio::select! {
-            _ = server.wait() => break false,
-            _ = shutdown.recv() => break true,
-            s = steps.recv_async() => {
-                let Ok(s) = s else { continue };
-                let Some(StepMsg::Begin { t, .. }) = from_server(&s, &keys.step(), guard) else { continue };
-                if let Some(b) = &bar {
-                    b.set_message(format!("run {}: step {t}", keys.run()));
-                    b.tick();
-                }
-                if t % 10 == 1 {
-                    for p in procs.iter_mut().filter(|p| p.robot.is_some()) {
-                        p.rss_max_kib = p.rss_max_kib.max(rss_kib(p.pid));
-                    }
-                }
-                for &id in ids {
-                    let scheduled = a.kill.iter().any(|k| k.robot == id && k.step == t);
-                    let drawn = a.kill_rate > 0.0 && rng.gen::<f64>() < a.kill_rate;
-                    if !(scheduled || drawn) || killed_at.iter().any(|k| k.0 == id) {
-                        continue;
-                    }
-                    if let Some(p) = procs.iter_mut().find(|p| p.robot == Some(id)) {
-                        if scheduled {
-                            // It crashes itself on this step's view; a kill
-                            // stands in if it does not (e.g. it never gets one).
-                            let crashed = tokio::time::timeout(Duration::from_secs(5), p.child.wait()).await;
-                            if crashed.is_err() {
-                                p.child.start_kill().with_context(|| format!("killing agent {id}"))?;
-                            }
-                        } else {
-                            p.child.start_kill().with_context(|| format!("killing agent {id}"))?;
-                        }
-                        let _ = p.child.wait().await;
-                        killed_at.push((id, Instant::now()));
-                        kills.push((id, t, None));
-                        tracing::info!("killed agent {id} (pid {}) at step {t}", p.pid);
-                    }
-                }
-            }
-            e = events.recv_async() => {
-                let Ok(e) = e else { continue };
-                let Some(ev) = from_server::<EventsMsg>(&e, &keys.events(), guard) else { continue };
-                for id in ev.lost {
-                    if let Some((_, at)) = killed_at.iter().find(|k| k.0 == id) {
-                        if let Some(k) = kills.iter_mut().find(|k| k.0 == id) {
-                            k.2 = Some(at.elapsed().as_millis() as u64);
-                        }
-                    }
-                }
-            }
-        }
-    };
-    if let Some(b) = bar {
-        b.finish_and_clear();
-    }
-    let _ = session.close().await;
-    Ok((kills, interrupted))
 }
 
 fn spawn(exe: &Path, args: &[String], log: &Path, piped: bool) -> anyhow::Result<Child> {
@@ -570,6 +506,15 @@ fn print_report(name: &str, r: &LaunchReport, summary_path: &Path) {
             }
             None => say(format_args!("killed agent {id} at step {t}: the server never recorded the failure")),
         }
+    }
+    for t in &r.server_restarts {
+        say(format_args!("the lattice-server died with step {t} begun and was resumed from the trace"));
+    }
+    for (id, t, secs) in &r.stalls {
+        say(format_args!("stopped agent {id} at step {t} for {secs:.1} s"));
+    }
+    if let Some(c) = &r.chaos {
+        say(format_args!("chaos injected: {c}"));
     }
     if let Some(why) = s["stopped"].as_str() {
         eprintln!("error: {name}: {why}");
