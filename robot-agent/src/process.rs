@@ -79,6 +79,9 @@ pub enum Exit {
     Signalled,
 }
 
+/// A robot's last step: its pose before it, the step and the action chosen.
+type LastStep = (Robot, u64, Action);
+
 type Samples = zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>;
 
 /// One robot's agent in a run.
@@ -97,8 +100,8 @@ struct Agent {
     mind: Mind,
     /// Round-1 messages by (step, robot); they may arrive before our own view.
     heard: BTreeMap<(u64, RobotId), Round1Msg>,
-    /// Our last step: the pose before it, its step and the action chosen.
-    last: Option<(Robot, u64, Action)>,
+    /// Our last step.
+    last: Option<LastStep>,
     /// How long round 1 waits for the neighbours (half the step's deadline).
     round_wait: Duration,
     server_seen: bool,
@@ -112,7 +115,7 @@ struct Agent {
     /// The mind and last step as they were before the last view's step,
     /// with that step: a resumed server that had not committed it sends
     /// its view again, and the robot redoes the step from here.
-    before: Option<(u64, Mind, Option<(Robot, u64, Action)>)>,
+    before: Option<(u64, Mind, Option<LastStep>)>,
     /// Agents whose tokens went.
     gone: Vec<RobotId>,
     /// The step of the last view.
@@ -330,23 +333,13 @@ impl Agent {
         }
         let (proposal, news) = self.mind.propose(&msg, &self.map, &self.work);
         let t = view.t;
-        let first = Round1Msg { t, robot: me, action: proposal.first(), news };
-        let zone = trellis_wire::keys::zone_of(view.me.body());
-        let key = self.keys.zone_intent(zone);
-        let bytes = encode(&first);
-        // For the robots that wait for it: those in view and in radio range
-        // (both relations are symmetric among live robots).
-        let mut to: Vec<Identity> = view.robots.iter().filter(|r| !r.failed).map(|r| Identity::Robot(r.id)).collect();
-        to.extend(msg.hears.iter().map(|&id| Identity::Robot(id)));
-        to.sort_unstable();
-        to.dedup();
-        let seal = self.guard.seal_for(&to, &key, &bytes);
-        if !self.drops() {
-            let put = self.session.put(key, bytes).attachment(seal);
-            put.congestion_control(CongestionControl::Block).await.map_err(z)?;
-        }
         self.heard.retain(|&(ht, _), _| ht >= t);
-        self.await_round1(&msg).await;
+        // A failed robot only waits: no live robot waits for its word, nor
+        // addresses it theirs.
+        if !view.me.failed {
+            self.send_round1(&msg, Round1Msg { t, robot: me, action: proposal.first(), news }).await?;
+            self.await_round1(&msg).await;
+        }
         let local: Vec<(RobotId, Action)> =
             view.robots.iter().map(|r| (r.id, self.heard.get(&(t, r.id)).map_or(Action::Wait, |m| m.action))).collect();
         let fin = policy::resolve(view, &proposal, &local);
@@ -368,6 +361,25 @@ impl Agent {
             self.fin_out.put(bytes).attachment(seal).await.map_err(z)?;
         }
         self.last = Some((view.me, t, fin));
+        Ok(())
+    }
+
+    /// Sends the round-1 message `first` of the step of `msg` to the robots
+    /// that wait for it: those in view and in radio range (both relations
+    /// are symmetric among live robots).
+    async fn send_round1(&mut self, msg: &ViewMsg, first: Round1Msg) -> anyhow::Result<()> {
+        let view = &msg.view;
+        let key = self.keys.zone_intent(trellis_wire::keys::zone_of(view.me.body()));
+        let bytes = encode(&first);
+        let mut to: Vec<Identity> = view.robots.iter().filter(|r| !r.failed).map(|r| Identity::Robot(r.id)).collect();
+        to.extend(msg.hears.iter().map(|&id| Identity::Robot(id)));
+        to.sort_unstable();
+        to.dedup();
+        let seal = self.guard.seal_for(&to, &key, &bytes);
+        if !self.drops() {
+            let put = self.session.put(key, bytes).attachment(seal);
+            put.congestion_control(CongestionControl::Block).await.map_err(z)?;
+        }
         Ok(())
     }
 

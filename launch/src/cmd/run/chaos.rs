@@ -103,7 +103,8 @@ impl ChaosSpec {
         let kills: Vec<(RobotId, u64)> = robots.drain(..killed).map(|id| (id, step(&mut rng))).collect();
         let stalled = (self.stall.0 as usize).min(robots.len());
         let stalls = robots.drain(..stalled).map(|id| (id, step(&mut rng), self.stall.1)).collect();
-        let mut server_kills: Vec<u64> = (0..self.server).map(|_| step(&mut rng)).chain(self.server_at.clone()).collect();
+        let mut server_kills: Vec<u64> =
+            (0..self.server).map(|_| step(&mut rng)).chain(self.server_at.clone()).collect();
         server_kills.sort_unstable();
         ChaosPlan { kills, server_kills, stalls, drop: self.drop }
     }
@@ -122,7 +123,8 @@ impl ChaosPlan {
             parts.push(format!("server killed at steps {}", k.join(" ")));
         }
         if !self.stalls.is_empty() {
-            let k: Vec<String> = self.stalls.iter().map(|(r, t, d)| format!("{r}@{t} for {:.1} s", d.as_secs_f64())).collect();
+            let k: Vec<String> =
+                self.stalls.iter().map(|(r, t, d)| format!("{r}@{t} for {:.1} s", d.as_secs_f64())).collect();
             parts.push(format!("agents stopped {}", k.join(", ")));
         }
         if self.drop > 0.0 {
@@ -160,7 +162,8 @@ mod tests {
         assert_eq!(p, c.plan(&ids, 7), "one seed, one plan");
         assert_ne!(p, c.plan(&ids, 8));
         assert_eq!((p.kills.len(), p.server_kills.len(), p.stalls.len()), (8, 2, 2));
-        let steps = p.kills.iter().map(|k| k.1).chain(p.server_kills.iter().copied()).chain(p.stalls.iter().map(|s| s.1));
+        let steps =
+            p.kills.iter().map(|k| k.1).chain(p.server_kills.iter().copied()).chain(p.stalls.iter().map(|s| s.1));
         assert!(steps.into_iter().all(|t| (10..=20).contains(&t)));
         let mut robots: Vec<RobotId> = p.kills.iter().map(|k| k.0).chain(p.stalls.iter().map(|s| s.0)).collect();
         robots.sort_unstable();

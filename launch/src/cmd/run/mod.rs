@@ -187,12 +187,13 @@ async fn launch(a: &RunCmd) -> anyhow::Result<ExitCode> {
     let a = &with_plan;
     let run = a.run.clone().unwrap_or_else(|| format!("r{}", std::process::id()));
     let keys = Keys::new(&run).map_err(|e| anyhow!("--run: {e}"))?;
-    let (host, join) = endpoints(a, &run)?;
+    let nets = endpoints(a, &run)?;
+    let join = &nets.1;
     trellis_core::trace::create_parent(&a.output)?;
     let logs = a.output.with_extension("logs");
     std::fs::create_dir_all(&logs).with_context(|| logs.display().to_string())?;
     let credentials = RunCredentials::write(a.insecure, a.secret.as_deref(), &a.output, &ids)?;
-    let mut started = start(a, &scenario_args, &host, &join, &ids, &logs, &credentials, plan.drop)?;
+    let mut started = start(a, &scenario_args, &nets, &ids, &logs, &credentials, plan.drop)?;
     if !a.quiet {
         eprintln!(
             "run {run}: server pid {}, compiler and {} agent processes started; logs in {}",
@@ -202,7 +203,7 @@ async fn launch(a: &RunCmd) -> anyhow::Result<ExitCode> {
         );
     }
     let mut watcher = credentials.watcher()?;
-    let f = follow::Follow { a, keys: &keys, join: &join, ids: &ids, guard: &mut watcher, plan: &plan };
+    let f = follow::Follow { a, keys: &keys, join, ids: &ids, guard: &mut watcher, plan: &plan };
     let outcome = follow::follow(f, &mut started.server, &mut started.procs, &mut shutdown).await;
     // Every way out reaps every child.
     let followed = match outcome {
@@ -280,17 +281,19 @@ struct Started {
 }
 
 /// Starts the server, the compiler and the local agents, each running this
-/// executable (so the processes of one run are built from the same sources).
+/// executable (so the processes of one run are built from the same sources),
+/// the server hosting the run as `nets.0` says and the others joining it as
+/// `nets.1` says; each agent drops the fraction `drop` of its messages.
 fn start(
     a: &RunCmd,
     scenario_args: &ScenarioArgs,
-    host: &NetArgs,
-    join: &NetArgs,
+    nets: &(NetArgs, NetArgs),
     ids: &[RobotId],
     logs: &Path,
     credentials: &RunCredentials,
     drop: f64,
 ) -> anyhow::Result<Started> {
+    let (host, join) = nets;
     let exe = std::env::current_exe().context("locating the trellis executable")?;
     let scen = scenario_args.to_args();
     let mut server_args = vec!["server".to_string()];
