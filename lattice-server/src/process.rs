@@ -508,7 +508,7 @@ pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
 }
 
 /// The trace whose log is `p` (`p` itself, unless it names the `.partial` log).
-fn finished_path(p: &std::path::Path) -> PathBuf {
+pub fn finished_path(p: &std::path::Path) -> PathBuf {
     match p.to_str().and_then(|s| s.strip_suffix(".partial")) {
         Some(s) => PathBuf::from(s),
         None => p.to_path_buf(),

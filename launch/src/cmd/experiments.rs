@@ -36,6 +36,12 @@ pub struct ExperimentsCmd {
     /// gossip, oracle. The failure runs are gossip's.
     #[arg(long, value_name = "MODES", value_delimiter = ',', default_value = "local,gossip,oracle")]
     pub information: Vec<trellis_robot_agent::Information>,
+    /// Instead of the study's comparison, the campaign of faults: tests 4,
+    /// 5 and 7 as 32 agent processes, per seed (--seeds, say 5) without
+    /// faults, with agents killed, the server killed twice, messages
+    /// dropped and agents stalled; into campaign.csv and campaign.md.
+    #[arg(long)]
+    pub campaign: bool,
 }
 
 /// Runs the subcommand.
@@ -45,6 +51,14 @@ pub fn run(a: &ExperimentsCmd) -> anyhow::Result<ExitCode> {
         anyhow::ensure!(root.join(t).exists(), "{t} not found: run trellis experiments from the repository root");
     }
     std::fs::create_dir_all(&a.out).with_context(|| a.out.display().to_string())?;
+    if a.campaign {
+        let md = crate::study::campaign::run(&a.out, a.seeds, a.force, a.quiet)?;
+        let md_path = a.out.join("campaign.md");
+        std::fs::write(&md_path, &md).with_context(|| md_path.display().to_string())?;
+        println!("{md}");
+        println!("wrote {} and {}", a.out.join("campaign.csv").display(), md_path.display());
+        return Ok(ExitCode::SUCCESS);
+    }
     let csv = a.out.join("results.csv");
     let mut rows: Vec<Row> = if a.force || !csv.exists() { Vec::new() } else { read_rows(&csv)? };
     let done: HashSet<String> = rows.iter().map(|r| r.key.clone()).collect();

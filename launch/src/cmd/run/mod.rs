@@ -102,6 +102,14 @@ pub struct RunCmd {
     /// resumed from the trace, at most this many times.
     #[arg(long, value_name = "N", default_value_t = 3)]
     pub server_restarts: u32,
+    /// Go on with the run whose trace this is (its log, left by a run
+    /// whose launcher or machine died), with the run's own options: the
+    /// server rebuilds the structure from the log and continues with the
+    /// next step; the agents start afresh, knowing only the map and what
+    /// they see (so the steps that follow are not the ones the run would
+    /// have taken, but they follow from its state). Replaces --output.
+    #[arg(long, value_name = "TRACE")]
+    pub resume: Option<PathBuf>,
     /// No progress display.
     #[arg(long, short)]
     pub quiet: bool,
@@ -184,6 +192,9 @@ async fn launch(a: &RunCmd) -> anyhow::Result<ExitCode> {
     // The planned crashes are kills at a step, as --kill asks for.
     let mut with_plan = a.clone();
     with_plan.kill.extend(plan.kills.iter().map(|&(robot, step)| KillAt { robot, step }));
+    if let Some(r) = &a.resume {
+        with_plan.output = trellis_lattice_server::process::finished_path(r);
+    }
     let a = &with_plan;
     let run = a.run.clone().unwrap_or_else(|| format!("r{}", std::process::id()));
     let keys = Keys::new(&run).map_err(|e| anyhow!("--run: {e}"))?;
@@ -303,6 +314,9 @@ fn start(
         ["-o", &a.output.display().to_string(), "--step-timeout-ms", &a.step_timeout_ms.to_string()].map(String::from),
     );
     server_args.extend(a.sim.to_args());
+    if a.resume.is_some() {
+        server_args.extend(["--resume".to_string(), a.output.display().to_string()]);
+    }
     server_args.extend(credentials.args(Identity::Server));
     if a.no_fsync {
         server_args.push("--no-fsync".into());

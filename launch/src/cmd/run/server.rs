@@ -56,7 +56,9 @@ impl Server {
     pub fn restart(&mut self, trace: &Path, t: u64) -> anyhow::Result<()> {
         self.restarts.push(t);
         let mut args = self.args.clone();
-        args.extend(["--resume".to_string(), trace.display().to_string()]);
+        if !args.iter().any(|a| a == "--resume") {
+            args.extend(["--resume".to_string(), trace.display().to_string()]);
+        }
         let log = self.logs.join(format!("server.{}.log", self.restarts.len()));
         (self.child, self.pid, self.reader) = spawn(&self.exe, &args, &log)?;
         Ok(())
