@@ -23,6 +23,7 @@ pub mod belief;
 pub mod escape;
 pub mod front;
 pub mod information;
+pub mod lossy;
 pub mod memory;
 pub mod mind;
 pub mod own_guide;

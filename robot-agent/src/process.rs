@@ -54,6 +54,17 @@ pub struct AgentArgs {
     /// drawn from the seed and the robot's id.
     #[arg(long, value_name = "P", default_value_t = 0.0, value_parser = fraction)]
     pub drop: f64,
+    /// Fault injection: delay this fraction of the messages the agent sends
+    /// (of those not dropped) by MS milliseconds.
+    #[arg(long, value_name = "P:MS", value_parser = fraction_and_ms)]
+    pub delay: Option<(f64, u64)>,
+}
+
+fn fraction_and_ms(s: &str) -> Result<(f64, u64), String> {
+    let (p, ms) = s.split_once(':').ok_or_else(|| format!("`{s}`: expected P:MS, e.g. 0.05:100"))?;
+    let ms =
+        ms.parse::<u64>().ok().filter(|&m| m <= 60_000).ok_or_else(|| format!("`{ms}`: expected 0 to 60000 ms"))?;
+    Ok((fraction(p)?, ms))
 }
 
 fn fraction(s: &str) -> Result<f64, String> {
@@ -121,9 +132,8 @@ struct Agent {
     /// The step of the last view.
     now: u64,
     crash_at: Option<u64>,
-    /// The fraction of its messages dropped, the generator that draws
-    /// which, and how many were.
-    drop: (f64, rand_chacha::ChaCha8Rng, u64),
+    /// What becomes of the messages it sends (`--drop`, `--delay`).
+    lossy: crate::lossy::Lossy,
     /// Its seal and checks.
     guard: Guard,
 }
@@ -206,7 +216,12 @@ impl Agent {
             gone: Vec::new(),
             now: 0,
             crash_at: a.crash_at,
-            drop: (a.drop, rand::SeedableRng::seed_from_u64(a.seed ^ 0xD209_0000_0000_0000 ^ u64::from(me)), 0),
+            lossy: crate::lossy::Lossy::new(
+                a.drop,
+                a.delay.map_or((0.0, Duration::ZERO), |(p, ms)| (p, Duration::from_millis(ms))),
+                a.seed,
+                me,
+            ),
             guard,
         })
     }
@@ -357,7 +372,7 @@ impl Agent {
         self.intents.follow(&self.session, &self.keys, view.me.body(), hearing).await.map_err(z)?;
         let bytes = encode(&IntentMsg { t, round: 2, robot: me, action: fin });
         let seal = self.guard.seal_for(&[Identity::Server], self.fin_out.key_expr().as_str(), &bytes);
-        if !self.drops() {
+        if self.sends().await {
             self.fin_out.put(bytes).attachment(seal).await.map_err(z)?;
         }
         self.last = Some((view.me, t, fin));
@@ -376,20 +391,24 @@ impl Agent {
         to.sort_unstable();
         to.dedup();
         let seal = self.guard.seal_for(&to, &key, &bytes);
-        if !self.drops() {
+        if self.sends().await {
             let put = self.session.put(key, bytes).attachment(seal);
             put.congestion_control(CongestionControl::Block).await.map_err(z)?;
         }
         Ok(())
     }
 
-    /// Whether the next message sent is to be dropped (`--drop`).
-    fn drops(&mut self) -> bool {
-        use rand::Rng;
-        let (p, rng, n) = &mut self.drop;
-        let drop = *p > 0.0 && rng.gen::<f64>() < *p;
-        *n += u64::from(drop);
-        drop
+    /// Whether the next message goes out (`--drop`), once its delay, if
+    /// any (`--delay`), has passed.
+    async fn sends(&mut self) -> bool {
+        match self.lossy.fate() {
+            crate::lossy::Fate::Send => true,
+            crate::lossy::Fate::Drop => false,
+            crate::lossy::Fate::Delay(d) => {
+                tokio::time::sleep(d).await;
+                true
+            }
+        }
     }
 
     /// Waits for the round-1 messages of the live robots in view and of
@@ -444,8 +463,9 @@ pub async fn run(a: &AgentArgs) -> anyhow::Result<Exit> {
     if agent.intents.dropped() > 0 {
         tracing::warn!("robot {}: {} round-1 intents dropped (queue full)", agent.me, agent.intents.dropped());
     }
-    if agent.drop.2 > 0 {
-        tracing::warn!("robot {}: {} messages sent dropped (--drop {})", agent.me, agent.drop.2, agent.drop.0);
+    if agent.lossy.any() {
+        let (d, l) = (agent.lossy.dropped, agent.lossy.delayed);
+        tracing::warn!("robot {}: of the messages it sent, {d} dropped and {l} delayed (--drop, --delay)", agent.me);
     }
     if agent.guard.rejected.total() > 0 {
         tracing::warn!("robot {}: messages rejected in all: {:?}", agent.me, agent.guard.rejected.nonzero());

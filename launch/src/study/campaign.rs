@@ -31,6 +31,10 @@ pub const AGENTS: usize = 32;
 /// dropped intent costs a step this long, and round 1 waits half of it.
 pub const STEP_TIMEOUT_MS: u64 = 200;
 
+/// Steps without a voxel moving after which a run of the campaign counts
+/// as deadlocked: more than twice the longest fault-free run of its tests.
+pub const STALL_STEPS: u64 = 500;
+
 /// A run that takes longer than this is stopped and counted as not
 /// completed (a safety stop; the report says it fired).
 pub const RUN_LIMIT: Duration = Duration::from_secs(900);
@@ -147,7 +151,7 @@ fn one(
     let trace = runs.join(format!("{stem}-{slug}-{seed}.jsonl"));
     let mut c = Command::new(exe);
     c.args(["run", test, "--agents", &AGENTS.to_string(), "--seed", &seed.to_string(), "-q"])
-        .args(["--step-timeout-ms", &STEP_TIMEOUT_MS.to_string(), "-o"])
+        .args(["--step-timeout-ms", &STEP_TIMEOUT_MS.to_string(), "--stall-steps", &STALL_STEPS.to_string(), "-o"])
         .arg(&trace)
         .stdout(Stdio::null())
         .stderr(Stdio::null());

@@ -26,6 +26,9 @@ pub struct ChaosSpec {
     pub stall: (u32, Duration),
     /// The fraction of the messages each agent sends that it drops.
     pub drop: f64,
+    /// The fraction of the messages each agent sends that it delays, and
+    /// by how many milliseconds.
+    pub delay: (f64, u64),
     /// The steps drawn faults fall in (inclusive).
     pub window: (u64, u64),
 }
@@ -33,13 +36,13 @@ pub struct ChaosSpec {
 /// The steps drawn faults fall in when the spec does not say.
 pub const DEFAULT_WINDOW: (u64, u64) = (10, 200);
 
-const FORM: &str = "kill=F, server=K, server-at=T+T, stall=K:SECS, drop=P or window=A..B";
+const FORM: &str = "kill=F, server=K, server-at=T+T, stall=K:SECS, drop=P, delay=P:MS or window=A..B";
 
 impl FromStr for ChaosSpec {
     type Err = String;
     /// E.g. `kill=0.1,server=2,stall=1:3,drop=0.01,window=10..200`.
     fn from_str(s: &str) -> Result<Self, String> {
-        let keys = ["kill", "server", "server-at", "stall", "drop", "window"];
+        let keys = ["kill", "server", "server-at", "stall", "drop", "delay", "window"];
         let mut c = ChaosSpec { window: DEFAULT_WINDOW, ..ChaosSpec::default() };
         for (k, v) in trellis_core::key_values::split(s, FORM, "fault", &keys)? {
             let bad = |what: &str| format!("`{k}={v}`: {what}");
@@ -54,6 +57,12 @@ impl FromStr for ChaosSpec {
                 "drop" => c.drop = fraction()?,
                 "server" => c.server = count(v)?,
                 "server-at" => c.server_at = v.split('+').map(step).collect::<Result<_, _>>()?,
+                "delay" => {
+                    let (p, ms) = v.split_once(':').ok_or_else(|| bad("expected P:MS"))?;
+                    let p = p.parse::<f64>().ok().filter(|p| (0.0..=1.0).contains(p));
+                    let ms = ms.parse::<u64>().ok().filter(|&m| m <= 60_000);
+                    c.delay = p.zip(ms).ok_or_else(|| bad("expected a fraction and 0 to 60000 ms"))?;
+                }
                 "stall" => {
                     let (n, secs) = v.split_once(':').ok_or_else(|| bad("expected K:SECS"))?;
                     let secs: f64 = secs.parse().map_err(|_| bad("expected seconds after `:`"))?;
@@ -87,6 +96,8 @@ pub struct ChaosPlan {
     pub stalls: Vec<(RobotId, u64, Duration)>,
     /// The fraction of its messages each agent drops.
     pub drop: f64,
+    /// The fraction of its messages each agent delays, and by how long (ms).
+    pub delay: (f64, u64),
 }
 
 impl ChaosSpec {
@@ -106,7 +117,7 @@ impl ChaosSpec {
         let mut server_kills: Vec<u64> =
             (0..self.server).map(|_| step(&mut rng)).chain(self.server_at.clone()).collect();
         server_kills.sort_unstable();
-        ChaosPlan { kills, server_kills, stalls, drop: self.drop }
+        ChaosPlan { kills, server_kills, stalls, drop: self.drop, delay: self.delay }
     }
 }
 
@@ -130,6 +141,9 @@ impl ChaosPlan {
         if self.drop > 0.0 {
             parts.push(format!("{:.1}% of the agents' messages dropped", self.drop * 100.0));
         }
+        if self.delay.0 > 0.0 {
+            parts.push(format!("{:.1}% of the agents' messages delayed {} ms", self.delay.0 * 100.0, self.delay.1));
+        }
         if parts.is_empty() {
             "nothing".into()
         } else {
@@ -144,12 +158,16 @@ mod tests {
 
     #[test]
     fn a_spec_reads_every_fault_and_refuses_what_is_not_one() {
-        let c: ChaosSpec = "kill=0.25, server=2, server-at=40+90, stall=1:3, drop=0.05, window=5..50".parse().unwrap();
+        let c: ChaosSpec =
+            "kill=0.25, server=2, server-at=40+90, stall=1:3, drop=0.05, delay=0.1:50, window=5..50".parse().unwrap();
+        assert_eq!(c.delay, (0.1, 50));
         assert_eq!(c.kill, 0.25);
         assert_eq!((c.server, c.server_at.clone()), (2, vec![40, 90]));
         assert_eq!(c.stall, (1, Duration::from_secs(3)));
         assert_eq!((c.drop, c.window), (0.05, (5, 50)));
-        for bad in ["kill=2", "server=-1", "stall=1", "window=9..3", "window=0..3", "fire=1", "drop"] {
+        for bad in
+            ["kill=2", "server=-1", "stall=1", "window=9..3", "window=0..3", "fire=1", "drop", "delay=0.1", "delay=2:5"]
+        {
             assert!(bad.parse::<ChaosSpec>().is_err(), "{bad}");
         }
     }

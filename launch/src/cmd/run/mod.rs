@@ -54,7 +54,8 @@ pub struct RunCmd {
     /// crashed), server=K (the server killed K times; server-at=T+T at
     /// those steps), stall=K:SECS (K agents stopped that long), drop=P (each
     /// agent drops that fraction of the messages it sends), window=A..B
-    /// (the steps drawn faults fall in; default 10..200). E.g.
+    /// (the steps drawn faults fall in; default 10..200), delay=P:MS (each
+    /// agent delays that fraction of its messages by MS). E.g.
     /// `kill=0.1,server=2`.
     #[arg(long, value_name = "SPEC")]
     pub chaos: Option<chaos::ChaosSpec>,
@@ -204,7 +205,7 @@ async fn launch(a: &RunCmd) -> anyhow::Result<ExitCode> {
     let logs = a.output.with_extension("logs");
     std::fs::create_dir_all(&logs).with_context(|| logs.display().to_string())?;
     let credentials = RunCredentials::write(a.insecure, a.secret.as_deref(), &a.output, &ids)?;
-    let mut started = start(a, &scenario_args, &nets, &ids, &logs, &credentials, plan.drop)?;
+    let mut started = start(a, &scenario_args, &nets, &ids, &logs, &credentials, &plan)?;
     if !a.quiet {
         eprintln!(
             "run {run}: server pid {}, compiler and {} agent processes started; logs in {}",
@@ -294,7 +295,7 @@ struct Started {
 /// Starts the server, the compiler and the local agents, each running this
 /// executable (so the processes of one run are built from the same sources),
 /// the server hosting the run as `nets.0` says and the others joining it as
-/// `nets.1` says; each agent drops the fraction `drop` of its messages.
+/// `nets.1` says; each agent drops and delays its messages as `plan` says.
 fn start(
     a: &RunCmd,
     scenario_args: &ScenarioArgs,
@@ -302,7 +303,7 @@ fn start(
     ids: &[RobotId],
     logs: &Path,
     credentials: &RunCredentials,
-    drop: f64,
+    plan: &chaos::ChaosPlan,
 ) -> anyhow::Result<Started> {
     let (host, join) = nets;
     let exe = std::env::current_exe().context("locating the trellis executable")?;
@@ -347,8 +348,11 @@ fn start(
         if let Some(k) = a.kill.iter().find(|k| k.robot == id) {
             args.extend(["--crash-at".to_string(), k.step.to_string()]);
         }
-        if drop > 0.0 {
-            args.extend(["--drop".to_string(), drop.to_string()]);
+        if plan.drop > 0.0 {
+            args.extend(["--drop".to_string(), plan.drop.to_string()]);
+        }
+        if plan.delay.0 > 0.0 {
+            args.extend(["--delay".to_string(), format!("{}:{}", plan.delay.0, plan.delay.1)]);
         }
         let c = spawn(&exe, &args, &logs.join(format!("agent-{id}.log")), false)?;
         procs.push(Proc {
