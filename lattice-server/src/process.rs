@@ -454,12 +454,13 @@ pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
     let mut auth = Authority::new(scenario.clone(), &map, a.sim.failures, a.sim.seed, a.sim.radius)
         .inform(a.sim.information, a.sim.comm_radius);
     let header = trace_header(a, &scenario, &map);
-    let resumed = match a.resume {
-        Some(_) => Some(resume_trace(a, &header, &mut auth, &ids)?),
-        None => None,
-    };
-    let (mut trace, mut roster, resumed_after) = match resumed {
-        Some((trace, roster, steps)) => (Some(trace), roster, Some(steps)),
+    // A fresh trace is created once every agent is up; a resumed one is
+    // the log, open from the start.
+    let (trace, mut roster, resumed_after) = match a.resume {
+        Some(_) => {
+            let (trace, roster, steps) = resume_trace(a, &header, &mut auth, &ids)?;
+            (Some(trace), roster, Some(steps))
+        }
         None => (None, Roster::new(ids.clone(), a.missed_steps), None),
     };
     net.await_agents(&mut roster, patience.saturating_sub(start.elapsed())).await?;
@@ -470,7 +471,7 @@ pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
         start.elapsed().as_millis(),
         map.ordering
     );
-    let mut trace = match trace.take() {
+    let mut trace = match trace {
         Some(t) => t,
         None => create_trace(a, &header)?,
     };

@@ -127,7 +127,28 @@ pub fn run(out: &Path, seeds: u64, force: bool, quiet: bool) -> anyhow::Result<S
             }
         }
     }
-    Ok(markdown(&rows))
+    let same: Vec<bool> = rows.iter().map(|r| as_without_faults(&runs, r)).collect();
+    Ok(markdown(&rows, &same))
+}
+
+/// Where the campaign writes the trace of one run.
+fn trace_path(runs: &Path, stem: &str, condition: &str, seed: u64) -> std::path::PathBuf {
+    let slug: String = condition.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '-' }).collect();
+    runs.join(format!("{stem}-{slug}-{seed}.jsonl"))
+}
+
+/// Whether a run's trace has the very steps of the fault-free run of its
+/// test and seed (what a server resumed from its log must give).
+fn as_without_faults(runs: &Path, r: &CampaignRow) -> bool {
+    let steps = |p: std::path::PathBuf| {
+        let text = std::fs::read_to_string(p).ok()?;
+        Some(text.lines().filter(|l| l.starts_with("{\"t\":")).map(String::from).collect::<Vec<_>>())
+    };
+    let (a, b) = (
+        steps(trace_path(runs, &r.test, &r.condition, r.seed)),
+        steps(trace_path(runs, &r.test, CONDITIONS[0].0, r.seed)),
+    );
+    a.is_some() && a == b
 }
 
 fn outcome(r: &CampaignRow) -> String {
@@ -147,8 +168,7 @@ fn one(
     chaos: Option<&str>,
     runs: &Path,
 ) -> anyhow::Result<CampaignRow> {
-    let slug: String = name.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '-' }).collect();
-    let trace = runs.join(format!("{stem}-{slug}-{seed}.jsonl"));
+    let trace = trace_path(runs, stem, name, seed);
     let mut c = Command::new(exe);
     c.args(["run", test, "--agents", &AGENTS.to_string(), "--seed", &seed.to_string(), "-q"])
         .args(["--step-timeout-ms", &STEP_TIMEOUT_MS.to_string(), "--stall-steps", &STALL_STEPS.to_string(), "-o"])
@@ -284,16 +304,32 @@ fn append(csv: &Path, row: &CampaignRow, fresh: bool) -> anyhow::Result<()> {
     w.serialize(row).and_then(|_| w.flush().map_err(Into::into)).with_context(|| csv.display().to_string())
 }
 
-/// The campaign's table: per test and fault, over the seeds.
-pub fn markdown(rows: &[CampaignRow]) -> String {
-    let mut md = String::from(
+/// The campaign's table: per test and fault, over the seeds; `same[i]`
+/// says whether row `i`'s steps are those of the fault-free run.
+pub fn markdown(rows: &[CampaignRow], same: &[bool]) -> String {
+    let seeds = rows.iter().map(|r| r.seed + 1).max().unwrap_or(0);
+    let mut md = format!(
+        "## Faults in multi-process runs\n\n\
+         `trellis experiments --campaign`: each test as {AGENTS} agent processes (`trellis run --agents {AGENTS}`, \
+         credentials on, each step fsynced), seeds 0 to {}, a step deadline of {STEP_TIMEOUT_MS} ms and a deadlock \
+         declared after {STALL_STEPS} steps without a voxel moving; the faults (`--chaos`) fall at steps drawn within \
+         the first 80% of the fault-free run of the same seed. \"Steps lost or repeated\" counts gaps and repeats in \
+         the trace's t; \"voxels lost\", voxels neither on the structure nor carried at the end; \"steps as without \
+         faults\", the runs whose trace has exactly the steps of the fault-free run of their seed.\n\n",
+        seeds.saturating_sub(1)
+    );
+    md.push_str(
         "| test | faults | completed | makespan (mean of completed) | steps lost or repeated | voxels lost | \
-         robots failed (mean) | server restarts | invalid traces |\n|---|---|---|---|---|---|---|---|---|\n",
+         robots failed (mean) | server restarts | steps as without faults | invalid traces |\n\
+         |---|---|---|---|---|---|---|---|---|---|\n",
     );
     for test in TESTS_CAMPAIGN {
         let stem = Path::new(test).file_stem().and_then(|s| s.to_str()).unwrap_or("?");
         for (name, _) in CONDITIONS {
-            let rs: Vec<&CampaignRow> = rows.iter().filter(|r| r.test == stem && r.condition == name).collect();
+            let ks: Vec<usize> =
+                (0..rows.len()).filter(|&k| rows[k].test == stem && rows[k].condition == name).collect();
+            let rs: Vec<&CampaignRow> = ks.iter().map(|&k| &rows[k]).collect();
+            let alike = ks.iter().filter(|&&k| same.get(k).copied().unwrap_or(false)).count();
             if rs.is_empty() {
                 continue;
             }
@@ -308,8 +344,9 @@ pub fn markdown(rows: &[CampaignRow]) -> String {
             let restarts: u64 = rs.iter().map(|r| r.restarts).sum();
             let invalid = rs.iter().filter(|r| !r.valid).count();
             md += &format!(
-                "| {stem} | {name} | {}/{} | {makespan} | {steps} | {voxels} | {failed:.1} | {restarts} | {invalid} |\n",
+                "| {stem} | {name} | {}/{} | {makespan} | {steps} | {voxels} | {failed:.1} | {restarts} | {alike}/{} | {invalid} |\n",
                 done.len(),
+                rs.len(),
                 rs.len()
             );
         }
