@@ -21,6 +21,15 @@ use trellis_core::{Action, Cell, Configuration, RobotAction, Rules, Scenario, St
 /// Above this many joint combinations, bounded mode prunes per robot.
 pub const MAX_JOINT: usize = 512;
 
+/// The most actions the joint steps of one expansion hold in bounded mode
+/// (8 bytes each): pruned to `branch` choices a robot, the product still
+/// grows as `branch` to the power of the robots (3^60 for 60 robots), so
+/// the enumeration stops here, depth first: the joint steps kept vary the
+/// last robots' choices, with the first ones at their best. With up to 10
+/// robots at the default branch of 3 the product stays below it. Exact
+/// mode enumerates everything: it is for instances small enough.
+pub const MAX_JOINT_ACTIONS: usize = 1 << 20;
+
 /// One legal joint step and the configuration it leads to.
 pub struct Successor {
     /// One action per robot of the configuration it leaves (in robot
@@ -242,7 +251,8 @@ impl<'a> Expander<'a> {
         let mut partial = std::mem::take(&mut self.partial);
         let mut joint = std::mem::take(&mut self.joint);
         joint.clear();
-        Self::dfs(cfg, &per, &mut partial, &mut joint);
+        let cap = if self.branch < usize::MAX { MAX_JOINT_ACTIONS.max(n) } else { usize::MAX };
+        Self::dfs(cfg, &per, cap, &mut partial, &mut joint);
         // Seen or not, for all of them before any is applied, and each
         // announced once before that: each asks the closed table, one cache
         // miss, which the search starts loading on the announcement. Asked
@@ -288,9 +298,13 @@ impl<'a> Expander<'a> {
     }
 
     /// The joint steps out of `cfg` that pass the pairwise rules (the
-    /// all-wait step left out), appended to `joint`.
-    fn dfs(cfg: &Configuration, per: &[Vec<Action>], partial: &mut Partial, joint: &mut Vec<Action>) {
+    /// all-wait step left out), appended to `joint` until it holds `cap`
+    /// actions.
+    fn dfs(cfg: &Configuration, per: &[Vec<Action>], cap: usize, partial: &mut Partial, joint: &mut Vec<Action>) {
         let k = partial.chosen.len();
+        if joint.len() >= cap {
+            return;
+        }
         if k == per.len() {
             if partial.chosen.iter().any(|a| *a != Action::Wait) {
                 joint.extend_from_slice(&partial.chosen);
@@ -322,7 +336,7 @@ impl<'a> Expander<'a> {
             }
             partial.chosen.push(a);
             partial.ends.push((r.body(), end));
-            Self::dfs(cfg, per, partial, joint);
+            Self::dfs(cfg, per, cap, partial, joint);
             partial.chosen.pop();
             partial.ends.pop();
             if target.is_some() {

@@ -2,7 +2,7 @@
 //! `--delay`): a lossy, slow radio, drawn from the run's seed and the
 //! robot's id so that one seed drops the same messages of the same robot.
 
-use rand::{Rng, SeedableRng};
+use rand::Rng;
 use std::time::Duration;
 use trellis_core::RobotId;
 
@@ -33,7 +33,9 @@ impl Lossy {
     /// Drops the fraction `drop` of robot `id`'s messages and delays the
     /// fraction `delay.0` of the others by `delay.1`, in a run seeded by `seed`.
     pub fn new(drop: f64, delay: (f64, Duration), seed: u64, id: RobotId) -> Self {
-        let rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0xD209_0000_0000_0000 ^ u64::from(id));
+        // Mixed as the robots' own generators are: a plain `seed ^ id` gives
+        // seeds 1 and 4 the same streams, dealt to other robots.
+        let rng = crate::robot_rng(seed ^ 0xD209_0000_0000_0000, id);
         Lossy { drop, delay, rng, dropped: 0, delayed: 0 }
     }
 
@@ -76,6 +78,19 @@ mod tests {
         assert_eq!((a.dropped, a.delayed), (drops as u64, delays as u64));
         let mut b = Lossy::new(0.1, (0.2, ms), 7, 3);
         assert_eq!(fates, (0..10_000).map(|_| b.fate()).collect::<Vec<_>>());
+        // The robots' streams of one seed, as a set: another seed must not
+        // deal the same streams to other robots.
+        let streams = |seed| {
+            let mut v: Vec<Vec<Fate>> = (0..32)
+                .map(|id| {
+                    let mut l = Lossy::new(0.5, (0.0, ms), seed, id);
+                    (0..16).map(|_| l.fate()).collect()
+                })
+                .collect();
+            v.sort_by_key(|f| format!("{f:?}"));
+            v
+        };
+        assert_ne!(streams(1), streams(4), "seeds do not share streams");
         let mut none = Lossy::new(0.0, (0.0, ms), 7, 3);
         assert!((0..100).all(|_| none.fate() == Fate::Send));
     }
