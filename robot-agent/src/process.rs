@@ -229,14 +229,19 @@ impl Agent {
     /// Waits for the next thing to act on.
     async fn next_event(&mut self, shutdown: &mut trellis_wire::Shutdown) -> Event {
         let grace_ends = self.server_lost.map(|t| t + self.server_grace);
+        // In this order, not at random: a step's announcement (its deadline,
+        // which bounds the wait for the neighbours) is taken before the
+        // view that follows it, and what the tokens say before a view that
+        // may be waiting on them.
         tokio::select! {
-            v = self.views.recv_async() => Event::View(v.ok()),
-            s = self.intents.recv() => Event::Intent(s),
-            s = self.agents.recv_async() => Event::Agent(s.ok()),
+            biased;
+            _ = shutdown.recv() => Event::Signal,
             s = self.steps.recv_async() => Event::Step(s.ok()),
             s = self.server.recv_async() => Event::Server(s.ok()),
+            s = self.agents.recv_async() => Event::Agent(s.ok()),
+            v = self.views.recv_async() => Event::View(v.ok()),
+            s = self.intents.recv() => Event::Intent(s),
             _ = trellis_wire::sleep_until_some(grace_ends) => Event::ServerStaysAway,
-            _ = shutdown.recv() => Event::Signal,
         }
     }
 

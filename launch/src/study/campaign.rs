@@ -35,6 +35,10 @@ pub const STEP_TIMEOUT_MS: u64 = 200;
 /// as deadlocked: more than twice the longest fault-free run of its tests.
 pub const STALL_STEPS: u64 = 500;
 
+/// The most steps of a run of the campaign: more than ten times the
+/// longest fault-free run of its tests.
+pub const MAX_STEPS: u64 = 3_000;
+
 /// A run that takes longer than this is stopped and counted as not
 /// completed (a safety stop; the report says it fired).
 pub const RUN_LIMIT: Duration = Duration::from_secs(900);
@@ -171,7 +175,8 @@ fn one(
     let trace = trace_path(runs, stem, name, seed);
     let mut c = Command::new(exe);
     c.args(["run", test, "--agents", &AGENTS.to_string(), "--seed", &seed.to_string(), "-q"])
-        .args(["--step-timeout-ms", &STEP_TIMEOUT_MS.to_string(), "--stall-steps", &STALL_STEPS.to_string(), "-o"])
+        .args(["--step-timeout-ms", &STEP_TIMEOUT_MS.to_string(), "--stall-steps", &STALL_STEPS.to_string()])
+        .args(["--max-steps", &MAX_STEPS.to_string(), "-o"])
         .arg(&trace)
         .stdout(Stdio::null())
         .stderr(Stdio::null());
@@ -312,7 +317,7 @@ pub fn markdown(rows: &[CampaignRow], same: &[bool]) -> String {
         "## Faults in multi-process runs\n\n\
          `trellis experiments --campaign`: each test as {AGENTS} agent processes (`trellis run --agents {AGENTS}`, \
          credentials on, each step fsynced), seeds 0 to {}, a step deadline of {STEP_TIMEOUT_MS} ms and a deadlock \
-         declared after {STALL_STEPS} steps without a voxel moving; the faults (`--chaos`) fall at steps drawn within \
+         declared after {STALL_STEPS} steps without a voxel moving (at most {MAX_STEPS} steps); the faults (`--chaos`) fall at steps drawn within \
          the first 80% of the fault-free run of the same seed. \"Steps lost or repeated\" counts gaps and repeats in \
          the trace's t; \"voxels lost\", voxels neither on the structure nor carried at the end; \"steps as without \
          faults\", the runs whose trace has exactly the steps of the fault-free run of their seed.\n\n",
