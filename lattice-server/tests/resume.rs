@@ -29,9 +29,14 @@ fn header(s: &Scenario, seed: u64) -> Header {
     Header::new(s.to_file(), "gradient", serde_json::json!({ "radius": 2 }), seed)
 }
 
+/// Where the test's log `name` goes.
+fn log_path(name: &str) -> PathBuf {
+    std::env::temp_dir().join(format!("trellis-resume-{}-{name}.jsonl.partial", std::process::id()))
+}
+
 /// Writes a log of `header` and `steps`, then `tail` (a torn line, say).
 fn log(name: &str, header: &Header, steps: &[StepRecord], tail: &str) -> PathBuf {
-    let path = std::env::temp_dir().join(format!("trellis-resume-{}-{name}.jsonl.partial", std::process::id()));
+    let path = log_path(name);
     let mut text = serde_json::to_string(header).unwrap() + "\n";
     for r in steps {
         text += &(serde_json::to_string(r).unwrap() + "\n");
@@ -91,4 +96,7 @@ fn a_log_of_another_run_or_that_does_not_replay_is_refused_with_the_reason() {
     let path = log("forged", &header(&s, p.seed), &forged, "");
     let err = replay(&path, &header(&s, p.seed), &mut fresh(&s, &map, &p)).unwrap_err();
     assert!(err.contains("line 11") && err.contains("t=10"), "{err}");
+    for name in ["other", "params", "gap", "forged"] {
+        let _ = std::fs::remove_file(log_path(name));
+    }
 }
