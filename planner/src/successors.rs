@@ -21,14 +21,19 @@ use trellis_core::{Action, Cell, Configuration, RobotAction, Rules, Scenario, St
 /// Above this many joint combinations, bounded mode prunes per robot.
 pub const MAX_JOINT: usize = 512;
 
-/// The most actions the joint steps of one expansion hold in bounded mode
-/// (8 bytes each): pruned to `branch` choices a robot, the product still
-/// grows as `branch` to the power of the robots (3^60 for 60 robots), so
-/// the enumeration stops here, depth first: the joint steps kept vary the
-/// last robots' choices, with the first ones at their best. With up to 10
-/// robots at the default branch of 3 the product stays below it. Exact
-/// mode enumerates everything: it is for instances small enough.
+/// The most actions the joint steps of one expansion may hold in bounded
+/// mode (8 bytes each) before it gives up enumerating them: pruned to
+/// `branch` choices a robot, the product still grows as `branch` to the
+/// power of the robots (3^60 for 60 robots). Past it, bounded mode builds
+/// [`GREEDY_VARIANTS`] joint steps robot by robot instead
+/// ([`Expander::greedy`]). With up to 10 robots at the default branch of 3
+/// the product stays below it. Exact mode enumerates everything: it is for
+/// instances small enough.
 pub const MAX_JOINT_ACTIONS: usize = 1 << 20;
+
+/// The joint steps one expansion builds robot by robot when there are too
+/// many to enumerate: each with the robots in another order of priority.
+pub const GREEDY_VARIANTS: usize = 16;
 
 /// One legal joint step and the configuration it leads to.
 pub struct Successor {
@@ -251,8 +256,13 @@ impl<'a> Expander<'a> {
         let mut partial = std::mem::take(&mut self.partial);
         let mut joint = std::mem::take(&mut self.joint);
         joint.clear();
-        let cap = if self.branch < usize::MAX { MAX_JOINT_ACTIONS.max(n) } else { usize::MAX };
-        Self::dfs(cfg, &per, cap, &mut partial, &mut joint);
+        let pruned: f64 = per.iter().map(|p| p.len() as f64).product();
+        let greedy = self.branch < usize::MAX && pruned * n as f64 > MAX_JOINT_ACTIONS as f64;
+        if greedy {
+            Self::greedy(cfg, &per, &mut partial, &mut joint);
+        } else {
+            Self::dfs(cfg, &per, usize::MAX, &mut partial, &mut joint);
+        }
         // Seen or not, for all of them before any is applied, and each
         // announced once before that: each asks the closed table, one cache
         // miss, which the search starts loading on the announcement. Asked
@@ -262,11 +272,58 @@ impl<'a> Expander<'a> {
         }
         let seen: SmallVec<[bool; 64]> = joint.chunks(n.max(1)).map(|acts| skip(cfg, acts, false)).collect();
         for (acts, _) in joint.chunks(n.max(1)).zip(&seen).filter(|(_, s)| !**s) {
-            self.apply(cfg, acts, out);
+            if greedy {
+                self.apply_repaired(cfg, acts, out);
+            } else {
+                self.apply(cfg, acts, out);
+            }
         }
         self.joint = joint;
         self.partial = partial;
         self.per = per;
+    }
+
+    /// [`Expander::apply`] for a joint step built robot by robot, which the
+    /// pairwise rules alone do not make legal: while the step breaks a rule,
+    /// the first acting robot the rule names waits instead (at most once a
+    /// robot, so it ends).
+    fn apply_repaired(&mut self, cfg: &Configuration, chosen: &[Action], out: &mut Vec<Successor>) {
+        let mut chosen = chosen.to_vec();
+        for _ in 0..=chosen.len() {
+            self.acts.clear();
+            let acting = cfg.robots().iter().zip(chosen.iter()).filter(|(_, a)| **a != Action::Wait);
+            self.acts.extend(acting.map(|(r, a)| RobotAction::new(r.id, *a)));
+            let mut next = cfg.clone();
+            let culprit = match self.stepper.apply(&mut next, &self.rules, &self.acts, &[]) {
+                Ok(_) => {
+                    if chosen.iter().any(|a| *a != Action::Wait) {
+                        self.keep(cfg, next, &chosen, out);
+                    }
+                    return;
+                }
+                Err(trellis_core::StepError::Rule { robots, .. }) => {
+                    robots.iter().find_map(|&id| cfg.robot_index(id).filter(|&k| chosen[k] != Action::Wait))
+                }
+                Err(_) => None,
+            };
+            let Some(k) = culprit else { return };
+            chosen[k] = Action::Wait;
+        }
+    }
+
+    /// Keeps the step `chosen` out of `cfg`, which led to `next` under
+    /// every rule, unless it leads into a dead end.
+    fn keep(&mut self, _cfg: &Configuration, next: Configuration, chosen: &[Action], out: &mut Vec<Successor>) {
+        let (removed, added) = self.stepper.last_changes();
+        if self.prune_dead_ends && (self.dead.seals(&next.lattice, removed) || self.dead.seals(&next.lattice, added)) {
+            return;
+        }
+        out.push(Successor {
+            actions: SmallVec::from_slice(chosen),
+            next,
+            removed: SmallVec::from_slice(removed),
+            added: SmallVec::from_slice(added),
+        });
     }
 
     /// Applies joint step `chosen` to `cfg` and keeps it when every rule
@@ -295,6 +352,64 @@ impl<'a> Expander<'a> {
                 added: SmallVec::from_slice(added),
             });
         }
+    }
+
+    /// Joint steps for many robots, built one robot at a time in an order
+    /// of priority, as PIBT builds a configuration (without its
+    /// backtracking): each robot takes its best candidate that the robots
+    /// before it leave legal under the pairwise rules. Variant `v` starts
+    /// the order at robot `v * n / GREEDY_VARIANTS`; a variant in which
+    /// some robot has no candidate left is dropped. Appended to `joint`,
+    /// one action per robot in robot order, the all-wait step left out.
+    fn greedy(cfg: &Configuration, per: &[Vec<Action>], partial: &mut Partial, joint: &mut Vec<Action>) {
+        let n = per.len();
+        let mut chosen = vec![Action::Wait; n];
+        for v in 0..GREEDY_VARIANTS.min(n) {
+            partial.ends.clear();
+            partial.touched.clear();
+            let start = v * n / GREEDY_VARIANTS.min(n);
+            let whole = (0..n).map(|k| (start + k) % n).all(|i| match Self::first_fit(cfg, i, &per[i], partial) {
+                Some(a) => {
+                    chosen[i] = a;
+                    true
+                }
+                None => false,
+            });
+            let fresh = joint.chunks(n).all(|j| j != chosen.as_slice());
+            if whole && fresh && chosen.iter().any(|a| *a != Action::Wait) {
+                joint.extend_from_slice(&chosen);
+            }
+        }
+        partial.ends.clear();
+        partial.touched.clear();
+    }
+
+    /// Robot `i`'s first candidate of `cands` that the pairwise rules allow
+    /// beside the choices in `partial`, which it joins.
+    fn first_fit(cfg: &Configuration, i: usize, cands: &[Action], partial: &mut Partial) -> Option<Action> {
+        let r = &cfg.robots()[i];
+        for &a in cands {
+            let end = match a {
+                Action::Move(d) => r.pose.moved(d, &cfg.lattice).0.body(),
+                _ => r.body(),
+            };
+            let crosses = |&(s, e): &(Cell, Cell)| e == end || (s == end && e == r.body());
+            if partial.ends.iter().any(crosses) {
+                continue;
+            }
+            let target = match a {
+                Action::Detach(d) | Action::Attach(d) => Some(r.pose.foot.step(d)),
+                Action::Clear(id) => cfg.robot(id).map(|o| o.body()),
+                _ => None,
+            };
+            if target.is_some_and(|t| partial.touched.contains(&t)) {
+                continue;
+            }
+            partial.touched.extend(target);
+            partial.ends.push((r.body(), end));
+            return Some(a);
+        }
+        None
     }
 
     /// The joint steps out of `cfg` that pass the pairwise rules (the

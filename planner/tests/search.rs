@@ -380,3 +380,30 @@ fn with_a_failed_robot_on_the_work_the_exact_search_clears_it_and_its_bound_stay
         assert!(cleared && cfg.robot(0).is_none(), "{what}: the failed robot was cleared");
     }
 }
+
+#[test]
+fn with_many_robots_bounded_mode_builds_a_few_legal_joint_steps_instead_of_their_product() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/d-cube-translation.toml");
+    // 40 robots at 3 choices each: 3^40 joint steps, which the expansion
+    // must not enumerate.
+    let s = Scenario::load(&path).unwrap().with_random_robots(40, 1).unwrap();
+    let start = s.configuration();
+    let mut exp = Expander::new(&s, 3);
+    let mut out = Vec::new();
+    exp.expand(&start, 0, &mut Reach::new(s.rules().plane, 1 << 24), &mut |_, _, _| false, &mut out);
+    assert!(!out.is_empty(), "some joint step is legal");
+    assert!(out.len() <= trellis_planner::successors::GREEDY_VARIANTS, "{} successors", out.len());
+    for k in &out {
+        let acts: Vec<RobotAction> = start
+            .robots()
+            .iter()
+            .zip(&k.actions)
+            .filter(|(_, a)| **a != trellis_core::Action::Wait)
+            .map(|(r, a)| RobotAction::new(r.id, *a))
+            .collect();
+        let mut next = start.clone();
+        Stepper::new().apply(&mut next, &s.rules(), &acts, &[]).expect("a legal joint step");
+        assert_eq!(next, k.next);
+        assert!(acts.len() > 20, "most robots act in a joint step: {}", acts.len());
+    }
+}
