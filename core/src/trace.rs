@@ -336,11 +336,10 @@ impl TraceFile {
     /// dropped, as after [`TraceFile::keep`].
     pub fn resume(path: &Path, whole: u64) -> std::io::Result<Self> {
         let tmp = partial_path(path);
-        let f = std::fs::OpenOptions::new().write(true).open(&tmp)?;
+        // In append mode every write goes to the end, which the cut moves.
+        let f = std::fs::OpenOptions::new().append(true).open(&tmp)?;
         f.set_len(whole)?;
         f.sync_data()?;
-        let mut f = std::fs::OpenOptions::new().append(true).open(&tmp)?;
-        f.flush()?;
         let writer = TraceWriter { out: BufWriter::new(f) };
         Ok(TraceFile { writer: Some(writer), tmp, path: path.to_path_buf(), keep: true })
     }

@@ -261,7 +261,7 @@ impl<'a> Expander<'a> {
         if greedy {
             Self::greedy(cfg, &per, &mut partial, &mut joint);
         } else {
-            Self::dfs(cfg, &per, usize::MAX, &mut partial, &mut joint);
+            Self::dfs(cfg, &per, &mut partial, &mut joint);
         }
         // Seen or not, for all of them before any is applied, and each
         // announced once before that: each asks the closed table, one cache
@@ -283,37 +283,19 @@ impl<'a> Expander<'a> {
         self.per = per;
     }
 
-    /// [`Expander::apply`] for a joint step built robot by robot, which the
-    /// pairwise rules alone do not make legal: while the step breaks a rule,
-    /// the first acting robot the rule names waits instead (at most once a
-    /// robot, so it ends).
-    fn apply_repaired(&mut self, cfg: &Configuration, chosen: &[Action], out: &mut Vec<Successor>) {
-        let mut chosen = chosen.to_vec();
-        for _ in 0..=chosen.len() {
-            self.acts.clear();
-            let acting = cfg.robots().iter().zip(chosen.iter()).filter(|(_, a)| **a != Action::Wait);
-            self.acts.extend(acting.map(|(r, a)| RobotAction::new(r.id, *a)));
-            let mut next = cfg.clone();
-            let culprit = match self.stepper.apply(&mut next, &self.rules, &self.acts, &[]) {
-                Ok(_) => {
-                    if chosen.iter().any(|a| *a != Action::Wait) {
-                        self.keep(cfg, next, &chosen, out);
-                    }
-                    return;
-                }
-                Err(trellis_core::StepError::Rule { robots, .. }) => {
-                    robots.iter().find_map(|&id| cfg.robot_index(id).filter(|&k| chosen[k] != Action::Wait))
-                }
-                Err(_) => None,
-            };
-            let Some(k) = culprit else { return };
-            chosen[k] = Action::Wait;
-        }
+    /// Joint step `chosen` (one action per robot of `cfg`) applied to
+    /// `cfg` under every rule.
+    fn step(&mut self, cfg: &Configuration, chosen: &[Action]) -> Result<Configuration, trellis_core::StepError> {
+        self.acts.clear();
+        let acting = cfg.robots().iter().zip(chosen).filter(|(_, a)| **a != Action::Wait);
+        self.acts.extend(acting.map(|(r, a)| RobotAction::new(r.id, *a)));
+        let mut next = cfg.clone();
+        self.stepper.apply(&mut next, &self.rules, &self.acts, &[]).map(|_| next)
     }
 
-    /// Keeps the step `chosen` out of `cfg`, which led to `next` under
-    /// every rule, unless it leads into a dead end.
-    fn keep(&mut self, _cfg: &Configuration, next: Configuration, chosen: &[Action], out: &mut Vec<Successor>) {
+    /// Keeps `chosen`, which led to `next` under every rule (the stepper's
+    /// last step), unless it leads into a dead end.
+    fn keep(&mut self, next: Configuration, chosen: &[Action], out: &mut Vec<Successor>) {
         let (removed, added) = self.stepper.last_changes();
         if self.prune_dead_ends && (self.dead.seals(&next.lattice, removed) || self.dead.seals(&next.lattice, added)) {
             return;
@@ -329,28 +311,32 @@ impl<'a> Expander<'a> {
     /// Applies joint step `chosen` to `cfg` and keeps it when every rule
     /// holds and it leads into no dead end.
     fn apply(&mut self, cfg: &Configuration, chosen: &[Action], out: &mut Vec<Successor>) {
-        self.acts.clear();
-        self.acts.extend(
-            cfg.robots()
-                .iter()
-                .zip(chosen.iter())
-                .filter(|(_, a)| **a != Action::Wait)
-                .map(|(r, a)| RobotAction::new(r.id, *a)),
-        );
-        let mut next = cfg.clone();
-        if self.stepper.apply(&mut next, &self.rules, &self.acts, &[]).is_ok() {
-            let (removed, added) = self.stepper.last_changes();
-            if self.prune_dead_ends
-                && (self.dead.seals(&next.lattice, removed) || self.dead.seals(&next.lattice, added))
-            {
-                return;
-            }
-            out.push(Successor {
-                actions: SmallVec::from_slice(chosen),
-                next,
-                removed: SmallVec::from_slice(removed),
-                added: SmallVec::from_slice(added),
-            });
+        if let Ok(next) = self.step(cfg, chosen) {
+            self.keep(next, chosen, out);
+        }
+    }
+
+    /// [`Expander::apply`] for a joint step built robot by robot, which the
+    /// pairwise rules alone do not make legal: while the step breaks a rule,
+    /// the first acting robot the rule names waits instead (at most once a
+    /// robot, so it ends).
+    fn apply_repaired(&mut self, cfg: &Configuration, chosen: &[Action], out: &mut Vec<Successor>) {
+        let mut chosen = chosen.to_vec();
+        for _ in 0..=chosen.len() {
+            let culprit = match self.step(cfg, &chosen) {
+                Ok(next) => {
+                    if chosen.iter().any(|a| *a != Action::Wait) {
+                        self.keep(next, &chosen, out);
+                    }
+                    return;
+                }
+                Err(trellis_core::StepError::Rule { robots, .. }) => {
+                    robots.iter().find_map(|&id| cfg.robot_index(id).filter(|&k| chosen[k] != Action::Wait))
+                }
+                Err(_) => None,
+            };
+            let Some(k) = culprit else { return };
+            chosen[k] = Action::Wait;
         }
     }
 
@@ -388,38 +374,40 @@ impl<'a> Expander<'a> {
     /// beside the choices in `partial`, which it joins.
     fn first_fit(cfg: &Configuration, i: usize, cands: &[Action], partial: &mut Partial) -> Option<Action> {
         let r = &cfg.robots()[i];
-        for &a in cands {
-            let end = match a {
-                Action::Move(d) => r.pose.moved(d, &cfg.lattice).0.body(),
-                _ => r.body(),
-            };
-            let crosses = |&(s, e): &(Cell, Cell)| e == end || (s == end && e == r.body());
-            if partial.ends.iter().any(crosses) {
-                continue;
-            }
-            let target = match a {
-                Action::Detach(d) | Action::Attach(d) => Some(r.pose.foot.step(d)),
-                Action::Clear(id) => cfg.robot(id).map(|o| o.body()),
-                _ => None,
-            };
-            if target.is_some_and(|t| partial.touched.contains(&t)) {
-                continue;
-            }
-            partial.touched.extend(target);
-            partial.ends.push((r.body(), end));
-            return Some(a);
+        cands.iter().copied().find(|&a| Self::fits(cfg, r, a, partial))
+    }
+
+    /// Whether robot `r`'s action `a` keeps the pairwise rules beside the
+    /// choices in `partial`: no two robots end in one cell or swap cells,
+    /// and no cell is detached from, attached to or cleared twice (a clear
+    /// is keyed by the cleared robot's body cell, which no detach or attach
+    /// can touch: one clear per robot, rule 4). When it does, the action
+    /// joins `partial` (but for `chosen`, which the caller keeps).
+    fn fits(cfg: &Configuration, r: &trellis_core::Robot, a: Action, partial: &mut Partial) -> bool {
+        let end = match a {
+            Action::Move(d) => r.pose.moved(d, &cfg.lattice).0.body(),
+            _ => r.body(),
+        };
+        if partial.ends.iter().any(|&(s, e)| e == end || (s == end && e == r.body())) {
+            return false;
         }
-        None
+        let target = match a {
+            Action::Detach(d) | Action::Attach(d) => Some(r.pose.foot.step(d)),
+            Action::Clear(id) => cfg.robot(id).map(|o| o.body()),
+            _ => None,
+        };
+        if target.is_some_and(|t| partial.touched.contains(&t)) {
+            return false;
+        }
+        partial.touched.extend(target);
+        partial.ends.push((r.body(), end));
+        true
     }
 
     /// The joint steps out of `cfg` that pass the pairwise rules (the
-    /// all-wait step left out), appended to `joint` until it holds `cap`
-    /// actions.
-    fn dfs(cfg: &Configuration, per: &[Vec<Action>], cap: usize, partial: &mut Partial, joint: &mut Vec<Action>) {
+    /// all-wait step left out), appended to `joint`.
+    fn dfs(cfg: &Configuration, per: &[Vec<Action>], partial: &mut Partial, joint: &mut Vec<Action>) {
         let k = partial.chosen.len();
-        if joint.len() >= cap {
-            return;
-        }
         if k == per.len() {
             if partial.chosen.iter().any(|a| *a != Action::Wait) {
                 joint.extend_from_slice(&partial.chosen);
@@ -427,36 +415,16 @@ impl<'a> Expander<'a> {
             return;
         }
         let r = &cfg.robots()[k];
+        let (ends, touched) = (partial.ends.len(), partial.touched.len());
         for &a in &per[k] {
-            let end = match a {
-                Action::Move(d) => r.pose.moved(d, &cfg.lattice).0.body(),
-                _ => r.body(),
-            };
-            // Pairwise rules against the robots already chosen.
-            if partial.ends.iter().any(|&(s, e)| e == end || (s == end && e == r.body())) {
+            if !Self::fits(cfg, r, a, partial) {
                 continue;
             }
-            // A clear is keyed by the cleared robot's body cell, which no
-            // detach or attach can touch: one clear per robot (rule 4).
-            let target = match a {
-                Action::Detach(d) | Action::Attach(d) => Some(r.pose.foot.step(d)),
-                Action::Clear(id) => cfg.robot(id).map(|o| o.body()),
-                _ => None,
-            };
-            if let Some(t) = target {
-                if partial.touched.contains(&t) {
-                    continue;
-                }
-                partial.touched.push(t);
-            }
             partial.chosen.push(a);
-            partial.ends.push((r.body(), end));
-            Self::dfs(cfg, per, cap, partial, joint);
+            Self::dfs(cfg, per, partial, joint);
             partial.chosen.pop();
-            partial.ends.pop();
-            if target.is_some() {
-                partial.touched.pop();
-            }
+            partial.ends.truncate(ends);
+            partial.touched.truncate(touched);
         }
     }
 }

@@ -62,6 +62,26 @@ impl Lossy {
     }
 }
 
+/// The most a message may be delayed, in milliseconds.
+pub const MAX_DELAY_MS: u64 = 60_000;
+
+/// A fraction between 0 and 1, as `--drop` and `--chaos` read one.
+pub fn parse_fraction(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(p) if (0.0..=1.0).contains(&p) => Ok(p),
+        _ => Err(format!("`{s}`: expected a fraction between 0 and 1")),
+    }
+}
+
+/// `P:MS`, a fraction of the messages and their delay, as `--delay` and
+/// `--chaos delay=` read it.
+pub fn parse_delay(s: &str) -> Result<(f64, u64), String> {
+    let (p, ms) = s.split_once(':').ok_or_else(|| format!("`{s}`: expected P:MS, e.g. 0.05:100"))?;
+    let ms = ms.trim().parse::<u64>().ok().filter(|&m| m <= MAX_DELAY_MS);
+    let ms = ms.ok_or_else(|| format!("`{s}`: expected 0 to {MAX_DELAY_MS} ms after `:`"))?;
+    Ok((parse_fraction(p)?, ms))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -52,26 +52,12 @@ pub struct AgentArgs {
     /// Fault injection: drop this fraction of the messages the agent sends
     /// (its round-1 messages and final intents), as a lossy radio would;
     /// drawn from the seed and the robot's id.
-    #[arg(long, value_name = "P", default_value_t = 0.0, value_parser = fraction)]
+    #[arg(long, value_name = "P", default_value_t = 0.0, value_parser = crate::lossy::parse_fraction)]
     pub drop: f64,
     /// Fault injection: delay this fraction of the messages the agent sends
     /// (of those not dropped) by MS milliseconds.
-    #[arg(long, value_name = "P:MS", value_parser = fraction_and_ms)]
+    #[arg(long, value_name = "P:MS", value_parser = crate::lossy::parse_delay)]
     pub delay: Option<(f64, u64)>,
-}
-
-fn fraction_and_ms(s: &str) -> Result<(f64, u64), String> {
-    let (p, ms) = s.split_once(':').ok_or_else(|| format!("`{s}`: expected P:MS, e.g. 0.05:100"))?;
-    let ms =
-        ms.parse::<u64>().ok().filter(|&m| m <= 60_000).ok_or_else(|| format!("`{ms}`: expected 0 to 60000 ms"))?;
-    Ok((fraction(p)?, ms))
-}
-
-fn fraction(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(p) if (0.0..=1.0).contains(&p) => Ok(p),
-        _ => Err(format!("`{s}`: expected a fraction between 0 and 1")),
-    }
 }
 
 /// How an agent's run ended.

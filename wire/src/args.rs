@@ -88,6 +88,15 @@ pub struct NetArgs {
     /// no --connect is given).
     #[arg(long, value_name = "ENDPOINT")]
     pub listen: Vec<String>,
+    /// When a process counts as gone.
+    #[command(flatten)]
+    pub patience: Patience,
+}
+
+/// When the processes of a run take one another for gone: every process
+/// of a run, and the launcher that hands them on, share these options.
+#[derive(Args, Debug, Clone)]
+pub struct Patience {
     /// The zenoh lease: a process silent for this long (hung, stopped,
     /// cut off) is taken for dead and its liveliness token withdrawn; the
     /// server then fails its robot.
@@ -130,12 +139,12 @@ impl NetArgs {
 
     /// How `guard`'s process logs in to the run's router, with this lease.
     pub fn login(&self, guard: &crate::Guard) -> crate::Login {
-        crate::Login::of(guard).with_lease(self.lease_ms)
+        crate::Login::of(guard).with_lease(self.patience.lease_ms)
     }
 
     /// How long to wait for a server that went away.
     pub fn grace(&self) -> std::time::Duration {
-        std::time::Duration::from_secs(self.server_grace)
+        std::time::Duration::from_secs(self.patience.server_grace)
     }
 
     /// The run's keys.
@@ -152,8 +161,8 @@ impl NetArgs {
         for l in &self.listen {
             v.extend(["--listen".into(), l.clone()]);
         }
-        v.extend(["--lease-ms".into(), self.lease_ms.to_string()]);
-        v.extend(["--server-grace".into(), self.server_grace.to_string()]);
+        v.extend(["--lease-ms".into(), self.patience.lease_ms.to_string()]);
+        v.extend(["--server-grace".into(), self.patience.server_grace.to_string()]);
         v
     }
 }

@@ -60,7 +60,7 @@ pub fn run(a: &ExperimentsCmd) -> anyhow::Result<ExitCode> {
         return Ok(ExitCode::SUCCESS);
     }
     let csv = a.out.join("results.csv");
-    let mut rows: Vec<Row> = if a.force || !csv.exists() { Vec::new() } else { read_rows(&csv)? };
+    let mut rows: Vec<Row> = if a.force || !csv.exists() { Vec::new() } else { crate::study::read_rows(&csv)? };
     let done: HashSet<String> = rows.iter().map(|r| r.key.clone()).collect();
     let wanted = |r: &RunSpec| r.information.is_none_or(|i| a.information.contains(&i));
     let todo: VecDeque<RunSpec> =
@@ -82,7 +82,7 @@ pub fn run(a: &ExperimentsCmd) -> anyhow::Result<ExitCode> {
     let queue = Mutex::new(todo);
     let jobs = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(2, |n| n.get())).max(1);
     let (tx, rx) = mpsc::channel::<Row>();
-    let mut writer = open_csv(&csv, a.force)?;
+    let mut writer = crate::study::open_csv(&csv, a.force)?;
     std::thread::scope(|scope| -> anyhow::Result<()> {
         for _ in 0..jobs {
             let tx = tx.clone();
@@ -123,25 +123,4 @@ pub fn run(a: &ExperimentsCmd) -> anyhow::Result<ExitCode> {
     println!("{md}");
     println!("wrote {}, {} and {} charts", csv.display(), md_path.display(), charts.len());
     Ok(ExitCode::SUCCESS)
-}
-
-fn read_rows(csv: &Path) -> anyhow::Result<Vec<Row>> {
-    let mut r = csv::Reader::from_path(csv).with_context(|| csv.display().to_string())?;
-    let mut v = Vec::new();
-    for (i, row) in r.deserialize().enumerate() {
-        v.push(row.with_context(|| format!("{}: row {}", csv.display(), i + 2))?);
-    }
-    Ok(v)
-}
-
-fn open_csv(csv: &Path, force: bool) -> anyhow::Result<csv::Writer<std::fs::File>> {
-    let fresh = force || !csv.exists();
-    let f = std::fs::OpenOptions::new()
-        .create(true)
-        .append(!fresh)
-        .write(true)
-        .truncate(fresh)
-        .open(csv)
-        .with_context(|| csv.display().to_string())?;
-    Ok(csv::WriterBuilder::new().has_headers(fresh).from_writer(f))
 }

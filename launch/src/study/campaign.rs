@@ -55,7 +55,7 @@ pub const CONDITIONS: [(&str, Option<&str>); 7] = [
 ];
 
 /// One run's outcome, a row of `campaign.csv`.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 pub struct CampaignRow {
     /// The scenario's file stem.
     pub test: String,
@@ -99,8 +99,8 @@ pub fn run(out: &Path, seeds: u64, force: bool, quiet: bool) -> anyhow::Result<S
     let runs = out.join("campaign-runs");
     std::fs::create_dir_all(&runs).with_context(|| runs.display().to_string())?;
     let csv = out.join("campaign.csv");
-    let mut fresh = force || !csv.exists();
-    let mut rows: Vec<CampaignRow> = if fresh { Vec::new() } else { read(&csv)? };
+    let mut rows: Vec<CampaignRow> = if force || !csv.exists() { Vec::new() } else { super::read_rows(&csv)? };
+    let mut writer = super::open_csv(&csv, force)?;
     let done: HashSet<String> = rows.iter().map(CampaignRow::key).collect();
     let exe = std::env::current_exe().context("locating the trellis executable")?;
     for test in TESTS_CAMPAIGN {
@@ -119,8 +119,10 @@ pub fn run(out: &Path, seeds: u64, force: bool, quiet: bool) -> anyhow::Result<S
                         if !quiet {
                             eprintln!("{} {} seed {}: {}", stem, name, seed, outcome(&row));
                         }
-                        append(&csv, &row, fresh)?;
-                        fresh = false;
+                        writer
+                            .serialize(&row)
+                            .and_then(|_| writer.flush().map_err(Into::into))
+                            .context("campaign.csv")?;
                         rows.push(row.clone());
                         row
                     }
@@ -222,22 +224,7 @@ fn one(
 /// a run that did not finish).
 fn check(trace: &Path) -> CampaignRow {
     let path = if trace.exists() { trace.to_path_buf() } else { trellis_core::trace::partial_path(trace) };
-    let mut row = CampaignRow {
-        test: String::new(),
-        condition: String::new(),
-        seed: 0,
-        chaos: String::new(),
-        completed: false,
-        makespan: 0,
-        steps_lost: 0,
-        steps_repeated: 0,
-        voxels_lost: 0,
-        valid: false,
-        restarts: 0,
-        failed: 0,
-        wall_s: 0.0,
-        note: String::new(),
-    };
+    let mut row = CampaignRow::default();
     let (lost, repeated) = match step_numbers(&path) {
         Ok(ts) => count_gaps(&ts),
         Err(e) => {
@@ -285,28 +272,6 @@ fn count_gaps(ts: &[u64]) -> (u64, u64) {
     let repeated = ts.iter().filter(|t| !seen.insert(**t)).count() as u64;
     let max = ts.iter().copied().max().unwrap_or(0);
     (max - seen.len() as u64, repeated)
-}
-
-fn read(csv: &Path) -> anyhow::Result<Vec<CampaignRow>> {
-    let mut r = csv::Reader::from_path(csv).with_context(|| csv.display().to_string())?;
-    let mut v = Vec::new();
-    for (i, row) in r.deserialize().enumerate() {
-        v.push(row.with_context(|| format!("{}: row {}", csv.display(), i + 2))?);
-    }
-    Ok(v)
-}
-
-/// Appends `row` to `csv` (a fresh file, with its header, when `fresh`).
-fn append(csv: &Path, row: &CampaignRow, fresh: bool) -> anyhow::Result<()> {
-    let f = std::fs::OpenOptions::new()
-        .create(true)
-        .append(!fresh)
-        .write(true)
-        .truncate(fresh)
-        .open(csv)
-        .with_context(|| csv.display().to_string())?;
-    let mut w = csv::WriterBuilder::new().has_headers(fresh).from_writer(f);
-    w.serialize(row).and_then(|_| w.flush().map_err(Into::into)).with_context(|| csv.display().to_string())
 }
 
 /// The campaign's table: per test and fault, over the seeds; `same[i]`

@@ -12,6 +12,7 @@ use rand::{Rng, SeedableRng};
 use std::str::FromStr;
 use std::time::Duration;
 use trellis_core::RobotId;
+use trellis_robot_agent::lossy::{parse_delay, parse_fraction};
 
 /// What to inject, as `--chaos` reads it.
 #[derive(Clone, Debug, PartialEq, Default)]
@@ -46,10 +47,7 @@ impl FromStr for ChaosSpec {
         let mut c = ChaosSpec { window: DEFAULT_WINDOW, ..ChaosSpec::default() };
         for (k, v) in trellis_core::key_values::split(s, FORM, "fault", &keys)? {
             let bad = |what: &str| format!("`{k}={v}`: {what}");
-            let fraction = || match v.parse::<f64>() {
-                Ok(p) if (0.0..=1.0).contains(&p) => Ok(p),
-                _ => Err(bad("expected a fraction between 0 and 1")),
-            };
+            let fraction = || parse_fraction(v).map_err(|e| format!("`{k}={v}`: {e}"));
             let count = |x: &str| x.parse::<u32>().map_err(|_| bad("expected a count"));
             let step = |x: &str| x.trim().parse::<u64>().map_err(|_| bad("expected a step"));
             match k {
@@ -57,12 +55,7 @@ impl FromStr for ChaosSpec {
                 "drop" => c.drop = fraction()?,
                 "server" => c.server = count(v)?,
                 "server-at" => c.server_at = v.split('+').map(step).collect::<Result<_, _>>()?,
-                "delay" => {
-                    let (p, ms) = v.split_once(':').ok_or_else(|| bad("expected P:MS"))?;
-                    let p = p.parse::<f64>().ok().filter(|p| (0.0..=1.0).contains(p));
-                    let ms = ms.parse::<u64>().ok().filter(|&m| m <= 60_000);
-                    c.delay = p.zip(ms).ok_or_else(|| bad("expected a fraction and 0 to 60000 ms"))?;
-                }
+                "delay" => c.delay = parse_delay(v).map_err(|e| format!("`{k}={v}`: {e}"))?,
                 "stall" => {
                     let (n, secs) = v.split_once(':').ok_or_else(|| bad("expected K:SECS"))?;
                     let secs: f64 = secs.parse().map_err(|_| bad("expected seconds after `:`"))?;

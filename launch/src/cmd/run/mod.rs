@@ -91,14 +91,9 @@ pub struct RunCmd {
     /// `trellis server --no-fsync`).
     #[arg(long)]
     pub no_fsync: bool,
-    /// The zenoh lease of every process (see `trellis server --lease-ms`).
-    #[arg(long, value_name = "MS", default_value_t = trellis_wire::DEFAULT_LEASE_MS,
-          value_parser = clap::value_parser!(u64).range(100..=600_000))]
-    pub lease_ms: u64,
-    /// How long the agents and the compiler wait for a server that went
-    /// away, in seconds (see `trellis agent --server-grace`).
-    #[arg(long, value_name = "SECS", default_value_t = trellis_wire::args::DEFAULT_SERVER_GRACE_S)]
-    pub server_grace: u64,
+    /// The lease and the server's grace, handed on to every process.
+    #[command(flatten)]
+    pub patience: trellis_wire::args::Patience,
     /// A lattice-server that dies before the run ends is started again,
     /// resumed from the trace, at most this many times.
     #[arg(long, value_name = "N", default_value_t = 3)]
@@ -266,8 +261,7 @@ fn endpoints(a: &RunCmd, run: &str) -> anyhow::Result<(NetArgs, NetArgs)> {
         run: run.to_string(),
         connect,
         listen,
-        lease_ms: a.lease_ms,
-        server_grace: a.server_grace,
+        patience: a.patience.clone(),
     };
     if !a.connect.is_empty() {
         let n = net(a.connect.clone(), vec![]);
