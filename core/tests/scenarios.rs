@@ -24,6 +24,7 @@ fn bundled_scenarios_have_the_studys_regions() {
         ("test5-sand-timer-4robots-3dof", 50, 4, 4, false),
         ("test6-cube-3robots", 144, 72, 3, false),
         ("test7-cube-5robots", 144, 72, 5, false),
+        ("slab-shift-60robots", 360, 1440, 60, false),
     ];
     let mut files: Vec<_> = std::fs::read_dir(repo().join("scenarios"))
         .unwrap()

@@ -548,3 +548,30 @@ struct BoundBase {
     pickup_total: i64,
     pickup_exits: Vec<i64>,
 }
+
+/// [`start_bound`] where its tables fit in `memory` bytes (the relaxed
+/// move graph's fields, one per cell to change over every pose of the
+/// bounds, are most of it: 100 MB for a 30 x 30 x 2 slab shifted by 6);
+/// `None` where they do not.
+pub fn start_bound_within(
+    scenario: &trellis_core::Scenario,
+    start: &Configuration,
+    w: Weights,
+    memory: usize,
+) -> Option<u64> {
+    let changing = scenario.initial.iter().filter(|c| !scenario.target.contains(*c)).count()
+        + scenario.target.iter().filter(|c| !scenario.initial.contains(*c)).count();
+    let fields = changing.saturating_mul(start.lattice.capacity()).saturating_mul(6 * 2);
+    (fields <= memory).then(|| start_bound(scenario, start, w))
+}
+
+/// The admissible bound (see [`Heuristic::lower_bound`]) on the cost of
+/// every plan from `start`.
+pub fn start_bound(scenario: &trellis_core::Scenario, start: &Configuration, w: Weights) -> u64 {
+    let zob = crate::hash::Zobrist::new(&start.lattice);
+    // The hash only keys the bound's cache, which this one call fills.
+    let lh = zob.lattice_hash(&start.lattice, &[]);
+    let reach = Reach::new(scenario.rules().plane, 0);
+    let mut lb = Heuristic::new(HeuristicKind::LowerBound, DistTable::new(scenario), w, reach);
+    lb.lower_bound(start, lh).max(0) as u64
+}

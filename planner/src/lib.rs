@@ -25,7 +25,9 @@ pub use trellis_core::dead_end;
 pub mod dist_table;
 pub mod hash;
 pub mod heuristic;
+pub mod lacam;
 pub mod order;
+pub mod pibt;
 pub mod post_processing;
 pub mod reach;
 pub mod relaxed;
@@ -37,4 +39,4 @@ pub mod symmetry;
 
 pub use cost::Weights;
 pub use heuristic::HeuristicKind;
-pub use search::{search, Mode, Plan, Progress, SearchError, SearchParams, SearchStats, SuboptimalityBound};
+pub use search::{search, Engine, Mode, Plan, Progress, SearchError, SearchParams, SearchStats, SuboptimalityBound};

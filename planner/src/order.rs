@@ -7,11 +7,12 @@
 //! without it. Exact mode never uses it: it would cut optimal plans.
 
 use crate::dead_end::DeadEnds;
+use crate::reach::{acting_poses, Goal};
 use rustc_hash::FxHashMap;
 use std::cell::RefCell;
 use trellis_compiler::ordering::safe_along_rows;
 use trellis_core::connectivity::connected_after_change;
-use trellis_core::{Cell, Lattice, Scenario};
+use trellis_core::{Cell, Lattice, Plane, Scenario};
 
 /// The voxels that may go next and the cells that may be filled next.
 pub type Next = (Vec<Cell>, Vec<Cell>);
@@ -22,6 +23,7 @@ pub struct Order {
     removals: Vec<Cell>,
     additions: Vec<Cell>,
     next: RefCell<FxHashMap<u64, Next>>,
+    workable: RefCell<FxHashMap<u64, Next>>,
 }
 
 impl Order {
@@ -36,6 +38,7 @@ impl Order {
             removals: removals.into_iter().map(|x| x.1).collect(),
             additions: additions.into_iter().map(|x| x.1).collect(),
             next: RefCell::new(FxHashMap::default()),
+            workable: RefCell::new(FxHashMap::default()),
         }
     }
 
@@ -70,6 +73,49 @@ impl Order {
         );
         let mut cache = self.next.borrow_mut();
         if cache.len() > 1 << 16 {
+            cache.clear();
+        }
+        cache.insert(lattice_hash, n.clone());
+        n
+    }
+
+    /// As [`Order::next`], but only voxels and cells that some pose of `l`
+    /// can act on now (a voxel with a face to lift it from, a cell beside
+    /// the structure with room above it): the first `k` such voxels in the
+    /// order, and those of the first `k` cells. Robots given work that no pose can do yet only stand by it,
+    /// which at scale leaves most of them idle.
+    pub fn workable(&self, l: &Lattice, lattice_hash: u64, k: usize, dead: &DeadEnds, plane: Option<Plane>) -> Next {
+        if let Some(n) = self.workable.borrow().get(&lattice_hash) {
+            return n.clone();
+        }
+        let can = |c: Cell, goal| !acting_poses(l, plane, c, goal).is_empty();
+        let removable = |c: Cell| {
+            let mut e = l.clone();
+            e.remove(c);
+            connected_after_change(&e, &[c], &[]) && !dead.seals(&e, &[c])
+        };
+        let n = (
+            self.removals
+                .iter()
+                .copied()
+                .filter(|&c| l.contains(c) && can(c, Goal::Detach) && removable(c))
+                .take(k)
+                .collect(),
+            // Cells only within the order's first `k`: filling one further
+            // on can seal a cell before it (the dead-end test drops such
+            // steps, and the robots carrying to it would wait for good).
+            self.additions
+                .iter()
+                .copied()
+                .filter(|&c| !l.contains(c))
+                .take(k)
+                .filter(|&c| can(c, Goal::Attach))
+                .collect(),
+        );
+        let mut cache = self.workable.borrow_mut();
+        // A few hundred lattices: the search moves on, and each entry holds
+        // up to 2 k cells (uncounted by the search's budget).
+        if cache.len() > 256 {
             cache.clear();
         }
         cache.insert(lattice_hash, n.clone());

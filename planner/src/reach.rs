@@ -45,7 +45,7 @@ pub struct Reach {
 
 /// The index of pose `p` in a field over `l`.
 #[inline]
-fn pose_index(l: &Lattice, p: Pose) -> Option<usize> {
+pub fn pose_index(l: &Lattice, p: Pose) -> Option<usize> {
     l.index(p.foot).map(|i| i * 6 + p.normal.index())
 }
 

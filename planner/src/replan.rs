@@ -52,6 +52,8 @@ pub fn execute(
     let mut records = Vec::new();
     let mut searches = Vec::new();
     let (plan, st) = search(scenario, &cfg, &params.search, progress)?;
+    // A partial plan is executed, and the run then stops, for its reason.
+    let mut partial = st.stopped.clone();
     searches.push(st);
     let mut steps = plan.steps.into_iter();
     let mut since_plan = 0usize;
@@ -65,6 +67,12 @@ pub fn execute(
         }
         let window_over = params.window.is_some_and(|w| since_plan >= w);
         let mut events = Vec::new();
+        if steps.len() == 0 && replan_reason.is_none() {
+            if let Some(why) = partial.take() {
+                stopped = Some(format!("the search {why}; the trace holds the partial plan it reached"));
+                break;
+            }
+        }
         if replan_reason.is_some() || window_over || steps.len() == 0 {
             let reason = replan_reason.take().unwrap_or_else(|| {
                 if window_over {
@@ -81,6 +89,7 @@ pub fn execute(
             }
             match replan(scenario, &cfg, &params.search, progress) {
                 Ok((plan, st)) => {
+                    partial.clone_from(&st.stopped);
                     searches.push(st);
                     steps = plan.steps.into_iter();
                     since_plan = 0;

@@ -105,7 +105,42 @@ pub struct SearchStats {
     /// Whether the time limit stopped one of the searches that made it:
     /// then the plan depends on the machine's speed.
     pub timed_out: bool,
+    /// Which search made the plan.
+    pub engine: Engine,
+    /// Set when the plan is partial: it stops short of the target, for
+    /// this reason (a budget ran out; see [`crate::lacam`]).
+    pub stopped: Option<String>,
 }
+
+/// The search that made a plan: chosen by the instance's size (see [`search`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Engine {
+    /// A* with the admissible bound.
+    Exact,
+    /// The study's bounded A* (with its refinements).
+    #[default]
+    Bounded,
+    /// LaCAM over PIBT's joint steps ([`crate::lacam`]).
+    Lacam,
+}
+
+impl Engine {
+    /// Its name, as the summary prints it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Engine::Exact => "exact A*",
+            Engine::Bounded => "bounded A*",
+            Engine::Lacam => "LaCAM",
+        }
+    }
+}
+
+/// Bounded mode hands instances with more live robots than this to LaCAM:
+/// at the default branch of 3, the joint steps of one expansion number
+/// 3^11 for 11 robots, past what an expansion can enumerate
+/// ([`crate::successors::MAX_JOINT_ACTIONS`]).
+pub const LACAM_ROBOTS: usize = 10;
 
 impl SearchStats {
     /// Expansions per second.
@@ -264,7 +299,10 @@ pub fn search(
 ) -> Result<(Plan, SearchStats), SearchError> {
     let t0 = Instant::now();
     if params.mode == Mode::Exact {
-        return exact(scenario, start, params, progress);
+        return exact(scenario, start, params, progress).map(|(p, s)| (p, SearchStats { engine: Engine::Exact, ..s }));
+    }
+    if start.robots().iter().filter(|r| !r.failed).count() > LACAM_ROBOTS {
+        return Ok(lacam(scenario, start, params, progress));
     }
     let first = search_once(scenario, start, params, None, progress)?;
     if !params.refine {
@@ -311,6 +349,25 @@ pub fn search(
     }
     stats.wall_ms = t0.elapsed().as_millis() as u64;
     Ok((plan, stats))
+}
+
+/// Bounded mode with many robots: LaCAM, its plan compacted, with the
+/// admissible bound of the start. A budget that runs out gives the partial
+/// plan it reached ([`SearchStats::stopped`] says why).
+fn lacam(
+    scenario: &Scenario,
+    start: &Configuration,
+    params: &SearchParams,
+    progress: &mut dyn FnMut(&Progress),
+) -> (Plan, SearchStats) {
+    let (plan, mut stats) = crate::lacam::search(scenario, start, params, progress);
+    let plan = if params.weights.is_unit() { crate::post_processing::compact(scenario, start, plan) } else { plan };
+    stats.cost = plan.steps.iter().map(|s| params.weights.step_cost(s.iter().map(|a| a.action)) as u64).sum();
+    stats.lower_bound =
+        crate::heuristic::start_bound_within(scenario, start, params.weights, params.memory / 2).unwrap_or(0);
+    stats.engine = Engine::Lacam;
+    stats.timed_out = stats.stopped.as_deref().is_some_and(|w| w.contains("out of time"));
+    (plan, stats)
 }
 
 /// The weights of exact mode's first searches (see [`exact`]): a quick

@@ -105,6 +105,16 @@ impl<'a> Expander<'a> {
         }
     }
 
+    /// The scenario it expands for.
+    pub fn scenario(&self) -> &'a Scenario {
+        self.scenario
+    }
+
+    /// The scenario's plane, if it has one.
+    pub fn plane(&self) -> Option<trellis_core::Plane> {
+        self.rules.plane
+    }
+
     fn is_disassembly(&self, c: Cell) -> bool {
         self.scenario.initial.contains(c) && !self.scenario.target.contains(c)
     }
@@ -175,8 +185,15 @@ impl<'a> Expander<'a> {
     /// Distinct targets for the robots, nearest first in id order: a
     /// disassembly voxel on the front for an empty robot, an empty assembly
     /// cell next to the structure for a carrying one; each as the field of
-    /// moves to a pose that can act on it.
-    fn targets(&self, cfg: &Configuration, lattice_hash: u64, reach: &mut Reach) -> Vec<Option<Rc<Vec<u16>>>> {
+    /// moves to a pose that can act on it. With `share`, a robot left
+    /// without one of its own shares the nearest; else it has none.
+    pub(crate) fn targets(
+        &self,
+        cfg: &Configuration,
+        lattice_hash: u64,
+        reach: &mut Reach,
+        share: bool,
+    ) -> Vec<Option<Rc<Vec<u16>>>> {
         let l = &cfg.lattice;
         let mut dfront = Vec::new();
         let mut afront = Vec::new();
@@ -209,7 +226,7 @@ impl<'a> Expander<'a> {
                 let best = (0..fields.len())
                     .filter(|k| !taken.contains(&(r.carrying, *k)))
                     .min_by_key(d)
-                    .or_else(|| (0..fields.len()).min_by_key(d));
+                    .or_else(|| (0..fields.len()).filter(|_| share).min_by_key(d));
                 best.map(|k| {
                     taken.push((r.carrying, k));
                     fields[k].clone()
@@ -245,7 +262,7 @@ impl<'a> Expander<'a> {
         // `branch` per robot, but never fewer than the product allows.
         let product: f64 = per.iter().map(|p| p.len() as f64).product();
         if self.branch < usize::MAX && product > MAX_JOINT as f64 {
-            let targets = self.targets(cfg, lattice_hash, reach);
+            let targets = self.targets(cfg, lattice_hash, reach, true);
             let keep = ((MAX_JOINT as f64).powf(1.0 / n as f64).floor() as usize).max(self.branch);
             per = per
                 .into_iter()
@@ -320,7 +337,7 @@ impl<'a> Expander<'a> {
     /// pairwise rules alone do not make legal: while the step breaks a rule,
     /// the first acting robot the rule names waits instead (at most once a
     /// robot, so it ends).
-    fn apply_repaired(&mut self, cfg: &Configuration, chosen: &[Action], out: &mut Vec<Successor>) {
+    pub(crate) fn apply_repaired(&mut self, cfg: &Configuration, chosen: &[Action], out: &mut Vec<Successor>) {
         let mut chosen = chosen.to_vec();
         for _ in 0..=chosen.len() {
             let culprit = match self.step(cfg, &chosen) {

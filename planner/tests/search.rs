@@ -407,3 +407,29 @@ fn with_many_robots_bounded_mode_builds_a_few_legal_joint_steps_instead_of_their
         assert!(acts.len() > 20, "most robots act in a joint step: {}", acts.len());
     }
 }
+
+#[test]
+fn pibt_builds_one_legal_joint_step_in_which_most_of_40_robots_act() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/d-cube-translation.toml");
+    let s = Scenario::load(&path).unwrap().with_random_robots(40, 1).unwrap();
+    let start = s.configuration();
+    let order = trellis_planner::order::Order::new(&s);
+    let mut g = trellis_planner::pibt::Generator::new(Expander::new(&s, usize::MAX), order);
+    let priority: Vec<usize> = (0..start.robots().len()).collect();
+    let mut reach = Reach::new(s.rules().plane, 1 << 24);
+    let k = g.generate(&start, 0, &priority, &[], &mut reach).expect("a joint step");
+    let acts: Vec<RobotAction> = start
+        .robots()
+        .iter()
+        .zip(&k.actions)
+        .filter(|(_, a)| **a != trellis_core::Action::Wait)
+        .map(|(r, a)| RobotAction::new(r.id, *a))
+        .collect();
+    let mut next = start.clone();
+    Stepper::new().apply(&mut next, &s.rules(), &acts, &[]).expect("a legal joint step");
+    assert_eq!(next, k.next);
+    assert!(acts.len() > 20, "most robots act: {}", acts.len());
+    // A constraint that fixes robot 0 to wait is kept.
+    let held = g.generate(&start, 0, &priority, &[(0, trellis_core::Action::Wait)], &mut reach).expect("a joint step");
+    assert_eq!(held.actions[0], trellis_core::Action::Wait);
+}

@@ -30,3 +30,13 @@ pub fn spinner(quiet: bool) -> Option<indicatif::ProgressBar> {
     pb.set_style(indicatif::ProgressStyle::with_template("{spinner} {elapsed} {msg}").expect("valid template"));
     Some(pb)
 }
+
+/// Resident memory of a process, from /proc (0 where there is none).
+pub(crate) fn rss_kib(pid: u32) -> u64 {
+    std::fs::read_to_string(format!("/proc/{pid}/status"))
+        .ok()
+        .and_then(|s| {
+            s.lines().find(|l| l.starts_with("VmRSS:")).and_then(|l| l.split_whitespace().nth(1)?.parse().ok())
+        })
+        .unwrap_or(0)
+}

@@ -15,7 +15,10 @@ pub fn run(a: &PlanCmd) -> anyhow::Result<ExitCode> {
         mode: if a.exact { Mode::Exact } else { Mode::Bounded { expand_limit: a.expand_limit.max(1) } },
         heuristic: a.heuristic,
         weights: a.weights,
-        memory: a.memory,
+        // The budget is the whole process's: what it holds before the
+        // search (the scenario, the program) comes off it, and a sixteenth
+        // for what the allocator keeps of blocks the search has freed.
+        memory: a.memory.saturating_sub(super::rss_kib(std::process::id()) as usize * 1024 + a.memory / 16),
         branch: a.branch,
         weight: a.greedy_weight,
         suboptimality: a.suboptimality,
@@ -56,7 +59,7 @@ pub fn run(a: &PlanCmd) -> anyhow::Result<ExitCode> {
     let peak = exec.searches.iter().map(|s| s.peak_memory).max().unwrap_or(0);
     println!(
         "{}: {} in {} steps (distance {}, {} detaches, {} attaches, {} waits); {} search{} ({} replan{}), {} nodes expanded \
-         ({} generated) at {:.0} nodes/s, peak search memory {:.1} MiB; first plan cost {}{} against a lower bound of {} ({}); trace {}",
+         ({} generated) at {:.0} nodes/s, peak search memory {:.1} MiB; first plan by {}, cost {}{} against a lower bound of {} ({}); trace {}",
         s.name,
         if summary.complete { "complete" } else { "NOT complete" },
         summary.makespan,
@@ -72,6 +75,7 @@ pub fn run(a: &PlanCmd) -> anyhow::Result<ExitCode> {
         generated,
         expanded as f64 * 1000.0 / search_ms as f64,
         peak as f64 / (1024.0 * 1024.0),
+        first.engine.name(),
         first.cost,
         if first.by_parts { " (by parts)" } else { "" },
         first.lower_bound,

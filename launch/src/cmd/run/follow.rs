@@ -3,9 +3,10 @@
 //! when the server recorded a kill, and a server that dies before the end
 //! is started again, resumed from the trace.
 
+use super::super::rss_kib;
 use super::chaos::ChaosPlan;
 use super::server::{Ended, Server};
-use super::{rss_kib, signal, Proc, RunCmd};
+use super::{signal, Proc, RunCmd};
 use anyhow::{anyhow, Context};
 use rand::{Rng, SeedableRng};
 use std::time::{Duration, Instant};

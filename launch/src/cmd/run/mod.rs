@@ -473,16 +473,6 @@ fn signal(pid: u32, sig: i32) {
     }
 }
 
-/// Resident memory of a process, from /proc (0 where there is none).
-fn rss_kib(pid: u32) -> u64 {
-    std::fs::read_to_string(format!("/proc/{pid}/status"))
-        .ok()
-        .and_then(|s| {
-            s.lines().find(|l| l.starts_with("VmRSS:")).and_then(|l| l.split_whitespace().nth(1)?.parse().ok())
-        })
-        .unwrap_or(0)
-}
-
 /// A line on stdout; a reader that has gone (a closed pipe) does not
 /// stop the launcher, which still has its children to reap.
 fn say(line: std::fmt::Arguments<'_>) {

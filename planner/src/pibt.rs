@@ -1,0 +1,313 @@
+//! PIBT's configuration generator, for joint steps of many robots: one
+//! joint step out of a configuration, built robot by robot in an order of
+//! priority, where a robot that wants a cell another robot stands in asks
+//! that robot to move out of it first (priority inheritance), and takes
+//! its next choice when that robot cannot (backtracking). Okumura et al.,
+//! "Priority Inheritance with Backtracking for Iterative Multi-agent Path
+//! Finding" (2022), with Trellis's actions: a robot acts (detach, attach,
+//! take, clear) where it can, and otherwise moves down the distance field
+//! ([`crate::reach`]) of the voxel or cell the targets give it.
+//!
+//! The pairwise rules (one robot a cell, no swaps, one action a cell) hold
+//! by construction; the rest (connectivity, footholds of robots beside a
+//! detach or an attach) are checked by the core's step rules, and a robot
+//! the broken rule names waits ([`Expander::apply_repaired`]). Robots that
+//! stand where a voxel is to be detached or attached this step rank the
+//! moves that leave it first, so that the work is not pinned under them.
+
+use crate::order::Order;
+use crate::reach::{self, Reach};
+use crate::successors::{Expander, Successor};
+use rustc_hash::FxHashMap;
+use std::rc::Rc;
+use trellis_core::{Action, Cell, Configuration, Dir, Pose, Robot};
+
+/// One robot's action fixed in advance: LaCAM's constraint.
+pub type Fixed = (usize, Action);
+
+/// Ranking score of an action whose end leaves work pinned.
+const PINNED: i64 = 1 << 40;
+
+/// Generates one joint step at a time; holds scratch space.
+pub struct Generator<'a> {
+    /// Candidates, targets, the dead-end test and step application.
+    pub expander: Expander<'a>,
+    order: Order,
+    /// Ranked candidates per robot (scratch).
+    ranked: Vec<Vec<Action>>,
+    /// Per robot: the end body cell of its chosen action.
+    end: Vec<Option<Cell>>,
+    /// The end cells chosen so far, and who stands in each cell now.
+    reserved: FxHashMap<Cell, usize>,
+    occupant: FxHashMap<Cell, usize>,
+    /// Cells detached from, attached to or cleared in this step.
+    touched: Vec<Cell>,
+    chosen: Vec<Action>,
+    /// The parking field of the last lattice hash (see [`Generator::parking`]).
+    parking: Option<(u64, Rc<Vec<u16>>)>,
+}
+
+impl<'a> Generator<'a> {
+    /// A generator for the scenario of `expander`, following `order`.
+    pub fn new(expander: Expander<'a>, order: Order) -> Self {
+        Generator {
+            expander,
+            order,
+            ranked: Vec::new(),
+            end: Vec::new(),
+            reserved: FxHashMap::default(),
+            occupant: FxHashMap::default(),
+            touched: Vec::new(),
+            chosen: Vec::new(),
+            parking: None,
+        }
+    }
+
+    /// The candidate actions of robot `i` in `cfg` (unranked), as the
+    /// constraint tree enumerates them.
+    pub fn candidates(&mut self, cfg: &Configuration, lattice_hash: u64, i: usize, out: &mut Vec<Action>) {
+        self.guide(cfg, lattice_hash);
+        self.expander.candidates(cfg, i, out);
+    }
+
+    fn guide(&mut self, cfg: &Configuration, lattice_hash: u64) {
+        let live = cfg.robots().iter().filter(|r| !r.failed).count().max(1);
+        let plane = self.expander.plane();
+        self.expander.allowed = Some(self.order.workable(&cfg.lattice, lattice_hash, live, &self.expander.dead, plane));
+    }
+
+    /// One joint step out of `cfg` (whose changeable cells hash to
+    /// `lattice_hash`): the robots of `fixed` take their actions, the
+    /// others theirs in the order `priority` (robot indices, first
+    /// first). `None` when the constraints cannot all hold, or when every
+    /// robot would wait.
+    pub fn generate(
+        &mut self,
+        cfg: &Configuration,
+        lattice_hash: u64,
+        priority: &[usize],
+        fixed: &[Fixed],
+        reach: &mut Reach,
+    ) -> Option<Successor> {
+        self.guide(cfg, lattice_hash);
+        let n = cfg.robots().len();
+        let targets = self.expander.targets(cfg, lattice_hash, reach, false);
+        let parking = self.parking(cfg, lattice_hash);
+        self.rank_all(cfg, &targets, &parking);
+        self.end.clear();
+        self.end.resize(n, None);
+        self.reserved.clear();
+        self.touched.clear();
+        self.occupant.clear();
+        self.occupant.extend(cfg.robots().iter().enumerate().map(|(i, r)| (r.body(), i)));
+        self.chosen.clear();
+        self.chosen.resize(n, Action::Wait);
+        for &(i, a) in fixed {
+            if i >= n || self.end[i].is_some() || !self.try_assign(cfg, i, a) {
+                return None;
+            }
+        }
+        // Failed robots stay where they are (rule 11).
+        for (i, r) in cfg.robots().iter().enumerate() {
+            if r.failed && self.end[i].is_none() && !self.try_assign(cfg, i, Action::Wait) {
+                return None;
+            }
+        }
+        for &i in priority {
+            if self.end[i].is_none() && !self.pibt(cfg, i) {
+                let own = cfg.robots()[i].body();
+                if self.reserved.get(&own).is_some_and(|&k| k != i) {
+                    // A constraint took its cell, and it cannot leave.
+                    return None;
+                }
+                self.reserved.insert(own, i);
+            }
+        }
+        let mut out = Vec::with_capacity(1);
+        let chosen = std::mem::take(&mut self.chosen);
+        self.expander.apply_repaired(cfg, &chosen, &mut out);
+        self.chosen = chosen;
+        out.pop()
+    }
+
+    /// The field of moves from each pose to one off the work (a foot on no
+    /// voxel still to remove, a body in no cell still to fill), where the
+    /// robots without a target of their own wait: more robots than work
+    /// otherwise crowd onto it and pin it under their feet. Cached for the
+    /// last lattice.
+    fn parking(&mut self, cfg: &Configuration, lattice_hash: u64) -> Rc<Vec<u16>> {
+        if let Some((h, f)) = &self.parking {
+            if *h == lattice_hash {
+                return f.clone();
+            }
+        }
+        let l = &cfg.lattice;
+        let plane = self.expander.plane();
+        let mut dist = vec![reach::UNREACHABLE; l.capacity() * 6];
+        let mut queue = std::collections::VecDeque::new();
+        for c in l.iter() {
+            for n in Dir::ALL {
+                let p = Pose::new(c, n);
+                let in_plane = plane.is_none_or(|pl| pl.contains(n));
+                if in_plane && p.is_valid_in(l) && l.bounds().contains(p.body()) && !self.on_work(l, p) {
+                    if let Some(i) = reach::pose_index(l, p) {
+                        dist[i] = 0;
+                        queue.push_back(p);
+                    }
+                }
+            }
+        }
+        while let Some(p) = queue.pop_front() {
+            let k = dist[reach::pose_index(l, p).expect("queued poses are inside")] + 1;
+            for q in reach::neighbours(l, plane, p) {
+                if let Some(j) = reach::pose_index(l, q) {
+                    if dist[j] == reach::UNREACHABLE {
+                        dist[j] = k;
+                        queue.push_back(q);
+                    }
+                }
+            }
+        }
+        let f = Rc::new(dist);
+        self.parking = Some((lattice_hash, f.clone()));
+        f
+    }
+
+    /// Whether a robot in pose `p` stands on the work: its foot on a voxel
+    /// still to remove, or its body in a cell still to fill.
+    fn on_work(&self, l: &trellis_core::Lattice, p: Pose) -> bool {
+        let s = self.expander.scenario();
+        (l.contains(p.foot) && !s.target.contains(p.foot))
+            || (!l.contains(p.body()) && s.target.contains(p.body()) && !s.initial.contains(p.body()))
+    }
+
+    /// Ranks every robot's candidates: acting first, then moves by the
+    /// moves they leave to the robot's target, waiting last among equals;
+    /// a robot without a target goes by the `parking` field, waiting first
+    /// among equals. Ends that would pin this step's work (a foot on a
+    /// voxel to detach, a body in a cell to fill) rank last.
+    fn rank_all(&mut self, cfg: &Configuration, targets: &[Option<Rc<Vec<u16>>>], parking: &[u16]) {
+        let n = cfg.robots().len();
+        self.ranked.resize_with(n, Vec::new);
+        for i in 0..n {
+            let mut c = std::mem::take(&mut self.ranked[i]);
+            self.expander.candidates(cfg, i, &mut c);
+            self.ranked[i] = c;
+        }
+        // The cells this step's acting robots would work on.
+        let mut pinned_feet = Vec::new();
+        let mut pinned_bodies = Vec::new();
+        for (r, c) in cfg.robots().iter().zip(&self.ranked) {
+            for a in c {
+                match *a {
+                    Action::Detach(d) => pinned_feet.push(r.pose.foot.step(d)),
+                    Action::Attach(d) => pinned_bodies.push(r.pose.foot.step(d)),
+                    _ => {}
+                }
+            }
+        }
+        let l = &cfg.lattice;
+        for (i, r) in cfg.robots().iter().enumerate() {
+            let field = targets.get(i).and_then(|t| t.as_deref());
+            let score = |a: &Action| -> i64 {
+                let pose = match *a {
+                    Action::Move(d) => r.pose.moved(d, l).0,
+                    Action::Wait => r.pose,
+                    _ => return -1,
+                };
+                let pinned = pinned_feet.contains(&pose.foot) || pinned_bodies.contains(&pose.body());
+                let left = match field {
+                    Some(f) => 2 * reach::at(f, l, pose) as i64 + i64::from(*a == Action::Wait),
+                    None => 2 * reach::at(parking, l, pose) as i64 + i64::from(*a != Action::Wait),
+                };
+                left + if pinned { PINNED } else { 0 }
+            };
+            self.ranked[i].sort_by_key(score);
+        }
+    }
+
+    /// Robot `i` takes its best action that the choices so far allow,
+    /// first asking the robot standing in the cell it would enter to move
+    /// out (recursively). When none is left, it stays where it is and the
+    /// answer is false: as in PIBT, a robot is decided once, so a step
+    /// costs each robot its candidates at most once.
+    fn pibt(&mut self, cfg: &Configuration, i: usize) -> bool {
+        let cands = std::mem::take(&mut self.ranked[i]);
+        let mut ok = false;
+        for &a in &cands {
+            if !self.try_assign(cfg, i, a) {
+                continue;
+            }
+            let end = self.end[i].expect("just assigned");
+            match self.occupant.get(&end).copied() {
+                Some(j) if j != i && self.end[j].is_none() && !self.pibt(cfg, j) => {
+                    // `j` stays: its cell is its own again.
+                    self.unassign(cfg, i, a);
+                    self.reserved.insert(end, j);
+                }
+                _ => {
+                    ok = true;
+                    break;
+                }
+            }
+        }
+        self.ranked[i] = cands;
+        if !ok {
+            // Its cell is held by whoever asked it to move, who gives it back.
+            self.end[i] = Some(cfg.robots()[i].body());
+            self.chosen[i] = Action::Wait;
+        }
+        ok
+    }
+
+    /// The body cell robot `r` ends in after `a`.
+    fn end_of(cfg: &Configuration, r: &Robot, a: Action) -> Cell {
+        match a {
+            Action::Move(d) => r.pose.moved(d, &cfg.lattice).0.body(),
+            _ => r.body(),
+        }
+    }
+
+    /// The cell `a` detaches from, attaches to or clears.
+    fn touch_of(cfg: &Configuration, r: &Robot, a: Action) -> Option<Cell> {
+        match a {
+            Action::Detach(d) | Action::Attach(d) => Some(r.pose.foot.step(d)),
+            Action::Clear(id) => cfg.robot(id).map(|o| o.body()),
+            _ => None,
+        }
+    }
+
+    /// Gives robot `i` action `a` when the pairwise rules allow it beside
+    /// the choices so far: its end cell free, no swap with a robot
+    /// already placed, no cell touched twice.
+    fn try_assign(&mut self, cfg: &Configuration, i: usize, a: Action) -> bool {
+        let r = &cfg.robots()[i];
+        let end = Self::end_of(cfg, r, a);
+        if self.reserved.contains_key(&end) {
+            return false;
+        }
+        let swap = self.occupant.get(&end).is_some_and(|&j| j != i && self.end[j] == Some(r.body()));
+        let touch = Self::touch_of(cfg, r, a);
+        if swap || touch.is_some_and(|t| self.touched.contains(&t)) {
+            return false;
+        }
+        self.touched.extend(touch);
+        self.reserved.insert(end, i);
+        self.end[i] = Some(end);
+        self.chosen[i] = a;
+        true
+    }
+
+    fn unassign(&mut self, cfg: &Configuration, i: usize, a: Action) {
+        let r = &cfg.robots()[i];
+        if let Some(end) = self.end[i].take() {
+            self.reserved.remove(&end);
+        }
+        if let Some(t) = Self::touch_of(cfg, r, a) {
+            if let Some(k) = self.touched.iter().rposition(|&c| c == t) {
+                self.touched.remove(k);
+            }
+        }
+        self.chosen[i] = Action::Wait;
+    }
+}
