@@ -7,9 +7,11 @@
 //! it. The tree grows lazily, one robot deeper a visit, over every action
 //! of that robot, so that a node visited often enough tries every joint
 //! step its robots' candidates make: the search is complete over the
-//! steps the compiler's order allows (as bounded mode is), and finds a
-//! plan in about as many visits as the plan has steps where the
-//! generator's greedy step makes progress.
+//! joint steps whose work the compiler's order lets robots do at each
+//! node (the workable voxels and cells of [`Order::workable`]). Where the
+//! generator's greedy step makes progress it needs about as many visits
+//! as the plan has steps; where it does not (at scale today) the trees
+//! grow one robot a visit, and the budgets end the search.
 //!
 //! Unlike the A* of [`crate::astar`], it holds each node's configuration
 //! (a few kilobytes at the scale it is for; a replay would cost a whole
