@@ -11,7 +11,7 @@
 //! The pairwise rules (one robot a cell, no swaps, one action a cell) hold
 //! by construction; the rest (connectivity, footholds of robots beside a
 //! detach or an attach) are checked by the core's step rules, and a robot
-//! the broken rule names waits ([`Expander::apply_repaired`]). Robots that
+//! the broken rule names waits (`Expander::apply_repaired`). Robots that
 //! stand where a voxel is to be detached or attached this step rank the
 //! moves that leave it first, so that the work is not pinned under them.
 
