@@ -211,12 +211,7 @@ impl<'a> Astar<'a> {
         let mut heur = Heuristic::new(kind, table.clone(), params.weights, Reach::new(plane, params.memory / 8));
         let mut lb = Heuristic::new(HeuristicKind::LowerBound, table, params.weights, Reach::new(plane, 0));
         let zob = Zobrist::new(&start.lattice);
-        let changeable: Vec<Cell> = scenario
-            .initial
-            .iter()
-            .filter(|c| !scenario.target.contains(*c))
-            .chain(scenario.target.iter().filter(|c| !scenario.initial.contains(*c)))
-            .collect();
+        let changeable = crate::hash::changeable(scenario);
         let ids: Vec<RobotId> = start.robots().iter().map(|r| r.id).collect();
         let branch = match params.mode {
             Mode::Exact => usize::MAX,

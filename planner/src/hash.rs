@@ -52,3 +52,11 @@ impl Zobrist {
         robots.iter().enumerate().fold(lattice_hash, |h, (i, r)| h ^ self.robot_key(i, r))
     }
 }
+
+/// The cells a plan of `scenario` changes (to empty, then to fill): the
+/// only ones whose contents differ between its lattices, so the only ones
+/// a lattice hash needs.
+pub fn changeable(scenario: &trellis_core::Scenario) -> Vec<Cell> {
+    let (initial, target) = (&scenario.initial, &scenario.target);
+    initial.iter().filter(|c| !target.contains(*c)).chain(target.iter().filter(|c| !initial.contains(*c))).collect()
+}

@@ -559,8 +559,7 @@ pub fn start_bound_within(
     w: Weights,
     memory: usize,
 ) -> Option<u64> {
-    let changing = scenario.initial.iter().filter(|c| !scenario.target.contains(*c)).count()
-        + scenario.target.iter().filter(|c| !scenario.initial.contains(*c)).count();
+    let changing = crate::hash::changeable(scenario).len();
     let fields = changing.saturating_mul(start.lattice.capacity()).saturating_mul(6 * 2);
     (fields <= memory).then(|| start_bound(scenario, start, w))
 }

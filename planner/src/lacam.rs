@@ -109,12 +109,7 @@ struct Lacam<'a> {
 
 impl<'a> Lacam<'a> {
     fn new(scenario: &'a Scenario, start: &Configuration, params: &'a SearchParams) -> Self {
-        let changeable: Vec<Cell> = scenario
-            .initial
-            .iter()
-            .filter(|c| !scenario.target.contains(*c))
-            .chain(scenario.target.iter().filter(|c| !scenario.initial.contains(*c)))
-            .collect();
+        let changeable = crate::hash::changeable(scenario);
         let zob = Zobrist::new(&start.lattice);
         let gen = Generator::new(Expander::new(scenario, usize::MAX), Order::new(scenario));
         let mut s = Lacam {

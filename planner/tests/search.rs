@@ -394,13 +394,7 @@ fn with_many_robots_bounded_mode_builds_a_few_legal_joint_steps_instead_of_their
     assert!(!out.is_empty(), "some joint step is legal");
     assert!(out.len() <= trellis_planner::successors::GREEDY_VARIANTS, "{} successors", out.len());
     for k in &out {
-        let acts: Vec<RobotAction> = start
-            .robots()
-            .iter()
-            .zip(&k.actions)
-            .filter(|(_, a)| **a != trellis_core::Action::Wait)
-            .map(|(r, a)| RobotAction::new(r.id, *a))
-            .collect();
+        let acts = acting(&start, &k.actions);
         let mut next = start.clone();
         Stepper::new().apply(&mut next, &s.rules(), &acts, &[]).expect("a legal joint step");
         assert_eq!(next, k.next);
@@ -418,13 +412,7 @@ fn pibt_builds_one_legal_joint_step_in_which_most_of_40_robots_act() {
     let priority: Vec<usize> = (0..start.robots().len()).collect();
     let mut reach = Reach::new(s.rules().plane, 1 << 24);
     let k = g.generate(&start, 0, &priority, &[], &mut reach).expect("a joint step");
-    let acts: Vec<RobotAction> = start
-        .robots()
-        .iter()
-        .zip(&k.actions)
-        .filter(|(_, a)| **a != trellis_core::Action::Wait)
-        .map(|(r, a)| RobotAction::new(r.id, *a))
-        .collect();
+    let acts = acting(&start, &k.actions);
     let mut next = start.clone();
     Stepper::new().apply(&mut next, &s.rules(), &acts, &[]).expect("a legal joint step");
     assert_eq!(next, k.next);
@@ -432,4 +420,10 @@ fn pibt_builds_one_legal_joint_step_in_which_most_of_40_robots_act() {
     // A constraint that fixes robot 0 to wait is kept.
     let held = g.generate(&start, 0, &priority, &[(0, trellis_core::Action::Wait)], &mut reach).expect("a joint step");
     assert_eq!(held.actions[0], trellis_core::Action::Wait);
+}
+
+/// The actions of a successor's joint step (one per robot of `start`), waits left out.
+fn acting(start: &Configuration, actions: &[trellis_core::Action]) -> Vec<RobotAction> {
+    let robots = start.robots().iter().zip(actions).filter(|(_, a)| **a != trellis_core::Action::Wait);
+    robots.map(|(r, a)| RobotAction::new(r.id, *a)).collect()
 }
