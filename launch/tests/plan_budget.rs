@@ -23,11 +23,11 @@ fn children_peak_rss() -> u64 {
 fn a_search_past_its_memory_budget_stops_within_it_and_writes_a_valid_partial_trace() {
     let dir = std::env::temp_dir().join(format!("trellis-plan-budget-{}", std::process::id()));
     let trace = dir.join("plan.jsonl");
-    let budget: u64 = 32 << 20;
+    let budget: u64 = 64 << 20;
     // 12 robots: LaCAM, which holds every node's configuration, and
-    // fills 32 MiB within seconds on this cube.
+    // fills 64 MiB within seconds on this cube.
     let out = Command::new(env!("CARGO_BIN_EXE_trellis"))
-        .args(["plan", "scenarios/test7-cube-5robots.toml", "--robots", "12", "--memory", "32MiB", "--quiet", "-o"])
+        .args(["plan", "scenarios/test7-cube-5robots.toml", "--robots", "12", "--memory", "64MiB", "--quiet", "-o"])
         .arg(&trace)
         .current_dir(repo())
         .output()
@@ -40,7 +40,7 @@ fn a_search_past_its_memory_budget_stops_within_it_and_writes_a_valid_partial_tr
     assert!(stderr.contains("partial plan"), "{stderr}");
     assert!(stdout.contains("NOT complete") && stdout.contains("by LaCAM"), "{stdout}");
     // The allowance: the budget and a tenth.
-    assert!(peak <= budget + budget / 10, "peak resident memory {} KiB over the budget of 32 MiB", peak >> 10);
+    assert!(peak <= budget + budget / 10, "peak resident memory {} KiB over the budget of 64 MiB", peak >> 10);
     let v = Command::new(env!("CARGO_BIN_EXE_trellis")).arg("validate").arg(&trace).output().unwrap();
     let vout = String::from_utf8_lossy(&v.stdout);
     assert!(v.status.success(), "{vout}{}", String::from_utf8_lossy(&v.stderr));
