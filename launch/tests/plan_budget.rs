@@ -24,10 +24,12 @@ fn a_search_past_its_memory_budget_stops_within_it_and_writes_a_valid_partial_tr
     let dir = std::env::temp_dir().join(format!("trellis-plan-budget-{}", std::process::id()));
     let trace = dir.join("plan.jsonl");
     let budget: u64 = 64 << 20;
-    // 12 robots: LaCAM, which holds every node's configuration, and
-    // fills 64 MiB within seconds on this cube.
+    // 12 robots walking the rim of a rectangle in its plane: LaCAM, which
+    // holds every node's configuration, and whose single-file robots
+    // (none can pass another on the rim) send it through many nodes.
     let out = Command::new(env!("CARGO_BIN_EXE_trellis"))
-        .args(["plan", "scenarios/test7-cube-5robots.toml", "--robots", "12", "--memory", "64MiB", "--quiet", "-o"])
+        .args(["plan", "scenarios/test3-translation-2robots-2dof.toml", "--robots", "12", "--memory", "64MiB"])
+        .args(["--quiet", "-o"])
         .arg(&trace)
         .current_dir(repo())
         .output()

@@ -8,9 +8,10 @@
 
 use crate::dead_end::DeadEnds;
 use crate::reach::{acting_poses, Goal};
-use rustc_hash::FxHashMap;
+use rustc_hash::{FxHashMap, FxHashSet};
 use std::cell::RefCell;
 use trellis_compiler::ordering::safe_along_rows;
+use trellis_compiler::way::{blocks, holds_up, Way};
 use trellis_core::connectivity::connected_after_change;
 use trellis_core::{Cell, Lattice, Plane, Scenario};
 
@@ -22,6 +23,11 @@ pub type Next = (Vec<Cell>, Vec<Cell>);
 pub struct Order {
     removals: Vec<Cell>,
     additions: Vec<Cell>,
+    /// The dry run's way of acting on each cell (see `trellis_compiler::way`).
+    via: FxHashMap<Cell, Way>,
+    /// The voxels to remove and the cells to fill.
+    removing: FxHashSet<Cell>,
+    adding: FxHashSet<Cell>,
     next: RefCell<FxHashMap<u64, Next>>,
     workable: RefCell<FxHashMap<u64, Next>>,
 }
@@ -32,11 +38,16 @@ impl Order {
         let r = safe_along_rows(s);
         let mut removals: Vec<(u32, Cell)> = r.remove.into_iter().map(|(c, k)| (k, c)).collect();
         let mut additions: Vec<(u32, Cell)> = r.add.into_iter().map(|(c, k)| (k, c)).collect();
+        let removing = removals.iter().map(|x| x.1).collect();
+        let adding = additions.iter().map(|x| x.1).collect();
         removals.sort_unstable();
         additions.sort_unstable();
         Order {
             removals: removals.into_iter().map(|x| x.1).collect(),
             additions: additions.into_iter().map(|x| x.1).collect(),
+            via: r.via,
+            removing,
+            adding,
             next: RefCell::new(FxHashMap::default()),
             workable: RefCell::new(FxHashMap::default()),
         }
@@ -89,6 +100,18 @@ impl Order {
             return n.clone();
         }
         let can = |c: Cell, goal| !acting_poses(l, plane, c, goal).is_empty();
+        // The ways' rules keep the dry run's way of the work still to do
+        // open, so that work done in any order can always be finished.
+        let pending = |x: Cell| {
+            if l.contains(x) {
+                self.removing.contains(&x)
+            } else {
+                self.adding.contains(&x)
+            }
+        };
+        let way = |x: Cell| self.via.get(&x).copied();
+        // A voxel is not removed while it is the foot of such a way, a cell
+        // not filled while it is the body or lifting cell of one.
         let removable = |c: Cell| {
             let mut e = l.clone();
             e.remove(c);
@@ -98,8 +121,9 @@ impl Order {
             self.removals
                 .iter()
                 .copied()
-                .filter(|&c| l.contains(c) && can(c, Goal::Detach) && removable(c))
+                .filter(|&c| l.contains(c))
                 .take(k)
+                .filter(|&c| can(c, Goal::Detach) && !holds_up(c, &pending, &way) && removable(c))
                 .collect(),
             // Cells only within the order's first `k`: filling one further
             // on can seal a cell before it (the dead-end test drops such
@@ -109,7 +133,7 @@ impl Order {
                 .copied()
                 .filter(|&c| !l.contains(c))
                 .take(k)
-                .filter(|&c| can(c, Goal::Attach))
+                .filter(|&c| can(c, Goal::Attach) && !blocks(c, &pending, &way))
                 .collect(),
         );
         let mut cache = self.workable.borrow_mut();

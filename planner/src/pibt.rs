@@ -8,8 +8,9 @@
 //! take, clear) where it can, and otherwise moves down the distance field
 //! ([`crate::reach`]) of the voxel or cell the targets give it.
 //!
-//! The pairwise rules (one robot a cell, no swaps, one action a cell) hold
-//! by construction; the rest (connectivity, footholds of robots beside a
+//! The pairwise rules (one robot a cell, no swaps, one action a cell, no
+//! attach into a robot's body cell and no detach under a robot's foot, in
+//! the step's start or its end) hold by construction; the rest (connectivity, footholds of robots beside a
 //! detach or an attach) are checked by the core's step rules, and a robot
 //! the broken rule names waits (`Expander::apply_repaired`). Robots that
 //! stand where a voxel is to be detached or attached this step rank the
@@ -42,7 +43,15 @@ pub struct Generator<'a> {
     occupant: FxHashMap<Cell, usize>,
     /// Cells detached from, attached to or cleared in this step.
     touched: Vec<Cell>,
+    /// The voxels detached and the cells attached so far in this step.
+    detached: Vec<Cell>,
+    attached: Vec<Cell>,
+    /// Every robot's foot now, and the end feet chosen so far.
+    feet: Vec<Cell>,
+    end_feet: Vec<Cell>,
     chosen: Vec<Action>,
+    /// The order robots are decided in (scratch).
+    order_scratch: Vec<usize>,
     /// The parking field of the last lattice hash (see [`Generator::parking`]).
     parking: Option<(u64, Rc<Vec<u16>>)>,
 }
@@ -58,7 +67,12 @@ impl<'a> Generator<'a> {
             reserved: FxHashMap::default(),
             occupant: FxHashMap::default(),
             touched: Vec::new(),
+            detached: Vec::new(),
+            attached: Vec::new(),
+            feet: Vec::new(),
+            end_feet: Vec::new(),
             chosen: Vec::new(),
+            order_scratch: Vec::new(),
             parking: None,
         }
     }
@@ -98,6 +112,11 @@ impl<'a> Generator<'a> {
         self.end.resize(n, None);
         self.reserved.clear();
         self.touched.clear();
+        self.detached.clear();
+        self.attached.clear();
+        self.end_feet.clear();
+        self.feet.clear();
+        self.feet.extend(cfg.robots().iter().map(|r| r.pose.foot));
         self.occupant.clear();
         self.occupant.extend(cfg.robots().iter().enumerate().map(|(i, r)| (r.body(), i)));
         self.chosen.clear();
@@ -113,7 +132,15 @@ impl<'a> Generator<'a> {
                 return None;
             }
         }
-        for &i in priority {
+        // Robots with work go first, in the given order, and robots without
+        // any after them: PIBT decides a robot once, and a parked robot
+        // decided first would stay put in a carrier's way (as an agent at
+        // its goal, it ranks last).
+        let mut order = std::mem::take(&mut self.order_scratch);
+        order.clear();
+        order.extend(priority.iter().copied().filter(|&i| targets.get(i).is_some_and(|t| t.is_some())));
+        order.extend(priority.iter().copied().filter(|&i| targets.get(i).is_none_or(|t| t.is_none())));
+        for &i in &order {
             if self.end[i].is_none() && !self.pibt(cfg, i) {
                 let own = cfg.robots()[i].body();
                 if self.reserved.get(&own).is_some_and(|&k| k != i) {
@@ -123,6 +150,7 @@ impl<'a> Generator<'a> {
                 self.reserved.insert(own, i);
             }
         }
+        self.order_scratch = order;
         let mut out = Vec::with_capacity(1);
         let chosen = std::mem::take(&mut self.chosen);
         self.expander.apply_repaired(cfg, &chosen, &mut out);
@@ -268,6 +296,14 @@ impl<'a> Generator<'a> {
         }
     }
 
+    /// The foot voxel robot `r` ends on after `a`.
+    fn end_foot(cfg: &Configuration, r: &Robot, a: Action) -> Cell {
+        match a {
+            Action::Move(d) => r.pose.moved(d, &cfg.lattice).0.foot,
+            _ => r.pose.foot,
+        }
+    }
+
     /// The cell `a` detaches from, attaches to or clears.
     fn touch_of(cfg: &Configuration, r: &Robot, a: Action) -> Option<Cell> {
         match a {
@@ -291,6 +327,30 @@ impl<'a> Generator<'a> {
         if swap || touch.is_some_and(|t| self.touched.contains(&t)) {
             return false;
         }
+        // Rules 5 and 6: no attach into a body cell, no detach under a
+        // foot, in S or in E; so neither a robot's work where another
+        // stands or ends, nor a robot's end on work chosen before it.
+        let end_foot = Self::end_foot(cfg, r, a);
+        let blocked = match a {
+            Action::Detach(d) => {
+                let c = r.pose.foot.step(d);
+                self.feet.contains(&c) || self.end_feet.contains(&c)
+            }
+            Action::Attach(d) => {
+                let c = r.pose.foot.step(d);
+                self.occupant.contains_key(&c) || self.reserved.contains_key(&c)
+            }
+            _ => self.detached.contains(&end_foot) || self.attached.contains(&end),
+        };
+        if blocked {
+            return false;
+        }
+        match a {
+            Action::Detach(d) => self.detached.push(r.pose.foot.step(d)),
+            Action::Attach(d) => self.attached.push(r.pose.foot.step(d)),
+            _ => {}
+        }
+        self.end_feet.push(end_foot);
         self.touched.extend(touch);
         self.reserved.insert(end, i);
         self.end[i] = Some(end);
@@ -302,6 +362,15 @@ impl<'a> Generator<'a> {
         let r = &cfg.robots()[i];
         if let Some(end) = self.end[i].take() {
             self.reserved.remove(&end);
+        }
+        let foot = Self::end_foot(cfg, r, a);
+        if let Some(k) = self.end_feet.iter().rposition(|&c| c == foot) {
+            self.end_feet.swap_remove(k);
+        }
+        match a {
+            Action::Detach(d) => self.detached.retain(|&c| c != r.pose.foot.step(d)),
+            Action::Attach(d) => self.attached.retain(|&c| c != r.pose.foot.step(d)),
+            _ => {}
         }
         if let Some(t) = Self::touch_of(cfg, r, a) {
             if let Some(k) = self.touched.iter().rposition(|&c| c == t) {

@@ -217,6 +217,9 @@ impl<'a> Expander<'a> {
         };
         let fd = field(reach, &dfront, Goal::Detach);
         let fa = field(reach, &afront, Goal::Attach);
+        if !share {
+            return Self::targets_in_order(cfg, &fd, &fa);
+        }
         let mut taken: Vec<(bool, usize)> = Vec::new();
         cfg.robots()
             .iter()
@@ -226,13 +229,39 @@ impl<'a> Expander<'a> {
                 let best = (0..fields.len())
                     .filter(|k| !taken.contains(&(r.carrying, *k)))
                     .min_by_key(d)
-                    .or_else(|| (0..fields.len()).filter(|_| share).min_by_key(d));
+                    .or_else(|| (0..fields.len()).filter(|_| share || r.carrying).min_by_key(d));
                 best.map(|k| {
                     taken.push((r.carrying, k));
                     fields[k].clone()
                 })
             })
             .collect()
+    }
+
+    /// Distinct targets given in the order of the fronts (the compiler's
+    /// order, where it guides): each voxel, then each cell, to the nearest
+    /// robot left that can reach it, empty for a voxel and carrying for a
+    /// cell. Taken robot by robot instead, the robots nearest to work
+    /// further on in the order take it first, and the work that comes
+    /// first is left for last, stranding a thin rim of voxels that only one
+    /// robot at a time can take apart.
+    fn targets_in_order(cfg: &Configuration, fd: &[Rc<Vec<u16>>], fa: &[Rc<Vec<u16>>]) -> Vec<Option<Rc<Vec<u16>>>> {
+        let l = &cfg.lattice;
+        let robots = cfg.robots();
+        let mut out: Vec<Option<Rc<Vec<u16>>>> = vec![None; robots.len()];
+        for (fields, carrying) in [(fd, false), (fa, true)] {
+            for f in fields {
+                let nearest = (0..robots.len())
+                    .filter(|&i| out[i].is_none() && robots[i].carrying == carrying && !robots[i].failed)
+                    .map(|i| (reach::at(f, l, robots[i].pose), i))
+                    .filter(|&(d, _)| d != reach::UNREACHABLE)
+                    .min();
+                if let Some((_, i)) = nearest {
+                    out[i] = Some(f.clone());
+                }
+            }
+        }
+        out
     }
 
     /// Every legal joint step out of `cfg` (the all-wait step left out);
