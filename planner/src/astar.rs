@@ -482,7 +482,7 @@ impl<'a> Astar<'a> {
         let (plan, mut stats) = self.finish(id, false);
         let params = self.params;
         let plan = if params.weights.is_unit() {
-            crate::post_processing::compact(self.scenario, self.start, plan)
+            crate::post_processing::compact(self.scenario, self.start, plan, u64::MAX)
         } else {
             plan
         };

@@ -79,17 +79,21 @@ impl Node {
     }
 }
 
-/// Plans from `start` to the scenario's target. When a budget (memory,
-/// expansions, time) runs out, or every node's tree is exhausted, the plan
-/// is the partial plan to the node with the fewest cells wrong, and
-/// [`SearchStats::stopped`] says why.
+/// Plans from `start` to the scenario's target, PIBT's robots given work
+/// among the first `window` times as many voxels and cells of the
+/// compiler's order as there are live robots ([`Generator::window`]), and
+/// up to `queue` empty robots queueing for each voxel ([`Generator::queue`]).
+/// When a budget (memory, expansions, time) runs out, or every node's tree
+/// is exhausted, the plan is the partial plan to the node with the fewest
+/// cells wrong, and [`SearchStats::stopped`] says why.
 pub fn search(
     scenario: &Scenario,
     start: &Configuration,
     params: &SearchParams,
+    (window, queue): (usize, usize),
     progress: &mut dyn FnMut(&Progress),
 ) -> (Plan, SearchStats) {
-    Lacam::new(scenario, start, params).run(progress)
+    Lacam::new(scenario, start, params, window, queue).run(progress)
 }
 
 struct Lacam<'a> {
@@ -108,10 +112,18 @@ struct Lacam<'a> {
 }
 
 impl<'a> Lacam<'a> {
-    fn new(scenario: &'a Scenario, start: &Configuration, params: &'a SearchParams) -> Self {
+    fn new(
+        scenario: &'a Scenario,
+        start: &Configuration,
+        params: &'a SearchParams,
+        window: usize,
+        queue: usize,
+    ) -> Self {
         let changeable = crate::hash::changeable(scenario);
         let zob = Zobrist::new(&start.lattice);
-        let gen = Generator::new(Expander::new(scenario, usize::MAX), Order::new(scenario));
+        let mut gen = Generator::new(Expander::new(scenario, usize::MAX), Order::new(scenario));
+        gen.window = window;
+        gen.queue = queue;
         let mut s = Lacam {
             scenario,
             params,

@@ -18,7 +18,7 @@
 
 use crate::order::Order;
 use crate::reach::{self, Reach};
-use crate::successors::{Expander, Successor};
+use crate::successors::{Expander, Successor, Target};
 use rustc_hash::FxHashMap;
 use std::rc::Rc;
 use trellis_core::{Action, Cell, Configuration, Dir, Pose, Robot};
@@ -33,6 +33,16 @@ const PINNED: i64 = 1 << 40;
 pub struct Generator<'a> {
     /// Candidates, targets, the dead-end test and step application.
     pub expander: Expander<'a>,
+    /// Robots are given work among the first `window` times as many voxels
+    /// (and as many cells) of the order as there are live robots: a wider
+    /// window gives more robots work at once, a narrower one keeps the
+    /// work closer to the order's (1 by default).
+    pub window: usize,
+    /// How many empty robots without a voxel of their own may queue behind
+    /// the robot a voxel is given to: walking toward work shortens the
+    /// walk back from the assembly on large structures, and crowds small
+    /// ones (0 or 1).
+    pub queue: usize,
     order: Order,
     /// Ranked candidates per robot (scratch).
     ranked: Vec<Vec<Action>>,
@@ -52,6 +62,10 @@ pub struct Generator<'a> {
     chosen: Vec<Action>,
     /// The order robots are decided in (scratch).
     order_scratch: Vec<usize>,
+    /// The voxels this step's candidate detaches lift and the cells its
+    /// candidate attaches fill: work that a robot standing there pins.
+    pinned_feet: Vec<Cell>,
+    pinned_bodies: Vec<Cell>,
     /// The parking field of the last lattice hash (see [`Generator::parking`]).
     parking: Option<(u64, Rc<Vec<u16>>)>,
 }
@@ -61,6 +75,8 @@ impl<'a> Generator<'a> {
     pub fn new(expander: Expander<'a>, order: Order) -> Self {
         Generator {
             expander,
+            window: 1,
+            queue: 1,
             order,
             ranked: Vec::new(),
             end: Vec::new(),
@@ -73,6 +89,8 @@ impl<'a> Generator<'a> {
             end_feet: Vec::new(),
             chosen: Vec::new(),
             order_scratch: Vec::new(),
+            pinned_feet: Vec::new(),
+            pinned_bodies: Vec::new(),
             parking: None,
         }
     }
@@ -86,8 +104,9 @@ impl<'a> Generator<'a> {
 
     fn guide(&mut self, cfg: &Configuration, lattice_hash: u64) {
         let live = cfg.robots().iter().filter(|r| !r.failed).count().max(1);
+        let k = live.saturating_mul(self.window);
         let plane = self.expander.plane();
-        self.expander.allowed = Some(self.order.workable(&cfg.lattice, lattice_hash, live, &self.expander.dead, plane));
+        self.expander.allowed = Some(self.order.workable(&cfg.lattice, lattice_hash, k, &self.expander.dead, plane));
     }
 
     /// One joint step out of `cfg` (whose changeable cells hash to
@@ -105,7 +124,7 @@ impl<'a> Generator<'a> {
     ) -> Option<Successor> {
         self.guide(cfg, lattice_hash);
         let n = cfg.robots().len();
-        let targets = self.expander.targets(cfg, lattice_hash, reach, false);
+        let targets = self.expander.targets_in_order(cfg, lattice_hash, reach, self.queue);
         let parking = self.parking(cfg, lattice_hash);
         self.rank_all(cfg, &targets, &parking);
         self.end.clear();
@@ -132,14 +151,26 @@ impl<'a> Generator<'a> {
                 return None;
             }
         }
-        // Robots with work go first, in the given order, and robots without
-        // any after them: PIBT decides a robot once, and a parked robot
-        // decided first would stay put in a carrier's way (as an agent at
-        // its goal, it ranks last).
+        // The order robots are decided in: robots with work of their own
+        // first, then those sharing a carrier's cell, then the rest, those
+        // standing on this step's work first; within each, `priority`'s.
+        // PIBT decides a robot once, and a parked robot decided first
+        // would stay put in a carrier's way (as an agent at its goal, it
+        // ranks last).
         let mut order = std::mem::take(&mut self.order_scratch);
         order.clear();
-        order.extend(priority.iter().copied().filter(|&i| targets.get(i).is_some_and(|t| t.is_some())));
-        order.extend(priority.iter().copied().filter(|&i| targets.get(i).is_none_or(|t| t.is_none())));
+        let rank = |i: usize| {
+            let r = &cfg.robots()[i];
+            match &targets[i] {
+                Some(t) if t.own => 0,
+                Some(_) => 1,
+                None if self.pinned_feet.contains(&r.pose.foot) || self.pinned_bodies.contains(&r.body()) => 2,
+                None => 3,
+            }
+        };
+        for group in 0..4 {
+            order.extend(priority.iter().copied().filter(|&i| rank(i) == group));
+        }
         for &i in &order {
             if self.end[i].is_none() && !self.pibt(cfg, i) {
                 let own = cfg.robots()[i].body();
@@ -214,7 +245,7 @@ impl<'a> Generator<'a> {
     /// a robot without a target goes by the `parking` field, waiting first
     /// among equals. Ends that would pin this step's work (a foot on a
     /// voxel to detach, a body in a cell to fill) rank last.
-    fn rank_all(&mut self, cfg: &Configuration, targets: &[Option<Rc<Vec<u16>>>], parking: &[u16]) {
+    fn rank_all(&mut self, cfg: &Configuration, targets: &[Option<Target>], parking: &[u16]) {
         let n = cfg.robots().len();
         self.ranked.resize_with(n, Vec::new);
         for i in 0..n {
@@ -223,8 +254,10 @@ impl<'a> Generator<'a> {
             self.ranked[i] = c;
         }
         // The cells this step's acting robots would work on.
-        let mut pinned_feet = Vec::new();
-        let mut pinned_bodies = Vec::new();
+        let mut pinned_feet = std::mem::take(&mut self.pinned_feet);
+        let mut pinned_bodies = std::mem::take(&mut self.pinned_bodies);
+        pinned_feet.clear();
+        pinned_bodies.clear();
         for (r, c) in cfg.robots().iter().zip(&self.ranked) {
             for a in c {
                 match *a {
@@ -236,7 +269,7 @@ impl<'a> Generator<'a> {
         }
         let l = &cfg.lattice;
         for (i, r) in cfg.robots().iter().enumerate() {
-            let field = targets.get(i).and_then(|t| t.as_deref());
+            let field = targets.get(i).and_then(|t| t.as_ref()).map(|t| t.field.as_slice());
             let score = |a: &Action| -> i64 {
                 let pose = match *a {
                     Action::Move(d) => r.pose.moved(d, l).0,
@@ -252,6 +285,8 @@ impl<'a> Generator<'a> {
             };
             self.ranked[i].sort_by_key(score);
         }
+        self.pinned_feet = pinned_feet;
+        self.pinned_bodies = pinned_bodies;
     }
 
     /// Robot `i` takes its best action that the choices so far allow,

@@ -17,8 +17,12 @@ use trellis_core::{Configuration, RobotAction, Scenario, Stepper};
 /// on the bundled tests it settles well before.
 pub const MAX_PASSES: usize = 100_000;
 
-/// `plan` from `start`, compacted.
-pub fn compact(scenario: &Scenario, start: &Configuration, plan: Plan) -> Plan {
+/// `plan` from `start`, compacted, trying at most `tries` pulls (each two
+/// steps applied to copies of a configuration, so a try costs about the
+/// structure's size): the plan is valid after every pull, and where it is
+/// long and its robots many, a bound on the work keeps compaction from
+/// taking longer than the search.
+pub fn compact(scenario: &Scenario, start: &Configuration, plan: Plan, mut tries: u64) -> Plan {
     let rules = scenario.rules();
     let mut stepper = Stepper::new();
     let mut steps = plan.steps;
@@ -42,6 +46,10 @@ pub fn compact(scenario: &Scenario, start: &Configuration, plan: Plan) -> Plan {
                     k += 1;
                     continue;
                 }
+                if tries == 0 {
+                    break;
+                }
+                tries -= 1;
                 let mut earlier = steps[t - 1].clone();
                 earlier.push(ra);
                 earlier.sort_by_key(|x| x.robot);
@@ -72,7 +80,7 @@ pub fn compact(scenario: &Scenario, start: &Configuration, plan: Plan) -> Plan {
                 t += 1;
             }
         }
-        if !changed {
+        if !changed || tries == 0 {
             break;
         }
     }

@@ -110,6 +110,9 @@ pub struct SearchStats {
     /// Set when the plan is partial: it stops short of the target, for
     /// this reason (a budget ran out; see [`crate::lacam`]).
     pub stopped: Option<String>,
+    /// The costs of the complete plans LaCAM's runs found, in the order
+    /// found (the plan is the cheapest); empty where LaCAM did not run.
+    pub plans: Vec<u64>,
 }
 
 /// The search that made a plan: chosen by the instance's size (see [`search`]).
@@ -141,6 +144,13 @@ impl Engine {
 /// 3^11 for 11 robots, past what an expansion can enumerate
 /// ([`crate::successors::MAX_JOINT_ACTIONS`]).
 pub const LACAM_ROBOTS: usize = 10;
+
+/// From this many live robots, bounded mode also runs LaCAM after its A*
+/// and keeps the shorter plan: PIBT moves every robot in every step, which
+/// a joint search that prunes each robot to its best few actions seldom
+/// does, and on the bundled tests with 3 to 5 robots LaCAM plans shorter;
+/// with one or two, A* (and its exact searches) plans shorter.
+pub const LACAM_FROM: usize = 3;
 
 impl SearchStats {
     /// Expansions per second.
@@ -301,7 +311,8 @@ pub fn search(
     if params.mode == Mode::Exact {
         return exact(scenario, start, params, progress).map(|(p, s)| (p, SearchStats { engine: Engine::Exact, ..s }));
     }
-    if start.robots().iter().filter(|r| !r.failed).count() > LACAM_ROBOTS {
+    let live = start.robots().iter().filter(|r| !r.failed).count();
+    if live > LACAM_ROBOTS {
         return Ok(lacam(scenario, start, params, progress));
     }
     let first = search_once(scenario, start, params, None, progress)?;
@@ -347,26 +358,118 @@ pub fn search(
         // A proven plan wins a tie.
         merge(&mut plan, &mut stats, self::exact(scenario, start, &exact, progress), |new, old| new <= old);
     }
+    if live >= LACAM_FROM {
+        let rest = SearchParams {
+            expansions: params.expansions.map(|b| b.saturating_sub(stats.expanded)),
+            time_limit: left(params, t0),
+            ..params.clone()
+        };
+        let (p, s) = lacam(scenario, start, &rest, progress);
+        stats.plans = s.plans.clone();
+        if s.stopped.is_none() && s.cost < stats.cost {
+            plan = p;
+            stats.cost = s.cost;
+            stats.proven_optimal = false;
+            stats.by_parts = false;
+            stats.engine = Engine::Lacam;
+        }
+        stats.expanded += s.expanded;
+        stats.generated += s.generated;
+        stats.peak_memory = stats.peak_memory.max(s.peak_memory);
+        stats.timed_out |= s.timed_out;
+    }
     stats.wall_ms = t0.elapsed().as_millis() as u64;
     Ok((plan, stats))
 }
 
-/// Bounded mode with many robots: LaCAM, its plan compacted, with the
-/// admissible bound of the start. A budget that runs out gives the partial
-/// plan it reached ([`SearchStats::stopped`] says why).
+/// LaCAM's runs, as (window, queue) of [`crate::pibt::Generator`], in the
+/// order they run; the plan is the shortest complete one (anytime
+/// refinement by restarts). A wider window gives more robots work at once
+/// and plans the cubes of the tests shorter; the plain one is best on
+/// slabs, whose wider windows let robots wander off the order's rows.
+/// Empty robots queueing for work shorten the walks on large structures
+/// and crowd small ones, where some instances plan only without.
+pub const LACAM_RUNS: [(usize, usize); 4] = [(1, 1), (1, 0), (2, 1), (4, 1)];
+
+/// Each run's expansion budget: this many per changeable cell, and
+/// [`LACAM_RUN_BASE`]. A run whose PIBT steps make progress takes about
+/// one expansion per step of its plan, and plans take a few steps per cell
+/// moved; a run whose steps do not grows its constraint trees instead,
+/// which this cuts short so that the other runs get their turn.
+const LACAM_RUN_PER_CELL: u64 = 8;
+const LACAM_RUN_BASE: u64 = 4_096;
+
+/// Pulls tried in compacting one LaCAM plan ([`crate::post_processing`]):
+/// PIBT's steps already move every robot that can, so compaction gains a
+/// few steps, and at hundreds of robots over thousands of steps an
+/// unbounded one would take longer than the search.
+const LACAM_COMPACT_TRIES: u64 = 200_000;
+
+/// LaCAM over [`LACAM_RUNS`], each within its share of the budget, its
+/// plans compacted; where none plans, the first runs again with all the
+/// budget left (LaCAM is complete given the budget). With the admissible
+/// bound of the start. A partial plan says why in
+/// [`SearchStats::stopped`]; [`SearchStats::plans`] lists the complete
+/// plans' costs as they came.
 fn lacam(
     scenario: &Scenario,
     start: &Configuration,
     params: &SearchParams,
     progress: &mut dyn FnMut(&Progress),
 ) -> (Plan, SearchStats) {
-    let (plan, mut stats) = crate::lacam::search(scenario, start, params, progress);
-    let plan = if params.weights.is_unit() { crate::post_processing::compact(scenario, start, plan) } else { plan };
-    stats.cost = plan.steps.iter().map(|s| params.weights.step_cost(s.iter().map(|a| a.action)) as u64).sum();
-    stats.lower_bound =
-        crate::heuristic::start_bound_within(scenario, start, params.weights, params.memory / 2).unwrap_or(0);
-    stats.engine = Engine::Lacam;
-    stats.timed_out = stats.stopped.as_deref().is_some_and(|w| w.contains("out of time"));
+    let t0 = Instant::now();
+    let share = LACAM_RUN_BASE + LACAM_RUN_PER_CELL * crate::hash::changeable(scenario).len() as u64;
+    let mut best: Option<(Plan, SearchStats)> = None;
+    let mut total = SearchStats::default();
+    let runs = LACAM_RUNS.iter().map(|&r| (r, Some(share))).chain([(LACAM_RUNS[0], None)]);
+    for (tuning, cap) in runs {
+        let done = best.as_ref().is_some_and(|(_, b)| b.stopped.is_none());
+        if (cap.is_none() && done) || left(params, t0).is_some_and(|l| l.is_zero()) {
+            break;
+        }
+        let expansions = match cap {
+            Some(c) => Some(budget(params, total.expanded, c)),
+            None => params.expansions.map(|b| b.saturating_sub(total.expanded)),
+        };
+        if expansions == Some(0) {
+            break;
+        }
+        let run = SearchParams { expansions, time_limit: left(params, t0), ..params.clone() };
+        let (plan, mut stats) = crate::lacam::search(scenario, start, &run, tuning, progress);
+        total.expanded += stats.expanded;
+        total.generated += stats.generated;
+        total.peak_memory = total.peak_memory.max(stats.peak_memory);
+        total.timed_out |= stats.stopped.as_deref().is_some_and(|w| w.contains("out of time"));
+        let plan = if params.weights.is_unit() {
+            crate::post_processing::compact(scenario, start, plan, LACAM_COMPACT_TRIES)
+        } else {
+            plan
+        };
+        stats.cost = plan.steps.iter().map(|s| params.weights.step_cost(s.iter().map(|a| a.action)) as u64).sum();
+        let complete = stats.stopped.is_none();
+        if complete {
+            total.plans.push(stats.cost);
+        }
+        let better = match &best {
+            None => true,
+            Some((_, b)) if complete => b.stopped.is_some() || stats.cost < b.cost,
+            // Of partial plans, the last run's: it had the whole budget.
+            Some((_, b)) => b.stopped.is_some() && cap.is_none(),
+        };
+        if better {
+            best = Some((plan, stats));
+        }
+    }
+    let (plan, stats) = best.expect("the first run always runs");
+    let stats = SearchStats {
+        wall_ms: t0.elapsed().as_millis() as u64,
+        lower_bound: crate::heuristic::start_bound_within(scenario, start, params.weights, params.memory / 2)
+            .unwrap_or(0),
+        engine: Engine::Lacam,
+        // A time limit that cut a restart short changed which plan won.
+        timed_out: total.timed_out,
+        ..SearchStats { cost: stats.cost, stopped: stats.stopped, ..total }
+    };
     (plan, stats)
 }
 
@@ -587,7 +690,8 @@ fn by_parts(
         }
         out
     })?;
-    let plan = if params.weights.is_unit() { crate::post_processing::compact(scenario, start, plan) } else { plan };
+    let plan =
+        if params.weights.is_unit() { crate::post_processing::compact(scenario, start, plan, u64::MAX) } else { plan };
     Some((plan, expanded, timed_out))
 }
 

@@ -35,6 +35,21 @@ pub const MAX_JOINT_ACTIONS: usize = 1 << 20;
 /// many to enumerate: each with the robots in another order of priority.
 pub const GREEDY_VARIANTS: usize = 16;
 
+/// A distance field of [`crate::reach`]: moves from each pose to one that
+/// can act on a voxel or cell.
+pub(crate) type Field = Rc<Vec<u16>>;
+type Fields = Vec<Field>;
+
+/// A robot's target for PIBT: the field toward its work, and whether that
+/// work is its own or shared with the robot it was given to.
+#[derive(Clone)]
+pub(crate) struct Target {
+    /// The field.
+    pub field: Field,
+    /// Whether no other robot has it.
+    pub own: bool,
+}
+
 /// One legal joint step and the configuration it leads to.
 pub struct Successor {
     /// One action per robot of the configuration it leaves (in robot
@@ -182,18 +197,11 @@ impl<'a> Expander<'a> {
         cands
     }
 
-    /// Distinct targets for the robots, nearest first in id order: a
-    /// disassembly voxel on the front for an empty robot, an empty assembly
-    /// cell next to the structure for a carrying one; each as the field of
-    /// moves to a pose that can act on it. With `share`, a robot left
-    /// without one of its own shares the nearest; else it has none.
-    pub(crate) fn targets(
-        &self,
-        cfg: &Configuration,
-        lattice_hash: u64,
-        reach: &mut Reach,
-        share: bool,
-    ) -> Vec<Option<Rc<Vec<u16>>>> {
+    /// The fields of moves to a pose that can act on each voxel and cell of
+    /// the fronts: the voxels and cells [`Expander::allowed`] lets robots
+    /// work on, or else every disassembly voxel and assembly cell on the
+    /// structure's surface.
+    fn front_fields(&self, cfg: &Configuration, lattice_hash: u64, reach: &mut Reach) -> (Fields, Fields) {
         let l = &cfg.lattice;
         let mut dfront = Vec::new();
         let mut afront = Vec::new();
@@ -215,11 +223,17 @@ impl<'a> Expander<'a> {
         let field = |reach: &mut Reach, front: &[Cell], goal| -> Vec<_> {
             front.iter().map(|&c| reach.field(l, lattice_hash, c, goal)).collect()
         };
-        let fd = field(reach, &dfront, Goal::Detach);
-        let fa = field(reach, &afront, Goal::Attach);
-        if !share {
-            return Self::targets_in_order(cfg, &fd, &fa);
-        }
+        (field(reach, &dfront, Goal::Detach), field(reach, &afront, Goal::Attach))
+    }
+
+    /// Targets for the robots, nearest first in id order: a disassembly
+    /// voxel on the front for an empty robot, an empty assembly cell next
+    /// to the structure for a carrying one; each as the field of moves to a
+    /// pose that can act on it. A robot left without one of its own shares
+    /// the nearest.
+    pub(crate) fn targets(&self, cfg: &Configuration, lattice_hash: u64, reach: &mut Reach) -> Vec<Option<Field>> {
+        let l = &cfg.lattice;
+        let (fd, fa) = self.front_fields(cfg, lattice_hash, reach);
         let mut taken: Vec<(bool, usize)> = Vec::new();
         cfg.robots()
             .iter()
@@ -229,7 +243,7 @@ impl<'a> Expander<'a> {
                 let best = (0..fields.len())
                     .filter(|k| !taken.contains(&(r.carrying, *k)))
                     .min_by_key(d)
-                    .or_else(|| (0..fields.len()).filter(|_| share || r.carrying).min_by_key(d));
+                    .or_else(|| (0..fields.len()).min_by_key(d));
                 best.map(|k| {
                     taken.push((r.carrying, k));
                     fields[k].clone()
@@ -238,18 +252,30 @@ impl<'a> Expander<'a> {
             .collect()
     }
 
-    /// Distinct targets given in the order of the fronts (the compiler's
-    /// order, where it guides): each voxel, then each cell, to the nearest
-    /// robot left that can reach it, empty for a voxel and carrying for a
-    /// cell. Taken robot by robot instead, the robots nearest to work
-    /// further on in the order take it first, and the work that comes
-    /// first is left for last, stranding a thin rim of voxels that only one
-    /// robot at a time can take apart.
-    fn targets_in_order(cfg: &Configuration, fd: &[Rc<Vec<u16>>], fa: &[Rc<Vec<u16>>]) -> Vec<Option<Rc<Vec<u16>>>> {
+    /// Targets given in the order of the fronts (the compiler's order,
+    /// where it guides): each voxel, then each cell, to the nearest robot
+    /// left that can reach it, empty for a voxel and carrying for a cell.
+    /// Taken robot by robot instead, the robots nearest to work further on
+    /// in the order take it first, and the work that comes first is left
+    /// for last, stranding a thin rim of voxels that only one robot at a
+    /// time can take apart. A robot left without work of its own shares
+    /// the nearest, so that it walks toward the work and queues there
+    /// rather than wait where it stands: a carrying one any cell, an empty
+    /// one a voxel that fewer than `queue` others share. The others
+    /// have none, and park: many more empty robots than voxels crowd onto
+    /// the work and pin it under their feet.
+    pub(crate) fn targets_in_order(
+        &self,
+        cfg: &Configuration,
+        lattice_hash: u64,
+        reach: &mut Reach,
+        queue: usize,
+    ) -> Vec<Option<Target>> {
+        let (fd, fa) = self.front_fields(cfg, lattice_hash, reach);
         let l = &cfg.lattice;
         let robots = cfg.robots();
-        let mut out: Vec<Option<Rc<Vec<u16>>>> = vec![None; robots.len()];
-        for (fields, carrying) in [(fd, false), (fa, true)] {
+        let mut out: Vec<Option<Target>> = vec![None; robots.len()];
+        for (fields, carrying) in [(&fd, false), (&fa, true)] {
             for f in fields {
                 let nearest = (0..robots.len())
                     .filter(|&i| out[i].is_none() && robots[i].carrying == carrying && !robots[i].failed)
@@ -257,9 +283,28 @@ impl<'a> Expander<'a> {
                     .filter(|&(d, _)| d != reach::UNREACHABLE)
                     .min();
                 if let Some((_, i)) = nearest {
-                    out[i] = Some(f.clone());
+                    out[i] = Some(Target { field: f.clone(), own: true });
                 }
             }
+        }
+        let mut queued = vec![0usize; fd.len()];
+        for (i, r) in robots.iter().enumerate() {
+            if out[i].is_some() || r.failed {
+                continue;
+            }
+            let d = |f: &Field| reach::at(f, l, r.pose);
+            let nearest = if r.carrying {
+                fa.iter().filter(|f| d(f) != reach::UNREACHABLE).min_by_key(|f| d(f))
+            } else {
+                let k = (0..fd.len())
+                    .filter(|&k| queued[k] < queue && d(&fd[k]) != reach::UNREACHABLE)
+                    .min_by_key(|&k| d(&fd[k]));
+                k.map(|k| {
+                    queued[k] += 1;
+                    &fd[k]
+                })
+            };
+            out[i] = nearest.map(|f| Target { field: f.clone(), own: false });
         }
         out
     }
@@ -291,7 +336,7 @@ impl<'a> Expander<'a> {
         // `branch` per robot, but never fewer than the product allows.
         let product: f64 = per.iter().map(|p| p.len() as f64).product();
         if self.branch < usize::MAX && product > MAX_JOINT as f64 {
-            let targets = self.targets(cfg, lattice_hash, reach, true);
+            let targets = self.targets(cfg, lattice_hash, reach);
             let keep = ((MAX_JOINT as f64).powf(1.0 / n as f64).floor() as usize).max(self.branch);
             per = per
                 .into_iter()

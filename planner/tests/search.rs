@@ -199,7 +199,7 @@ fn compaction_keeps_plans_valid_and_takes_out_the_waits() {
     }
     assert!(spread.len() > plan.len(), "the test needs a spread-out plan");
     let start = s.configuration();
-    let compacted = compact(&s, &start, Plan { steps: spread.clone() }).steps;
+    let compacted = compact(&s, &start, Plan { steps: spread.clone() }, u64::MAX).steps;
     let mut c = start.clone();
     for step in &compacted {
         stepper.apply(&mut c, &rules, step, &[]).expect("every compacted step is legal");

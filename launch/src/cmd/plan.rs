@@ -59,7 +59,7 @@ pub fn run(a: &PlanCmd) -> anyhow::Result<ExitCode> {
     let peak = exec.searches.iter().map(|s| s.peak_memory).max().unwrap_or(0);
     println!(
         "{}: {} in {} steps (distance {}, {} detaches, {} attaches, {} waits); {} search{} ({} replan{}), {} nodes expanded \
-         ({} generated) at {:.0} nodes/s, peak search memory {:.1} MiB; first plan by {}, cost {}{} against a lower bound of {} ({}); trace {}",
+         ({} generated) at {:.0} nodes/s, peak search memory {:.1} MiB; plan by {}, cost {}{}{} against a lower bound of {} ({}); trace {}",
         s.name,
         if summary.complete { "complete" } else { "NOT complete" },
         summary.makespan,
@@ -78,6 +78,7 @@ pub fn run(a: &PlanCmd) -> anyhow::Result<ExitCode> {
         first.engine.name(),
         first.cost,
         if first.by_parts { " (by parts)" } else { "" },
+        restarts(&first.plans),
         first.lower_bound,
         if first.proven_optimal { "proven optimal" } else { "not proven optimal" },
         a.output.display(),
@@ -93,4 +94,14 @@ pub fn run(a: &PlanCmd) -> anyhow::Result<ExitCode> {
         return Ok(ExitCode::FAILURE);
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// LaCAM's complete plans in the order its restarts found them, where
+/// there was more than one: how the anytime refinement went.
+fn restarts(plans: &[u64]) -> String {
+    if plans.len() < 2 {
+        return String::new();
+    }
+    let costs: Vec<String> = plans.iter().map(u64::to_string).collect();
+    format!(" (LaCAM's restarts planned {})", costs.join(", "))
 }
