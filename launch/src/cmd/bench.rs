@@ -79,6 +79,10 @@ pub struct BenchPlanner {
     /// Exact mode (A* with the admissible bound) instead of bounded.
     #[arg(long)]
     pub exact: bool,
+    /// Also the scale scenarios: the bundled 60-robot slab and a 40 x 40 x 4
+    /// slab shifted by 10 with 200 robots (placement seed 0).
+    #[arg(long)]
+    pub scale: bool,
 }
 
 /// Runs the subcommand.
@@ -181,12 +185,18 @@ fn bench_planner(a: &BenchPlanner) -> anyhow::Result<ExitCode> {
     if files.is_empty() {
         return Err(anyhow!("no scenarios: give some, or run from the repository root"));
     }
+    let mut scenarios = files.iter().map(|f| trellis_core::Scenario::load(f)).collect::<Result<Vec<_>, _>>()?;
+    if a.scale {
+        scenarios.push(trellis_core::Scenario::load(std::path::Path::new("scenarios/slab-shift-60robots.toml"))?);
+        scenarios.push(translation("slab-40x40x4-200robots", [40, 40, 4], 10, 200)?);
+    }
     println!(
-        "| scenario | complete | makespan | distance | expanded | nodes/s | peak MiB | wall s | makespan / lower bound | proven optimal |"
+        "| scenario | robots | complete | makespan | distance | expanded | nodes/s | search MiB | peak RSS MiB | wall s | \
+         makespan / lower bound | plan by | proven optimal |"
     );
-    println!("|---|---|---:|---:|---:|---:|---:|---:|---:|---|");
-    for f in &files {
-        let s = trellis_core::Scenario::load(f)?;
+    println!("|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---|");
+    for s in &scenarios {
+        reset_peak_rss();
         let search = SearchParams {
             mode: if a.exact { Mode::Exact } else { Mode::Bounded { expand_limit: a.expand_limit } },
             time_limit: Some(Duration::from_secs_f64(a.time_limit)),
@@ -201,16 +211,19 @@ fn bench_planner(a: &BenchPlanner) -> anyhow::Result<ExitCode> {
                 let st = &x.searches[0];
                 let nps = st.expanded as f64 / (st.wall_ms.max(1) as f64 / 1e3);
                 println!(
-                    "| {} | {} | {} | {} | {} | {:.0} | {:.1} | {:.2} | {:.2} | {} |",
+                    "| {} | {} | {} | {} | {} | {} | {:.0} | {:.1} | {:.1} | {:.2} | {:.2} | {} | {} |",
                     s.name,
+                    s.robots.len(),
                     x.summary.complete,
                     x.summary.makespan,
                     x.summary.distance,
                     st.expanded,
                     nps,
                     st.peak_memory as f64 / 1048576.0,
+                    peak_rss_kib() as f64 / 1024.0,
                     wall,
                     x.summary.makespan as f64 / st.lower_bound.max(1) as f64,
+                    st.engine.name(),
                     if st.proven_optimal { "yes" } else { "no" },
                 );
             }
@@ -218,15 +231,34 @@ fn bench_planner(a: &BenchPlanner) -> anyhow::Result<ExitCode> {
             // ran out of time too.
             Err(e @ trellis_planner::SearchError::Time { expanded, .. }) => {
                 println!(
-                    "| {} | no plan: {e} | | | {expanded} | {:.0} | | {wall:.2} | | |",
+                    "| {} | {} | no plan: {e} | | | {expanded} | {:.0} | | | {wall:.2} | | | |",
                     s.name,
+                    s.robots.len(),
                     expanded as f64 / wall
                 )
             }
-            Err(e) => println!("| {} | no plan: {e} | | | | | | {wall:.2} | | |", s.name),
+            Err(e) => println!("| {} | {} | no plan: {e} | | | | | | | {wall:.2} | | | |", s.name, s.robots.len()),
         }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Resets this process's peak resident memory (Linux: `clear_refs` 5), so
+/// that each scenario's row reports its own; where it cannot, the peak is
+/// the process's so far.
+fn reset_peak_rss() {
+    let _ = std::fs::write("/proc/self/clear_refs", "5");
+}
+
+/// This process's peak resident memory since the last reset, from /proc (0
+/// where there is none).
+fn peak_rss_kib() -> u64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines().find(|l| l.starts_with("VmHWM:")).and_then(|l| l.split_whitespace().nth(1)?.parse().ok())
+        })
+        .unwrap_or(0)
 }
 
 /// A box of `size` cells translated by `by` along x, with `robots` robots
