@@ -204,7 +204,7 @@ fn bench_planner(a: &BenchPlanner) -> anyhow::Result<ExitCode> {
         };
         let params = ExecParams { search, failures: Default::default(), seed: 0, window: None, max_steps: 100_000 };
         let t0 = Instant::now();
-        let r = execute(&s, &params, &mut |_| {});
+        let r = execute(s, &params, &mut |_| {});
         let wall = t0.elapsed().as_secs_f64();
         match r {
             Ok(x) => {
