@@ -427,3 +427,24 @@ fn acting(start: &Configuration, actions: &[trellis_core::Action]) -> Vec<RobotA
     let robots = start.robots().iter().zip(actions).filter(|(_, a)| **a != trellis_core::Action::Wait);
     robots.map(|(r, a)| RobotAction::new(r.id, *a)).collect()
 }
+
+#[test]
+fn lacam_plans_shape_d_with_24_robots_to_the_target_in_legal_steps() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/d-cube-translation.toml");
+    let s = Scenario::load(&path).unwrap().with_random_robots(24, 0).unwrap();
+    let start = s.configuration();
+    // One run (window 1, one empty robot queueing a voxel), within a
+    // budget far above the few hundred visits a plan takes.
+    let params = SearchParams { expansions: Some(20_000), ..Default::default() };
+    let (plan, stats) = trellis_planner::lacam::search(&s, &start, &params, (1, 1), &mut |_| {});
+    assert_eq!(stats.stopped, None, "LaCAM planned");
+    let mut cfg = start.clone();
+    let mut stepper = Stepper::new();
+    for (t, step) in plan.steps.iter().enumerate() {
+        stepper.apply(&mut cfg, &s.rules(), step, &[]).unwrap_or_else(|e| panic!("step {t}: {e}"));
+    }
+    assert!(cfg.is_complete(&s.target), "the plan reaches the target");
+    // PIBT moves the robots together: far fewer steps than one robot at a
+    // time would take (each of the 144 voxels costs a detach and an attach).
+    assert!(plan.steps.len() < 2 * 144, "{} steps", plan.steps.len());
+}
