@@ -34,9 +34,21 @@ pub enum Goal {
     Attach,
 }
 
+/// No pose: an unused slot of [`Graph`].
+const NONE: u32 = u32::MAX;
+
+/// The pose graph of one lattice: per pose index, the poses one move away
+/// (up to four, [`NONE`] filling the rest). Every field over the lattice
+/// walks it, so its moves are resolved once a lattice rather than once a
+/// field: with a field per robot's target, resolving them in each search
+/// took most of a joint step's time.
+type Graph = Vec<[u32; 4]>;
+
 /// The cached distance fields of one search.
 pub struct Reach {
     plane: Option<Plane>,
+    /// The pose graph of the last lattice, by its hash.
+    graph: Option<(u64, Graph)>,
     fields: FxHashMap<(u64, Cell, Goal), Rc<Vec<u16>>>,
     queue: VecDeque<u32>,
     bytes: usize,
@@ -74,12 +86,38 @@ impl Reach {
     /// Fields for a scenario with `plane` (2 degrees of freedom) or none,
     /// holding at most about `cap_bytes` before the cache starts over.
     pub fn new(plane: Option<Plane>, cap_bytes: usize) -> Self {
-        Reach { plane, fields: FxHashMap::default(), queue: VecDeque::new(), bytes: 0, cap_bytes }
+        Reach { plane, graph: None, fields: FxHashMap::default(), queue: VecDeque::new(), bytes: 0, cap_bytes }
     }
 
-    /// Bytes held by the cache.
+    /// Bytes held by the cache and the pose graph.
     pub fn bytes(&self) -> usize {
-        self.bytes
+        self.bytes + self.graph.as_ref().map_or(0, |(_, g)| g.capacity() * std::mem::size_of::<[u32; 4]>())
+    }
+
+    /// The pose graph of `l` (whose changeable cells hash to `lattice_hash`),
+    /// built where the last one was of another lattice: over the valid
+    /// poses only, since moves keep a pose valid and every field starts
+    /// from valid poses.
+    fn graph(&mut self, l: &Lattice, lattice_hash: u64) -> &Graph {
+        if self.graph.as_ref().is_none_or(|(h, _)| *h != lattice_hash) {
+            let mut g = self.graph.take().map(|(_, g)| g).unwrap_or_default();
+            g.clear();
+            g.resize(l.capacity() * 6, [NONE; 4]);
+            for c in l.iter() {
+                for n in Dir::ALL {
+                    let p = Pose::new(c, n);
+                    if !p.is_valid_in(l) || !l.bounds().contains(p.body()) {
+                        continue;
+                    }
+                    let Some(i) = pose_index(l, p) else { continue };
+                    for (k, q) in neighbours(l, self.plane, p).enumerate() {
+                        g[i][k] = pose_index(l, q).map_or(NONE, |j| j as u32);
+                    }
+                }
+            }
+            self.graph = Some((lattice_hash, g));
+        }
+        &self.graph.as_ref().expect("just built").1
     }
 
     /// The field of `goal` on `c` in `l` (whose changeable cells hash to `lattice_hash`).
@@ -97,19 +135,18 @@ impl Reach {
                 }
             }
         }
-        while let Some(i) = self.queue.pop_front() {
-            let i = i as usize;
-            let p = Pose::new(l.cell_of(i / 6), Dir::from_index(i % 6));
-            let k = dist[i] + 1;
-            for q in neighbours(l, self.plane, p) {
-                if let Some(j) = pose_index(l, q) {
-                    if dist[j] == UNREACHABLE {
-                        dist[j] = k;
-                        self.queue.push_back(j as u32);
-                    }
+        let mut queue = std::mem::take(&mut self.queue);
+        let graph = self.graph(l, lattice_hash);
+        while let Some(i) = queue.pop_front() {
+            let k = dist[i as usize] + 1;
+            for &j in &graph[i as usize] {
+                if j != NONE && dist[j as usize] == UNREACHABLE {
+                    dist[j as usize] = k;
+                    queue.push_back(j);
                 }
             }
         }
+        self.queue = queue;
         let size = dist.len() * 2 + 64;
         if self.bytes + size > self.cap_bytes {
             self.fields.clear();
