@@ -90,18 +90,23 @@ impl Order {
         n
     }
 
-    /// As [`Order::next`], but only voxels and cells that some pose of `l`
-    /// can act on now (a voxel with a face to lift it from, a cell beside
-    /// the structure with room above it): the first `k` such voxels in the
-    /// order, and those of the first `k` cells. Robots given work that no pose can do yet only stand by it,
-    /// which at scale leaves most of them idle.
+    /// As [`Order::next`], but among the first `k` voxels and the first `k`
+    /// cells still to do in the order, only those that some pose of `l` can
+    /// act on now (a voxel with a face to lift it from, a cell beside the
+    /// structure with room above it) and that keep the dry run's ways open
+    /// (`trellis_compiler::way`). Robots given work that no pose can do yet
+    /// only stand by it, which at scale leaves most of them idle; work taken
+    /// further on in the order than its first `k` leaves the early work as
+    /// thin rims and sealed cells.
     pub fn workable(&self, l: &Lattice, lattice_hash: u64, k: usize, dead: &DeadEnds, plane: Option<Plane>) -> Next {
         if let Some(n) = self.workable.borrow().get(&lattice_hash) {
             return n.clone();
         }
         let can = |c: Cell, goal| !acting_poses(l, plane, c, goal).is_empty();
         // The ways' rules keep the dry run's way of the work still to do
-        // open, so that work done in any order can always be finished.
+        // open, so that work done in any order can always be finished: a
+        // voxel is not removed while it is the foot of such a way, a cell
+        // not filled while it is the body or lifting cell of one.
         let pending = |x: Cell| {
             if l.contains(x) {
                 self.removing.contains(&x)
@@ -110,8 +115,6 @@ impl Order {
             }
         };
         let way = |x: Cell| self.via.get(&x).copied();
-        // A voxel is not removed while it is the foot of such a way, a cell
-        // not filled while it is the body or lifting cell of one.
         let removable = |c: Cell| {
             let mut e = l.clone();
             e.remove(c);

@@ -9,10 +9,11 @@
 //! ([`crate::reach`]) of the voxel or cell the targets give it.
 //!
 //! The pairwise rules (one robot a cell, no swaps, one action a cell, no
-//! attach into a robot's body cell and no detach under a robot's foot, in
-//! the step's start or its end) hold by construction; the rest (connectivity, footholds of robots beside a
-//! detach or an attach) are checked by the core's step rules, and a robot
-//! the broken rule names waits (`Expander::apply_repaired`). Robots that
+//! attach into a robot's body cell and no detach under a robot's foot, at
+//! the step's start or its end) hold by construction; the rest
+//! (connectivity, footholds of robots beside a detach or an attach) are
+//! checked by the core's step rules, and a robot the broken rule names
+//! waits (`Expander::apply_repaired`). Robots that
 //! stand where a voxel is to be detached or attached this step rank the
 //! moves that leave it first, so that the work is not pinned under them.
 
@@ -152,7 +153,7 @@ impl<'a> Generator<'a> {
             }
         }
         // The order robots are decided in: robots with work of their own
-        // first, then those sharing a carrier's cell, then the rest, those
+        // first, then those sharing work, then the rest, those
         // standing on this step's work first; within each, `priority`'s.
         // PIBT decides a robot once, and a parked robot decided first
         // would stay put in a carrier's way (as an agent at its goal, it
