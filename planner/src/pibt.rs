@@ -54,9 +54,6 @@ pub struct Generator<'a> {
     occupant: FxHashMap<Cell, usize>,
     /// Cells detached from, attached to or cleared in this step.
     touched: Vec<Cell>,
-    /// The voxels detached and the cells attached so far in this step.
-    detached: Vec<Cell>,
-    attached: Vec<Cell>,
     /// Every robot's foot now, and the end feet chosen so far.
     feet: Vec<Cell>,
     end_feet: Vec<Cell>,
@@ -84,8 +81,6 @@ impl<'a> Generator<'a> {
             reserved: FxHashMap::default(),
             occupant: FxHashMap::default(),
             touched: Vec::new(),
-            detached: Vec::new(),
-            attached: Vec::new(),
             feet: Vec::new(),
             end_feet: Vec::new(),
             chosen: Vec::new(),
@@ -132,8 +127,6 @@ impl<'a> Generator<'a> {
         self.end.resize(n, None);
         self.reserved.clear();
         self.touched.clear();
-        self.detached.clear();
-        self.attached.clear();
         self.end_feet.clear();
         self.feet.clear();
         self.feet.extend(cfg.robots().iter().map(|r| r.pose.foot));
@@ -160,18 +153,17 @@ impl<'a> Generator<'a> {
         // ranks last).
         let mut order = std::mem::take(&mut self.order_scratch);
         order.clear();
-        let rank = |i: usize| {
+        order.extend_from_slice(priority);
+        // A stable sort: `priority` holds within each group.
+        order.sort_by_cached_key(|&i| {
             let r = &cfg.robots()[i];
             match &targets[i] {
-                Some(t) if t.own => 0,
+                Some(t) if t.own => 0u8,
                 Some(_) => 1,
                 None if self.pinned_feet.contains(&r.pose.foot) || self.pinned_bodies.contains(&r.body()) => 2,
                 None => 3,
             }
-        };
-        for group in 0..4 {
-            order.extend(priority.iter().copied().filter(|&i| rank(i) == group));
-        }
+        });
         for &i in &order {
             if self.end[i].is_none() && !self.pibt(cfg, i) {
                 let own = cfg.robots()[i].body();
@@ -365,7 +357,10 @@ impl<'a> Generator<'a> {
         }
         // Rules 5 and 6: no attach into a body cell, no detach under a
         // foot, in S or in E; so neither a robot's work where another
-        // stands or ends, nor a robot's end on work chosen before it.
+        // stands or ends, nor a robot's end on work chosen before it. A
+        // touched cell under an end foot was detached (feet stand on
+        // voxels), and one at an end body was attached (a cleared robot's
+        // cell is reserved by its wait).
         let end_foot = Self::end_foot(cfg, r, a);
         let blocked = match a {
             Action::Detach(d) => {
@@ -376,15 +371,10 @@ impl<'a> Generator<'a> {
                 let c = r.pose.foot.step(d);
                 self.occupant.contains_key(&c) || self.reserved.contains_key(&c)
             }
-            _ => self.detached.contains(&end_foot) || self.attached.contains(&end),
+            _ => self.touched.contains(&end_foot) || self.touched.contains(&end),
         };
         if blocked {
             return false;
-        }
-        match a {
-            Action::Detach(d) => self.detached.push(r.pose.foot.step(d)),
-            Action::Attach(d) => self.attached.push(r.pose.foot.step(d)),
-            _ => {}
         }
         self.end_feet.push(end_foot);
         self.touched.extend(touch);
@@ -402,11 +392,6 @@ impl<'a> Generator<'a> {
         let foot = Self::end_foot(cfg, r, a);
         if let Some(k) = self.end_feet.iter().rposition(|&c| c == foot) {
             self.end_feet.swap_remove(k);
-        }
-        match a {
-            Action::Detach(d) => self.detached.retain(|&c| c != r.pose.foot.step(d)),
-            Action::Attach(d) => self.attached.retain(|&c| c != r.pose.foot.step(d)),
-            _ => {}
         }
         if let Some(t) = Self::touch_of(cfg, r, a) {
             if let Some(k) = self.touched.iter().rposition(|&c| c == t) {

@@ -365,18 +365,14 @@ pub fn search(
             ..params.clone()
         };
         let (p, s) = lacam(scenario, start, &rest, progress);
+        let complete = s.stopped.is_none();
+        let before = stats.cost;
         stats.plans = s.plans.clone();
-        if s.stopped.is_none() && s.cost < stats.cost {
-            plan = p;
-            stats.cost = s.cost;
-            stats.proven_optimal = false;
-            stats.by_parts = false;
+        stats.timed_out |= s.timed_out;
+        merge(&mut plan, &mut stats, Ok((p, s)), |new, old| complete && new < old);
+        if stats.cost < before {
             stats.engine = Engine::Lacam;
         }
-        stats.expanded += s.expanded;
-        stats.generated += s.generated;
-        stats.peak_memory = stats.peak_memory.max(s.peak_memory);
-        stats.timed_out |= s.timed_out;
     }
     stats.wall_ms = t0.elapsed().as_millis() as u64;
     Ok((plan, stats))

@@ -253,12 +253,7 @@ fn reset_peak_rss() {
 /// This process's peak resident memory since the last reset, from /proc (0
 /// where there is none).
 fn peak_rss_kib() -> u64 {
-    std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|s| {
-            s.lines().find(|l| l.starts_with("VmHWM:")).and_then(|l| l.split_whitespace().nth(1)?.parse().ok())
-        })
-        .unwrap_or(0)
+    super::status_kib("self", "VmHWM:")
 }
 
 /// A box of `size` cells translated by `by` along x, with `robots` robots

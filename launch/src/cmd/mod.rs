@@ -33,10 +33,14 @@ pub fn spinner(quiet: bool) -> Option<indicatif::ProgressBar> {
 
 /// Resident memory of a process, from /proc (0 where there is none).
 pub(crate) fn rss_kib(pid: u32) -> u64 {
-    std::fs::read_to_string(format!("/proc/{pid}/status"))
+    status_kib(&pid.to_string(), "VmRSS:")
+}
+
+/// Field `key` (in KiB) of `/proc/<who>/status`, `who` a pid or `self`
+/// (0 where there is none).
+pub(crate) fn status_kib(who: &str, key: &str) -> u64 {
+    std::fs::read_to_string(format!("/proc/{who}/status"))
         .ok()
-        .and_then(|s| {
-            s.lines().find(|l| l.starts_with("VmRSS:")).and_then(|l| l.split_whitespace().nth(1)?.parse().ok())
-        })
+        .and_then(|s| s.lines().find(|l| l.starts_with(key)).and_then(|l| l.split_whitespace().nth(1)?.parse().ok()))
         .unwrap_or(0)
 }
