@@ -47,8 +47,9 @@ fn a_search_past_its_memory_budget_stops_within_it_and_writes_a_valid_partial_tr
     let vout = String::from_utf8_lossy(&v.stdout);
     assert!(v.status.success(), "{vout}{}", String::from_utf8_lossy(&v.stderr));
     assert!(vout.contains("matches the trace's summary line"), "{vout}");
-    // The partial plan did some of the work.
+    // The partial plan did some of the work: a step of it detaches a voxel.
     let text = std::fs::read_to_string(&trace).unwrap();
-    assert!(text.contains("detach"), "the partial plan detaches voxels");
+    let detaches = text.lines().filter(|l| l.starts_with("{\"t\":") && l.contains("\"op\":\"detach\"")).count();
+    assert!(detaches > 0, "no step of the partial plan detaches a voxel");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -17,7 +17,7 @@
 //! (a few kilobytes at the scale it is for; a replay would cost a whole
 //! plan's steps a visit). Every structure that grows is counted against
 //! the memory budget; when a budget ends the search, the plan to the node
-//! that left the fewest cells wrong comes back as a partial plan.
+//! that left the least work comes back as a partial plan.
 
 use crate::hash::Zobrist;
 use crate::order::Order;
@@ -45,7 +45,7 @@ struct Node {
     priority: Vec<usize>,
     /// The low-level tree's open constraints.
     tree: VecDeque<Constraint>,
-    /// Cells still wrong (to fill or to empty) and voxels carried.
+    /// The work left ([`Lacam::wrong`]).
     wrong: u32,
 }
 
@@ -84,8 +84,8 @@ impl Node {
 /// compiler's order as there are live robots ([`Generator::window`]), and
 /// up to `queue` empty robots queueing for each voxel ([`Generator::queue`]).
 /// When a budget (memory, expansions, time) runs out, or every node's tree
-/// is exhausted, the plan is the partial plan to the node with the fewest
-/// cells wrong, and [`SearchStats::stopped`] says why.
+/// is exhausted, the plan is the partial plan to the node with the least
+/// work left, and [`SearchStats::stopped`] says why.
 pub fn search(
     scenario: &Scenario,
     start: &Configuration,
@@ -145,10 +145,14 @@ impl<'a> Lacam<'a> {
         s
     }
 
+    /// The work left: two for each cell still wrong (to fill or to empty)
+    /// and one for each voxel carried, so that a detach (one cell right, one
+    /// voxel carried) counts as progress as well as an attach; zero only at
+    /// the target.
     fn wrong(&self, cfg: &Configuration) -> u32 {
         let l = &cfg.lattice;
         let cells = self.changeable.iter().filter(|&&c| l.contains(c) != self.scenario.target.contains(c)).count();
-        (cells + cfg.carried()) as u32
+        (2 * cells + cfg.carried()) as u32
     }
 
     /// Adds a node (its tree holding the empty constraint) and returns its id.

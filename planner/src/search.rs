@@ -430,7 +430,10 @@ fn lacam(
         if expansions == Some(0) {
             break;
         }
-        let run = SearchParams { expansions, time_limit: left(params, t0), ..params.clone() };
+        // What earlier runs held comes off: the allocator may keep the
+        // blocks they freed, and a run's budget is the process's.
+        let memory = params.memory.saturating_sub(total.peak_memory);
+        let run = SearchParams { expansions, memory, time_limit: left(params, t0), ..params.clone() };
         let (plan, mut stats) = crate::lacam::search(scenario, start, &run, tuning, progress);
         total.expanded += stats.expanded;
         total.generated += stats.generated;

@@ -17,8 +17,10 @@ pub fn run(a: &PlanCmd) -> anyhow::Result<ExitCode> {
         weights: a.weights,
         // The budget is the whole process's: what it holds before the
         // search (the scenario, the program) comes off it, and a sixteenth
-        // for what the allocator keeps of blocks the search has freed.
-        memory: a.memory.saturating_sub(super::rss_kib(std::process::id()) as usize * 1024 + a.memory / 16),
+        // for what the allocator keeps of blocks the search has freed. The
+        // holding is rounded up to whole 8 MiB, so that a few pages more or
+        // less at the start do not change the budget, and with it the plan.
+        memory: a.memory.saturating_sub(held_before_search() + a.memory / 16),
         branch: a.branch,
         weight: a.greedy_weight,
         suboptimality: a.suboptimality,
@@ -104,4 +106,10 @@ fn restarts(plans: &[u64]) -> String {
     }
     let costs: Vec<String> = plans.iter().map(u64::to_string).collect();
     format!(" (LaCAM's restarts planned {})", costs.join(", "))
+}
+
+/// The process's resident memory, rounded up to a multiple of 8 MiB.
+fn held_before_search() -> usize {
+    const QUANTUM: usize = 8 << 20;
+    (super::rss_kib(std::process::id()) as usize * 1024).div_ceil(QUANTUM) * QUANTUM
 }
