@@ -42,7 +42,8 @@ pub struct SimParams {
     pub comm_radius: i32,
     /// Robots that fail at the start of a given step, as (robot, step): in
     /// one process, what killing the robot's agent is to a swarm of
-    /// processes (`trellis simulate --kill`; a process run kills for real).
+    /// processes (`trellis simulate --kill`; a process run kills for real):
+    /// the robot says nothing in that step's round 1, and fails in it.
     pub kills: Vec<(RobotId, u64)>,
 }
 
@@ -152,19 +153,28 @@ pub fn simulate(
         let msgs = auth.views();
         let said: Vec<(Proposal, Digest)> =
             crate::parallel::zip_map(&msgs, &mut minds, |m, mind| mind.propose(m, map, &work));
-        let intents: Vec<(RobotId, Action)> = ids.iter().zip(&said).map(|(&id, s)| (id, s.0.first())).collect();
+        // A robot killed at this step is an agent gone when its view came:
+        // it says nothing in round 1, so no neighbour hears its intent or
+        // its digest (as in a process run).
+        let t_next = auth.t() + 1;
+        let mut lost: Vec<RobotId> = p.kills.iter().filter(|k| k.1 == t_next).map(|k| k.0).collect();
+        // In id order, as a server records the agents it lost.
+        lost.sort_unstable();
+        let intents: Vec<(RobotId, Action)> =
+            ids.iter().zip(&said).filter(|(id, _)| !lost.contains(id)).map(|(&id, s)| (id, s.0.first())).collect();
         let pairs: Vec<(&ViewMsg, &Proposal)> = msgs.iter().zip(said.iter().map(|s| &s.0)).collect();
         let finals: Vec<Action> = crate::parallel::map(&pairs, |_, (m, pr)| {
             let local: Vec<(RobotId, Action)> = m
                 .view
                 .robots
                 .iter()
-                .filter_map(|o| intents.binary_search_by_key(&o.id, |x| x.0).ok().map(|k| intents[k]))
+                // A robot not heard is taken to wait, as an agent takes it.
+                .map(|o| intents.binary_search_by_key(&o.id, |x| x.0).map_or((o.id, Action::Wait), |k| intents[k]))
                 .collect();
             policy::resolve(&m.view, pr, &local)
         });
         gossip.count(&said);
-        deliver(&msgs, &said, &ids, &mut minds, map, &work);
+        deliver(&msgs, &said, &ids, &lost, &mut minds, map, &work);
         let requested: Vec<RobotAction> = ids
             .iter()
             .zip(&finals)
@@ -172,8 +182,6 @@ pub fn simulate(
             .map(|(&id, &a)| RobotAction::new(id, a))
             .collect();
         let before: Vec<trellis_core::Robot> = auth.configuration().robots().to_vec();
-        let t_next = auth.t() + 1;
-        let lost: Vec<RobotId> = p.kills.iter().filter(|k| k.1 == t_next).map(|k| k.0).collect();
         let rec = auth.commit_with(&requested, &lost).0;
         let t = rec.t;
         let after = auth.configuration().robots();
@@ -209,17 +217,19 @@ pub fn simulate(
 }
 
 /// Round 1's digests to the robots that hear them, as an agent hears them:
-/// from the robots its message says are in range, in id order.
+/// from the robots its message says are in range, in id order, but the
+/// `silent` ones.
 fn deliver(
     msgs: &[ViewMsg],
     said: &[(Proposal, Digest)],
     ids: &[RobotId],
+    silent: &[RobotId],
     minds: &mut [Mind],
     map: &GradientMap,
     work: &WorkList,
 ) {
     crate::parallel::zip_map(msgs, minds, |m, mind| {
-        for &o in &m.hears {
+        for &o in m.hears.iter().filter(|o| !silent.contains(o)) {
             if let Ok(k) = ids.binary_search(&o) {
                 // Digests built by this process's own minds are within the caps.
                 let _ = mind.hear(m, o, said[k].1.clone(), map, work);

@@ -154,6 +154,45 @@ fn killing_an_agent_in_the_way_of_work_at_step_20_still_completes_and_the_swarm_
     }
 }
 
+/// The robots each trace records failing, as (step, robot), in its order.
+fn failures(lines: &[String]) -> Vec<(u64, u64)> {
+    let mut out = Vec::new();
+    for l in lines {
+        let v: serde_json::Value = serde_json::from_str(l).unwrap();
+        for e in v["events"].as_array().into_iter().flatten().filter(|e| e["kind"] == "robot_failed") {
+            out.push((v["t"].as_u64().unwrap(), e["robot"].as_u64().unwrap()));
+        }
+    }
+    out
+}
+
+#[test]
+fn killed_agents_among_32_say_nothing_in_their_last_step_as_the_simulators_killed_robots() {
+    let dir = scratch("kills-32");
+    let (run, sim) = (dir.join("run.jsonl"), dir.join("sim.jsonl"));
+    // Two crowded steps of test4 with 32 robots: the victims' neighbours
+    // resolve their moves without the victims' word.
+    let out = trellis()
+        .args(["run", TEST4, "--agents", "32", "--seed", "0", "--kill", "6@12,4@14", "-q", "-o"])
+        .arg(&run)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "trellis run: {}", String::from_utf8_lossy(&out.stderr));
+    validate(&run);
+    let lines = steps(&run);
+    let failed = failures(&lines);
+    assert_eq!(failed.len(), 2, "two failures: {failed:?}");
+    // Killed in the simulator at the steps the server recorded.
+    let kills: Vec<String> = failed.iter().map(|(t, r)| format!("{r}@{t}")).collect();
+    let out = trellis()
+        .args(["simulate", TEST4, "--robots", "32", "--seed", "0", "--kill", &kills.join(","), "-o"])
+        .arg(&sim)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "trellis simulate: {}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(lines, steps(&sim), "the same steps as the simulator's with the same kills");
+}
+
 #[test]
 fn a_late_agent_fetches_the_map_from_the_queryable() {
     let dir = scratch("late");
