@@ -94,9 +94,15 @@ pub struct PlanCmd {
     /// Bounded mode: no second search with half the greedy weight (by default
     /// it runs within twice the first one's time, and the shorter plan wins),
     /// no planning by one-robot parts where the work falls apart, and no
-    /// exact search (10 s, 256 MiB at most) where there is one robot.
+    /// exact search (10 s, 256 MiB at most) where there is one robot; and
+    /// no LaCAM refinement runs (`--refine-runs`).
     #[arg(long)]
     pub no_refine: bool,
+    /// LaCAM's refinement runs after its first four (from 3 robots): each
+    /// plans again with another tie-break of the robots' priorities, and
+    /// the shortest plan wins (each is reported with the bound and ratio).
+    #[arg(long, value_name = "N", default_value_t = trellis_planner::search::LACAM_REFINE_RUNS)]
+    pub refine_runs: u64,
     /// The memory budget of the search (e.g. 2GiB, 512MiB).
     #[arg(long, value_name = "SIZE", default_value = "2GiB", value_parser = parse_size)]
     pub memory: usize,

@@ -416,7 +416,12 @@ impl<'a> Astar<'a> {
                 next_check = self.stats.generated + (1 << 16);
                 // The least f open: with an admissible bound, no plan costs less.
                 self.check_limits(open.bytes(), at_least)?;
-                progress(&Progress { expanded: self.stats.expanded, best: f as i64, elapsed: self.t0.elapsed() });
+                progress(&Progress {
+                    expanded: self.stats.expanded,
+                    best: f as i64,
+                    elapsed: self.t0.elapsed(),
+                    improved: None,
+                });
             }
         }
         let s = &self.stats;
@@ -469,7 +474,12 @@ impl<'a> Astar<'a> {
             }
             if late || self.stats.expanded.is_multiple_of(1024) {
                 self.check_limits((open.len() + spill.len()) * 24, None)?;
-                progress(&Progress { expanded: self.stats.expanded, best: best_h, elapsed: self.t0.elapsed() });
+                progress(&Progress {
+                    expanded: self.stats.expanded,
+                    best: best_h,
+                    elapsed: self.t0.elapsed(),
+                    improved: None,
+                });
             }
         }
         Err(SearchError::NotFound { expanded: self.stats.expanded })

@@ -90,10 +90,22 @@ pub fn search(
     scenario: &Scenario,
     start: &Configuration,
     params: &SearchParams,
-    (window, queue): (usize, usize),
+    tuning: Tuning,
     progress: &mut dyn FnMut(&Progress),
 ) -> (Plan, SearchStats) {
-    Lacam::new(scenario, start, params, window, queue).run(progress)
+    Lacam::new(scenario, start, params, tuning).run(progress)
+}
+
+/// How one LaCAM run is set up.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Tuning {
+    /// [`Generator::window`], in live robots.
+    pub window: usize,
+    /// [`Generator::queue`].
+    pub queue: usize,
+    /// Breaks ties of priority between robots: 0 by id, any other value by
+    /// a hash of id and salt (another run, another joint plan).
+    pub salt: u64,
 }
 
 struct Lacam<'a> {
@@ -109,21 +121,16 @@ struct Lacam<'a> {
     bytes: usize,
     stats: SearchStats,
     cands: Vec<Action>,
+    salt: u64,
 }
 
 impl<'a> Lacam<'a> {
-    fn new(
-        scenario: &'a Scenario,
-        start: &Configuration,
-        params: &'a SearchParams,
-        window: usize,
-        queue: usize,
-    ) -> Self {
+    fn new(scenario: &'a Scenario, start: &Configuration, params: &'a SearchParams, tuning: Tuning) -> Self {
         let changeable = crate::hash::changeable(scenario);
         let zob = Zobrist::new(&start.lattice);
         let mut gen = Generator::new(Expander::new(scenario, usize::MAX), Order::new(scenario));
-        gen.window = window;
-        gen.queue = queue;
+        gen.window = tuning.window;
+        gen.queue = tuning.queue;
         let mut s = Lacam {
             scenario,
             params,
@@ -138,6 +145,7 @@ impl<'a> Lacam<'a> {
             bytes: 0,
             stats: SearchStats::default(),
             cands: Vec::new(),
+            salt: tuning.salt,
         };
         let lh = s.zob.lattice_hash(&start.lattice, &s.changeable);
         let waited = vec![0; start.robots().len()];
@@ -167,7 +175,9 @@ impl<'a> Lacam<'a> {
         let robots = cfg.robots();
         let mut priority: Vec<usize> = (0..robots.len()).filter(|&i| !robots[i].failed).collect();
         // Rising priority while waiting; carriers before empty robots; ids break ties.
-        priority.sort_by_key(|&i| (std::cmp::Reverse(waited[i]), !robots[i].carrying, robots[i].id));
+        let salt = self.salt;
+        let tie = |id: u32| if salt == 0 { id as u64 } else { crate::hash::mix(id as u64 ^ salt.rotate_left(17)) };
+        priority.sort_by_key(|&i| (std::cmp::Reverse(waited[i]), !robots[i].carrying, tie(robots[i].id)));
         let hash = self.zob.state_hash(lattice_hash, cfg.robots());
         let wrong = self.wrong(&cfg);
         let node =
@@ -234,7 +244,12 @@ impl<'a> Lacam<'a> {
                     return self.stopped(why, best);
                 }
                 let best_wrong = self.nodes[best as usize].wrong as i64;
-                progress(&Progress { expanded: self.stats.expanded, best: best_wrong, elapsed: self.t0.elapsed() });
+                progress(&Progress {
+                    expanded: self.stats.expanded,
+                    best: best_wrong,
+                    elapsed: self.t0.elapsed(),
+                    improved: None,
+                });
             }
             let Some(constraint) = self.nodes[top as usize].tree.pop_front() else {
                 open.pop();

@@ -9,6 +9,7 @@
 use crate::astar::search_once;
 use crate::cost::Weights;
 use crate::heuristic::HeuristicKind;
+use crate::lacam::Tuning;
 use std::time::{Duration, Instant};
 use trellis_core::{Configuration, RobotAction, Scenario};
 
@@ -62,6 +63,9 @@ pub struct SearchParams {
     /// within a small budget where there is one robot; keep the shortest
     /// plan (see [`search`]).
     pub refine: bool,
+    /// LaCAM's refinement restarts after its first runs, where one planned
+    /// ([`LACAM_RUNS`]): each another tie-break of the robots' priorities.
+    pub refine_runs: u64,
 }
 
 impl Default for SearchParams {
@@ -78,6 +82,7 @@ impl Default for SearchParams {
             time_limit: None,
             ordered: true,
             refine: true,
+            refine_runs: LACAM_REFINE_RUNS,
         }
     }
 }
@@ -168,6 +173,10 @@ pub struct Progress {
     pub best: i64,
     /// Time since the start.
     pub elapsed: Duration,
+    /// A complete plan shorter than every one before it in this search, as
+    /// (its cost, the admissible lower bound or 0 where it is not known):
+    /// LaCAM's restarts report each as they refine the plan.
+    pub improved: Option<(u64, u64)>,
 }
 
 /// Why no plan came out.
@@ -378,14 +387,22 @@ pub fn search(
     Ok((plan, stats))
 }
 
-/// LaCAM's runs, as (window, queue) of [`crate::pibt::Generator`], in the
-/// order they run; the plan is the shortest complete one (anytime
-/// refinement by restarts). A wider window gives more robots work at once
+/// LaCAM's first runs, as (window, queue) of [`crate::pibt::Generator`],
+/// in the order they run. A wider window gives more robots work at once
 /// and plans the cubes of the tests shorter; the plain one is best on
 /// slabs, whose wider windows let robots wander off the order's rows.
 /// Empty robots queueing for work shorten the walks on large structures
 /// and crowd small ones, where some instances plan only without.
 pub const LACAM_RUNS: [(usize, usize); 4] = [(1, 1), (1, 0), (2, 1), (4, 1)];
+
+/// Refinement runs after the first ones by default
+/// ([`SearchParams::refine_runs`]), when a plan is complete: the tuning of
+/// the best plan so far with another tie-break of the robots' priorities
+/// each ([`crate::lacam::Tuning::salt`]) (anytime refinement by restarts:
+/// deterministic, as it is budgeted in expansions; the time limit stops it
+/// sooner). Each complete run costs about what the best one did, at
+/// hundreds of robots tens of seconds: one by default.
+pub const LACAM_REFINE_RUNS: u64 = 1;
 
 /// Each run's expansion budget: this many per changeable cell, and
 /// [`LACAM_RUN_BASE`]. A run whose PIBT steps make progress takes about
@@ -403,10 +420,10 @@ const LACAM_COMPACT_TRIES: u64 = 200_000;
 
 /// LaCAM over [`LACAM_RUNS`], each within its share of the budget, its
 /// plans compacted; where none plans, the first runs again with all the
-/// budget left (LaCAM is complete given the budget). With the admissible
-/// bound of the start. A partial plan says why in
-/// [`SearchStats::stopped`]; [`SearchStats::plans`] lists the complete
-/// plans' costs as they came.
+/// budget left (LaCAM is complete given the budget); where one does,
+/// [`SearchParams::refine_runs`] more refine it. With the admissible bound of the
+/// start. A partial plan says why in [`SearchStats::stopped`];
+/// [`SearchStats::plans`] lists the complete plans' costs as they came.
 fn lacam(
     scenario: &Scenario,
     start: &Configuration,
@@ -415,20 +432,80 @@ fn lacam(
 ) -> (Plan, SearchStats) {
     let t0 = Instant::now();
     let share = LACAM_RUN_BASE + LACAM_RUN_PER_CELL * crate::hash::changeable(scenario).len() as u64;
-    let mut best: Option<(Plan, SearchStats)> = None;
-    let mut total = SearchStats::default();
-    let runs = LACAM_RUNS.iter().map(|&r| (r, Some(share))).chain([(LACAM_RUNS[0], None)]);
-    for (tuning, cap) in runs {
-        let done = best.as_ref().is_some_and(|(_, b)| b.stopped.is_none());
-        if (cap.is_none() && done) || left(params, t0).is_some_and(|l| l.is_zero()) {
-            break;
+    let lower_bound =
+        crate::heuristic::start_bound_within(scenario, start, params.weights, params.memory / 2).unwrap_or(0);
+    let mut runs = Runs { best: None, best_expanded: 0, lower_bound, total: SearchStats::default() };
+    for &(window, queue) in &LACAM_RUNS {
+        runs.run(scenario, start, params, t0, Tuning { window, queue, salt: 0 }, Some(share), progress);
+    }
+    match runs.best_tuning() {
+        None => {
+            let (window, queue) = LACAM_RUNS[0];
+            runs.run(scenario, start, params, t0, Tuning { window, queue, salt: 0 }, None, progress);
         }
+        Some(best) if params.refine => {
+            // A run that beats the best takes about as many expansions as
+            // it did: one a step, and few back. Half as many again cuts
+            // short the runs that do not.
+            let cap = share.min(runs.best_expanded + runs.best_expanded / 2);
+            for salt in 1..=params.refine_runs {
+                runs.run(scenario, start, params, t0, Tuning { salt, ..best }, Some(cap), progress);
+            }
+        }
+        Some(_) => {}
+    }
+    let Runs { best, total, .. } = runs;
+    let (plan, stats, _) = best.expect("the first run always runs");
+    let stats = SearchStats {
+        wall_ms: t0.elapsed().as_millis() as u64,
+        lower_bound,
+        engine: Engine::Lacam,
+        // A time limit that cut a restart short changed which plan won.
+        timed_out: total.timed_out,
+        ..SearchStats { cost: stats.cost, stopped: stats.stopped, ..total }
+    };
+    (plan, stats)
+}
+
+/// LaCAM's runs so far: the best plan with its tuning and the expansions
+/// its run took, and the totals.
+struct Runs {
+    best: Option<(Plan, SearchStats, Tuning)>,
+    best_expanded: u64,
+    lower_bound: u64,
+    total: SearchStats,
+}
+
+impl Runs {
+    /// The tuning of the best complete plan, if one is.
+    fn best_tuning(&self) -> Option<Tuning> {
+        self.best.as_ref().filter(|b| b.1.stopped.is_none()).map(|b| b.2)
+    }
+
+    /// One run within `cap` expansions (`None`: all the budget left), its
+    /// plan compacted; kept when it is the shortest complete plan, or, of
+    /// partial plans, an uncapped run's (it had the whole budget).
+    #[allow(clippy::too_many_arguments)]
+    fn run(
+        &mut self,
+        scenario: &Scenario,
+        start: &Configuration,
+        params: &SearchParams,
+        t0: Instant,
+        tuning: Tuning,
+        cap: Option<u64>,
+        progress: &mut dyn FnMut(&Progress),
+    ) {
+        if left(params, t0).is_some_and(|l| l.is_zero()) {
+            return;
+        }
+        let total = &mut self.total;
         let expansions = match cap {
             Some(c) => Some(budget(params, total.expanded, c)),
             None => params.expansions.map(|b| b.saturating_sub(total.expanded)),
         };
         if expansions == Some(0) {
-            break;
+            return;
         }
         // What earlier runs held comes off: the allocator may keep the
         // blocks they freed, and a run's budget is the process's.
@@ -449,27 +526,21 @@ fn lacam(
         if complete {
             total.plans.push(stats.cost);
         }
-        let better = match &best {
+        let better = match &self.best {
             None => true,
-            Some((_, b)) if complete => b.stopped.is_some() || stats.cost < b.cost,
-            // Of partial plans, the last run's: it had the whole budget.
-            Some((_, b)) => b.stopped.is_some() && cap.is_none(),
+            Some((_, b, _)) if complete => b.stopped.is_some() || stats.cost < b.cost,
+            Some((_, b, _)) => b.stopped.is_some() && cap.is_none(),
         };
+        if better && complete {
+            let elapsed = t0.elapsed();
+            let improved = Some((stats.cost, self.lower_bound));
+            progress(&Progress { expanded: total.expanded, best: 0, elapsed, improved });
+        }
         if better {
-            best = Some((plan, stats));
+            self.best_expanded = stats.expanded;
+            self.best = Some((plan, stats, tuning));
         }
     }
-    let (plan, stats) = best.expect("the first run always runs");
-    let stats = SearchStats {
-        wall_ms: t0.elapsed().as_millis() as u64,
-        lower_bound: crate::heuristic::start_bound_within(scenario, start, params.weights, params.memory / 2)
-            .unwrap_or(0),
-        engine: Engine::Lacam,
-        // A time limit that cut a restart short changed which plan won.
-        timed_out: total.timed_out,
-        ..SearchStats { cost: stats.cost, stopped: stats.stopped, ..total }
-    };
-    (plan, stats)
 }
 
 /// The weights of exact mode's first searches (see [`exact`]): a quick

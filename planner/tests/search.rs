@@ -436,7 +436,13 @@ fn lacam_plans_shape_d_with_24_robots_to_the_target_in_legal_steps() {
     // One run (window 1, one empty robot queueing a voxel), within a
     // budget far above the few hundred visits a plan takes.
     let params = SearchParams { expansions: Some(20_000), ..Default::default() };
-    let (plan, stats) = trellis_planner::lacam::search(&s, &start, &params, (1, 1), &mut |_| {});
+    let (plan, stats) = trellis_planner::lacam::search(
+        &s,
+        &start,
+        &params,
+        trellis_planner::lacam::Tuning { window: 1, queue: 1, salt: 0 },
+        &mut |_| {},
+    );
     assert_eq!(stats.stopped, None, "LaCAM planned");
     let mut cfg = start.clone();
     let mut stepper = Stepper::new();

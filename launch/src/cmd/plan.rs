@@ -28,15 +28,21 @@ pub fn run(a: &PlanCmd) -> anyhow::Result<ExitCode> {
         time_limit: a.time_limit.map(Duration::from_secs_f64),
         ordered: !a.no_order,
         refine: !a.no_refine,
+        refine_runs: a.refine_runs,
     };
     let params = ExecParams { search, failures: a.failures, seed: a.seed, window: a.window, max_steps: a.max_steps };
     let t0 = Instant::now();
     let pb = super::spinner(a.quiet);
-    let mut show = |p: &trellis_planner::Progress| {
-        if let Some(pb) = &pb {
+    let quiet = a.quiet;
+    let mut show = |p: &trellis_planner::Progress| match (p.improved, &pb) {
+        // On stderr, spinner or not: the refinement's record, bound and ratio.
+        (Some((cost, bound)), Some(pb)) => pb.suspend(|| eprintln!("{}", improved(cost, bound, t0.elapsed()))),
+        (Some((cost, bound)), None) if !quiet => eprintln!("{}", improved(cost, bound, t0.elapsed())),
+        (None, Some(pb)) => {
             pb.set_message(format!("{} nodes expanded, best {}", p.expanded, p.best));
             pb.tick();
         }
+        _ => {}
     };
     let exec = execute(&s, &params, &mut show).with_context(|| format!("{}: planning failed", s.name))?;
     if let Some(pb) = pb {
@@ -112,4 +118,10 @@ fn restarts(plans: &[u64]) -> String {
 fn held_before_search() -> usize {
     const QUANTUM: usize = 8 << 20;
     (super::rss_kib(std::process::id()) as usize * 1024).div_ceil(QUANTUM) * QUANTUM
+}
+
+/// The line for a plan that anytime refinement made shorter.
+fn improved(cost: u64, bound: u64, elapsed: Duration) -> String {
+    let ratio = if bound > 0 { format!("{:.2} times", cost as f64 / bound as f64) } else { "unknown".into() };
+    format!("plan of cost {cost} after {:.1} s: lower bound {bound}, ratio {ratio}", elapsed.as_secs_f64())
 }
