@@ -66,6 +66,9 @@ pub struct Generator<'a> {
     pinned_bodies: Vec<Cell>,
     /// The parking field of the last lattice hash (see [`Generator::parking`]).
     parking: Option<(u64, Rc<Vec<u16>>)>,
+    /// Per carrier: the empty neighbour to hand its voxel to this step, if
+    /// one is nearer its target ([`Generator::find_handoffs`]).
+    handoff: Vec<Option<usize>>,
 }
 
 impl<'a> Generator<'a> {
@@ -88,6 +91,7 @@ impl<'a> Generator<'a> {
             pinned_feet: Vec::new(),
             pinned_bodies: Vec::new(),
             parking: None,
+            handoff: Vec::new(),
         }
     }
 
@@ -132,6 +136,7 @@ impl<'a> Generator<'a> {
         self.feet.extend(cfg.robots().iter().map(|r| r.pose.foot));
         self.occupant.clear();
         self.occupant.extend(cfg.robots().iter().enumerate().map(|(i, r)| (r.body(), i)));
+        self.find_handoffs(cfg, &targets);
         self.chosen.clear();
         self.chosen.resize(n, Action::Wait);
         for &(i, a) in fixed {
@@ -282,12 +287,68 @@ impl<'a> Generator<'a> {
         self.pinned_bodies = pinned_bodies;
     }
 
+    /// For each carrier with a target, the live empty robot beside it
+    /// (bodies adjacent) nearest that target, where handing the voxel over
+    /// takes it at least two moves nearer than the carrier's best move
+    /// would: a handoff costs both robots the step, and only then does it
+    /// shorten the carry (beside each other on one face, robots are a move
+    /// apart; across an edge, more). Handing over to any nearer idle robot
+    /// instead, as the swarm's bucket brigade does, made LaCAM's plans
+    /// longer: its carriers already take the shortest ways.
+    fn find_handoffs(&mut self, cfg: &Configuration, targets: &[Option<Target>]) {
+        let robots = cfg.robots();
+        let l = &cfg.lattice;
+        self.handoff.clear();
+        self.handoff.resize(robots.len(), None);
+        for (i, r) in robots.iter().enumerate().filter(|(_, r)| r.carrying && !r.failed) {
+            let Some(f) = targets.get(i).and_then(|t| t.as_ref()).map(|t| t.field.as_slice()) else { continue };
+            let best_move = self.ranked[i]
+                .iter()
+                .filter_map(|a| match *a {
+                    Action::Move(d) => Some(reach::at(f, l, r.pose.moved(d, l).0) as i64),
+                    _ => None,
+                })
+                .min()
+                .unwrap_or(reach::UNREACHABLE as i64);
+            let partner = r
+                .body()
+                .neighbours()
+                .filter_map(|c| self.occupant.get(&c).copied())
+                .filter(|&j| !robots[j].carrying && !robots[j].failed)
+                .map(|j| (reach::at(f, l, robots[j].pose) as i64, j))
+                .filter(|&(v, _)| v + 1 < best_move)
+                .min();
+            self.handoff[i] = partner.map(|(_, j)| j);
+        }
+    }
+
+    /// Hands robot `i`'s voxel to its handoff partner, when both are free
+    /// to stay where they are this step.
+    fn try_handoff(&mut self, cfg: &Configuration, i: usize) -> bool {
+        let Some(j) = self.handoff[i] else { return false };
+        if self.end[j].is_some() {
+            return false;
+        }
+        let (ri, rj) = (cfg.robots()[i].id, cfg.robots()[j].id);
+        if !self.try_assign(cfg, i, Action::Give(rj)) {
+            return false;
+        }
+        if !self.try_assign(cfg, j, Action::Take(ri)) {
+            self.unassign(cfg, i, Action::Give(rj));
+            return false;
+        }
+        true
+    }
+
     /// Robot `i` takes its best action that the choices so far allow,
     /// first asking the robot standing in the cell it would enter to move
     /// out (recursively). When none is left, it stays where it is and the
     /// answer is false: as in PIBT, a robot is decided once, so a step
     /// costs each robot its candidates at most once.
     fn pibt(&mut self, cfg: &Configuration, i: usize) -> bool {
+        if self.try_handoff(cfg, i) {
+            return true;
+        }
         let cands = std::mem::take(&mut self.ranked[i]);
         let mut ok = false;
         for &a in &cands {

@@ -454,3 +454,44 @@ fn lacam_plans_shape_d_with_24_robots_to_the_target_in_legal_steps() {
     // time would take (each of the 144 voxels costs a detach and an attach).
     assert!(plan.steps.len() < 2 * 144, "{} steps", plan.steps.len());
 }
+
+#[test]
+fn pibt_hands_a_voxel_over_where_the_carry_is_longer_than_the_step() {
+    // A U of voxels: the carrier on top of its one end, an empty robot on
+    // the side of the other end's top voxel, their bodies side by side
+    // across the gap; the cell to fill is above the empty robot, several
+    // moves away for the carrier (around the U), none for the robot beside it.
+    let src = r#"
+        name = "handoff"
+        [initial]
+        cells = [[0, 0, 0], [0, 1, 0], [1, 1, 0], [2, 1, 0], [2, 0, 0], [2, 0, 1]]
+        [target]
+        cells = [[0, 0, 0], [0, 1, 0], [1, 1, 0], [2, 1, 0], [2, 0, 0], [2, 0, 1], [2, 0, 2]]
+        [[robots]]
+        id = 0
+        foot = [0, 0, 0]
+        normal = "+z"
+        carrying = true
+        [[robots]]
+        id = 1
+        foot = [2, 0, 1]
+        normal = "-x"
+    "#;
+    let s = Scenario::from_toml(src, "handoff").unwrap();
+    let start = s.configuration();
+    let order = trellis_planner::order::Order::new(&s);
+    let mut g = trellis_planner::pibt::Generator::new(Expander::new(&s, usize::MAX), order);
+    let mut reach = Reach::new(s.rules().plane, 1 << 24);
+    let k = g.generate(&start, 0, &[0, 1], &[], &mut reach).expect("a joint step");
+    use trellis_core::Action::{Give, Take};
+    assert_eq!(k.actions.as_slice(), &[Give(1), Take(0)], "the carrier hands its voxel over");
+    let mut next = start.clone();
+    Stepper::new().apply(&mut next, &s.rules(), &acting(&start, &k.actions), &[]).expect("a legal step");
+    assert!(next.robot(1).unwrap().carrying && !next.robot(0).unwrap().carrying);
+    // And LaCAM's plan is that handoff and the attach.
+    let params = SearchParams { expansions: Some(1_000), ..Default::default() };
+    let tuning = trellis_planner::lacam::Tuning { window: 1, queue: 1, salt: 0 };
+    let (plan, stats) = trellis_planner::lacam::search(&s, &start, &params, tuning, &mut |_| {});
+    assert_eq!(stats.stopped, None);
+    assert_eq!(plan.steps.len(), 2, "{:?}", plan.steps);
+}
