@@ -174,7 +174,8 @@ impl<'a> Lacam<'a> {
     ) -> u32 {
         let robots = cfg.robots();
         let mut priority: Vec<usize> = (0..robots.len()).filter(|&i| !robots[i].failed).collect();
-        // Rising priority while waiting; carriers before empty robots; ids break ties.
+        // Rising priority while waiting; carriers before empty robots; ids
+        // (or their hash with the run's salt) break ties.
         let salt = self.salt;
         let tie = |id: u32| if salt == 0 { id as u64 } else { crate::hash::mix(id as u64 ^ salt.rotate_left(17)) };
         priority.sort_by_key(|&i| (std::cmp::Reverse(waited[i]), !robots[i].carrying, tie(robots[i].id)));

@@ -421,9 +421,10 @@ const LACAM_COMPACT_TRIES: u64 = 200_000;
 /// LaCAM over [`LACAM_RUNS`], each within its share of the budget, its
 /// plans compacted; where none plans, the first runs again with all the
 /// budget left (LaCAM is complete given the budget); where one does,
-/// [`SearchParams::refine_runs`] more refine it. With the admissible bound of the
-/// start. A partial plan says why in [`SearchStats::stopped`];
-/// [`SearchStats::plans`] lists the complete plans' costs as they came.
+/// [`SearchParams::refine_runs`] more refine it. With the admissible
+/// bound of the start. A partial plan says why in
+/// [`SearchStats::stopped`]; [`SearchStats::plans`] lists the complete
+/// plans' costs as they came.
 fn lacam(
     scenario: &Scenario,
     start: &Configuration,
@@ -434,14 +435,15 @@ fn lacam(
     let share = LACAM_RUN_BASE + LACAM_RUN_PER_CELL * crate::hash::changeable(scenario).len() as u64;
     let lower_bound =
         crate::heuristic::start_bound_within(scenario, start, params.weights, params.memory / 2).unwrap_or(0);
-    let mut runs = Runs { best: None, best_expanded: 0, lower_bound, total: SearchStats::default() };
+    let mut runs =
+        Runs { scenario, start, params, t0, best: None, best_expanded: 0, lower_bound, total: SearchStats::default() };
     for &(window, queue) in &LACAM_RUNS {
-        runs.run(scenario, start, params, t0, Tuning { window, queue, salt: 0 }, Some(share), progress);
+        runs.run(Tuning { window, queue, salt: 0 }, Some(share), progress);
     }
     match runs.best_tuning() {
         None => {
             let (window, queue) = LACAM_RUNS[0];
-            runs.run(scenario, start, params, t0, Tuning { window, queue, salt: 0 }, None, progress);
+            runs.run(Tuning { window, queue, salt: 0 }, None, progress);
         }
         Some(best) if params.refine => {
             // A run that beats the best takes about as many expansions as
@@ -449,7 +451,7 @@ fn lacam(
             // short the runs that do not.
             let cap = share.min(runs.best_expanded + runs.best_expanded / 2);
             for salt in 1..=params.refine_runs {
-                runs.run(scenario, start, params, t0, Tuning { salt, ..best }, Some(cap), progress);
+                runs.run(Tuning { salt, ..best }, Some(cap), progress);
             }
         }
         Some(_) => {}
@@ -467,16 +469,20 @@ fn lacam(
     (plan, stats)
 }
 
-/// LaCAM's runs so far: the best plan with its tuning and the expansions
-/// its run took, and the totals.
-struct Runs {
+/// LaCAM's runs of one search so far: the best plan with its tuning and
+/// the expansions its run took, and the totals.
+struct Runs<'a> {
+    scenario: &'a Scenario,
+    start: &'a Configuration,
+    params: &'a SearchParams,
+    t0: Instant,
     best: Option<(Plan, SearchStats, Tuning)>,
     best_expanded: u64,
     lower_bound: u64,
     total: SearchStats,
 }
 
-impl Runs {
+impl Runs<'_> {
     /// The tuning of the best complete plan, if one is.
     fn best_tuning(&self) -> Option<Tuning> {
         self.best.as_ref().filter(|b| b.1.stopped.is_none()).map(|b| b.2)
@@ -485,17 +491,8 @@ impl Runs {
     /// One run within `cap` expansions (`None`: all the budget left), its
     /// plan compacted; kept when it is the shortest complete plan, or, of
     /// partial plans, an uncapped run's (it had the whole budget).
-    #[allow(clippy::too_many_arguments)]
-    fn run(
-        &mut self,
-        scenario: &Scenario,
-        start: &Configuration,
-        params: &SearchParams,
-        t0: Instant,
-        tuning: Tuning,
-        cap: Option<u64>,
-        progress: &mut dyn FnMut(&Progress),
-    ) {
+    fn run(&mut self, tuning: Tuning, cap: Option<u64>, progress: &mut dyn FnMut(&Progress)) {
+        let (scenario, start, params, t0) = (self.scenario, self.start, self.params, self.t0);
         if left(params, t0).is_some_and(|l| l.is_zero()) {
             return;
         }
