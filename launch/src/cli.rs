@@ -101,7 +101,9 @@ pub struct PlanCmd {
     /// LaCAM's refinement runs after its first four (from 3 robots): each
     /// plans again with another tie-break of the robots' priorities, and
     /// the shortest plan wins (each is reported with the bound and ratio).
-    #[arg(long, value_name = "N", default_value_t = trellis_planner::search::LACAM_REFINE_RUNS)]
+    /// At most 64: each costs about a whole run.
+    #[arg(long, value_name = "N", default_value_t = trellis_planner::search::LACAM_REFINE_RUNS,
+          value_parser = clap::value_parser!(u64).range(0..=64))]
     pub refine_runs: u64,
     /// The memory budget of the search (e.g. 2GiB, 512MiB).
     #[arg(long, value_name = "SIZE", default_value = "2GiB", value_parser = parse_size)]

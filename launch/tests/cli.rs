@@ -70,6 +70,11 @@ fn robots_option_replaces_the_robots() {
         assert_eq!(stderr.trim().lines().count(), 1, "one line: {stderr}");
         assert!(stderr.contains(huge) && !stderr.contains("panicked"), "{stderr}");
     }
+    // As many refinement runs: refused by clap, naming the flag.
+    let out = trellis(&["plan", "scenarios/test1-rotation-1robot-2dof.toml", "--refine-runs", huge]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("--refine-runs") && !stderr.contains("panicked"), "{stderr}");
 }
 
 #[test]
