@@ -322,7 +322,7 @@ pub fn search(
     }
     let live = start.robots().iter().filter(|r| !r.failed).count();
     if live > LACAM_ROBOTS {
-        return Ok(lacam(scenario, start, params, progress));
+        return Ok(lacam(scenario, start, params, None, progress));
     }
     let first = search_once(scenario, start, params, None, progress)?;
     if !params.refine {
@@ -373,7 +373,8 @@ pub fn search(
             time_limit: left(params, t0),
             ..params.clone()
         };
-        let (p, s) = lacam(scenario, start, &rest, progress);
+        // A*'s bound holds for every plan from `start`: no second bound.
+        let (p, s) = lacam(scenario, start, &rest, Some(stats.lower_bound), progress);
         let complete = s.stopped.is_none();
         let before = stats.cost;
         stats.plans = s.plans.clone();
@@ -421,20 +422,23 @@ const LACAM_COMPACT_TRIES: u64 = 200_000;
 /// LaCAM over [`LACAM_RUNS`], each within its share of the budget, its
 /// plans compacted; where none plans, the first runs again with all the
 /// budget left (LaCAM is complete given the budget); where one does,
-/// [`SearchParams::refine_runs`] more refine it. With the admissible
-/// bound of the start. A partial plan says why in
+/// [`SearchParams::refine_runs`] more refine it. With `bound`, a lower
+/// bound already known, or else the admissible bound of the start. A
+/// partial plan says why in
 /// [`SearchStats::stopped`]; [`SearchStats::plans`] lists the complete
 /// plans' costs as they came.
 fn lacam(
     scenario: &Scenario,
     start: &Configuration,
     params: &SearchParams,
+    bound: Option<u64>,
     progress: &mut dyn FnMut(&Progress),
 ) -> (Plan, SearchStats) {
     let t0 = Instant::now();
     let share = LACAM_RUN_BASE + LACAM_RUN_PER_CELL * crate::hash::changeable(scenario).len() as u64;
-    let lower_bound =
-        crate::heuristic::start_bound_within(scenario, start, params.weights, params.memory / 2).unwrap_or(0);
+    let lower_bound = bound.unwrap_or_else(|| {
+        crate::heuristic::start_bound_within(scenario, start, params.weights, params.memory / 2).unwrap_or(0)
+    });
     let mut runs =
         Runs { scenario, start, params, t0, best: None, best_expanded: 0, lower_bound, total: SearchStats::default() };
     for &(window, queue) in &LACAM_RUNS {

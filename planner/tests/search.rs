@@ -407,10 +407,8 @@ fn pibt_builds_one_legal_joint_step_in_which_most_of_40_robots_act() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/d-cube-translation.toml");
     let s = Scenario::load(&path).unwrap().with_random_robots(40, 1).unwrap();
     let start = s.configuration();
-    let order = trellis_planner::order::Order::new(&s);
-    let mut g = trellis_planner::pibt::Generator::new(Expander::new(&s, usize::MAX), order);
+    let (mut g, mut reach) = pibt(&s);
     let priority: Vec<usize> = (0..start.robots().len()).collect();
-    let mut reach = Reach::new(s.rules().plane, 1 << 24);
     let k = g.generate(&start, 0, &priority, &[], &mut reach).expect("a joint step");
     let acts = acting(&start, &k.actions);
     let mut next = start.clone();
@@ -420,6 +418,13 @@ fn pibt_builds_one_legal_joint_step_in_which_most_of_40_robots_act() {
     // A constraint that fixes robot 0 to wait is kept.
     let held = g.generate(&start, 0, &priority, &[(0, trellis_core::Action::Wait)], &mut reach).expect("a joint step");
     assert_eq!(held.actions[0], trellis_core::Action::Wait);
+}
+
+/// PIBT's generator over `s`, following the compiler's order, and a field cache for it.
+fn pibt(s: &Scenario) -> (trellis_planner::pibt::Generator<'_>, Reach) {
+    let order = trellis_planner::order::Order::new(s);
+    let g = trellis_planner::pibt::Generator::new(Expander::new(s, usize::MAX), order);
+    (g, Reach::new(s.rules().plane, 1 << 24))
 }
 
 /// The actions of a successor's joint step (one per robot of `start`), waits left out.
@@ -479,9 +484,7 @@ fn pibt_hands_a_voxel_over_where_the_carry_is_longer_than_the_step() {
     "#;
     let s = Scenario::from_toml(src, "handoff").unwrap();
     let start = s.configuration();
-    let order = trellis_planner::order::Order::new(&s);
-    let mut g = trellis_planner::pibt::Generator::new(Expander::new(&s, usize::MAX), order);
-    let mut reach = Reach::new(s.rules().plane, 1 << 24);
+    let (mut g, mut reach) = pibt(&s);
     let k = g.generate(&start, 0, &[0, 1], &[], &mut reach).expect("a joint step");
     use trellis_core::Action::{Give, Take};
     assert_eq!(k.actions.as_slice(), &[Give(1), Take(0)], "the carrier hands its voxel over");

@@ -113,16 +113,9 @@ fn killing_an_agent_in_the_way_of_work_at_step_20_still_completes_and_the_swarm_
     assert_eq!(summary(&run)["complete"], true);
     // The victim fails in the trace, after step 20 began and never before.
     let lines = steps(&run);
-    let failed: Vec<(u64, serde_json::Value)> = lines
-        .iter()
-        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
-        .filter_map(|v| {
-            let ev = v["events"].as_array()?.clone();
-            ev.iter().find(|e| e["kind"] == "robot_failed").map(|e| (v["t"].as_u64().unwrap(), e["robot"].clone()))
-        })
-        .collect();
+    let failed = failures(&lines);
     assert_eq!(failed.len(), 1, "one failure: {failed:?}");
-    assert_eq!(failed[0].1, victim);
+    assert_eq!(failed[0].1, victim as u64);
     assert!(failed[0].0 >= 20, "recorded at step {}", failed[0].0);
     // ...and no later than 2 s after the kill.
     let rep: serde_json::Value =
