@@ -1,9 +1,9 @@
 //! The lattice-server process: the [`Authority`] behind zenoh.
 //!
-//! One step: announce on `step`, publish every live robot's view, collect
-//! round-2 intents until every live agent answered or the deadline passed (a
-//! missing intent is `wait`), commit through the authority, append the trace
-//! line, publish `events`. Robots whose liveliness token disappears fail at
+//! One step: announce on `step` (the server's first step only), publish
+//! every live robot's view, collect round-2 intents until every live agent
+//! answered or the deadline passed (a missing intent is `wait`), commit
+//! through the authority, append the trace line, publish `events`. Robots whose liveliness token disappears fail at
 //! the next commit; so do robots that miss `missed_steps` deadlines in a row.
 
 use crate::authority::Authority;
@@ -207,10 +207,12 @@ impl Net {
         Ok(())
     }
 
-    /// Announces a step (`begin`) and sends every robot whose agent is up
-    /// its view.
-    async fn announce(&self, auth: &mut Authority, roster: &Roster, begin: &StepMsg) -> anyhow::Result<()> {
-        self.put(&self.step, begin).await?;
+    /// Announces the step (`begin`, at the server's first step) and sends
+    /// every robot whose agent is up its view.
+    async fn announce(&self, auth: &mut Authority, roster: &Roster, begin: Option<&StepMsg>) -> anyhow::Result<()> {
+        if let Some(begin) = begin {
+            self.put(&self.step, begin).await?;
+        }
         for v in auth.views() {
             if roster.is_up(v.view.me.id) {
                 let id = v.view.me.id;
@@ -480,6 +482,7 @@ pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
     let mut step_ms: Vec<f64> = Vec::new();
     let loop_start = Instant::now();
     let mut stopped = None;
+    let first_t = auth.t() + 1;
     while !auth.is_complete() {
         if let Some(why) = auth.stop_reason(a.sim.max_steps, a.sim.stall_steps) {
             stopped = Some(why);
@@ -487,8 +490,12 @@ pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
         }
         let t0 = Instant::now();
         let t = auth.t() + 1;
+        // Only this server's first step is announced: the deadline and the
+        // scenario hold for the whole run, a view says which step it is, and
+        // an announcement every step woke every process once more per step
+        // (a sixth of the messages of a 32-agent step) for nothing new.
         let begin = StepMsg::Begin { t, deadline_ms: a.step_timeout_ms, scenario_hash: map.scenario_hash };
-        net.announce(&mut auth, &roster, &begin).await?;
+        net.announce(&mut auth, &roster, (t == first_t).then_some(&begin)).await?;
         let Some(finals) = net.collect(&auth, &mut roster, t, deadline, &mut shutdown).await else {
             stopped = Some(format!("interrupted at t={}", auth.t()));
             break;

@@ -10,7 +10,7 @@ use std::time::Duration;
 use trellis_core::{Action, Dir, Summary};
 use trellis_tests::*;
 use trellis_wire::gossip::Round1Msg;
-use trellis_wire::{encode, Credential, EndMsg, Endpoints, Guard, Identity, IntentMsg, Keys, Login, StepMsg, ViewMsg};
+use trellis_wire::{encode, Credential, EndMsg, Endpoints, EventsMsg, Guard, Identity, IntentMsg, Keys, Login, StepMsg, ViewMsg};
 
 const TEST4: &str = "scenarios/test4-translation-4robots-3dof.toml";
 const RUN: &str = "atk";
@@ -126,7 +126,8 @@ async fn forgeries_from_a_robot_host_change_nothing_and_are_counted() {
         }
     });
     let _ghost = attacker.session.liveliness().declare_token(keys.alive(99)).await.unwrap();
-    let steps_seen = attacker.session.declare_subscriber(keys.step()).await.unwrap();
+    // The server's events of step t: step t + 1 is under way.
+    let events_seen = attacker.session.declare_subscriber(keys.events()).await.unwrap();
     let views_seen = attacker.session.declare_subscriber(keys.view(0)).await.unwrap();
 
     let run = dir.join("run.jsonl");
@@ -147,12 +148,12 @@ async fn forgeries_from_a_robot_host_change_nothing_and_are_counted() {
     let until = std::time::Instant::now() + Duration::from_secs(120);
     while procs.0[1].try_wait().unwrap().is_none() {
         assert!(std::time::Instant::now() < until, "the run did not end");
-        while let Ok(Some(s)) = steps_seen.try_recv() {
+        while let Ok(Some(s)) = events_seen.try_recv() {
             // The server's own (robot 1 can check them), not the attacker's.
             let (payload, seal) = trellis_wire::opened(&s);
-            let ok = attacker.guard.check(&keys.step(), &payload, seal.as_deref(), Identity::Server).is_ok();
-            if let (true, Ok(StepMsg::Begin { t: b, .. })) = (ok, trellis_wire::decode::<StepMsg>(&payload, "step")) {
-                t = t.max(b);
+            let ok = attacker.guard.check(&keys.events(), &payload, seal.as_deref(), Identity::Server).is_ok();
+            if let (true, Ok(ev)) = (ok, trellis_wire::decode::<EventsMsg>(&payload, "events")) {
+                t = t.max(ev.t + 1);
             }
         }
         while let Ok(Some(s)) = views_seen.try_recv() {

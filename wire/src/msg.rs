@@ -42,7 +42,11 @@ pub fn decode<T: DeserializeOwned>(bytes: &[u8], what: &'static str) -> Result<T
 /// On `trellis/R/step`.
 #[derive(Clone, PartialEq, Debug, Serialize, Deserialize)]
 pub enum StepMsg {
-    /// Step `t` begins: views follow; round-2 intents are due within `deadline_ms`.
+    /// The server begins at step `t` (its first step: the run's start, or
+    /// after it resumed): views follow; round-2 intents are due within
+    /// `deadline_ms` at this step and every later one. Later steps are not
+    /// announced: each view says its step, and the events of step `t` say
+    /// that step `t + 1` follows unless the run is over.
     Begin {
         /// The step.
         t: u64,

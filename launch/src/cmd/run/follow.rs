@@ -1,7 +1,8 @@
-//! Following a run: the step announcements drive the faults (scheduled
-//! and drawn agent kills, and what `--chaos` planned), the events tell
-//! when the server recorded a kill, and a server that dies before the end
-//! is started again, resumed from the trace.
+//! Following a run: the start of each step (a server's announcement of its
+//! first step, then each step's events) drives the faults (scheduled and
+//! drawn agent kills, and what `--chaos` planned), the events tell when the
+//! server recorded a kill, and a server that dies before the end is started
+//! again, resumed from the trace.
 
 use super::super::rss_kib;
 use super::chaos::ChaosPlan;
@@ -108,17 +109,22 @@ pub async fn follow(
             }
             Woke::Signal => break None,
             Woke::Step(s) => {
+                // A server's first step (the start, or a resumed server's).
                 let Some(StepMsg::Begin { t, .. }) = from_server(&s, &keys.step(), guard) else { continue };
                 last_t = t;
-                if let Some(b) = &bar {
-                    b.set_message(format!("run {}: step {t}", keys.run()));
-                    b.tick();
-                }
+                show(bar.as_ref(), keys, t);
                 faults.begin(t, ids, server, procs).await?;
             }
             Woke::Events(e) => {
-                if let Some(ev) = from_server::<EventsMsg>(&e, &keys.events(), guard) {
-                    faults.recorded(&ev.lost);
+                let Some(ev) = from_server::<EventsMsg>(&e, &keys.events(), guard) else { continue };
+                faults.recorded(&ev.lost);
+                // The events of step t are the start of step t + 1 (later
+                // steps are not announced), unless the run ends with t.
+                let next = ev.t + 1;
+                if !ev.complete && next <= a.sim.max_steps && next > last_t {
+                    last_t = next;
+                    show(bar.as_ref(), keys, next);
+                    faults.begin(next, ids, server, procs).await?;
                 }
             }
             Woke::Nothing => {}
@@ -129,6 +135,14 @@ pub async fn follow(
     }
     let _ = session.close().await;
     Ok(Followed { kills: faults.kills, stalls: faults.stalls, ended })
+}
+
+/// The progress line at the start of step `t`.
+fn show(bar: Option<&indicatif::ProgressBar>, keys: &Keys, t: u64) {
+    if let Some(b) = bar {
+        b.set_message(format!("run {}: step {t}", keys.run()));
+        b.tick();
+    }
 }
 
 /// Starts the server again, resumed from the trace, when it died before
