@@ -65,6 +65,12 @@ impl Cell {
     pub fn manhattan(self) -> i32 {
         self.x.abs() + self.y.abs() + self.z.abs()
     }
+
+    /// L∞ (Chebyshev) length of the vector.
+    #[inline]
+    pub fn chebyshev(self) -> i32 {
+        self.x.abs().max(self.y.abs()).max(self.z.abs())
+    }
 }
 
 impl From<[i32; 3]> for Cell {

@@ -126,6 +126,7 @@ impl Authority {
         let oracle = self.guide.as_ref().filter(|_| is_oracle);
         let (cfg, radius, t, bodies) = (&self.cfg, self.radius, self.t + 1, &self.bodies);
         let (front, plane, comm_radius) = (self.progress.front(self.window), self.scenario.plane, self.comm_radius);
+        let buckets = Buckets::of(cfg);
         crate::parallel::map(cfg.robots(), |i, r| {
             let view = View::of(cfg, i, radius, t, bodies);
             let oracle = oracle.map(|g| {
@@ -146,7 +147,7 @@ impl Authority {
                 guide.extend(view.robots.iter().map(|o| at(o.pose)));
                 Guidance { front, guide }
             });
-            let hears = in_range(cfg, bodies, i, comm_radius);
+            let hears = buckets.in_range(cfg, i, comm_radius);
             ViewMsg { view, hears, comm_radius, oracle }
         })
     }
@@ -292,22 +293,51 @@ impl Authority {
     }
 }
 
-/// The live robots other than robot number `i` of `cfg` whose body cells
-/// are within `radius` (L∞) of its own, by id (none for radius 0).
-fn in_range(cfg: &Configuration, bodies: &FxHashMap<Cell, usize>, i: usize, radius: i32) -> Vec<RobotId> {
-    let me = cfg.robots()[i];
-    if radius <= 0 || me.failed {
-        return Vec::new();
+/// The robots of a configuration by the [`BUCKET`]-cell cube their body is
+/// in: who is within radio range of a robot is then looked up in the few
+/// cubes its range touches, not cell by cell through the range (729 cells
+/// at the default radius of 4).
+struct Buckets(FxHashMap<[i32; 3], Vec<usize>>);
+
+/// The edge of a [`Buckets`] cube, in cells.
+const BUCKET: i32 = 8;
+
+impl Buckets {
+    fn of(cfg: &Configuration) -> Self {
+        let mut m: FxHashMap<[i32; 3], Vec<usize>> = FxHashMap::default();
+        for (i, r) in cfg.robots().iter().enumerate() {
+            m.entry(bucket_of(r.body())).or_default().push(i);
+        }
+        Buckets(m)
     }
-    let r = Cell::new(radius, radius, radius);
-    let b = me.body();
-    let mut ids: Vec<RobotId> = trellis_core::Bounds::new(b - r, b + r)
-        .cells()
-        .filter_map(|c| bodies.get(&c))
-        .map(|&j| cfg.robots()[j])
-        .filter(|o| o.id != me.id && !o.failed)
-        .map(|o| o.id)
-        .collect();
-    ids.sort_unstable();
-    ids
+
+    /// The live robots other than robot number `i` of `cfg` whose body
+    /// cells are within `radius` (L∞) of its own, by id (none for radius 0).
+    fn in_range(&self, cfg: &Configuration, i: usize, radius: i32) -> Vec<RobotId> {
+        let me = cfg.robots()[i];
+        if radius <= 0 || me.failed {
+            return Vec::new();
+        }
+        let b = me.body();
+        let r = Cell::new(radius, radius, radius);
+        let (lo, hi) = (bucket_of(b - r), bucket_of(b + r));
+        let mut ids = Vec::new();
+        for z in lo[2]..=hi[2] {
+            for y in lo[1]..=hi[1] {
+                for x in lo[0]..=hi[0] {
+                    let near = self.0.get(&[x, y, z]).into_iter().flatten().map(|&j| cfg.robots()[j]);
+                    ids.extend(
+                        near.filter(|o| o.id != me.id && !o.failed && (o.body() - b).chebyshev() <= radius).map(|o| o.id),
+                    );
+                }
+            }
+        }
+        ids.sort_unstable();
+        ids
+    }
+}
+
+/// The [`Buckets`] cube of cell `c`.
+fn bucket_of(c: Cell) -> [i32; 3] {
+    [c.x.div_euclid(BUCKET), c.y.div_euclid(BUCKET), c.z.div_euclid(BUCKET)]
 }

@@ -2,35 +2,38 @@
 //! pure function of its own view, memory and generator, so chunks of robots
 //! can be decided on separate threads and the results put back in robot
 //! order; the outcome is the same as one thread's, bit for bit.
+//!
+//! The threads are rayon's pool, started once and kept: a robot's search
+//! keeps a dense scratch array per thread (see the robot agent's
+//! `own_guide`), and threads spawned for every step made each one
+//! allocate and zero that array again, megabytes a step on a large
+//! structure.
 
-/// Below this many robots one thread is faster than starting more.
-pub const PARALLEL_FROM: usize = 256;
+use rayon::prelude::*;
 
-/// `f` over `a` zipped with `b`, in order, on scoped threads when there are
-/// at least [`PARALLEL_FROM`] items.
+/// Below this many robots one thread is faster than handing work to the
+/// pool.
+pub const PARALLEL_FROM: usize = 16;
+
+/// `f` over `a` zipped with `b`, in order, on the pool's threads when there
+/// are at least [`PARALLEL_FROM`] items.
 pub fn zip_map<A: Sync, B: Send, R: Send>(a: &[A], b: &mut [B], f: impl Fn(&A, &mut B) -> R + Sync) -> Vec<R> {
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    if a.len() < PARALLEL_FROM || threads < 2 {
+    if a.len() < PARALLEL_FROM || rayon::current_num_threads() < 2 {
         return a.iter().zip(b.iter_mut()).map(|(x, y)| f(x, y)).collect();
     }
-    let chunk = a.len().div_ceil(threads);
-    let f = &f;
-    std::thread::scope(|s| {
-        let handles: Vec<_> = a
-            .chunks(chunk)
-            .zip(b.chunks_mut(chunk))
-            .map(|(ca, cb)| s.spawn(move || ca.iter().zip(cb.iter_mut()).map(|(x, y)| f(x, y)).collect::<Vec<R>>()))
-            .collect();
-        handles.into_iter().flat_map(|h| h.join().expect("a policy thread panicked")).collect()
-    })
+    // Chunks of several robots: a robot's decision is microseconds, about
+    // what handing one item to another thread costs.
+    a.par_iter().zip(b.par_iter_mut()).with_min_len(4).map(|(x, y)| f(x, y)).collect()
 }
 
 /// `f` over `a` with each item's index, in order, split as [`zip_map`]
 /// splits (the views of a step, and the resolutions: each reads shared
 /// state only).
 pub fn map<A: Sync, R: Send>(a: &[A], f: impl Fn(usize, &A) -> R + Sync) -> Vec<R> {
-    let mut index: Vec<usize> = (0..a.len()).collect();
-    zip_map(a, &mut index, |x, i| f(*i, x))
+    if a.len() < PARALLEL_FROM || rayon::current_num_threads() < 2 {
+        return a.iter().enumerate().map(|(i, x)| f(i, x)).collect();
+    }
+    a.par_iter().enumerate().with_min_len(4).map(|(i, x)| f(i, x)).collect()
 }
 
 #[cfg(test)]
