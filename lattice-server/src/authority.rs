@@ -327,7 +327,8 @@ impl Buckets {
                 for x in lo[0]..=hi[0] {
                     let near = self.0.get(&[x, y, z]).into_iter().flatten().map(|&j| cfg.robots()[j]);
                     ids.extend(
-                        near.filter(|o| o.id != me.id && !o.failed && (o.body() - b).chebyshev() <= radius).map(|o| o.id),
+                        near.filter(|o| o.id != me.id && !o.failed && (o.body() - b).chebyshev() <= radius)
+                            .map(|o| o.id),
                     );
                 }
             }

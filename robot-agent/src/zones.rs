@@ -27,6 +27,11 @@ use zenoh::sample::Sample;
 /// neighbour's intent only makes the agent treat it as waiting.
 pub const QUEUE: usize = 8192;
 
+/// Cells a zone stays subscribed past the box that needs it: declaring and
+/// undeclaring a subscription is a round of routing in the router, and a
+/// robot that steps to and fro over a zone's edge would do both every step.
+const KEEP: i32 = 2;
+
 /// The zone subscriptions of one agent, feeding one bounded queue.
 pub struct Zones {
     tx: Sender<Sample>,
@@ -59,7 +64,9 @@ impl Zones {
         let r = radius + 1;
         let lo = zone_of(body - Cell::new(r, r, r));
         let hi = zone_of(body + Cell::new(r, r, r));
-        let inside = |z: &[i32; 3]| (0..3).all(|k| lo[k] <= z[k] && z[k] <= hi[k]);
+        let h = r + KEEP;
+        let (klo, khi) = (zone_of(body - Cell::new(h, h, h)), zone_of(body + Cell::new(h, h, h)));
+        let inside = |z: &[i32; 3]| (0..3).all(|k| klo[k] <= z[k] && z[k] <= khi[k]);
         for x in lo[0]..=hi[0] {
             for y in lo[1]..=hi[1] {
                 for z in lo[2]..=hi[2] {

@@ -10,7 +10,9 @@ use std::time::Duration;
 use trellis_core::{Action, Dir, Summary};
 use trellis_tests::*;
 use trellis_wire::gossip::Round1Msg;
-use trellis_wire::{encode, Credential, EndMsg, Endpoints, EventsMsg, Guard, Identity, IntentMsg, Keys, Login, StepMsg, ViewMsg};
+use trellis_wire::{
+    encode, Credential, EndMsg, Endpoints, EventsMsg, Guard, Identity, IntentMsg, Keys, Login, StepMsg, ViewMsg,
+};
 
 const TEST4: &str = "scenarios/test4-translation-4robots-3dof.toml";
 const RUN: &str = "atk";

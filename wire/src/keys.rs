@@ -3,7 +3,13 @@
 use trellis_core::{Cell, RobotId};
 
 /// The edge of a zone, in cells: round-1 intents are published per zone.
-pub const ZONE: i32 = 8;
+/// An agent hears the zones its view and radio range reach (a box 11 cells
+/// wide at the default radii), so it also hears the robots of the rest of
+/// those zones; smaller zones hear fewer of those, but the subscriptions
+/// follow a moving robot more often, and each change is a round of
+/// routing in the router. With 32 agents, zones of 16 cells gave more steps
+/// per second than zones of 8, and zones of 4 a quarter fewer.
+pub const ZONE: i32 = 16;
 
 /// The zone of cell `c`.
 pub fn zone_of(c: Cell) -> [i32; 3] {
@@ -119,7 +125,7 @@ mod tests {
     fn keys_and_ids() {
         let k = Keys::new("r1").unwrap();
         assert_eq!(k.final_intent(7), "trellis/r1/robot/7/intent/final");
-        assert_eq!(k.zone_intent(zone_of(Cell::new(-1, 8, 15))), "trellis/r1/zone/-1/1/1/intent");
+        assert_eq!(k.zone_intent(zone_of(Cell::new(-1, 16, 31))), "trellis/r1/zone/-1/1/1/intent");
         assert_eq!(Keys::robot_of(&k.view(12)), Some(12));
         assert_eq!(Keys::robot_of(&k.step()), None);
         assert!(Keys::new("a/b").is_err());
