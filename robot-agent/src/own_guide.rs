@@ -326,6 +326,25 @@ impl Scratch {
     }
 }
 
+/// The face `move d` leads to from the settled face `p` (`Pose::moved`'s
+/// three cases, in its order) and its index, if it is `clear`. The
+/// search's inner loop: each lattice cell is looked up once, and a concave
+/// move, which keeps the body where it is (clear, as `p`'s), is not
+/// checked again.
+#[inline]
+fn next_face(l: &Lattice, p: Pose, d: Dir, clear: &impl Fn(Pose) -> bool) -> Option<(Pose, usize)> {
+    let up_d = p.foot.step(p.normal).step(d);
+    if let Some(u) = l.index(up_d).filter(|&u| l.contains_index(u)) {
+        return Some((Pose::new(up_d, d.opposite()), u * 6 + d.opposite().index()));
+    }
+    let ahead = p.foot.step(d);
+    let np = match l.index(ahead).filter(|&a| l.contains_index(a)) {
+        Some(a) => (Pose::new(ahead, p.normal), a * 6 + p.normal.index()),
+        None => (Pose::new(p.foot, d), face_index(l, Pose::new(p.foot, d))?),
+    };
+    clear(np.0).then_some(np)
+}
+
 /// Breadth-first search over the faces of `l` from `sources` (see
 /// `trellis_compiler::fields::face_bfs_from`, whose moves and validity it
 /// follows), until every face of `queries` is settled and [`MARGIN`] moves
@@ -351,6 +370,9 @@ fn bfs(
             d.x.abs().max(d.y.abs()).max(d.z.abs()) <= KEPT
         };
         let mut f = Field { valid: true, ..Field::default() };
+        // The faces kept, gathered first and put in the map at once, sized
+        // once: inserting them as they settle grew the map several times.
+        let mut keep: Vec<(Pose, u16)> = Vec::new();
         let mut q = VecDeque::new();
         let mut pending = s.mark_queries(l, queries, epoch, clear);
         let mut stop_after = FAR;
@@ -358,7 +380,7 @@ fn bfs(
         let mut hi = [i32::MIN; 3];
         // Settles `p` at `k` if it is not yet; whether it was, and whether
         // it was the last query left.
-        let mut settle = |s: &mut Scratch, f: &mut Field, i: usize, p: Pose, k: u16| -> (bool, bool) {
+        let mut settle = |s: &mut Scratch, i: usize, p: Pose, k: u16| -> (bool, bool) {
             let was = s.faces[i];
             if was & 0xffff_0000 == epoch && was != epoch | QUERY {
                 return (false, false);
@@ -369,7 +391,7 @@ fn bfs(
                 hi[a] = hi[a].max(v);
             }
             if kept(p) {
-                f.dist.insert(p, k);
+                keep.push((p, k));
             }
             let last = was == epoch | QUERY && {
                 pending -= 1;
@@ -382,7 +404,7 @@ fn bfs(
                 continue;
             }
             let i = face_index(l, p).expect("a valid face is in bounds");
-            let (new, last) = settle(s, &mut f, i, p, 0);
+            let (new, last) = settle(s, i, p, 0);
             if new {
                 q.push_back((p, 0));
             }
@@ -404,12 +426,8 @@ fn bfs(
                 if plane.is_some_and(|pl| !pl.contains(d)) {
                     continue;
                 }
-                let np = p.moved(d, l).0;
-                if !clear(np) {
-                    continue;
-                }
-                let i = face_index(l, np).expect("a face with its body in bounds has its foot in the grid");
-                let (new, last) = settle(s, &mut f, i, np, k + 1);
+                let Some((np, i)) = next_face(l, p, d, &clear) else { continue };
+                let (new, last) = settle(s, i, np, k + 1);
                 if new {
                     q.push_back((np, k + 1));
                 }
@@ -419,6 +437,7 @@ fn bfs(
             }
         }
         f.exhausted = q.is_empty() && !f.cut;
+        f.dist = keep.into_iter().collect();
         if lo[0] <= hi[0] {
             f.covered = Some(Bounds::new(Cell::new(lo[0], lo[1], lo[2]), Cell::new(hi[0], hi[1], hi[2])));
         }
