@@ -3,8 +3,9 @@
 //! One step: announce on `step` (the server's first step only), publish
 //! every live robot's view, collect round-2 intents until every live agent
 //! answered or the deadline passed (a missing intent is `wait`), commit
-//! through the authority, append the trace line, publish `events`. Robots whose liveliness token disappears fail at
-//! the next commit; so do robots that miss `missed_steps` deadlines in a row.
+//! through the authority, append the trace line, publish `events`. Robots
+//! whose liveliness token disappears fail at the next commit; so do robots
+//! that miss `missed_steps` deadlines in a row.
 
 use crate::authority::Authority;
 use crate::roster::Roster;

@@ -7,8 +7,7 @@ use trellis_core::{Cell, RobotId};
 /// wide at the default radii), so it also hears the robots of the rest of
 /// those zones; smaller zones hear fewer of those, but the subscriptions
 /// follow a moving robot more often, and each change is a round of
-/// routing in the router. With 32 agents, zones of 16 cells gave more steps
-/// per second than zones of 8, and zones of 4 a quarter fewer.
+/// routing in the router (see docs/protocol.md for the measurements).
 pub const ZONE: i32 = 16;
 
 /// The zone of cell `c`.
