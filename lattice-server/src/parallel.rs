@@ -15,10 +15,15 @@ use rayon::prelude::*;
 /// pool.
 pub const PARALLEL_FROM: usize = 16;
 
+/// Whether `n` items are decided on the calling thread alone.
+fn one_thread(n: usize) -> bool {
+    n < PARALLEL_FROM || rayon::current_num_threads() < 2
+}
+
 /// `f` over `a` zipped with `b`, in order, on the pool's threads when there
 /// are at least [`PARALLEL_FROM`] items.
 pub fn zip_map<A: Sync, B: Send, R: Send>(a: &[A], b: &mut [B], f: impl Fn(&A, &mut B) -> R + Sync) -> Vec<R> {
-    if a.len() < PARALLEL_FROM || rayon::current_num_threads() < 2 {
+    if one_thread(a.len()) {
         return a.iter().zip(b.iter_mut()).map(|(x, y)| f(x, y)).collect();
     }
     // Chunks of several robots: a robot's decision is microseconds, about
@@ -30,7 +35,7 @@ pub fn zip_map<A: Sync, B: Send, R: Send>(a: &[A], b: &mut [B], f: impl Fn(&A, &
 /// splits (the views of a step, and the resolutions: each reads shared
 /// state only).
 pub fn map<A: Sync, R: Send>(a: &[A], f: impl Fn(usize, &A) -> R + Sync) -> Vec<R> {
-    if a.len() < PARALLEL_FROM || rayon::current_num_threads() < 2 {
+    if one_thread(a.len()) {
         return a.iter().enumerate().map(|(i, x)| f(i, x)).collect();
     }
     a.par_iter().enumerate().with_min_len(4).map(|(i, x)| f(i, x)).collect()

@@ -116,8 +116,7 @@ impl Field {
             // aim, which needs no search, until another try.
             return t < self.made_at + CUT_KEEP;
         }
-        let d = self.origin - body;
-        let near = d.x.abs().max(d.y.abs()).max(d.z.abs()) < RESEARCH_AFTER;
+        let near = (self.origin - body).chebyshev() < RESEARCH_AFTER;
         // What it kept covers the robot's poses only while the robot is near
         // where it searched (see [`KEPT`]).
         let fresh = self.valid || t < self.made_at + REFRESH;
@@ -226,10 +225,7 @@ fn search(
     shunned: &[(Cell, u64)],
 ) -> (Field, Vec<Cell>) {
     let l = belief.lattice();
-    let near = |c: Cell| {
-        let d = c - body;
-        d.x.abs().max(d.y.abs()).max(d.z.abs()) <= SOURCE_REACH
-    };
+    let near = |c: Cell| (c - body).chebyshev() <= SOURCE_REACH;
     let filled = |c: Cell| Some(l.contains(c));
     // The window's work by distance; the nearest [`SOURCES`] that are next
     // in order within the reach start the search, and the nearest next in
@@ -365,10 +361,7 @@ fn bfs(
             bounds.contains(p.body()) && (obstacles.is_empty() || obstacles.binary_search(&p.body()).is_err())
         };
         let valid = |p: Pose| p.is_valid_in(l) && plane.is_none_or(|pl| pl.contains(p.normal)) && clear(p);
-        let kept = |p: Pose| {
-            let d = p.foot - body;
-            d.x.abs().max(d.y.abs()).max(d.z.abs()) <= KEPT
-        };
+        let kept = |p: Pose| (p.foot - body).chebyshev() <= KEPT;
         let mut f = Field { valid: true, ..Field::default() };
         // The faces kept, gathered first and put in the map at once, sized
         // once: inserting them as they settle grew the map several times.

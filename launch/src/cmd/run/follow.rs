@@ -24,7 +24,7 @@ pub struct Follow<'a> {
     pub join: &'a NetArgs,
     /// The run's robots.
     pub ids: &'a [RobotId],
-    /// Takes only the server's step announcements and events.
+    /// Takes only the server's messages on the step and events keys.
     pub guard: &'a mut Guard,
     /// The faults to inject besides the kills of `a`.
     pub plan: &'a ChaosPlan,

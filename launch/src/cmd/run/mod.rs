@@ -3,7 +3,7 @@
 //! It starts the lattice-server (the run's zenoh router, on a free loopback
 //! port unless told otherwise), the compiler and one agent process per robot
 //! (its own executable in the `server`, `compiler` and `agent` roles), follows
-//! the step announcements to kill agents on schedule, and reaps every child
+//! the start of each step to kill agents on schedule, and reaps every child
 //! on every way out: the end of the run, an error, or Ctrl-C. On Linux the
 //! children also die with the launcher (`PR_SET_PDEATHSIG`) should it be
 //! killed itself. A server that dies before the end is started again,
