@@ -254,3 +254,32 @@ async fn the_routers_rules_let_a_robot_host_put_on_its_own_keys_only() {
     }
     assert_eq!(alive, [keys.alive(1)], "tokens the router let through");
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_forged_reply_after_the_right_one_does_not_hide_it() {
+    let endpoint = format!("tcp/127.0.0.1:{}", trellis_wire::free_port().unwrap());
+    let patience = Duration::from_secs(10);
+    let open = |e: Endpoints| async move { trellis_wire::open(&e, &Login::default(), patience).await.unwrap() };
+    let router = open(Endpoints::Listen(vec![endpoint.clone()])).await;
+    let join = Endpoints::Connect(vec![endpoint]);
+    let (right, forger, asker) = (open(join.clone()).await, open(join.clone()).await, open(join).await);
+    let key = "trellis/q/map";
+    let right_q = right.declare_queryable(key).await.unwrap();
+    tokio::spawn(async move {
+        while let Ok(q) = right_q.recv_async().await {
+            let _ = q.reply(key, b"right".to_vec()).await;
+        }
+    });
+    // The forger answers the same key, later than the right queryable.
+    let forged_q = forger.declare_queryable(key).await.unwrap();
+    tokio::spawn(async move {
+        while let Ok(q) = forged_q.recv_async().await {
+            tokio::time::sleep(Duration::from_millis(300)).await;
+            let _ = q.reply(key, b"forged".to_vec()).await;
+        }
+    });
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let got = trellis_wire::fetch(&asker, key, |p, _| p == b"right").await;
+    assert_eq!(got.as_deref(), Some(&b"right"[..]), "the later forged reply hid the right one");
+    drop(router);
+}

@@ -155,10 +155,19 @@ pub async fn fetch(
     key: &str,
     mut take: impl FnMut(&[u8], Option<&[u8]>) -> bool,
 ) -> Option<Vec<u8>> {
-    // Every queryable, not the best matching one: a process that declares
-    // one on the same key must not stand between the asker and the right
-    // one.
-    let replies = session.get(key).target(zenoh::query::QueryTarget::All).timeout(Duration::from_secs(1)).await.ok()?;
+    // Every queryable, not the best matching one, and every reply as it
+    // comes: a process that declares one on the same key must not stand
+    // between the asker and the right one. zenoh's default consolidation
+    // keeps one reply per key (the last to arrive, when they carry no
+    // timestamps) and holds it until every queryable has finished, so a
+    // forged reply arriving after the right one would replace it.
+    let replies = session
+        .get(key)
+        .target(zenoh::query::QueryTarget::All)
+        .consolidation(zenoh::query::ConsolidationMode::None)
+        .timeout(Duration::from_secs(1))
+        .await
+        .ok()?;
     while let Ok(reply) = replies.recv_async().await {
         if let Ok(sample) = reply.result() {
             let (payload, seal) = opened(sample);
