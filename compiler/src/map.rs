@@ -9,7 +9,7 @@ use trellis_core::{Bounds, Cell, Lattice, Pose, Scenario};
 
 /// The map format version (5: the number of robots, the size of the
 /// order's first window; 4: the dry run's ways, `crate::way`).
-pub const MAP_VERSION: u32 = 5;
+pub const MAP_VERSION: u32 = 6;
 
 /// "No rank": the cell neither is removed nor added.
 pub use trellis_wire::front::NO_RANK;
@@ -19,6 +19,9 @@ pub use trellis_wire::front::NO_RANK;
 pub struct GradientMap {
     /// [`MAP_VERSION`].
     pub version: u32,
+    /// The compiler's [`trellis_wire::PROTOCOL`]: the version of the keys
+    /// and messages of the run the map is for.
+    pub protocol: u32,
     /// Hash of the resolved scenario the map was compiled from.
     pub scenario_hash: u64,
     /// The scenario's name.
@@ -135,6 +138,7 @@ impl GradientMap {
         }
         GradientMap {
             version: MAP_VERSION,
+            protocol: trellis_wire::PROTOCOL,
             scenario_hash: scenario_hash(s),
             name: s.name.clone(),
             bounds: s.bounds,
@@ -223,15 +227,27 @@ impl GradientMap {
         bincode::serde::encode_to_vec(self, bincode::config::standard()).expect("maps encode")
     }
 
-    /// Decodes the wire form (at most 1 GiB).
+    /// Decodes the wire form (at most 1 GiB). The versions, its first two
+    /// fields, are checked before the rest is decoded, which another
+    /// version may lay out otherwise.
     pub fn from_bytes(b: &[u8]) -> Result<Self, String> {
         let cfg = bincode::config::standard().with_limit::<{ 1 << 30 }>();
+        let (version, _): (u32, usize) = bincode::serde::decode_from_slice(b, cfg).map_err(|e| e.to_string())?;
+        if version != MAP_VERSION {
+            return Err(format!("map version {version} is not supported (expected {MAP_VERSION})"));
+        }
+        let ((_, protocol), _): ((u32, u32), usize) =
+            bincode::serde::decode_from_slice(b, cfg).map_err(|e| e.to_string())?;
+        if protocol != trellis_wire::PROTOCOL {
+            return Err(format!(
+                "the run's compiler speaks protocol {protocol}, this build {}: run processes built from the same \
+                 source",
+                trellis_wire::PROTOCOL
+            ));
+        }
         let (m, used): (GradientMap, usize) = bincode::serde::decode_from_slice(b, cfg).map_err(|e| e.to_string())?;
         if used != b.len() {
             return Err(format!("{} bytes left over after the map's {used}", b.len() - used));
-        }
-        if m.version != MAP_VERSION {
-            return Err(format!("map version {} is not supported (expected {MAP_VERSION})", m.version));
         }
         Ok(m)
     }
