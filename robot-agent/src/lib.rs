@@ -30,10 +30,10 @@ pub mod own_guide;
 pub mod policy;
 #[cfg(feature = "process")]
 pub mod process;
-#[cfg(feature = "process")]
-pub mod round1;
 pub mod safety;
 pub mod worklist;
+#[cfg(feature = "process")]
+pub mod zones;
 
 pub use policy::observe;
 

@@ -87,8 +87,7 @@ struct Agent {
     keys: Keys,
     session: zenoh::Session,
     views: Samples,
-    intents: crate::round1::Inbox,
-    senders: crate::round1::Senders,
+    intents: crate::zones::Zones,
     steps: Samples,
     server: Samples,
     agents: Samples,
@@ -158,7 +157,7 @@ impl Agent {
             .map_err(|e| anyhow!("robot {me}: opening the zenoh session: {e}"))?;
         refuse_a_second_agent(&session, &keys, me).await?;
         let views = session.declare_subscriber(keys.view(me)).await.map_err(z)?;
-        let intents = crate::round1::Inbox::new(&session, &keys, me).await.map_err(z)?;
+        let intents = crate::zones::Zones::new(&session, &keys).await.map_err(z)?;
         let steps = session.declare_subscriber(keys.step()).await.map_err(z)?;
         let server = session.liveliness().declare_subscriber(keys.server_alive()).history(true).await.map_err(z)?;
         let agents = session.liveliness().declare_subscriber(keys.alives()).history(true).await.map_err(z)?;
@@ -185,7 +184,6 @@ impl Agent {
             session,
             views,
             intents,
-            senders: crate::round1::Senders::default(),
             steps,
             server,
             agents,
@@ -360,6 +358,9 @@ impl Agent {
                 }
             }
         }
+        // Before the round-2 intent: see the zones module.
+        let hearing = view.radius.max(msg.comm_radius.clamp(0, trellis_wire::gossip::MAX_COMM_RADIUS));
+        self.intents.follow(&self.session, &self.keys, view.me.body(), hearing).await.map_err(z)?;
         let bytes = encode(&IntentMsg { t, round: 2, robot: me, action: fin });
         let seal = self.guard.seal_for(&[Identity::Server], self.fin_out.key_expr().as_str(), &bytes);
         if self.sends().await {
@@ -371,23 +372,19 @@ impl Agent {
 
     /// Sends the round-1 message `first` of the step of `msg` to the robots
     /// that wait for it: those in view and in radio range (both relations
-    /// are symmetric among live robots), each on its inbox (see
-    /// [`crate::round1`]). It is one radio message: `--drop` and `--delay`
-    /// take or spare it for all of them at once.
+    /// are symmetric among live robots).
     async fn send_round1(&mut self, msg: &ViewMsg, first: Round1Msg) -> anyhow::Result<()> {
         let view = &msg.view;
+        let key = self.keys.zone_intent(trellis_wire::keys::zone_of(view.me.body()));
         let bytes = encode(&first);
-        let mut to: Vec<RobotId> = view.robots.iter().filter(|r| !r.failed).map(|r| r.id).collect();
-        to.extend(msg.hears.iter().copied());
+        let mut to: Vec<Identity> = view.robots.iter().filter(|r| !r.failed).map(|r| Identity::Robot(r.id)).collect();
+        to.extend(msg.hears.iter().map(|&id| Identity::Robot(id)));
         to.sort_unstable();
         to.dedup();
-        if !self.sends().await {
-            return Ok(());
-        }
-        for id in to {
-            let p = self.senders.to(&self.session, &self.keys, self.me, id, view.t).await.map_err(z)?;
-            let seal = self.guard.seal_for(&[Identity::Robot(id)], p.key_expr().as_str(), &bytes);
-            p.put(bytes.clone()).attachment(seal).await.map_err(z)?;
+        let seal = self.guard.seal_for(&to, &key, &bytes);
+        if self.sends().await {
+            let put = self.session.put(key, bytes).attachment(seal);
+            put.congestion_control(CongestionControl::Block).await.map_err(z)?;
         }
         Ok(())
     }
@@ -479,8 +476,8 @@ fn note_agent(s: &zenoh::sample::Sample, gone: &mut Vec<RobotId>) {
 }
 
 /// The most round-1 messages an agent keeps: this step's and the next
-/// one's from at most [`crate::round1::QUEUE`] robots each.
-const HEARD: usize = 2 * crate::round1::QUEUE;
+/// one's from at most [`crate::zones::QUEUE`] robots each.
+const HEARD: usize = 2 * crate::zones::QUEUE;
 
 /// Keeps a round-1 message: the first one sealed by its robot in a step.
 /// Only this step's and the next one's are kept (`now`: the step of the
@@ -501,8 +498,8 @@ fn note_intent(
         _ if i.t < now => Err(Reject::Stale),
         _ if i.t > now + 1 => Err(Reject::Ahead),
         _ if !guard.knows_robot(i.robot) => Err(Reject::UnknownRobot),
-        // The same message again (a neighbour redoing the step for a
-        // resumed server) is no rejection.
+        // The same message again (two subscriptions overlap while the
+        // agent changes zones) is no rejection.
         _ if heard.get(&(i.t, i.robot)) == Some(&i) => return,
         _ if heard.len() >= HEARD || heard.contains_key(&(i.t, i.robot)) => Err(Reject::OverBound),
         _ => Ok(()),
@@ -513,6 +510,8 @@ fn note_intent(
         Ok(()) => {
             heard.insert((i.t, i.robot), i);
         }
+        // Meant for other robots: a zone carries every robot's in it.
+        Err(Reject::NotAddressed) => {}
         Err(r) => guard.reject(r),
     }
 }

@@ -65,17 +65,16 @@ impl Attacker {
             self.put(k.view(0), encode(&v), seal).await;
         }
         // Round-1 intents speaking for robot 0 and for a robot not in the
-        // run, in every robot's inbox, each sealed by robot 1 for it.
-        for to in 0..4 {
+        // run, in every zone near the structure.
+        for zone in zones() {
             for robot in [0, 99] {
                 let r1 = encode(&Round1Msg { t, robot, action: Action::Wait, news: Default::default() });
-                let key = k.first_intent(to, robot);
-                let seal = self.guard.seal_for(&[Identity::Robot(to)], &key, &r1);
-                self.put(key, r1, seal).await;
+                let seal = self.guard.seal_for(&everyone, &k.zone_intent(zone), &r1);
+                self.put(k.zone_intent(zone), r1, seal).await;
             }
         }
         // Random bytes on every key the processes read.
-        for key in [k.final_intent(2), k.view(3), k.events(), k.first_intent(0, 1)] {
+        for key in [k.final_intent(2), k.view(3), k.events(), k.zone_intent([0, 0, 0])] {
             self.put(key, garbage.clone(), None).await;
         }
     }
@@ -85,11 +84,18 @@ impl Attacker {
         let k = &self.keys;
         for i in 0..n {
             let r1 = encode(&Round1Msg { t: t + 2 + i, robot: 2, action: Action::Wait, news: Default::default() });
-            self.put(k.first_intent(i as u32 % 4, 2), r1, None).await;
+            let zone = zones()[i as usize % 27];
+            self.put(k.zone_intent(zone), r1, None).await;
             let fin = encode(&IntentMsg { t, round: 2, robot: 3, action: Action::Wait });
             self.put(k.final_intent(3), fin, None).await;
         }
     }
+}
+
+/// The zones around test4's structure (its cells are near the origin).
+fn zones() -> Vec<[i32; 3]> {
+    let r = -1..=1;
+    r.clone().flat_map(|x| r.clone().flat_map(move |y| (-1..=1).map(move |z| [x, y, z]))).collect()
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -226,28 +232,20 @@ async fn the_routers_rules_let_a_robot_host_put_on_its_own_keys_only() {
     let heard = listener.declare_subscriber(format!("trellis/{RUN}/**")).await.unwrap();
     let tokens = listener.liveliness().declare_subscriber(format!("trellis/{RUN}/**")).await.unwrap();
     tokio::time::sleep(Duration::from_millis(300)).await;
-    for key in [
-        keys.step(),
-        keys.events(),
-        keys.view(0),
-        keys.final_intent(0),
-        keys.first_intent(1, 0),
-        keys.map(),
-        keys.state(),
-    ] {
+    for key in [keys.step(), keys.events(), keys.view(0), keys.final_intent(0), keys.map(), keys.state()] {
         attacker.put(key, vec![1u8]).await.unwrap();
     }
     let _forged = attacker.liveliness().declare_token(keys.alive(0)).await.unwrap();
     // What is robot 1's to say goes through.
     attacker.put(keys.final_intent(1), vec![2u8]).await.unwrap();
-    attacker.put(keys.first_intent(0, 1), vec![3u8]).await.unwrap();
+    attacker.put(keys.zone_intent([0, 0, 0]), vec![3u8]).await.unwrap();
     let _own = attacker.liveliness().declare_token(keys.alive(1)).await.unwrap();
     tokio::time::sleep(Duration::from_millis(500)).await;
     let mut got = Vec::new();
     while let Ok(Some(s)) = heard.try_recv() {
         got.push(s.key_expr().as_str().to_string());
     }
-    assert_eq!(got, [keys.final_intent(1), keys.first_intent(0, 1)], "the router let through {got:?}");
+    assert_eq!(got, [keys.final_intent(1), keys.zone_intent([0, 0, 0])], "the router let through {got:?}");
     let mut alive = Vec::new();
     while let Ok(Some(s)) = tokens.try_recv() {
         alive.push(s.key_expr().as_str().to_string());

@@ -86,8 +86,8 @@ impl Digest {
 /// per step.
 pub const MAX_COMM_RADIUS: i32 = 8;
 
-/// Round 1 between agents, on the receiver's inbox: the sender's
-/// proposal's first choice and its digest.
+/// Round 1 between agents, on the sender's zone key: its proposal's first
+/// choice and its digest.
 #[derive(Clone, PartialEq, Eq, Debug, Serialize, Deserialize)]
 pub struct Round1Msg {
     /// The step.

@@ -1,6 +1,19 @@
 //! The key space of one run `R`: everything lives under `trellis/R/`.
 
-use trellis_core::RobotId;
+use trellis_core::{Cell, RobotId};
+
+/// The edge of a zone, in cells: round-1 intents are published per zone.
+/// An agent hears the zones its view and radio range reach (a box 11 cells
+/// wide at the default radii), so it also hears the robots of the rest of
+/// those zones; smaller zones hear fewer of those, but the subscriptions
+/// follow a moving robot more often, and each change is a round of
+/// routing in the router (see docs/protocol.md for the measurements).
+pub const ZONE: i32 = 16;
+
+/// The zone of cell `c`.
+pub fn zone_of(c: Cell) -> [i32; 3] {
+    [c.x.div_euclid(ZONE), c.y.div_euclid(ZONE), c.z.div_euclid(ZONE)]
+}
 
 /// The keys of one run.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -42,21 +55,16 @@ impl Keys {
         format!("trellis/{}/robot/{id}/view", self.run)
     }
 
-    /// `trellis/R/robot/<to>/from/<from>/intent`: round 1, robot `from`'s
-    /// proposal and digest, for its neighbour `to`: one put per robot that
-    /// waits for it, so that each agent receives only what it needs.
-    pub fn first_intent(&self, to: RobotId, from: RobotId) -> String {
-        format!("trellis/{}/robot/{to}/from/{from}/intent", self.run)
+    /// `trellis/R/zone/<x>/<y>/<z>/intent`: round 1, the proposal, for the
+    /// neighbours, keyed by the [`ZONE`]-sized chunk of the proposer's body
+    /// cell so that a robot hears only the chunks its view can reach.
+    pub fn zone_intent(&self, zone: [i32; 3]) -> String {
+        format!("trellis/{}/zone/{}/{}/{}/intent", self.run, zone[0], zone[1], zone[2])
     }
 
-    /// The round-1 intents for robot `to` (its inbox).
-    pub fn inbox(&self, to: RobotId) -> String {
-        format!("trellis/{}/robot/{to}/from/*/intent", self.run)
-    }
-
-    /// The round-1 intents robot `from` sends, to anyone.
-    pub fn first_intents_from(&self, from: RobotId) -> String {
-        format!("trellis/{}/robot/*/from/{from}/intent", self.run)
+    /// Every zone's round-1 intents.
+    pub fn zone_intents(&self) -> String {
+        format!("trellis/{}/zone/*/*/*/intent", self.run)
     }
 
     /// `trellis/R/robot/<id>/intent/final`: round 2, the final action, for
@@ -116,8 +124,7 @@ mod tests {
     fn keys_and_ids() {
         let k = Keys::new("r1").unwrap();
         assert_eq!(k.final_intent(7), "trellis/r1/robot/7/intent/final");
-        assert_eq!(k.first_intent(3, 12), "trellis/r1/robot/3/from/12/intent");
-        assert_eq!(Keys::robot_of(&k.first_intent(3, 12)), Some(3));
+        assert_eq!(k.zone_intent(zone_of(Cell::new(-1, 16, 31))), "trellis/r1/zone/-1/1/1/intent");
         assert_eq!(Keys::robot_of(&k.view(12)), Some(12));
         assert_eq!(Keys::robot_of(&k.step()), None);
         assert!(Keys::new("a/b").is_err());

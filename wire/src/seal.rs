@@ -263,7 +263,7 @@ mod tests {
     #[test]
     fn a_paired_seal_opens_for_its_recipients_only_and_cannot_be_made_by_them() {
         let (server, r0, r1, r2) = run();
-        let k = "trellis/x/robot/0/from/1/intent";
+        let k = "trellis/x/zone/0/0/0/intent";
         let seal = paired(&r0, &[Identity::Robot(1), Identity::Server], k, b"move");
         assert_eq!(open(&r1, k, b"move", Some(&seal)), Ok(Identity::Robot(0)));
         assert_eq!(open(&server, k, b"move", Some(&seal)), Ok(Identity::Robot(0)));

@@ -103,7 +103,7 @@ pub struct ViewMsg {
     pub hears: Vec<trellis_core::RobotId>,
     /// How far messages carry this run (L∞ between body cells; 0: none,
     /// under `local` and `oracle`): the robot sends digests when it is
-    /// above 0.
+    /// above 0, and listens to the zones within it.
     pub comm_radius: i32,
     /// The central oracle's guidance (`--information oracle` only).
     pub oracle: Option<Guidance>,

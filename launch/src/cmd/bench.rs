@@ -98,9 +98,9 @@ fn bench_run(a: &BenchRun) -> anyhow::Result<ExitCode> {
     let exe = std::env::current_exe()?;
     std::fs::create_dir_all(&a.out).with_context(|| a.out.display().to_string())?;
     println!(
-        "information: {}; per robot and step an agent sends its round-1 message (its intent and a digest of at most \
-         {} bytes, whatever the structure) to each robot in view or radio range and one round-2 intent, and takes \
-         in one round-1 message from each of them; `trellis bench simulate` counts the digests, which are the same in both runtimes",
+        "information: {}; per robot and step an agent sends one round-1 message (its intent and a digest of at most \
+         {} bytes, whatever the structure) and one round-2 intent, and takes in one round-1 message per robot in \
+         radio range; `trellis bench simulate` counts the digests, which are the same in both runtimes",
         a.information,
         trellis_wire::gossip::MAX_DIGEST_BYTES
     );
