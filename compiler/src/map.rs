@@ -7,8 +7,9 @@ use crate::way::Way;
 use serde::{Deserialize, Serialize};
 use trellis_core::{Bounds, Cell, Lattice, Pose, Scenario};
 
-/// The map format version (5: the number of robots, the size of the
-/// order's first window; 4: the dry run's ways, `crate::way`).
+/// The map format version (6: the protocol version; 5: the number of
+/// robots, the size of the order's first window; 4: the dry run's ways,
+/// `crate::way`).
 pub const MAP_VERSION: u32 = 6;
 
 /// "No rank": the cell neither is removed nor added.
