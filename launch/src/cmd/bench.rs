@@ -112,10 +112,15 @@ fn bench_run(a: &BenchRun) -> anyhow::Result<ExitCode> {
         a.repeat
     );
     println!(
-        "| agents | steps | steps/s | step p50 ms | step p99 ms | agent RSS mean MiB | agent RSS max MiB | \
-         steps/s insecure | with / insecure | steps/s no fsync | with / no fsync |"
+        "CPU is that of all the run's processes (user and system) over the whole run, their start included, per \
+         step; the context switches theirs, per agent and step, which move least with the machine's load."
     );
-    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!(
+        "| agents | steps | steps/s | step p50 ms | step p99 ms | CPU ms per step | switches per agent-step | \
+         agent RSS mean MiB | agent RSS max MiB | steps/s insecure | with / insecure | steps/s no fsync | \
+         with / no fsync |"
+    );
+    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for &n in &a.agents {
         let (mut secure, mut open, mut unsynced) = (Vec::new(), Vec::new(), Vec::new());
         for _ in 0..a.repeat.max(1) {
@@ -133,10 +138,13 @@ fn bench_run(a: &BenchRun) -> anyhow::Result<ExitCode> {
         let sps = "/server/steps_per_s";
         let (with, insecure, no_fsync) = (median(&secure, sps), median(&open, sps), median(&unsynced, sps));
         println!(
-            "| {n} | {} | {with:.0} | {:.2} | {:.2} | {:.1} | {:.1} | {insecure:.0} | {:.2} | {no_fsync:.0} | {:.2} |",
+            "| {n} | {} | {with:.0} | {:.2} | {:.2} | {:.1} | {:.1} | {:.1} | {:.1} | {insecure:.0} | {:.2} | \
+             {no_fsync:.0} | {:.2} |",
             secure[0]["server"]["summary"]["makespan"],
             median(&secure, "/server/step_ms_p50"),
             median(&secure, "/server/step_ms_p99"),
+            median(&secure, "/bench/cpu_ms_per_step"),
+            median(&secure, "/bench/switches_per_agent_step"),
             median(&secure, "/agent_rss_mib_mean"),
             median(&secure, "/agent_rss_mib_max"),
             with / insecure,
@@ -147,7 +155,7 @@ fn bench_run(a: &BenchRun) -> anyhow::Result<ExitCode> {
 }
 
 /// One `trellis run` of `n` agents with the option `setting` (or none); its
-/// summary.
+/// summary, with what the run's processes used under `bench`.
 fn one_run(exe: &std::path::Path, a: &BenchRun, n: usize, setting: &str) -> anyhow::Result<serde_json::Value> {
     let tag = if setting.is_empty() { String::new() } else { format!("-{}", setting.trim_start_matches('-')) };
     let trace = a.out.join(format!("run-{n}{tag}.jsonl"));
@@ -160,15 +168,37 @@ fn one_run(exe: &std::path::Path, a: &BenchRun, n: usize, setting: &str) -> anyh
     if !setting.is_empty() {
         c.arg(setting);
     }
+    let before = children_usage();
     let st = c
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
         .status()
         .context("starting trellis run")?;
+    let after = children_usage();
     let summary = trace.with_extension("summary.json");
     let text = std::fs::read_to_string(&summary)
         .with_context(|| format!("{} (trellis run exited with {st})", summary.display()))?;
-    serde_json::from_str(&text).with_context(|| summary.display().to_string())
+    let mut v: serde_json::Value = serde_json::from_str(&text).with_context(|| summary.display().to_string())?;
+    let steps = v.pointer("/server/summary/makespan").and_then(|x| x.as_f64()).unwrap_or(0.0).max(1.0);
+    v["bench"] = serde_json::json!({
+        "cpu_ms_per_step": (after.0 - before.0) * 1e3 / steps,
+        "switches_per_agent_step": (after.1 - before.1) as f64 / steps / n.max(1) as f64,
+    });
+    Ok(v)
+}
+
+/// The CPU seconds (user and system) and context switches of this
+/// process's descendants reaped so far: `trellis run` reaps every process
+/// it starts, so once it is reaped they all count.
+fn children_usage() -> (f64, u64) {
+    // SAFETY: getrusage only writes the struct it is handed, which is a
+    // plain C struct for which all zeroes is a valid value.
+    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
+    if unsafe { libc::getrusage(libc::RUSAGE_CHILDREN, &mut u) } != 0 {
+        return (0.0, 0);
+    }
+    let secs = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 / 1e6;
+    (secs(u.ru_utime) + secs(u.ru_stime), (u.ru_nvcsw + u.ru_nivcsw).max(0) as u64)
 }
 
 fn bench_planner(a: &BenchPlanner) -> anyhow::Result<ExitCode> {
