@@ -179,9 +179,23 @@ pub async fn fetch(
     None
 }
 
+/// How zenoh lays out its own threads in a Trellis process, unless
+/// `ZENOH_RUNTIME` says otherwise: its application tasks on its receiving
+/// threads, so that a message handed from one to the other wakes no third
+/// thread (docs/design.md, "Layers", has the measurements).
+pub const ZENOH_THREADS: &str = "(app: (handover: rx))";
+
 /// A tokio runtime as zenoh needs it (multi-threaded; it refuses the
-/// current-thread flavour), with `workers` threads.
+/// current-thread flavour), with `workers` threads; and zenoh's own threads
+/// as [`ZENOH_THREADS`] has them, when the environment does not choose.
 pub fn runtime(workers: usize) -> std::io::Result<tokio::runtime::Runtime> {
+    if std::env::var_os("ZENOH_RUNTIME").is_none() {
+        // zenoh reads the variable once, when its first session starts its
+        // runtimes; this is before any session and before this process's
+        // runtime, while no other thread reads the environment. The
+        // launcher's processes inherit it.
+        std::env::set_var("ZENOH_RUNTIME", ZENOH_THREADS);
+    }
     tokio::runtime::Builder::new_multi_thread().worker_threads(workers).enable_all().build()
 }
 
