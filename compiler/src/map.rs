@@ -233,12 +233,14 @@ impl GradientMap {
     /// version may lay out otherwise.
     pub fn from_bytes(b: &[u8]) -> Result<Self, String> {
         let cfg = bincode::config::standard().with_limit::<{ 1 << 30 }>();
-        let (version, _): (u32, usize) = bincode::serde::decode_from_slice(b, cfg).map_err(|e| e.to_string())?;
+        let field = |b: &[u8]| -> Result<(u32, usize), String> {
+            bincode::serde::decode_from_slice(b, cfg).map_err(|e| e.to_string())
+        };
+        let (version, read) = field(b)?;
         if version != MAP_VERSION {
             return Err(format!("map version {version} is not supported (expected {MAP_VERSION})"));
         }
-        let ((_, protocol), _): ((u32, u32), usize) =
-            bincode::serde::decode_from_slice(b, cfg).map_err(|e| e.to_string())?;
+        let (protocol, _) = field(&b[read..])?;
         if protocol != trellis_wire::PROTOCOL {
             return Err(format!(
                 "the run's compiler speaks protocol {protocol}, this build {}: run processes built from the same \

@@ -71,6 +71,13 @@ impl Cell {
     pub fn chebyshev(self) -> i32 {
         self.x.abs().max(self.y.abs()).max(self.z.abs())
     }
+
+    /// The cube of edge `edge` (positive) the cell is in, in a grid of such
+    /// cubes with one corner at the origin.
+    #[inline]
+    pub fn cube(self, edge: i32) -> [i32; 3] {
+        [self.x.div_euclid(edge), self.y.div_euclid(edge), self.z.div_euclid(edge)]
+    }
 }
 
 impl From<[i32; 3]> for Cell {

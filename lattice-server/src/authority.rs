@@ -126,7 +126,9 @@ impl Authority {
         let oracle = self.guide.as_ref().filter(|_| is_oracle);
         let (cfg, radius, t, bodies) = (&self.cfg, self.radius, self.t + 1, &self.bodies);
         let (front, plane, comm_radius) = (self.progress.front(self.window), self.scenario.plane, self.comm_radius);
-        let buckets = Buckets::of(cfg);
+        // Who is in radio range, only where messages carry (`local` and
+        // `oracle` have none).
+        let buckets = (comm_radius > 0).then(|| Buckets::of(cfg));
         crate::parallel::map(cfg.robots(), |i, r| {
             let view = View::of(cfg, i, radius, t, bodies);
             let oracle = oracle.map(|g| {
@@ -147,7 +149,7 @@ impl Authority {
                 guide.extend(view.robots.iter().map(|o| at(o.pose)));
                 Guidance { front, guide }
             });
-            let hears = buckets.in_range(cfg, i, comm_radius);
+            let hears = buckets.as_ref().map_or_else(Vec::new, |b| b.in_range(cfg, i, comm_radius));
             ViewMsg { view, hears, comm_radius, oracle }
         })
     }
@@ -306,7 +308,7 @@ impl Buckets {
     fn of(cfg: &Configuration) -> Self {
         let mut m: FxHashMap<[i32; 3], Vec<usize>> = FxHashMap::default();
         for (i, r) in cfg.robots().iter().enumerate() {
-            m.entry(bucket_of(r.body())).or_default().push(i);
+            m.entry(r.body().cube(BUCKET)).or_default().push(i);
         }
         Buckets(m)
     }
@@ -320,7 +322,7 @@ impl Buckets {
         }
         let b = me.body();
         let r = Cell::new(radius, radius, radius);
-        let (lo, hi) = (bucket_of(b - r), bucket_of(b + r));
+        let (lo, hi) = ((b - r).cube(BUCKET), (b + r).cube(BUCKET));
         let mut ids = Vec::new();
         for z in lo[2]..=hi[2] {
             for y in lo[1]..=hi[1] {
@@ -336,9 +338,4 @@ impl Buckets {
         ids.sort_unstable();
         ids
     }
-}
-
-/// The [`Buckets`] cube of cell `c`.
-fn bucket_of(c: Cell) -> [i32; 3] {
-    [c.x.div_euclid(BUCKET), c.y.div_euclid(BUCKET), c.z.div_euclid(BUCKET)]
 }

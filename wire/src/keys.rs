@@ -12,7 +12,7 @@ pub const ZONE: i32 = 16;
 
 /// The zone of cell `c`.
 pub fn zone_of(c: Cell) -> [i32; 3] {
-    [c.x.div_euclid(ZONE), c.y.div_euclid(ZONE), c.z.div_euclid(ZONE)]
+    c.cube(ZONE)
 }
 
 /// The keys of one run.
