@@ -27,6 +27,7 @@ pub mod parallel;
 #[cfg(feature = "process")]
 pub mod process;
 pub mod progress;
+pub mod resend;
 pub mod resume;
 pub mod roster;
 pub mod sim;

@@ -8,6 +8,7 @@
 //! that miss `missed_steps` deadlines in a row.
 
 use crate::authority::Authority;
+use crate::resend::Asks;
 use crate::roster::Roster;
 use anyhow::{anyhow, Context};
 use rustc_hash::FxHashMap;
@@ -19,7 +20,7 @@ use trellis_core::Scenario;
 use trellis_core::{Action, Header, RobotAction, RobotId, Summary, TraceFile};
 use trellis_wire::{
     decode, encode, AuthArgs, EndMsg, EventsMsg, Guard, Identity, IntentMsg, Keys, NetArgs, Reject, ScenarioArgs,
-    StateMsg, StepMsg,
+    StateMsg, StepMsg, WaitingMsg,
 };
 use zenoh::qos::CongestionControl;
 use zenoh::sample::SampleKind;
@@ -100,10 +101,50 @@ pub struct RunReport {
     pub cleared: Vec<(RobotId, u64)>,
     /// Steps that ended at the deadline with intents missing.
     pub late_steps: u64,
+    /// Steps in which the server sent views again because an intent was
+    /// late (a lost message costs a resend: see `resend`).
+    pub asking_steps: u64,
+    /// Views sent again, over the run.
+    pub views_sent_again: u64,
     /// Messages the server turned away, by kind.
     pub rejected: std::collections::BTreeMap<&'static str, u64>,
     /// When resumed: the steps its log held.
     pub resumed_after: Option<u64>,
+}
+
+/// The views of one step as they went out, to be sent again.
+struct Announced {
+    /// Each robot's view message and seal.
+    views: FxHashMap<RobotId, (Vec<u8>, Option<Vec<u8>>)>,
+    /// Whom each robot waits for in round 1: the live robots in its view
+    /// and those in radio range.
+    waits_for: FxHashMap<RobotId, Vec<RobotId>>,
+    /// When the last view went out.
+    at: tokio::time::Instant,
+}
+
+impl Default for Announced {
+    fn default() -> Self {
+        Announced { views: FxHashMap::default(), waits_for: FxHashMap::default(), at: tokio::time::Instant::now() }
+    }
+}
+
+/// One step being collected.
+struct Collecting<'a> {
+    t: u64,
+    auth: &'a Authority,
+    sent: &'a Announced,
+}
+
+/// How the run's steps went for asking again.
+#[derive(Default)]
+struct Asking {
+    /// How long a step's intents take to arrive.
+    typical: crate::resend::Typical,
+    /// Views sent again, over the run.
+    views: u64,
+    /// Steps in which the server asked again.
+    steps: u64,
 }
 
 /// What the server says and hears on zenoh in one run.
@@ -120,6 +161,8 @@ struct Net {
     guard: Guard,
     /// Every other process of the run, for what all of them read.
     everyone: Vec<Identity>,
+    /// How asking again went.
+    asking: Asking,
     /// The server's own liveliness token, held for the run.
     _token: zenoh::liveliness::LivelinessToken,
 }
@@ -146,7 +189,7 @@ impl Net {
             .map_err(|e| anyhow!("opening the zenoh session: {e}"))?;
         let _token = session.liveliness().declare_token(keys.server_alive()).await.map_err(z)?;
         let alive = session.liveliness().declare_subscriber(keys.alives()).history(true).await.map_err(z)?;
-        let intents = session.declare_subscriber(keys.final_intents()).await.map_err(z)?;
+        let intents = session.declare_subscriber(keys.to_server()).await.map_err(z)?;
         let state = session.declare_queryable(keys.state()).await.map_err(z)?;
         let publisher = |key: String| {
             let s = session.clone();
@@ -163,7 +206,8 @@ impl Net {
             .map(|c| c.publics().identities().filter(|&w| w != Identity::Server).collect())
             .unwrap_or_default();
         let (keys, session) = (keys.clone(), session.clone());
-        Ok(Net { session, keys, alive, intents, state, views, step, events, guard, everyone, _token })
+        let asking = Asking::default();
+        Ok(Net { session, keys, alive, intents, state, views, step, events, guard, everyone, asking, _token })
     }
 
     /// Puts `m` on `p` for every process of the run: paired with each
@@ -173,18 +217,6 @@ impl Net {
     async fn put<T: Serialize>(&self, p: &zenoh::pubsub::Publisher<'static>, m: &T) -> anyhow::Result<()> {
         let bytes = encode(m);
         let seal = self.guard.seal_for(&self.everyone, p.key_expr().as_str(), &bytes);
-        p.put(bytes).attachment(seal).await.map_err(z)
-    }
-
-    /// Puts `m` on `p`, sealed for `to` alone.
-    async fn put_for<T: Serialize>(
-        &self,
-        p: &zenoh::pubsub::Publisher<'static>,
-        to: Identity,
-        m: &T,
-    ) -> anyhow::Result<()> {
-        let bytes = encode(m);
-        let seal = self.guard.seal_for(&[to], p.key_expr().as_str(), &bytes);
         p.put(bytes).attachment(seal).await.map_err(z)
     }
 
@@ -209,15 +241,39 @@ impl Net {
     }
 
     /// Announces the step (`begin`, at the server's first step) and sends
-    /// every robot whose agent is up its view.
-    async fn announce(&self, auth: &mut Authority, roster: &Roster, begin: Option<&StepMsg>) -> anyhow::Result<()> {
+    /// every robot whose agent is up its view. Returns what it sent, to be
+    /// sent again should the robot's answer be missing.
+    async fn announce(
+        &self,
+        auth: &mut Authority,
+        roster: &Roster,
+        begin: Option<&StepMsg>,
+    ) -> anyhow::Result<Announced> {
         if let Some(begin) = begin {
             self.put(&self.step, begin).await?;
         }
+        let mut sent = Announced::default();
         for v in auth.views() {
-            if roster.is_up(v.view.me.id) {
-                let id = v.view.me.id;
-                self.put_for(&self.views[&id], Identity::Robot(id), &v).await?;
+            let id = v.view.me.id;
+            if roster.is_up(id) {
+                let bytes = encode(&v);
+                let seal = self.guard.seal_for(&[Identity::Robot(id)], self.views[&id].key_expr().as_str(), &bytes);
+                self.views[&id].put(bytes.clone()).attachment(seal.clone()).await.map_err(z)?;
+                let mut waits: Vec<RobotId> = v.view.robots.iter().filter(|r| !r.failed).map(|r| r.id).collect();
+                waits.extend(v.hears.iter().copied());
+                sent.waits_for.insert(id, waits);
+                sent.views.insert(id, (bytes, seal));
+            }
+        }
+        sent.at = tokio::time::Instant::now();
+        Ok(sent)
+    }
+
+    /// Sends the views of `ask` again, as they went out this step.
+    async fn ask_again(&self, sent: &Announced, ask: &[RobotId]) -> anyhow::Result<()> {
+        for id in ask {
+            if let Some((bytes, seal)) = sent.views.get(id) {
+                self.views[id].put(bytes.clone()).attachment(seal.clone()).await.map_err(z)?;
             }
         }
         Ok(())
@@ -225,22 +281,37 @@ impl Net {
 
     /// Collects the final intents of step `t` until every agent that is up
     /// has sent one or `deadline` has passed, answering state queries and
-    /// following tokens meanwhile. `None` when a signal came.
+    /// following tokens meanwhile, and asking again for what is late (see
+    /// [`crate::resend`]). `None` when a signal came.
     async fn collect(
         &mut self,
-        auth: &Authority,
+        step: &Collecting<'_>,
         roster: &mut Roster,
-        t: u64,
         deadline: Duration,
         shutdown: &mut trellis_wire::Shutdown,
-    ) -> Option<FxHashMap<RobotId, Action>> {
+    ) -> anyhow::Result<Option<FxHashMap<RobotId, Action>>> {
         let mut finals = FxHashMap::default();
-        let due = tokio::time::Instant::now() + deadline;
+        let from = step.sent.at;
+        let due = from + deadline;
+        let mut asks = Asks::new(self.asking.typical.get());
+        let mut last_before_ask = None;
+        // Waiting notes taken per robot: one per ask, as an agent sends them.
+        let mut honoured: FxHashMap<RobotId, u32> = FxHashMap::default();
+        let mut named = rustc_hash::FxHashSet::default();
         while roster.awaits(&finals) {
+            let ask_at = (from + asks.due()).min(due);
             tokio::select! {
                 s = self.intents.recv_async() => {
                     let Ok(s) = s else { break };
-                    note_intent(&s, t, &mut finals, &mut self.guard);
+                    if s.key_expr().as_str().ends_with("/waiting") {
+                        let mut ask = note_waiting(&s, step, &mut honoured, asks.made, &mut self.guard);
+                        // Each robot once per ask, however many wait for it.
+                        ask.retain(|&id| named.insert(id));
+                        self.ask_again(step.sent, &ask).await?;
+                        self.asking.views += ask.len() as u64;
+                    } else if note_intent(&s, step.t, &mut finals, &mut self.guard) && asks.made == 0 {
+                        last_before_ask = Some(from.elapsed());
+                    }
                 }
                 s = self.alive.recv_async() => {
                     if let Ok(s) = s {
@@ -249,14 +320,25 @@ impl Net {
                 }
                 q = self.state.recv_async() => {
                     if let Ok(q) = q {
-                        answer_state(&q, auth, &self.guard).await;
+                        answer_state(&q, step.auth, &self.guard).await;
                     }
                 }
+                _ = tokio::time::sleep_until(ask_at), if ask_at < due => {
+                    let ask = roster.missing(&finals);
+                    self.ask_again(step.sent, &ask).await?;
+                    asks.asked();
+                    named.clear();
+                    self.asking.views += ask.len() as u64;
+                }
                 _ = tokio::time::sleep_until(due) => break,
-                _ = shutdown.recv() => return None,
+                _ = shutdown.recv() => return Ok(None),
             }
         }
-        Some(finals)
+        if asks.made > 0 {
+            self.asking.steps += 1;
+        }
+        self.asking.typical.record(last_before_ask);
+        Ok(Some(finals))
     }
 
     /// Publishes a committed step: its events and, if it cleared robots,
@@ -301,20 +383,25 @@ impl Net {
 
 /// Takes a final intent of step `t` when it is one: sealed by the robot
 /// whose key it came on, of this step, the robot's first of the step.
-/// Anything else is counted by kind.
-fn note_intent(s: &zenoh::sample::Sample, t: u64, finals: &mut FxHashMap<RobotId, Action>, guard: &mut Guard) {
+/// Returns whether it was taken. The same intent again (an agent asked
+/// again resends what it sent) is no rejection; anything else is counted
+/// by kind.
+fn note_intent(s: &zenoh::sample::Sample, t: u64, finals: &mut FxHashMap<RobotId, Action>, guard: &mut Guard) -> bool {
     let key = s.key_expr().as_str();
     let Some(id) = Keys::robot_of(key).filter(|&id| guard.knows_robot(id)) else {
-        return guard.reject(Reject::UnknownRobot);
+        guard.reject(Reject::UnknownRobot);
+        return false;
     };
     let (payload, seal) = trellis_wire::opened(s);
     let Ok(i) = decode::<IntentMsg>(&payload, "intent") else {
-        return guard.reject(Reject::Undecodable);
+        guard.reject(Reject::Undecodable);
+        return false;
     };
     let verdict = match () {
         _ if i.robot != id || i.round != 2 => Err(Reject::UnknownRobot),
         _ if i.t < t => Err(Reject::Stale),
         _ if i.t > t => Err(Reject::Ahead),
+        _ if finals.get(&id) == Some(&i.action) => return false,
         _ if finals.contains_key(&id) => Err(Reject::OverBound),
         _ => Ok(()),
     };
@@ -322,10 +409,66 @@ fn note_intent(s: &zenoh::sample::Sample, t: u64, finals: &mut FxHashMap<RobotId
         // The seal last: the cheap checks turn most garbage away first.
         Ok(()) if guard.admits(key, &payload, seal.as_deref(), Identity::Robot(id)) => {
             finals.insert(id, i.action);
+            true
         }
-        Ok(()) => {}
-        Err(r) => guard.reject(r),
+        Ok(()) => false,
+        Err(r) => {
+            guard.reject(r);
+            false
+        }
     }
+}
+
+/// The most bytes a waiting note may take: a step, a robot and the ids of
+/// far more robots than a view and radio range hold.
+const MAX_WAITING_BYTES: usize = 4096;
+
+/// Takes a robot's waiting note of step `step.t` when it is one: sealed
+/// by the robot whose key it came on, of this step, at most one for each
+/// ask made. Returns the robots to ask again: those it names that it
+/// really waits for (the live robots in its view and radio range).
+fn note_waiting(
+    s: &zenoh::sample::Sample,
+    step: &Collecting<'_>,
+    honoured: &mut FxHashMap<RobotId, u32>,
+    asks_made: u32,
+    guard: &mut Guard,
+) -> Vec<RobotId> {
+    let key = s.key_expr().as_str();
+    let Some(id) = Keys::robot_of(key).filter(|&id| guard.knows_robot(id)) else {
+        guard.reject(Reject::UnknownRobot);
+        return Vec::new();
+    };
+    let (payload, seal) = trellis_wire::opened(s);
+    if payload.len() > MAX_WAITING_BYTES {
+        guard.reject(Reject::OverBound);
+        return Vec::new();
+    }
+    let Ok(w) = decode::<WaitingMsg>(&payload, "waiting note") else {
+        guard.reject(Reject::Undecodable);
+        return Vec::new();
+    };
+    let taken = honoured.entry(id).or_default();
+    let verdict = match () {
+        _ if w.robot != id => Err(Reject::UnknownRobot),
+        _ if w.t < step.t => Err(Reject::Stale),
+        _ if w.t > step.t => Err(Reject::Ahead),
+        _ if *taken >= asks_made => Err(Reject::OverBound),
+        _ => Ok(()),
+    };
+    if let Err(r) = verdict {
+        guard.reject(r);
+        return Vec::new();
+    }
+    if !guard.admits(key, &payload, seal.as_deref(), Identity::Robot(id)) {
+        return Vec::new();
+    }
+    *taken += 1;
+    let waits = step.sent.waits_for.get(&id).map_or(&[][..], |w| &w[..]);
+    let mut ask: Vec<RobotId> = w.waits_for.into_iter().filter(|r| waits.contains(r)).collect();
+    ask.sort_unstable();
+    ask.dedup();
+    ask
 }
 
 /// Answers a query of the whole state, sealed.
@@ -496,8 +639,9 @@ pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
         // an announcement every step woke every process once more per step
         // (a sixth of the messages of a 32-agent step) for nothing new.
         let begin = StepMsg::Begin { t, deadline_ms: a.step_timeout_ms, scenario_hash: map.scenario_hash };
-        net.announce(&mut auth, &roster, (t == first_t).then_some(&begin)).await?;
-        let Some(finals) = net.collect(&auth, &mut roster, t, deadline, &mut shutdown).await else {
+        let sent = net.announce(&mut auth, &roster, (t == first_t).then_some(&begin)).await?;
+        let step = Collecting { t, auth: &auth, sent: &sent };
+        let Some(finals) = net.collect(&step, &mut roster, deadline, &mut shutdown).await? else {
             stopped = Some(format!("interrupted at t={}", auth.t()));
             break;
         };
@@ -508,10 +652,12 @@ pub async fn serve(a: &ServerArgs) -> anyhow::Result<RunReport> {
     let loop_s = loop_start.elapsed().as_secs_f64();
     let mut summary = auth.metrics().summary(0);
     summary.wall_ms = start.elapsed().as_millis() as u64;
+    let asking = (net.asking.steps, net.asking.views);
     let guard = net.close(EndMsg { t: auth.t(), stopped: stopped.clone(), summary }).await?;
     trace.commit(&summary).with_context(|| a.output.display().to_string())?;
     let mut r = report(a, &keys, &auth, roster, stopped, summary, step_ms, loop_s);
     r.rejected = guard.rejected.nonzero();
+    (r.asking_steps, r.views_sent_again) = asking;
     r.resumed_after = resumed_after;
     Ok(r)
 }
@@ -551,6 +697,8 @@ fn report(
         failed: auth.failed(),
         cleared: roster.cleared_report,
         late_steps: roster.late_steps,
+        asking_steps: 0,
+        views_sent_again: 0,
         rejected: Default::default(),
         resumed_after: None,
     }

@@ -149,10 +149,16 @@ impl Roster {
         self.alive.iter().any(|id| !finals.contains_key(id))
     }
 
-    /// Counts the deadline of a step whose final intents are `finals`.
-    pub fn deadline(&mut self, finals: &FxHashMap<RobotId, Action>) -> Deadline {
+    /// The agents up that have not sent their final intent yet, by id.
+    pub fn missing(&self, finals: &FxHashMap<RobotId, Action>) -> Vec<RobotId> {
         let mut missing: Vec<RobotId> = self.alive.iter().copied().filter(|id| !finals.contains_key(id)).collect();
         missing.sort_unstable();
+        missing
+    }
+
+    /// Counts the deadline of a step whose final intents are `finals`.
+    pub fn deadline(&mut self, finals: &FxHashMap<RobotId, Action>) -> Deadline {
+        let missing = self.missing(finals);
         if !missing.is_empty() {
             self.late_steps += 1;
         }

@@ -17,9 +17,10 @@ use std::time::{Duration, Instant};
 use trellis_compiler::GradientMap;
 use trellis_core::Robot;
 use trellis_core::{Action, RobotId};
+use trellis_wire::decode;
 use trellis_wire::gossip::Round1Msg;
 use trellis_wire::ViewMsg;
-use trellis_wire::{decode, encode, AuthArgs, Guard, Identity, IntentMsg, Keys, NetArgs, Reject, StepMsg};
+use trellis_wire::{encode, AuthArgs, Guard, Identity, IntentMsg, Keys, NetArgs, Reject, StepMsg, WaitingMsg};
 use zenoh::qos::CongestionControl;
 use zenoh::sample::SampleKind;
 
@@ -79,6 +80,20 @@ pub enum Exit {
 /// A robot's last step: its pose before it, the step and the action chosen.
 type LastStep = (Robot, u64, Action);
 
+/// A message as it went out: key, payload and seal.
+type Sent = (String, Vec<u8>, Option<Vec<u8>>);
+
+/// What the agent sent for one step, to send again when the server asks
+/// (by sending the step's view once more: see `trellis_lattice_server::resend`).
+#[derive(Default)]
+struct SentForStep {
+    t: u64,
+    round1: Option<Sent>,
+    round2: Option<Sent>,
+    /// Asks heard while it waited for its neighbours.
+    asks: u32,
+}
+
 type Samples = zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>;
 
 /// One robot's agent in a run.
@@ -122,6 +137,13 @@ struct Agent {
     lossy: crate::lossy::Lossy,
     /// Its seal and checks.
     guard: Guard,
+    /// What it sent for the step of the last view.
+    sent: SentForStep,
+    /// A view that came while the robot waited for its neighbours, of a
+    /// later step: taken in before anything else.
+    pending_view: Option<zenoh::sample::Sample>,
+    /// Times the server asked again and the agent sent again.
+    resends: u64,
 }
 
 /// What woke the agent.
@@ -209,11 +231,17 @@ impl Agent {
                 me,
             ),
             guard,
+            sent: SentForStep::default(),
+            pending_view: None,
+            resends: 0,
         })
     }
 
     /// Waits for the next thing to act on.
     async fn next_event(&mut self, shutdown: &mut trellis_wire::Shutdown) -> Event {
+        if let Some(v) = self.pending_view.take() {
+            return Event::View(Some(v));
+        }
         let grace_ends = self.server_lost.map(|t| t + self.server_grace);
         // In this order, not at random: a step's announcement (its deadline,
         // which bounds the wait for the neighbours) is taken before the
@@ -308,6 +336,10 @@ impl Agent {
         };
         let view = &msg.view;
         let redo = self.server_returned && view.t == self.now && self.before.as_ref().is_some_and(|b| b.0 == view.t);
+        if view.me.id == me && view.t == self.now && !redo && self.sent.t == view.t {
+            // The server asks again: something of this step was lost.
+            return self.send_again().await;
+        }
         if view.me.id != me || (view.t <= self.now && !redo) {
             self.guard.reject(if view.me.id != me { Reject::UnknownRobot } else { Reject::Stale });
             return Ok(());
@@ -326,6 +358,7 @@ impl Agent {
             tracing::warn!("robot {me}: step {}: messages rejected: {news}", view.t);
         }
         self.now = view.t;
+        self.sent = SentForStep { t: view.t, ..SentForStep::default() };
         if self.crash_at == Some(view.t) {
             tracing::warn!("robot {me}: crashing at step {} (--crash-at)", view.t);
             // Exit without closing the session or dropping the
@@ -344,7 +377,7 @@ impl Agent {
         // addresses it theirs.
         if !view.me.failed {
             self.send_round1(&msg, Round1Msg { t, robot: me, action: proposal.first(), news }).await?;
-            self.await_round1(&msg).await;
+            self.await_round1(&msg).await?;
         }
         let local: Vec<(RobotId, Action)> =
             view.robots.iter().map(|r| (r.id, self.heard.get(&(t, r.id)).map_or(Action::Wait, |m| m.action))).collect();
@@ -362,12 +395,43 @@ impl Agent {
         let hearing = view.radius.max(msg.comm_radius.clamp(0, trellis_wire::gossip::MAX_COMM_RADIUS));
         self.intents.follow(&self.session, &self.keys, view.me.body(), hearing).await.map_err(z)?;
         let bytes = encode(&IntentMsg { t, round: 2, robot: me, action: fin });
-        let seal = self.guard.seal_for(&[Identity::Server], self.fin_out.key_expr().as_str(), &bytes);
-        if self.sends().await {
-            self.fin_out.put(bytes).attachment(seal).await.map_err(z)?;
-        }
+        let key = self.fin_out.key_expr().as_str().to_string();
+        let seal = self.guard.seal_for(&[Identity::Server], &key, &bytes);
+        self.sent.round2 = Some((key, bytes, seal));
+        self.put_round2().await?;
         self.last = Some((view.me, t, fin));
         Ok(())
+    }
+
+    /// Puts the round-2 intent kept for this step, unless it is lost.
+    async fn put_round2(&mut self) -> anyhow::Result<()> {
+        if let Some((_, bytes, seal)) = self.sent.round2.clone() {
+            if self.sends().await {
+                self.fin_out.put(bytes).attachment(seal).await.map_err(z)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Puts the round-1 message kept for this step, unless it is lost.
+    async fn put_round1(&mut self) -> anyhow::Result<()> {
+        if let Some((key, bytes, seal)) = self.sent.round1.clone() {
+            if self.sends().await {
+                let put = self.session.put(key, bytes).attachment(seal);
+                put.congestion_control(CongestionControl::Block).await.map_err(z)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The server sent this step's view again: it misses this robot's
+    /// round-2 intent or a neighbour's, which may wait for this robot's
+    /// round 1. Both go out again as they went the first time; receivers
+    /// take a message they already have as nothing new.
+    async fn send_again(&mut self) -> anyhow::Result<()> {
+        self.resends += 1;
+        self.put_round1().await?;
+        self.put_round2().await
     }
 
     /// Sends the round-1 message `first` of the step of `msg` to the robots
@@ -382,11 +446,8 @@ impl Agent {
         to.sort_unstable();
         to.dedup();
         let seal = self.guard.seal_for(&to, &key, &bytes);
-        if self.sends().await {
-            let put = self.session.put(key, bytes).attachment(seal);
-            put.congestion_control(CongestionControl::Block).await.map_err(z)?;
-        }
-        Ok(())
+        self.sent.round1 = Some((key, bytes, seal));
+        self.put_round1().await
     }
 
     /// Whether the next message goes out (`--drop`), once its delay, if
@@ -406,7 +467,7 @@ impl Agent {
     /// those in radio range, for at most `round_wait`: one whose agent is
     /// gone is not waited for (the server fails it), and one that is late
     /// counts as waiting.
-    async fn await_round1(&mut self, msg: &ViewMsg) {
+    async fn await_round1(&mut self, msg: &ViewMsg) -> anyhow::Result<()> {
         let t = msg.view.t;
         let mut waiting: Vec<RobotId> = msg.view.robots.iter().filter(|r| !r.failed).map(|r| r.id).collect();
         waiting.extend(msg.hears.iter().copied());
@@ -420,11 +481,55 @@ impl Agent {
                 s = self.agents.recv_async() => {
                     if let Ok(s) = s { note_agent(&s, &mut self.gone) }
                 }
+                v = self.views.recv_async(), if self.pending_view.is_none() => {
+                    let Ok(v) = v else { break };
+                    let unheard: Vec<RobotId> = waiting
+                        .iter()
+                        .copied()
+                        .filter(|id| !self.heard.contains_key(&(t, *id)) && !self.gone.contains(id))
+                        .collect();
+                    if !self.asked_again(&v, t, &unheard).await? {
+                        // Not this step's: the step went on without this
+                        // robot's answer. The view is taken in next.
+                        self.pending_view = Some(v);
+                        break;
+                    }
+                }
                 _ = tokio::time::sleep_until(due) => {
                     tracing::warn!("robot {}: step {t}: round-1 intents missing; those neighbours wait", self.me);
                     break;
                 }
             }
+        }
+        Ok(())
+    }
+
+    /// Whether view sample `v` asks again for step `t` while this robot
+    /// waits for the round-1 intents of `waiting`. It then tells the
+    /// server whom it waits for (a [`WaitingMsg`]), and the server asks
+    /// them; from the second ask of the step on it also sends its own
+    /// round 1 again, for two robots whose round-1 messages were both
+    /// lost wait for each other. A sample that fails its seal is counted
+    /// and taken as an ask of nothing.
+    async fn asked_again(&mut self, v: &zenoh::sample::Sample, t: u64, waiting: &[RobotId]) -> anyhow::Result<bool> {
+        let key = self.keys.view(self.me);
+        match trellis_wire::take::<ViewMsg>(&mut self.guard, &key, v, Identity::Server, "view") {
+            None => Ok(true),
+            Some(m) if m.view.t == t && m.view.me.id == self.me => {
+                self.resends += 1;
+                self.sent.asks += 1;
+                let note = WaitingMsg { t, robot: self.me, waits_for: waiting.to_vec() };
+                let (key, bytes) = (self.keys.waiting(self.me), encode(&note));
+                let seal = self.guard.seal_for(&[Identity::Server], &key, &bytes);
+                if self.sends().await {
+                    self.session.put(key, bytes).attachment(seal).await.map_err(z)?;
+                }
+                if self.sent.asks >= 2 {
+                    self.put_round1().await?;
+                }
+                Ok(true)
+            }
+            Some(_) => Ok(false),
         }
     }
 }
@@ -453,6 +558,9 @@ pub async fn run(a: &AgentArgs) -> anyhow::Result<Exit> {
     }
     if agent.intents.dropped() > 0 {
         tracing::warn!("robot {}: {} round-1 intents dropped (queue full)", agent.me, agent.intents.dropped());
+    }
+    if agent.resends > 0 {
+        tracing::info!("robot {}: asked again by the server {} times, and sent again", agent.me, agent.resends);
     }
     if agent.lossy.any() {
         let (d, l) = (agent.lossy.dropped, agent.lossy.delayed);

@@ -6,7 +6,7 @@
 //! keys, and receive anything. Only the server puts step announcements,
 //! views and events, answers state queries and holds the server's token;
 //! only the compiler answers map queries; only robot `i`'s process puts on
-//! `robot/i/intent/final` and on the zones, and holds `robot/i/alive`.
+//! `robot/i/intent/final`, `robot/i/intent/waiting` and on the zones, and holds `robot/i/alive`.
 //! Anything else is denied (the default). Round-1 intents share the zone
 //! keys among all robots, which a rule on keys cannot tell apart: their
 //! seals ([`crate::seal`]) do. So the rules keep a robot's host from
@@ -58,7 +58,9 @@ pub fn access_control(keys: &Keys, who: &[Identity]) -> String {
                 (vec![keys.step(), keys.events(), keys.view_all()], vec![keys.state()], vec![keys.server_alive()])
             }
             Identity::Compiler => (vec![], vec![keys.map()], vec![]),
-            Identity::Robot(id) => (vec![keys.final_intent(id), keys.zone_intents()], vec![], vec![keys.alive(id)]),
+            Identity::Robot(id) => {
+                (vec![keys.final_intent(id), keys.waiting(id), keys.zone_intents()], vec![], vec![keys.alive(id)])
+            }
             Identity::Watcher => continue,
         };
         let id = w.zenoh_user();
@@ -95,7 +97,7 @@ mod tests {
     fn each_process_gets_its_own_keys_only() {
         let keys = Keys::new("r").unwrap();
         let acl = access_control(&keys, &Identity::of_run([0, 1]));
-        assert!(acl.contains(r#""robot-1-puts", "permission": "allow", "flows": ["ingress"], "messages": ["put"], "key_exprs": ["trellis/r/robot/1/intent/final", "trellis/r/zone/*/*/*/intent"]"#), "{acl}");
+        assert!(acl.contains(r#""robot-1-puts", "permission": "allow", "flows": ["ingress"], "messages": ["put"], "key_exprs": ["trellis/r/robot/1/intent/final", "trellis/r/robot/1/intent/waiting", "trellis/r/zone/*/*/*/intent"]"#), "{acl}");
         assert!(acl.contains(r#"{"rules": ["robot-0-puts", "robot-0-token"], "subjects": ["robot-0"]}"#), "{acl}");
         assert!(acl.contains(r#""server-puts", "permission": "allow", "flows": ["ingress"], "messages": ["put"], "key_exprs": ["trellis/r/step", "trellis/r/events", "trellis/r/robot/*/view"]"#), "{acl}");
         assert!(!acl.contains("watcher-"), "the watcher only reads: {acl}");

@@ -73,9 +73,17 @@ impl Keys {
         format!("trellis/{}/robot/{id}/intent/final", self.run)
     }
 
-    /// Every robot's round-2 intents.
-    pub fn final_intents(&self) -> String {
-        format!("trellis/{}/robot/*/intent/final", self.run)
+    /// `trellis/R/robot/<id>/intent/waiting`: the robot's answer to a
+    /// server that asks again for its round 2 while it still waits for
+    /// neighbours' round-1 intents ([`crate::WaitingMsg`]).
+    pub fn waiting(&self, id: RobotId) -> String {
+        format!("trellis/{}/robot/{id}/intent/waiting", self.run)
+    }
+
+    /// Every robot's round-2 intents and waiting notes, which the server
+    /// reads (one subscription: each is a round of routing).
+    pub fn to_server(&self) -> String {
+        format!("trellis/{}/robot/*/intent/*", self.run)
     }
 
     /// `trellis/R/robot/<id>/alive`: the agent's liveliness token.
@@ -124,6 +132,7 @@ mod tests {
     fn keys_and_ids() {
         let k = Keys::new("r1").unwrap();
         assert_eq!(k.final_intent(7), "trellis/r1/robot/7/intent/final");
+        assert_eq!(Keys::robot_of(&k.waiting(7)), Some(7));
         assert_eq!(k.zone_intent(zone_of(Cell::new(-1, 16, 31))), "trellis/r1/zone/-1/1/1/intent");
         assert_eq!(Keys::robot_of(&k.view(12)), Some(12));
         assert_eq!(Keys::robot_of(&k.step()), None);

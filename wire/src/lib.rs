@@ -39,7 +39,7 @@ pub use front::Front;
 pub use gossip::{Digest, Round1Msg};
 pub use guard::Guard;
 pub use keys::Keys;
-pub use msg::{decode, encode, EndMsg, EventsMsg, IntentMsg, StateMsg, StepMsg, WireError, PROTOCOL};
+pub use msg::{decode, encode, EndMsg, EventsMsg, IntentMsg, StateMsg, StepMsg, WaitingMsg, WireError, PROTOCOL};
 pub use seal::{Reject, Rejections};
 #[cfg(feature = "process")]
 pub use session::{

@@ -105,6 +105,22 @@ pub struct IntentMsg {
     pub action: Action,
 }
 
+/// On `trellis/R/robot/<id>/intent/waiting`: a robot asked again for its
+/// round 2 (its view sent once more) that still waits for the round-1
+/// intents of `waits_for`. The server then asks those robots again, so a
+/// lost round-1 intent costs one message to the server and one resend,
+/// not every neighbour's round 1 again. A claim: the server asks only
+/// robots the sender really waits for (in its view or radio range).
+#[derive(Clone, PartialEq, Eq, Debug, Serialize, Deserialize)]
+pub struct WaitingMsg {
+    /// The step.
+    pub t: u64,
+    /// Who waits.
+    pub robot: RobotId,
+    /// For whose round-1 intents, by id.
+    pub waits_for: Vec<RobotId>,
+}
+
 /// On `trellis/R/events`: one committed step.
 #[derive(Clone, PartialEq, Debug, Serialize, Deserialize)]
 pub struct EventsMsg {
