@@ -37,17 +37,21 @@ pub const WINDOW: usize = 16;
 /// step, the last arrival before the step's first ask (every arrival, in
 /// a step with none). Arrivals after an ask are left out: they are late
 /// because something was lost, and counting them would make the next
-/// asks later and later on a lossy radio. A machine that slows down
-/// still raises it: the arrivals just before the first ask are counted.
+/// asks later and later on a lossy radio. The first step a run records,
+/// when it knows nothing yet and its asks came early, counts its last
+/// arrival of all: a slow run knows its pace from the second step on
+/// instead of asking early for tens of steps. Later a machine that slows
+/// down still raises it, by the arrivals just before the first ask.
 #[derive(Clone, Debug, Default)]
 pub struct Typical {
     recent: std::collections::VecDeque<Duration>,
 }
 
 impl Typical {
-    /// Notes one step's last arrival before its first ask, if any came.
-    pub fn record(&mut self, last_before_ask: Option<Duration>) {
-        let Some(d) = last_before_ask else { return };
+    /// Notes one step's last arrival before its first ask and its last
+    /// arrival of all, if any came.
+    pub fn record(&mut self, last_before_ask: Option<Duration>, last: Option<Duration>) {
+        let Some(d) = (if self.recent.is_empty() { last } else { last_before_ask }) else { return };
         if self.recent.len() == WINDOW {
             self.recent.pop_front();
         }
@@ -129,14 +133,26 @@ mod tests {
         let ms = Duration::from_millis;
         let mut t = Typical::default();
         assert_eq!(t.get(), Duration::ZERO);
-        for d in [4, 5, 6] {
-            t.record(Some(ms(d)));
+        // The first step counts its last arrival, the next ones their last
+        // before the first ask.
+        t.record(Some(ms(1)), Some(ms(6)));
+        assert_eq!(t.get(), ms(6));
+        for d in [4, 5] {
+            t.record(Some(ms(d)), Some(ms(90)));
         }
-        t.record(None);
+        t.record(None, None);
         assert_eq!(t.get(), ms(5));
-        // A long run of slow steps moves it; an old fast one is forgotten.
+        for _ in 3..WINDOW {
+            t.record(Some(ms(5)), Some(ms(5)));
+        }
+        // Then only those before the first ask: late ones do not push it up.
+        for _ in 0..WINDOW / 2 - 1 {
+            t.record(Some(ms(5)), Some(ms(500)));
+        }
+        assert_eq!(t.get(), ms(5));
+        // A long run of slower steps moves it; old fast ones are forgotten.
         for _ in 0..WINDOW {
-            t.record(Some(ms(40)));
+            t.record(Some(ms(40)), Some(ms(40)));
         }
         assert_eq!(t.get(), ms(40));
     }

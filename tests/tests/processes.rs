@@ -424,3 +424,31 @@ fn with_failures_drawn_by_the_server_the_process_run_matches_the_simulator_step_
     let text = a.join("\n");
     assert!(text.contains("robot_failed") && text.contains(r#""op":"clear""#), "a run with failures and clears");
 }
+
+#[test]
+fn lost_messages_cost_resends_and_leave_the_trace_as_without_loss() {
+    let dir = scratch("lossy");
+    let (clean, lossy) = (dir.join("clean.jsonl"), dir.join("lossy.jsonl"));
+    let args = ["--robots", "8", "--seed", "4"];
+    let out = trellis().args(["run", TEST5, "-q", "-o"]).arg(&clean).args(args).output().unwrap();
+    assert!(out.status.success(), "trellis run: {}", String::from_utf8_lossy(&out.stderr));
+    // One message in ten lost, round 1, round 2 and the resends alike.
+    let out =
+        trellis().args(["run", TEST5, "-q", "--chaos", "drop=0.1", "-o"]).arg(&lossy).args(args).output().unwrap();
+    assert!(out.status.success(), "trellis run --chaos drop=0.1: {}", String::from_utf8_lossy(&out.stderr));
+    validate(&lossy);
+    assert_eq!(steps(&lossy), steps(&clean), "every lost message was sent again in time");
+    let rep: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("lossy.summary.json")).unwrap()).unwrap();
+    let server = &rep["server"];
+    assert!(server["asking_steps"].as_u64().unwrap() > 0, "the server asked again: {server}");
+    assert_eq!(server["late_steps"], 0, "no step waited for its deadline: {server}");
+    let dropped: u64 = (0..8)
+        .map(|id| std::fs::read_to_string(dir.join(format!("lossy.logs/agent-{id}.log"))).unwrap())
+        .filter_map(|log| {
+            let at = log.find("of the messages it sent, ")?;
+            log[at + 25..].split_whitespace().next()?.parse::<u64>().ok()
+        })
+        .sum();
+    assert!(dropped > 10, "messages were lost: {dropped}");
+}

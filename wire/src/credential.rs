@@ -185,6 +185,7 @@ impl RunSecret {
             agree: self.agreement_of(who),
             zenoh_password: self.zenoh_password(who),
             publics,
+            run: None,
             pairs: Mutex::default(),
         }
     }
@@ -235,6 +236,10 @@ pub struct Credential {
     agree: [u8; 32],
     zenoh_password: String,
     publics: Publics,
+    /// The run it was written for, when the file names one: its keys are
+    /// the secret's in any run, but the router's access control names the
+    /// run's keys, so a watcher must listen to that run's.
+    run: Option<String>,
     /// Pair keys by peer: one X25519 agreement per peer, the first time.
     pairs: Mutex<BTreeMap<Identity, [u8; 32]>>,
 }
@@ -248,6 +253,16 @@ impl Credential {
     /// The run's public keys.
     pub fn publics(&self) -> &Publics {
         &self.publics
+    }
+
+    /// The run it was written for, if its file names one.
+    pub fn run(&self) -> Option<&str> {
+        self.run.as_deref()
+    }
+
+    /// The same credential, written for run `run`.
+    pub fn for_run(self, run: &str) -> Self {
+        Credential { run: Some(run.to_string()), ..self }
     }
 
     /// The user and password its process connects to the run's router with.
@@ -300,6 +315,9 @@ impl Credential {
         t.push_str("# A Trellis credential: the secret keys of one process of one run, and\n");
         t.push_str("# the public keys of all of them. Keep it secret.\n");
         t.push_str(&format!("identity = \"{}\"\n", self.who));
+        if let Some(run) = &self.run {
+            t.push_str(&format!("run = {run:?}\n"));
+        }
         t.push_str(&format!("key = \"{}\"\n", hex::encode(self.key.to_bytes())));
         t.push_str(&format!("agreement = \"{}\"\n", hex::encode(self.agree)));
         t.push_str(&format!("zenoh_password = \"{}\"\n", self.zenoh_password));
@@ -322,6 +340,8 @@ impl Credential {
         #[serde(deny_unknown_fields)]
         struct File {
             identity: String,
+            #[serde(default)]
+            run: Option<String>,
             key: String,
             agreement: String,
             zenoh_password: String,
@@ -348,7 +368,11 @@ impl Credential {
         if f.zenoh_password.is_empty() || f.zenoh_password.contains([':', '\n']) {
             return Err("zenoh_password: empty, or with `:` or a line break".into());
         }
-        Ok(Credential { who, key, agree, zenoh_password: f.zenoh_password, publics, pairs: Mutex::default() })
+        if let Some(run) = &f.run {
+            crate::Keys::new(run).map_err(|e| format!("run: {e}"))?;
+        }
+        let run = f.run;
+        Ok(Credential { who, key, agree, zenoh_password: f.zenoh_password, publics, run, pairs: Mutex::default() })
     }
 }
 
@@ -378,6 +402,12 @@ mod tests {
         assert_eq!(back.publics(), c.publics());
         assert_eq!(back.sign(b"m"), c.sign(b"m"));
         assert_eq!(back.zenoh_login(), c.zenoh_login());
+        assert_eq!(back.run(), None);
+        let demo = Credential::from_toml(&c.for_run("demo").to_toml()).unwrap();
+        assert_eq!(demo.run(), Some("demo"));
+        let c = s.credential(Identity::Robot(2), s.publics([0, 2, 5]));
+        let bad_run = c.to_toml().replace("identity = ", "run = \"a/b\"\nidentity = ");
+        assert!(Credential::from_toml(&bad_run).unwrap_err().starts_with("run:"), "{bad_run}");
         // A key that is not the identity's in the file's public keys.
         let wrong = c.to_toml().replace("identity = \"robot/2\"", "identity = \"robot/5\"");
         assert!(Credential::from_toml(&wrong).unwrap_err().starts_with("key:"), "{wrong}");

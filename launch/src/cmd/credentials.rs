@@ -45,7 +45,7 @@ pub fn run(a: &CredentialsCmd) -> anyhow::Result<ExitCode> {
     };
     let keys = trellis_wire::Keys::new(&a.run).map_err(|e| anyhow!("--run: {e}"))?;
     let ids: Vec<RobotId> = scenario.robots.iter().map(|r| r.id).collect();
-    write_all(&secret, &ids, &a.out)?;
+    write_all(&secret, &ids, &a.out, keys.run())?;
     let acl = trellis_wire::acl::access_control(&keys, &Identity::of_run(ids.iter().copied()));
     write_private(&a.out.join(ACL), &(acl + "\n"))?;
     println!(
@@ -76,14 +76,15 @@ pub fn file_of(dir: &Path, who: Identity) -> PathBuf {
     dir.join(format!("{}.toml", who.zenoh_user()))
 }
 
-/// Writes every process's credential and the router's dictionary to `dir`.
-pub fn write_all(secret: &RunSecret, ids: &[RobotId], dir: &Path) -> anyhow::Result<()> {
+/// Writes every process's credential for run `run` and the router's
+/// dictionary to `dir`.
+pub fn write_all(secret: &RunSecret, ids: &[RobotId], dir: &Path, run: &str) -> anyhow::Result<()> {
     make_private_dir(dir)?;
     let publics = secret.publics(ids.iter().copied());
     let mut who = vec![Identity::Server, Identity::Compiler, Identity::Watcher];
     who.extend(ids.iter().map(|&id| Identity::Robot(id)));
     for w in who {
-        write_private(&file_of(dir, w), &secret.credential(w, publics.clone()).to_toml())?;
+        write_private(&file_of(dir, w), &secret.credential(w, publics.clone()).for_run(run).to_toml())?;
     }
     write_private(&dir.join(USERS), &secret.zenoh_users(ids.iter().copied()))
 }
@@ -121,9 +122,15 @@ pub struct RunCredentials {
 }
 
 impl RunCredentials {
-    /// Writes them beside `trace`, from `secret` or a fresh one (none when
-    /// `insecure`).
-    pub fn write(insecure: bool, secret: Option<&Path>, trace: &Path, ids: &[RobotId]) -> anyhow::Result<Self> {
+    /// Writes them for run `run` beside `trace`, from `secret` or a fresh
+    /// one (none when `insecure`).
+    pub fn write(
+        insecure: bool,
+        secret: Option<&Path>,
+        trace: &Path,
+        ids: &[RobotId],
+        run: &str,
+    ) -> anyhow::Result<Self> {
         if insecure {
             return Ok(RunCredentials { dir: None });
         }
@@ -132,7 +139,7 @@ impl RunCredentials {
             None => new_secret(),
         };
         let dir = trace.with_extension("credentials");
-        write_all(&secret, ids, &dir)?;
+        write_all(&secret, ids, &dir, run)?;
         Ok(RunCredentials { dir: Some(dir) })
     }
 

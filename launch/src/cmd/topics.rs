@@ -12,7 +12,9 @@ use zenoh::sample::SampleKind;
 /// `trellis topics`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct TopicsCmd {
-    /// Only this run (default: every run, `trellis/**`).
+    /// The run to watch (default: the run the credential was written for;
+    /// without one, every run, `trellis/**`, which only a router without
+    /// access control lets a watcher see).
     #[arg(long)]
     pub run: Option<String>,
     /// The router to join (the lattice-server's --listen endpoint, or a zenohd).
@@ -38,25 +40,31 @@ pub fn run(a: &TopicsCmd) -> anyhow::Result<ExitCode> {
 
 async fn watch(a: &TopicsCmd) -> anyhow::Result<ExitCode> {
     let mut shutdown = trellis_wire::Shutdown::listen()?;
-    let pattern = match &a.run {
+    let guard = a.auth.guard().map_err(|e| anyhow!(e))?;
+    let run = run_to_watch(a.run.as_deref(), guard.credential().and_then(|c| c.run()))?;
+    let pattern = match &run {
         Some(r) => format!("trellis/{}/**", Keys::new(r).map_err(|e| anyhow!("--run: {e}"))?.run()),
         None => "trellis/**".to_string(),
     };
-    let guard = a.auth.guard().map_err(|e| anyhow!(e))?;
     let login = trellis_wire::Login::of(&guard);
+    let joining = a.connect.join(", ");
     let session =
         trellis_wire::open(&trellis_wire::Endpoints::Connect(a.connect.clone()), &login, Duration::from_secs(10))
             .await
-            .map_err(|e| anyhow!("joining {}: {e}", a.connect.join(", ")))?;
+            .map_err(|e| anyhow!("joining {joining}: {}: {e}", why_not_joined(guard.credential().is_some())))?;
     let z = |e: zenoh::Error| anyhow!("zenoh: {e}");
     let sub = session.declare_subscriber(&pattern).await.map_err(z)?;
     let live = session.liveliness().declare_subscriber(&pattern).history(true).await.map_err(z)?;
     eprintln!("listening on {pattern} (and its liveliness tokens); Ctrl-C to stop");
     let mut n = 0;
+    let silence = tokio::time::sleep(SILENCE);
+    tokio::pin!(silence);
+    let mut heard = false;
     loop {
         let line = tokio::select! {
             s = sub.recv_async() => {
                 let Ok(s) = s else { break };
+                heard = true;
                 let key = s.key_expr().as_str().to_string();
                 if a.quiet_robots && key.contains("/robot/") {
                     continue;
@@ -66,8 +74,14 @@ async fn watch(a: &TopicsCmd) -> anyhow::Result<ExitCode> {
             }
             s = live.recv_async() => {
                 let Ok(s) = s else { break };
+                heard = true;
                 let what = if s.kind() == SampleKind::Put { "alive" } else { "GONE" };
                 format!("{} liveliness {what}", s.key_expr())
+            }
+            _ = &mut silence, if !heard => {
+                heard = true;
+                eprintln!("{}", silent(run.as_deref(), &pattern, guard.credential().is_some()));
+                continue;
             }
             _ = shutdown.recv() => break,
         };
@@ -81,12 +95,58 @@ async fn watch(a: &TopicsCmd) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// How long `topics` listens before it says that it hears nothing.
+const SILENCE: Duration = Duration::from_secs(3);
+
+/// The run to watch: `--run`, else the credential's. A `--run` that is not
+/// the credential's is refused: the router grants the credential its own
+/// run's keys only, so nothing of the other would ever be heard.
+fn run_to_watch(flag: Option<&str>, credential: Option<&str>) -> anyhow::Result<Option<String>> {
+    match (flag, credential) {
+        (Some(f), Some(c)) if f != c => Err(anyhow!(
+            "--run {f}: the credential was written for run {c}, and a router with the run's access control \
+             lets it watch that run only (leave out --run, or pass the credential of run {f})"
+        )),
+        (Some(r), _) | (None, Some(r)) => Ok(Some(r.to_string())),
+        (None, None) => Ok(None),
+    }
+}
+
+/// Why a session could not join the router.
+fn why_not_joined(with_credential: bool) -> &'static str {
+    if with_credential {
+        "nothing listens there, or the router refused the login (is the credential of this run's secret?)"
+    } else {
+        "nothing listens there, or the router admits only a run's processes (pass --credential FILE)"
+    }
+}
+
+/// What `topics` says when nothing came for [`SILENCE`] after it subscribed.
+fn silent(run: Option<&str>, pattern: &str, with_credential: bool) -> String {
+    let secs = SILENCE.as_secs();
+    match run {
+        Some(r) => format!(
+            "nothing heard on {pattern} for {secs} s: no process of run {r} is up (not even the server's liveliness \
+             token trellis/{r}/server/alive); is the run named {r}? (`trellis run --run {r}`); still listening"
+        ),
+        None if with_credential => format!(
+            "nothing heard on {pattern} for {secs} s: a router with a run's access control grants a watcher that \
+             run's keys only; pass --run R, or a credential written for the run (`trellis credentials --run R`); \
+             still listening"
+        ),
+        None => format!("nothing heard on {pattern} for {secs} s: no run is up on this router; still listening"),
+    }
+}
+
 /// Who sealed a message, or why its seal fails (nothing without a credential).
 fn sealed_by(guard: &trellis_wire::Guard, key: &str, payload: &[u8], seal: Option<&[u8]>) -> String {
     match guard.credential() {
         None => String::new(),
         Some(c) => match trellis_wire::seal::open(c, key, payload, seal) {
             Ok(who) => format!(" [sealed by {who}]"),
+            // Tagged for its recipients alone (a view, a zone's round 1):
+            // nothing wrong with it, but the watcher cannot check it.
+            Err(trellis_wire::Reject::NotAddressed) => " [not for the watcher: sealed for its recipients]".into(),
             Err(r) => format!(" [REJECTED: {}]", r.name()),
         },
     }
@@ -157,4 +217,26 @@ pub fn describe(key: &str, bytes: &[u8]) -> String {
         _ => return format!("{} bytes", bytes.len()),
     };
     r.unwrap_or_else(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_run_comes_from_the_credential_unless_told_and_must_agree_with_it() {
+        assert_eq!(run_to_watch(None, Some("demo")).unwrap().as_deref(), Some("demo"));
+        assert_eq!(run_to_watch(Some("demo"), Some("demo")).unwrap().as_deref(), Some("demo"));
+        assert_eq!(run_to_watch(Some("x"), None).unwrap().as_deref(), Some("x"));
+        assert_eq!(run_to_watch(None, None).unwrap(), None);
+        let e = run_to_watch(Some("other"), Some("demo")).unwrap_err().to_string();
+        assert!(e.contains("written for run demo"), "{e}");
+    }
+
+    #[test]
+    fn silence_says_why_where_it_can_tell() {
+        assert!(silent(Some("demo"), "trellis/demo/**", true).contains("no process of run demo is up"));
+        assert!(silent(None, "trellis/**", true).contains("grants a watcher that run's keys only"));
+        assert!(silent(None, "trellis/**", false).contains("no run is up"));
+    }
 }

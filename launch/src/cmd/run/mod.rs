@@ -199,7 +199,7 @@ async fn launch(a: &RunCmd) -> anyhow::Result<ExitCode> {
     trellis_core::trace::create_parent(&a.output)?;
     let logs = a.output.with_extension("logs");
     std::fs::create_dir_all(&logs).with_context(|| logs.display().to_string())?;
-    let credentials = RunCredentials::write(a.insecure, a.secret.as_deref(), &a.output, &ids)?;
+    let credentials = RunCredentials::write(a.insecure, a.secret.as_deref(), &a.output, &ids, &run)?;
     let mut started = start(a, &scenario_args, &nets, &ids, &logs, &credentials, &plan)?;
     if !a.quiet {
         eprintln!(
