@@ -47,3 +47,43 @@ pub fn layers(s: &Scenario, robots: &[Robot]) -> String {
     }
     out
 }
+
+/// One line a robot: its id, pose, whether it carries, and the region of
+/// its body cell, which the drawing's digit hides.
+pub fn robots(s: &Scenario, robots: &[Robot]) -> String {
+    let mut out = String::new();
+    for r in robots {
+        let body = r.body();
+        let region = match s.region(body) {
+            Region::Void => "void",
+            Region::Assembly => "A, to fill",
+            Region::Disassembly => "D, to remove",
+            Region::Intersection => "I",
+        };
+        let carrying = if r.carrying { ", carrying" } else { "" };
+        let _ = writeln!(
+            out,
+            "  robot {}: on {} face {}, body in {body} ({region}){carrying}",
+            r.id, r.pose.foot, r.pose.normal
+        );
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_robot_is_listed_with_its_pose_and_the_region_under_its_digit() {
+        let src = "name = \"t\"\n[initial]\nbox = { min = [0, 0, 0], max = [3, 0, 0] }\n\
+                   [target]\ncells = [[0, 0, 0], [1, 0, 0], [2, 0, 0], [3, 0, 0], [1, 1, 0]]\n\
+                   [[robots]]\nid = 7\nfoot = [1, 0, 0]\nnormal = \"+y\"\ncarrying = true\n";
+        let s = Scenario::from_toml(src, "t").unwrap();
+        assert_eq!(
+            robots(&s, &s.robots),
+            "  robot 7: on [1, 0, 0] face +y, body in [1, 1, 0] (A, to fill), carrying\n"
+        );
+        assert!(layers(&s, &s.robots).contains('7'));
+    }
+}

@@ -187,7 +187,10 @@ impl Scenario {
             e.source_name = source_name.to_string();
             e
         };
-        let file: ScenarioFile = toml::from_str(src).map_err(|e| with_source(toml_error(src, &e)))?;
+        let file: ScenarioFile = toml::from_str(src).map_err(|e| {
+            let e = misplaced_key(src).unwrap_or_else(|| toml_error(src, &e));
+            with_source(e)
+        })?;
         Scenario::resolve(&file).map_err(with_source)
     }
 
@@ -271,6 +274,13 @@ impl Scenario {
                     "voxel count is not conserved: {} assembly cells, but {} disassembly voxels + {carried} carried",
                     counts.assembly, counts.disassembly
                 ),
+            ));
+        }
+        if scenario.robots.is_empty() {
+            return Err(err(
+                "robots",
+                "no robots: list them as [[robots]] tables, or write `robots = { count = N, seed = S }` \
+                 above the first [table] header",
             ));
         }
         Ok(scenario)
@@ -412,6 +422,35 @@ impl Scenario {
     pub fn region_counts(&self) -> RegionCounts {
         RegionCounts::of(&self.initial, &self.target)
     }
+}
+
+/// The keys of a scenario's top level, which a shape never has.
+const TOP_LEVEL_KEYS: [&str; 5] = ["name", "description", "plane", "bounds", "robots"];
+
+/// A top-level key written after a shape's table header (`[target]`,
+/// `[initial.layers]`), where TOML puts it inside that table: the mistake
+/// behind most "wanted exactly 1 element" errors, said as itself.
+fn misplaced_key(src: &str) -> Option<ScenarioError> {
+    let doc: toml::Table = toml::from_str(src).ok()?;
+    for shape in ["initial", "target"] {
+        let Some(toml::Value::Table(t)) = doc.get(shape) else { continue };
+        // A key may sit in the shape's table or one level down (`[target.layers]`).
+        let inner = t.values().filter_map(|v| v.as_table().map(|x| (true, x)));
+        for (deep, table) in std::iter::once((false, t)).chain(inner) {
+            if let Some(key) = TOP_LEVEL_KEYS.iter().find(|k| table.contains_key(**k)) {
+                let field = if deep { format!("{shape}.*.{key}") } else { format!("{shape}.{key}") };
+                let table_name = if deep { format!("[{shape}.…]") } else { format!("[{shape}]") };
+                return Some(err(
+                    field,
+                    format!(
+                        "`{key}` is inside {table_name}: a key written after a table header belongs to that \
+                         table; put `{key} = ...` above the first [table] header"
+                    ),
+                ));
+            }
+        }
+    }
+    None
 }
 
 /// Turns a TOML error into a one-line error naming the line, column and key.

@@ -153,6 +153,30 @@ pub enum TraceError {
     },
 }
 
+/// serde_json's message for a line of the file, without its "at line 1
+/// column C" (the line is the file's, named before it): the column only.
+fn without_position(e: &serde_json::Error) -> String {
+    let m = e.to_string();
+    match m.rfind(" at line ") {
+        Some(at) => format!("{} (column {})", &m[..at], e.column()),
+        None => m,
+    }
+}
+
+/// Why a first line is no trace header: a file that is not a Trellis trace
+/// at all says so, a header that is one but broken says what is wrong.
+fn header_error(line: &str, e: &serde_json::Error) -> String {
+    let format = serde_json::from_str::<serde_json::Value>(line.trim_end())
+        .ok()
+        .and_then(|v| v.get("format").and_then(|f| f.as_str()).map(String::from));
+    match format {
+        Some(f) if f == TRACE_FORMAT => format!("header: {}", without_position(e)),
+        _ => format!(
+            "not a Trellis trace: its first line is not a trace header (a JSON object with \"format\": \"{TRACE_FORMAT}\")"
+        ),
+    }
+}
+
 /// Streams a trace: the header first, then records.
 pub struct TraceReader<R> {
     input: R,
@@ -182,7 +206,7 @@ impl<R: BufRead> TraceReader<R> {
         if n == 0 {
             return Err(fmt_err(1, "empty file: no header line".into()));
         }
-        let header: Header = serde_json::from_str(buf.trim_end()).map_err(|e| fmt_err(1, format!("header: {e}")))?;
+        let header: Header = serde_json::from_str(buf.trim_end()).map_err(|e| fmt_err(1, header_error(&buf, &e)))?;
         if header.format != TRACE_FORMAT {
             return Err(fmt_err(1, format!("header: format is `{}`, expected `{TRACE_FORMAT}`", header.format)));
         }
@@ -243,7 +267,7 @@ impl<R: BufRead> TraceReader<R> {
             let torn = !self.buf.ends_with('\n');
             let any: AnyLine = serde_json::from_str(line).map_err(|e| match torn {
                 true => TraceError::Torn { path: self.path.clone(), line: self.line_no },
-                false => err(e.to_string()),
+                false => err(without_position(&e)),
             })?;
             return match any {
                 AnyLine { summary: Some(s), t: None, actions: None, events: None } => Ok(Some(Record::Summary(s))),

@@ -68,6 +68,9 @@ fn malformed_scenarios_are_refused_with_file_and_field() {
         ("robot-count-past-memory", "robots.count", "free faces for 9223372036854775807 robots"),
         ("bounds-whole-i32-range", "bounds", "farther than"),
         ("cell-past-max-coord", "initial", "farther than"),
+        ("no-robots", "robots", "no robots"),
+        ("robots-inside-target", "target.robots", "`robots` is inside [target]"),
+        ("bounds-inside-layers", "initial.*.bounds", "`bounds` is inside [initial.…]"),
     ];
     let dir = repo().join("core/tests/data/bad");
     assert_eq!(std::fs::read_dir(&dir).unwrap().count(), cases.len(), "every bad file is listed here");

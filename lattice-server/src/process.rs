@@ -293,7 +293,7 @@ impl Net {
         let mut finals = FxHashMap::default();
         let from = step.sent.at;
         let due = from + deadline;
-        let mut asks = Asks::new(self.asking.typical.get());
+        let mut asks = Asks::new(self.asking.typical.get(), deadline);
         let (mut last_before_ask, mut last) = (None, None);
         // Waiting notes taken per robot: one per ask, as an agent sends them.
         let mut honoured: FxHashMap<RobotId, u32> = FxHashMap::default();

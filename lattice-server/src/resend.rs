@@ -30,6 +30,9 @@ pub const MIN_ASK: Duration = Duration::from_millis(2);
 /// enough that a lost message costs about half a step more.
 pub const FIRST_ASK_HALVES: u32 = 3;
 
+/// The first step of a run asks first after the deadline over this.
+pub const FIRST_STEP_ASK_DIVISOR: u32 = 8;
+
 /// How many steps [`Typical`] remembers.
 pub const WINDOW: usize = 16;
 
@@ -58,10 +61,10 @@ impl Typical {
         self.recent.push_back(d);
     }
 
-    /// The median of the steps remembered (zero before any).
-    pub fn get(&self) -> Duration {
+    /// The median of the steps remembered (`None` before any).
+    pub fn get(&self) -> Option<Duration> {
         let mut v: Vec<Duration> = self.recent.iter().copied().collect();
-        median(&mut v).unwrap_or(Duration::ZERO)
+        median(&mut v)
     }
 }
 
@@ -77,9 +80,15 @@ pub struct Asks {
 
 impl Asks {
     /// The asks of a step whose intents typically all arrive `typical`
-    /// after its views went out.
-    pub fn new(typical: Duration) -> Self {
-        let first = (typical * FIRST_ASK_HALVES / 2).max(MIN_ASK);
+    /// after its views went out, in a run whose deadline is `deadline`.
+    /// A run's first step, which knows no typical arrival yet (`None`),
+    /// asks first after an eighth of the deadline: its agents are still
+    /// warming up, and early asks would only load them.
+    pub fn new(typical: Option<Duration>, deadline: Duration) -> Self {
+        let first = match typical {
+            Some(t) => (t * FIRST_ASK_HALVES / 2).max(MIN_ASK),
+            None => deadline / FIRST_STEP_ASK_DIVISOR,
+        };
         Asks { next: first, interval: first, made: 0 }
     }
 
@@ -112,7 +121,8 @@ mod tests {
 
     #[test]
     fn asks_start_at_one_and_a_half_typical_arrivals_and_back_off() {
-        let mut a = Asks::new(Duration::from_millis(4));
+        let two_s = Duration::from_secs(2);
+        let mut a = Asks::new(Some(Duration::from_millis(4)), two_s);
         assert_eq!(a.due(), Duration::from_millis(6));
         a.asked();
         assert_eq!(a.due(), Duration::from_millis(18));
@@ -120,28 +130,29 @@ mod tests {
         assert_eq!(a.due(), Duration::from_millis(42));
         assert_eq!(a.made, 2);
         // Over a 2 s deadline a silent agent is asked 8 times.
-        let mut b = Asks::new(Duration::from_millis(5));
+        let mut b = Asks::new(Some(Duration::from_millis(5)), two_s);
         while b.due() < Duration::from_secs(2) {
             b.asked();
         }
         assert!(b.made <= 8, "{}", b.made);
-        assert_eq!(Asks::new(Duration::ZERO).due(), MIN_ASK);
+        assert_eq!(Asks::new(Some(Duration::ZERO), two_s).due(), MIN_ASK);
+        assert_eq!(Asks::new(None, two_s).due(), Duration::from_millis(250), "the first step");
     }
 
     #[test]
     fn the_typical_arrival_is_a_median_of_the_last_steps() {
         let ms = Duration::from_millis;
         let mut t = Typical::default();
-        assert_eq!(t.get(), Duration::ZERO);
+        assert_eq!(t.get(), None);
         // The first step counts its last arrival, the next ones their last
         // before the first ask.
         t.record(Some(ms(1)), Some(ms(6)));
-        assert_eq!(t.get(), ms(6));
+        assert_eq!(t.get(), Some(ms(6)));
         for d in [4, 5] {
             t.record(Some(ms(d)), Some(ms(90)));
         }
         t.record(None, None);
-        assert_eq!(t.get(), ms(5));
+        assert_eq!(t.get(), Some(ms(5)));
         for _ in 3..WINDOW {
             t.record(Some(ms(5)), Some(ms(5)));
         }
@@ -149,12 +160,12 @@ mod tests {
         for _ in 0..WINDOW / 2 - 1 {
             t.record(Some(ms(5)), Some(ms(500)));
         }
-        assert_eq!(t.get(), ms(5));
+        assert_eq!(t.get(), Some(ms(5)));
         // A long run of slower steps moves it; old fast ones are forgotten.
         for _ in 0..WINDOW {
             t.record(Some(ms(40)), Some(ms(40)));
         }
-        assert_eq!(t.get(), ms(40));
+        assert_eq!(t.get(), Some(ms(40)));
     }
 
     #[test]

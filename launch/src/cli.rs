@@ -30,7 +30,8 @@ pub enum Command {
     View(crate::cmd::view::ViewCmd),
     /// Reproduce the reference study's comparison: results.csv, results.md and charts.
     Experiments(crate::cmd::experiments::ExperimentsCmd),
-    /// Measure: the multi-process swarm (`bench run`) or the planner (`bench planner`).
+    /// Measure: the swarm as processes (`bench run`), the planner (`bench planner`) or the
+    /// in-process swarm at scale (`bench simulate`).
     Bench(crate::cmd::bench::BenchCmd),
     /// Write a run's credential files from its secret, for runs across hosts.
     Credentials(crate::cmd::credentials::CredentialsCmd),
@@ -72,9 +73,9 @@ pub struct PlanCmd {
     /// The scenario.
     #[command(flatten)]
     pub scenario: ScenarioArgs,
-    /// Where to write the trace.
-    #[arg(short, long, value_name = "TRACE", default_value = "out/plan.jsonl")]
-    pub output: PathBuf,
+    /// Where to write the trace (default: out/<scenario>.plan.jsonl).
+    #[arg(short, long, value_name = "TRACE")]
+    pub output: Option<PathBuf>,
     /// A* with an admissible heuristic: a plan of minimum makespan, or an error.
     #[arg(long)]
     pub exact: bool,
@@ -176,9 +177,9 @@ pub struct SimulateCmd {
     /// The scenario.
     #[command(flatten)]
     pub scenario: ScenarioArgs,
-    /// Where to write the trace.
-    #[arg(short, long, value_name = "TRACE", default_value = "out/simulate.jsonl")]
-    pub output: PathBuf,
+    /// Where to write the trace (default: out/<scenario>.simulate.jsonl).
+    #[arg(short, long, value_name = "TRACE")]
+    pub output: Option<PathBuf>,
     /// Seed, failures, limits and view radius.
     #[command(flatten)]
     pub sim: trellis_lattice_server::args::SimArgs,

@@ -154,6 +154,17 @@ fn validate_fails_clearly_on_a_missing_or_garbled_file() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1));
     assert!(stderr.contains("garbled.jsonl:3") && stderr.contains("unknown op `fly`"), "{stderr}");
+    assert!(!stderr.contains("at line 1"), "one line number, the file's: {stderr}");
+    // Files that are no trace at all say so, not what JSON expected.
+    let summary = dir.join("run.summary.json");
+    std::fs::write(&summary, "{\n  \"server\": {}\n}\n").unwrap();
+    for f in [repo().join("scenarios/test1-rotation-1robot-2dof.toml"), summary] {
+        let out = trellis(&["validate", f.to_str().unwrap()]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{stderr}");
+        assert!(stderr.contains(":1: not a Trellis trace"), "{stderr}");
+        assert_eq!(stderr.trim().lines().count(), 1, "one line: {stderr}");
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -529,6 +529,11 @@ impl Agent {
                 }
                 Ok(true)
             }
+            // An earlier step's view, late: nothing to do now.
+            Some(m) if m.view.t < t => {
+                self.guard.reject(Reject::Stale);
+                Ok(true)
+            }
             Some(_) => Ok(false),
         }
     }

@@ -24,6 +24,13 @@ try {
   // intersection, assembly cells already filled, disassembly voxels left.
   const mid = await page.evaluate(() => { window.trellisView.seek(window.trellisView.steps() / 2); return window.trellisView.colorCounts(); });
   for (const c of ["yellow", "green", "red"]) if (!(mid[c] > 50)) await fail(`no ${c} pixels half way: ${JSON.stringify(mid)}`);
+  // `#t=N` opens the replay at step N.
+  await page.goto("file://" + page_path + "#t=3");
+  await page.waitForFunction(() => window.trellisView !== undefined, null, { timeout: 20000 });
+  await page.waitForTimeout(300);
+  const at = await page.evaluate(() => window.trellisView.step());
+  const atText = (await page.textContent("#step")).trim();
+  if (at !== 3 || atText !== "3") await fail(`#t=3 opened at step ${at} (counter ${atText})`);
   await page.click("#end");
   await page.waitForTimeout(300);
   const stepText = await page.textContent("#step");

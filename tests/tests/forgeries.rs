@@ -281,3 +281,78 @@ async fn a_forged_reply_after_the_right_one_does_not_hide_it() {
     assert_eq!(got.as_deref(), Some(&b"right"[..]), "the later forged reply hid the right one");
     drop(router);
 }
+
+/// docs/security.md, "Watching a run", as written: credentials of run
+/// `demo`, the run listening on an endpoint, and `trellis topics` with the
+/// watcher's credential and no `--run`.
+#[test]
+fn watching_a_secured_run_as_documented_prints_its_messages() {
+    let dir = scratch("watch");
+    let scenario = "scenarios/test4-translation-4robots-3dof.toml";
+    let creds = credentials(&dir, scenario, "demo");
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    let run = trellis()
+        .args(["run", scenario, "--run", "demo", "-q", "--listen", &endpoint, "--secret"])
+        .arg(dir.join("secret"))
+        .arg("-o")
+        .arg(dir.join("demo.jsonl"))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let _reaper = Reaper(vec![run]);
+    let topics = trellis()
+        .args(["topics", "--connect", &endpoint, "--count", "300", "--credential"])
+        .arg(creds.join("watcher.toml"))
+        .output()
+        .unwrap();
+    let out = String::from_utf8_lossy(&topics.stdout);
+    let err = String::from_utf8_lossy(&topics.stderr);
+    assert!(topics.status.success(), "{err}");
+    assert!(err.contains("listening on trellis/demo/**"), "the credential's run: {err}");
+    assert_eq!(out.lines().count(), 300, "{out}\n{err}");
+    assert!(out.contains("trellis/demo/step begin t=1") && out.contains("[sealed by server]"), "{out}");
+    assert!(out.contains("/view t=") && out.contains("[not for the watcher"), "{out}");
+    assert!(!out.contains("REJECTED"), "nothing here fails a check: {out}");
+    // Another run than the credential's is refused, saying why.
+    let other = trellis()
+        .args(["topics", "--connect", &endpoint, "--run", "other", "--count", "1", "--credential"])
+        .arg(creds.join("watcher.toml"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&other.stderr);
+    assert_eq!(other.status.code(), Some(1), "{err}");
+    assert!(err.contains("written for run demo"), "{err}");
+}
+
+/// A watcher of a run that is not up hears nothing and says so, naming
+/// the run, within a few seconds.
+#[test]
+fn a_watcher_that_hears_nothing_says_why() {
+    let dir = scratch("watch-nothing");
+    let creds = credentials(&dir, "scenarios/test4-translation-4robots-3dof.toml", "ghost");
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    let router = router(&endpoint, &creds, true);
+    let _reaper = Reaper(vec![router]);
+    let mut topics = trellis()
+        .args(["topics", "--connect", &endpoint, "--credential"])
+        .arg(creds.join("watcher.toml"))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stderr = topics.stderr.take().unwrap();
+    let start = std::time::Instant::now();
+    let mut text = String::new();
+    let mut buf = [0u8; 4096];
+    while !text.contains("nothing heard") && start.elapsed() < Duration::from_secs(20) {
+        use std::io::Read;
+        match stderr.read(&mut buf) {
+            Ok(0) | Err(_) => break,
+            Ok(n) => text.push_str(&String::from_utf8_lossy(&buf[..n])),
+        }
+    }
+    let _ = topics.kill();
+    let _ = topics.wait();
+    assert!(text.contains("nothing heard on trellis/ghost/**") && text.contains("no process of run ghost"), "{text}");
+}

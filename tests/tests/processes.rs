@@ -132,7 +132,7 @@ fn killing_an_agent_in_the_way_of_work_at_step_20_still_completes_and_the_swarm_
     assert_eq!(rep["server"]["summary"]["cleared"], 1);
     assert_eq!(rep["server"]["failed"], 1);
     let closing = String::from_utf8_lossy(&out.stdout);
-    assert!(closing.contains("1 agents killed, 1 robots failed, 1 cleared"), "{closing}");
+    assert!(closing.contains("1 agent killed, 1 robot failed, 1 cleared"), "{closing}");
     // The victim never acts after its failure step; someone takes its voxel
     // if it held one.
     let t_fail = failed[0].0;

@@ -20,6 +20,35 @@ pub fn load_scenario(a: &ScenarioArgs) -> anyhow::Result<Scenario> {
     Ok(a.load()?)
 }
 
+/// Where a command writes its trace: `given`, or `out/<scenario>.<kind>.jsonl`
+/// (the scenario's name kept to letters, digits, `.`, `-` and `_`), so that
+/// runs of different scenarios do not overwrite each other. A trace that
+/// is there already is replaced, and the command says so.
+pub fn trace_path(given: Option<&std::path::Path>, s: &Scenario, kind: &str) -> std::path::PathBuf {
+    let p = given.map(std::path::Path::to_path_buf).unwrap_or_else(|| {
+        let name: String =
+            s.name.chars().map(|c| if c.is_ascii_alphanumeric() || "._-".contains(c) { c } else { '_' }).collect();
+        std::path::Path::new("out").join(format!("{name}.{kind}.jsonl"))
+    });
+    if p.exists() {
+        eprintln!("replacing {}", p.display());
+    }
+    p
+}
+
+/// `n` and the word, plural unless `n` is 1 (`1 robot`, `2 robots`).
+pub fn count(n: impl Into<u64>, word: &str) -> String {
+    counted(n, word, &format!("{word}s"))
+}
+
+/// `n` and `one` or `many` (`1 search`, `2 searches`).
+pub fn counted(n: impl Into<u64>, one: &str, many: &str) -> String {
+    match n.into() {
+        1 => format!("1 {one}"),
+        n => format!("{n} {many}"),
+    }
+}
+
 /// A spinner on stderr when it is a terminal and `quiet` is off.
 pub fn spinner(quiet: bool) -> Option<indicatif::ProgressBar> {
     use std::io::IsTerminal;

@@ -36,7 +36,8 @@ pub fn run(a: &PlanCmd) -> anyhow::Result<ExitCode> {
     let quiet = a.quiet;
     let mut show = |p: &trellis_planner::Progress| match (p.improved, &pb) {
         // On stderr, spinner or not: the refinement's record, bound and ratio.
-        (Some((cost, bound)), Some(pb)) => pb.suspend(|| eprintln!("{}", improved(cost, bound, t0.elapsed()))),
+        // Above the spinner, a line of its own.
+        (Some((cost, bound)), Some(pb)) => pb.println(improved(cost, bound, t0.elapsed())),
         (Some((cost, bound)), None) if !quiet => eprintln!("{}", improved(cost, bound, t0.elapsed())),
         (None, Some(pb)) => {
             pb.set_message(format!("{} nodes expanded, best {}", p.expanded, p.best));
@@ -50,46 +51,48 @@ pub fn run(a: &PlanCmd) -> anyhow::Result<ExitCode> {
     }
     let mut summary = exec.summary;
     summary.wall_ms = t0.elapsed().as_millis() as u64;
-    trellis_core::trace::create_parent(&a.output)?;
+    let output = super::trace_path(a.output.as_deref(), &s, "plan");
+    trellis_core::trace::create_parent(&output)?;
     let header_params = serde_json::json!({
         "search": params.search, "failures": params.failures, "window": params.window,
     });
     let header = Header::new(s.to_file(), "astar", header_params, a.seed);
-    let mut trace = TraceFile::create(&a.output, &header).with_context(|| a.output.display().to_string())?;
+    let mut trace = TraceFile::create(&output, &header).with_context(|| output.display().to_string())?;
     for r in &exec.records {
-        trace.step(r).with_context(|| a.output.display().to_string())?;
+        trace.step(r).with_context(|| output.display().to_string())?;
     }
-    trace.commit(&summary).with_context(|| a.output.display().to_string())?;
+    trace.commit(&summary).with_context(|| output.display().to_string())?;
     let first = &exec.searches[0];
     let expanded: u64 = exec.searches.iter().map(|s| s.expanded).sum();
     let generated: u64 = exec.searches.iter().map(|s| s.generated).sum();
     let search_ms: u64 = exec.searches.iter().map(|s| s.wall_ms).sum::<u64>().max(1);
     let peak = exec.searches.iter().map(|s| s.peak_memory).max().unwrap_or(0);
+    let replans = exec.searches.len() - 1;
     println!(
-        "{}: {} in {} steps (distance {}, {} detaches, {} attaches, {} waits); {} search{} ({} replan{}), {} nodes expanded \
-         ({} generated) at {:.0} nodes/s, peak search memory {:.1} MiB; plan by {}, cost {}{}{} against a lower bound of {} ({}); trace {}",
+        "{}: {} in {} steps (distance {}, {}, {}, {}{}); {} ({}), {} nodes expanded ({} generated) at {:.0} \
+         nodes/s, peak search memory {:.1} MiB; {} by {}, cost {}{}{} against a lower bound of {} ({}); trace {}",
         s.name,
         if summary.complete { "complete" } else { "NOT complete" },
         summary.makespan,
         summary.distance,
-        summary.detaches,
-        summary.attaches,
-        summary.waits,
-        exec.searches.len(),
-        if exec.searches.len() == 1 { "" } else { "es" },
-        exec.searches.len() - 1,
-        if exec.searches.len() == 2 { "" } else { "s" },
+        super::counted(summary.detaches, "detach", "detaches"),
+        super::counted(summary.attaches, "attach", "attaches"),
+        super::count(summary.waits, "wait"),
+        failed_and_cleared(&exec.records, summary.cleared),
+        super::counted(exec.searches.len() as u64, "search", "searches"),
+        super::count(replans as u64, "replan"),
         expanded,
         generated,
         expanded as f64 * 1000.0 / search_ms as f64,
         peak as f64 / (1024.0 * 1024.0),
+        if replans == 0 { "plan" } else { "first plan" },
         first.engine.name(),
         first.cost,
         if first.by_parts { " (by parts)" } else { "" },
         restarts(&first.plans),
         first.lower_bound,
         if first.proven_optimal { "proven optimal" } else { "not proven optimal" },
-        a.output.display(),
+        output.display(),
     );
     if exec.searches.iter().any(|s| s.timed_out) {
         eprintln!(
@@ -102,6 +105,24 @@ pub fn run(a: &PlanCmd) -> anyhow::Result<ExitCode> {
         return Ok(ExitCode::FAILURE);
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The robots that failed in `records` and how many were cleared, as the
+/// summary line says them ("" when none failed).
+fn failed_and_cleared(records: &[trellis_core::StepRecord], cleared: u64) -> String {
+    let failed: Vec<String> = records
+        .iter()
+        .flat_map(|r| &r.events)
+        .filter_map(|e| match e {
+            trellis_core::Event::RobotFailed { robot } => Some(robot.to_string()),
+            _ => None,
+        })
+        .collect();
+    if failed.is_empty() {
+        return String::new();
+    }
+    let robots = if failed.len() == 1 { "robot" } else { "robots" };
+    format!("; {robots} {} failed, {cleared} cleared", failed.join(", "))
 }
 
 /// LaCAM's complete plans in the order its restarts found them, where
@@ -123,5 +144,8 @@ fn held_before_search() -> usize {
 /// The line for a plan that anytime refinement made shorter.
 fn improved(cost: u64, bound: u64, elapsed: Duration) -> String {
     let ratio = if bound > 0 { format!("{:.2} times", cost as f64 / bound as f64) } else { "unknown".into() };
-    format!("plan of cost {cost} after {:.1} s: lower bound {bound}, ratio {ratio}", elapsed.as_secs_f64())
+    format!(
+        "LaCAM: a plan of cost {cost} after {:.1} s (lower bound {bound}, ratio {ratio}); the summary names the plan kept",
+        elapsed.as_secs_f64()
+    )
 }

@@ -24,8 +24,10 @@ pub fn run(a: &ScenarioCmd) -> anyhow::Result<ExitCode> {
     );
     println!("           (a failure there blocks the voxel until a live neighbour clears the failed robot)");
     if !a.no_layers {
-        println!("\nlegend: I intersection, D disassembly, A assembly, . void, digit or @ robot\n");
+        println!("\nlegend: I intersection, D disassembly, A assembly, . void, digit or @ robot (in its body cell)\n");
         print!("{}", render::layers(&s, &s.robots));
     }
+    println!("\nrobots, where they stand:");
+    print!("{}", render::robots(&s, &s.robots));
     Ok(ExitCode::SUCCESS)
 }

@@ -22,7 +22,8 @@ pub fn run(a: &SimulateCmd) -> anyhow::Result<ExitCode> {
         p.kills.push((k.robot, k.step));
     }
     let p = &p;
-    trellis_core::trace::create_parent(&a.output)?;
+    let output = super::trace_path(a.output.as_deref(), &s, "simulate");
+    trellis_core::trace::create_parent(&output)?;
     let mut params = serde_json::json!({
         "ordering": map.ordering, "radius": p.radius, "failures": p.failures,
         "information": p.information, "comm_radius": p.comm_radius,
@@ -32,7 +33,7 @@ pub fn run(a: &SimulateCmd) -> anyhow::Result<ExitCode> {
         params["kills"] = serde_json::json!(p.kills);
     }
     let header = Header::new(s.to_file(), "gradient", params, p.seed);
-    let mut trace = TraceFile::create(&a.output, &header).with_context(|| a.output.display().to_string())?;
+    let mut trace = TraceFile::create(&output, &header).with_context(|| output.display().to_string())?;
     let mut io_err = None;
     let out = simulate(&s, &map, p, &mut |rec| {
         if io_err.is_none() {
@@ -40,29 +41,29 @@ pub fn run(a: &SimulateCmd) -> anyhow::Result<ExitCode> {
         }
     });
     if let Some(e) = io_err {
-        return Err(anyhow::anyhow!("{}: {e}", a.output.display()));
+        return Err(anyhow::anyhow!("{}: {e}", output.display()));
     }
     let mut summary = out.summary;
     summary.wall_ms = t0.elapsed().as_millis() as u64;
-    trace.commit(&summary).with_context(|| a.output.display().to_string())?;
+    trace.commit(&summary).with_context(|| output.display().to_string())?;
     println!(
-        "{}: {} in {} steps with {} robots (distance {}, {} handoffs, {} failed, {} cleared, {} waits, \
-         {} failed actions); information {}, ordering {:?}, compiled in {} ms, {} ms in all; trace {}",
+        "{}: {} in {} steps with {} (distance {}, {}, {} failed, {} cleared, {}, \
+         {}); information {}, ordering {:?}, compiled in {} ms, {} ms in all; trace {}",
         s.name,
         if summary.complete { "complete" } else { "NOT complete" },
         summary.makespan,
-        s.robots.len(),
+        super::count(s.robots.len() as u64, "robot"),
         summary.distance,
-        summary.handoffs,
+        super::count(summary.handoffs, "handoff"),
         out.failed,
         summary.cleared,
-        summary.waits,
-        summary.failed_actions,
+        super::count(summary.waits, "wait"),
+        super::count(summary.failed_actions, "failed action"),
         p.information,
         map.ordering,
         compile_ms,
         summary.wall_ms,
-        a.output.display()
+        output.display()
     );
     if let Some(why) = out.stopped {
         eprintln!("error: {}: {why}", s.name);

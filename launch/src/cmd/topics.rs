@@ -6,7 +6,7 @@ use std::time::Duration;
 use trellis_core::Action;
 use trellis_wire::gossip::Round1Msg;
 use trellis_wire::ViewMsg;
-use trellis_wire::{decode, EventsMsg, IntentMsg, Keys, StateMsg, StepMsg};
+use trellis_wire::{decode, EventsMsg, IntentMsg, Keys, StateMsg, StepMsg, WaitingMsg};
 use zenoh::sample::SampleKind;
 
 /// `trellis topics`.
@@ -196,6 +196,8 @@ pub fn describe(key: &str, bytes: &[u8]) -> String {
                 i.news.failed.len()
             )
         }),
+        "waiting" => decode::<WaitingMsg>(bytes, "waiting note")
+            .map(|w| format!("t={} robot={} waits for {:?}", w.t, w.robot, w.waits_for)),
         "final" => decode::<IntentMsg>(bytes, "intent")
             .map(|i| format!("t={} round={} robot={} {}", i.t, i.round, i.robot, i.action)),
         "events" => decode::<EventsMsg>(bytes, "events").map(|e| {

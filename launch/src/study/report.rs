@@ -147,9 +147,16 @@ pub fn markdown(rows: &[Row], tests: &[String]) -> String {
 /// The robot-failure table: how each algorithm degrades as failures grow.
 fn failures(o: &mut String, rows: &[Row], tests: &[String]) {
     let _ = writeln!(o, "## Robot failures\n");
+    let mut seeds: Vec<u64> = rows.iter().filter(|r| r.experiment == "failures").map(|r| r.seed).collect();
+    seeds.sort_unstable();
+    seeds.dedup();
+    let seeds = match seeds.len() {
+        1 => "1 seed".to_string(),
+        n => format!("{n} seeds each"),
+    };
     let _ = writeln!(
         o,
-        "Failure rate per robot per step, 10 seeds each (the centralized planner with replanning on tests 1 to 4 \
+        "Failure rate per robot per step, {seeds} (the centralized planner with replanning on tests 1 to 4 \
          only: a search of tests 5 to 7 takes tens of seconds, one per failure). A failed robot stays where it is \
          until a live neighbour clears it (MODEL.md v2), so a run can only be lost for want of live robots. \
          *Luck allows*: the chance that the robots' summed lifetimes reach the robot-steps the failure-free run \
@@ -213,5 +220,29 @@ fn failures(o: &mut String, rows: &[Row], tests: &[String]) {
         for x in others {
             let _ = writeln!(o, "- {x}");
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(experiment: &str, seed: u64, rate: f64) -> Row {
+        serde_json::from_value(serde_json::json!({
+            "key": format!("{experiment}|{seed}|{rate}"), "experiment": experiment, "scenario": "test1",
+            "robots": 1, "seed": seed, "algorithm": "distributed", "rate": rate, "information": "gossip",
+            "complete": true, "infeasible": false, "makespan": 10, "distance": 10, "handoffs": 0,
+            "cleared": 0, "wall_ms": 1, "note": "",
+        }))
+        .expect("a row")
+    }
+
+    #[test]
+    fn the_failure_table_says_how_many_seeds_it_ran() {
+        let one = [row("tests", 0, 0.0), row("failures", 0, 0.01)];
+        let md = markdown(&one, &["test1".to_string()]);
+        assert!(md.contains("per step, 1 seed (") && !md.contains("10 seeds"), "{md}");
+        let three: Vec<Row> = (0..3).map(|s| row("failures", s, 0.01)).collect();
+        assert!(markdown(&three, &["test1".to_string()]).contains("per step, 3 seeds each"));
     }
 }

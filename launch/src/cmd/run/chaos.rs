@@ -104,9 +104,12 @@ impl ChaosSpec {
         let mut robots = ids.to_vec();
         robots.shuffle(&mut rng);
         let killed = ((self.kill * ids.len() as f64).round() as usize).min(robots.len());
-        let kills: Vec<(RobotId, u64)> = robots.drain(..killed).map(|id| (id, step(&mut rng))).collect();
+        let mut kills: Vec<(RobotId, u64)> = robots.drain(..killed).map(|id| (id, step(&mut rng))).collect();
+        kills.sort_by_key(|&(id, t)| (t, id));
         let stalled = (self.stall.0 as usize).min(robots.len());
-        let stalls = robots.drain(..stalled).map(|id| (id, step(&mut rng), self.stall.1)).collect();
+        let mut stalls: Vec<(RobotId, u64, Duration)> =
+            robots.drain(..stalled).map(|id| (id, step(&mut rng), self.stall.1)).collect();
+        stalls.sort_by_key(|&(id, t, _)| (t, id));
         let mut server_kills: Vec<u64> =
             (0..self.server).map(|_| step(&mut rng)).chain(self.server_at.clone()).collect();
         server_kills.sort_unstable();
@@ -117,25 +120,42 @@ impl ChaosSpec {
 impl ChaosPlan {
     /// One line saying what the plan injects.
     pub fn describe(&self) -> String {
+        self.describe_until(None)
+    }
+
+    /// One line saying what the plan injected in a run that ended at step
+    /// `end` (when given): faults planned for later steps never happened,
+    /// and are named apart.
+    pub fn describe_until(&self, end: Option<u64>) -> String {
+        let reached = |t: u64| end.is_none_or(|e| t <= e);
         let mut parts = Vec::new();
-        if !self.kills.is_empty() {
-            let k: Vec<String> = self.kills.iter().map(|(r, t)| format!("{r}@{t}")).collect();
+        let mut later = Vec::new();
+        let (now, then): (Vec<_>, Vec<_>) = self.kills.iter().partition(|k| reached(k.1));
+        if !now.is_empty() {
+            let k: Vec<String> = now.iter().map(|(r, t)| format!("{r}@{t}")).collect();
             parts.push(format!("agents crashed (robot@step) {}", k.join(" ")));
         }
-        if !self.server_kills.is_empty() {
-            let k: Vec<String> = self.server_kills.iter().map(|t| t.to_string()).collect();
-            parts.push(format!("server killed at steps {}", k.join(" ")));
+        later.extend(then.iter().map(|(r, t)| format!("agent {r} crash @{t}")));
+        let (now, then): (Vec<u64>, Vec<u64>) = self.server_kills.iter().partition(|&&t| reached(t));
+        if !now.is_empty() {
+            let k: Vec<String> = now.iter().map(|t| t.to_string()).collect();
+            parts.push(format!("server killed at step{} {}", if k.len() == 1 { "" } else { "s" }, k.join(" ")));
         }
-        if !self.stalls.is_empty() {
-            let k: Vec<String> =
-                self.stalls.iter().map(|(r, t, d)| format!("{r}@{t} for {:.1} s", d.as_secs_f64())).collect();
+        later.extend(then.iter().map(|t| format!("server kill @{t}")));
+        let (now, then): (Vec<_>, Vec<_>) = self.stalls.iter().partition(|s| reached(s.1));
+        if !now.is_empty() {
+            let k: Vec<String> = now.iter().map(|(r, t, d)| format!("{r}@{t} for {:.1} s", d.as_secs_f64())).collect();
             parts.push(format!("agents stopped {}", k.join(", ")));
         }
+        later.extend(then.iter().map(|(r, t, _)| format!("agent {r} stop @{t}")));
         if self.drop > 0.0 {
             parts.push(format!("{:.1}% of the agents' messages dropped", self.drop * 100.0));
         }
         if self.delay.0 > 0.0 {
             parts.push(format!("{:.1}% of the agents' messages delayed {} ms", self.delay.0 * 100.0, self.delay.1));
+        }
+        if let (Some(e), false) = (end, later.is_empty()) {
+            parts.push(format!("not reached, the run ended at step {e}: {}", later.join(", ")));
         }
         if parts.is_empty() {
             "nothing".into()
@@ -181,5 +201,21 @@ mod tests {
         robots.dedup();
         assert_eq!(robots.len(), 10, "a robot is crashed or stopped, not both");
         assert!(c.plan(&ids[..1], 0).kills.len() + c.plan(&ids[..1], 0).stalls.len() <= 1);
+        assert!(p.kills.windows(2).all(|w| w[0].1 <= w[1].1), "in step order: {:?}", p.kills);
+    }
+
+    #[test]
+    fn what_a_run_ended_before_is_said_apart_and_in_step_order() {
+        let p = ChaosPlan {
+            kills: vec![(2, 30), (6, 92), (10, 168), (11, 171)],
+            server_kills: vec![65],
+            ..ChaosPlan::default()
+        };
+        assert_eq!(
+            p.describe_until(Some(149)),
+            "agents crashed (robot@step) 2@30 6@92; server killed at step 65; \
+             not reached, the run ended at step 149: agent 10 crash @168, agent 11 crash @171"
+        );
+        assert!(p.describe().contains("10@168 11@171") && !p.describe().contains("not reached"));
     }
 }

@@ -237,7 +237,8 @@ async fn launch(a: &RunCmd) -> anyhow::Result<ExitCode> {
     };
     let server_report: serde_json::Value = serde_json::from_str(line).context("the server's report")?;
     let mut report = finish(started, server_report, &followed, &logs).await;
-    report.chaos = a.chaos.as_ref().map(|_| plan.describe());
+    let end = report.server["summary"]["makespan"].as_u64();
+    report.chaos = a.chaos.as_ref().map(|_| plan.describe_until(end));
     record(a, &scenario.name, &report, ended.status)
 }
 
@@ -484,18 +485,20 @@ fn print_report(name: &str, r: &LaunchReport, summary_path: &Path) {
     let s = &r.server;
     let sm = &s["summary"];
     let complete = sm["complete"].as_bool().unwrap_or(false);
+    let n = |v: &serde_json::Value| v.as_u64().unwrap_or(0);
+    use crate::cmd::{count, counted};
     say(format_args!(
-        "{name}: {} in {} steps with {} robots as {} agent processes (distance {}, {} handoffs; \
-         {} agents killed, {} robots failed, {} cleared); \
+        "{name}: {} in {} steps with {} as {} (distance {}, {}; \
+         {} killed, {} failed, {} cleared); \
          {:.0} steps/s, step p50 {:.2} ms, p99 {:.2} ms; agent memory up to {:.1} MiB; trace {}, summary {}",
         if complete { "complete" } else { "NOT complete" },
         sm["makespan"],
-        s["robots"],
-        r.local_agents,
+        count(n(&s["robots"]), "robot"),
+        counted(r.local_agents as u64, "agent process", "agent processes"),
         sm["distance"],
-        sm["handoffs"],
-        r.kills.len(),
-        s["failed"],
+        count(n(&sm["handoffs"]), "handoff"),
+        count(r.kills.len() as u64, "agent"),
+        count(n(&s["failed"]), "robot"),
         sm["cleared"],
         s["steps_per_s"].as_f64().unwrap_or(0.0),
         s["step_ms_p50"].as_f64().unwrap_or(0.0),
