@@ -294,7 +294,7 @@ impl Net {
         let from = step.sent.at;
         let due = from + deadline;
         let mut asks = Asks::new(self.asking.typical.get(), deadline);
-        let (mut last_before_ask, mut last) = (None, None);
+        let mut last_before_ask = None;
         // Waiting notes taken per robot: one per ask, as an agent sends them.
         let mut honoured: FxHashMap<RobotId, u32> = FxHashMap::default();
         let mut named = rustc_hash::FxHashSet::default();
@@ -309,11 +309,8 @@ impl Net {
                         ask.retain(|&id| named.insert(id));
                         self.ask_again(step.sent, &ask).await?;
                         self.asking.views += ask.len() as u64;
-                    } else if note_intent(&s, step.t, &mut finals, &mut self.guard) {
-                        last = Some(from.elapsed());
-                        if asks.made == 0 {
-                            last_before_ask = last;
-                        }
+                    } else if note_intent(&s, step.t, &mut finals, &mut self.guard) && asks.made == 0 {
+                        last_before_ask = Some(from.elapsed());
                     }
                 }
                 s = self.alive.recv_async() => {
@@ -340,7 +337,7 @@ impl Net {
         if asks.made > 0 {
             self.asking.steps += 1;
         }
-        self.asking.typical.record(last_before_ask, last);
+        self.asking.typical.record(last_before_ask);
         Ok(Some(finals))
     }
 

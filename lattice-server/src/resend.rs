@@ -31,7 +31,7 @@ pub const MIN_ASK: Duration = Duration::from_millis(2);
 pub const FIRST_ASK_HALVES: u32 = 3;
 
 /// The first step of a run asks first after the deadline over this.
-pub const FIRST_STEP_ASK_DIVISOR: u32 = 8;
+pub const FIRST_STEP_ASK_DIVISOR: u32 = 16;
 
 /// How many steps [`Typical`] remembers.
 pub const WINDOW: usize = 16;
@@ -40,21 +40,19 @@ pub const WINDOW: usize = 16;
 /// step, the last arrival before the step's first ask (every arrival, in
 /// a step with none). Arrivals after an ask are left out: they are late
 /// because something was lost, and counting them would make the next
-/// asks later and later on a lossy radio. The first step a run records,
-/// when it knows nothing yet and its asks came early, counts its last
-/// arrival of all: a slow run knows its pace from the second step on
-/// instead of asking early for tens of steps. Later a machine that slows
-/// down still raises it, by the arrivals just before the first ask.
+/// asks later and later on a lossy radio. A machine that slows down still
+/// raises it, by the arrivals just before the first ask; a run's first
+/// step, which asks late ([`FIRST_STEP_ASK_DIVISOR`]), gives it the run's
+/// pace at once.
 #[derive(Clone, Debug, Default)]
 pub struct Typical {
     recent: std::collections::VecDeque<Duration>,
 }
 
 impl Typical {
-    /// Notes one step's last arrival before its first ask and its last
-    /// arrival of all, if any came.
-    pub fn record(&mut self, last_before_ask: Option<Duration>, last: Option<Duration>) {
-        let Some(d) = (if self.recent.is_empty() { last } else { last_before_ask }) else { return };
+    /// Notes one step's last arrival before its first ask, if any came.
+    pub fn record(&mut self, last_before_ask: Option<Duration>) {
+        let Some(d) = last_before_ask else { return };
         if self.recent.len() == WINDOW {
             self.recent.pop_front();
         }
@@ -82,7 +80,7 @@ impl Asks {
     /// The asks of a step whose intents typically all arrive `typical`
     /// after its views went out, in a run whose deadline is `deadline`.
     /// A run's first step, which knows no typical arrival yet (`None`),
-    /// asks first after an eighth of the deadline: its agents are still
+    /// asks first after a sixteenth of the deadline: its agents are still
     /// warming up, and early asks would only load them.
     pub fn new(typical: Option<Duration>, deadline: Duration) -> Self {
         let first = match typical {
@@ -136,7 +134,7 @@ mod tests {
         }
         assert!(b.made <= 8, "{}", b.made);
         assert_eq!(Asks::new(Some(Duration::ZERO), two_s).due(), MIN_ASK);
-        assert_eq!(Asks::new(None, two_s).due(), Duration::from_millis(250), "the first step");
+        assert_eq!(Asks::new(None, two_s).due(), Duration::from_millis(125), "the first step");
     }
 
     #[test]
@@ -144,26 +142,17 @@ mod tests {
         let ms = Duration::from_millis;
         let mut t = Typical::default();
         assert_eq!(t.get(), None);
-        // The first step counts its last arrival, the next ones their last
-        // before the first ask.
-        t.record(Some(ms(1)), Some(ms(6)));
-        assert_eq!(t.get(), Some(ms(6)));
-        for d in [4, 5] {
-            t.record(Some(ms(d)), Some(ms(90)));
+        for d in [4, 5, 6] {
+            t.record(Some(ms(d)));
         }
-        t.record(None, None);
+        t.record(None);
         assert_eq!(t.get(), Some(ms(5)));
         for _ in 3..WINDOW {
-            t.record(Some(ms(5)), Some(ms(5)));
+            t.record(Some(ms(5)));
         }
-        // Then only those before the first ask: late ones do not push it up.
-        for _ in 0..WINDOW / 2 - 1 {
-            t.record(Some(ms(5)), Some(ms(500)));
-        }
-        assert_eq!(t.get(), Some(ms(5)));
         // A long run of slower steps moves it; old fast ones are forgotten.
         for _ in 0..WINDOW {
-            t.record(Some(ms(40)), Some(ms(40)));
+            t.record(Some(ms(40)));
         }
         assert_eq!(t.get(), Some(ms(40)));
     }

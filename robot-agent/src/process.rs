@@ -507,9 +507,9 @@ impl Agent {
     /// Whether view sample `v` asks again for step `t` while this robot
     /// waits for the round-1 intents of `waiting`. It then tells the
     /// server whom it waits for (a [`WaitingMsg`]), and the server asks
-    /// them; from the second ask of the step on it also sends its own
-    /// round 1 again, for two robots whose round-1 messages were both
-    /// lost wait for each other. A sample that fails its seal is counted
+    /// them; at the second ask of the step it also sends its own round 1
+    /// again, once, for two robots whose round-1 messages were both lost
+    /// wait for each other. A sample that fails its seal is counted
     /// and taken as an ask of nothing.
     async fn asked_again(&mut self, v: &zenoh::sample::Sample, t: u64, waiting: &[RobotId]) -> anyhow::Result<bool> {
         let key = self.keys.view(self.me);
@@ -524,7 +524,7 @@ impl Agent {
                 if self.sends().await {
                     self.session.put(key, bytes).attachment(seal).await.map_err(z)?;
                 }
-                if self.sent.asks >= 2 {
+                if self.sent.asks == 2 {
                     self.put_round1().await?;
                 }
                 Ok(true)

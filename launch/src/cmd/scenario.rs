@@ -20,7 +20,8 @@ pub fn run(a: &ScenarioCmd) -> anyhow::Result<ExitCode> {
     println!("plane      {}", s.plane.map_or("none (full surface, 3 degrees of freedom)", |p| p.as_str()));
     let bound = exposure::bound(&s);
     println!(
-        "exposure   every complete run has a live robot on a voxel still to remove for at least {bound} robot-steps"
+        "exposure   every complete run has a live robot on a voxel still to remove for at least {}",
+        super::count(bound, "robot-step")
     );
     println!("           (a failure there blocks the voxel until a live neighbour clears the failed robot)");
     if !a.no_layers {

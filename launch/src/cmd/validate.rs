@@ -28,8 +28,8 @@ pub fn run(a: &ValidateCmd) -> anyhow::Result<ExitCode> {
     );
     let e = &v.exposure;
     println!(
-        "exposure   {} robot-steps where a robot failure would block work until it is cleared: {} on voxels still to remove (at least {} in any complete run), {} in cells still to fill",
-        e.total(),
+        "exposure   {} where a robot failure would block work until it is cleared: {} on voxels still to remove (at least {} in any complete run), {} in cells still to fill",
+        super::count(e.total(), "robot-step"),
         e.on_voxels_to_remove,
         exposure::bound(&v.scenario),
         e.in_cells_to_fill
