@@ -356,3 +356,27 @@ fn a_watcher_that_hears_nothing_says_why() {
     let _ = topics.wait();
     assert!(text.contains("nothing heard on trellis/ghost/**") && text.contains("no process of run ghost"), "{text}");
 }
+
+/// A watcher with a credential of another secret is refused by the
+/// router, and says so within seconds.
+#[test]
+fn a_watcher_of_another_secret_is_told_that_the_router_refused_it() {
+    let dir = scratch("watch-refused");
+    let scenario = "scenarios/test4-translation-4robots-3dof.toml";
+    let creds = credentials(&dir, scenario, "demo");
+    let other = dir.join("other");
+    std::fs::create_dir_all(&other).unwrap();
+    let stranger = credentials(&other, scenario, "demo");
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    let router = router(&endpoint, &creds, true);
+    let _reaper = Reaper(vec![router]);
+    let out = trellis()
+        .args(["topics", "--connect", &endpoint, "--count", "1", "--credential"])
+        .arg(stranger.join("watcher.toml"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("the router refused the login") && !err.contains(".cargo"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+}

@@ -48,10 +48,14 @@ async fn watch(a: &TopicsCmd) -> anyhow::Result<ExitCode> {
     };
     let login = trellis_wire::Login::of(&guard);
     let joining = a.connect.join(", ");
-    let session =
-        trellis_wire::open(&trellis_wire::Endpoints::Connect(a.connect.clone()), &login, Duration::from_secs(10))
-            .await
-            .map_err(|e| anyhow!("joining {joining}: {}: {e}", why_not_joined(guard.credential().is_some())))?;
+    let session = trellis_wire::open(&trellis_wire::Endpoints::Connect(a.connect.clone()), &login, JOINING)
+        .await
+        .map_err(|e| {
+            // zenoh's message ends with where in zenoh it was raised.
+            let e = e.to_string();
+            let cause = e.split(" at /").next().unwrap_or(&e).trim();
+            anyhow!("joining {joining}: {}: {cause}", why_not_joined(guard.credential().is_some()))
+        })?;
     let z = |e: zenoh::Error| anyhow!("zenoh: {e}");
     let sub = session.declare_subscriber(&pattern).await.map_err(z)?;
     let live = session.liveliness().declare_subscriber(&pattern).history(true).await.map_err(z)?;
@@ -94,6 +98,9 @@ async fn watch(a: &TopicsCmd) -> anyhow::Result<ExitCode> {
     let _ = session.close().await;
     Ok(ExitCode::SUCCESS)
 }
+
+/// How long `topics` tries to join the router before it says why it could not.
+const JOINING: Duration = Duration::from_secs(5);
 
 /// How long `topics` listens before it says that it hears nothing.
 const SILENCE: Duration = Duration::from_secs(3);
