@@ -24,8 +24,18 @@ pub const DEFAULT_MARGIN: i32 = 3;
 /// radius, and every difference of two coordinates, stays exact.
 pub const MAX_COORD: i32 = 1 << 24;
 
-/// The largest bounds volume accepted (one bit a cell: 512 MiB of grid).
-pub const MAX_BOUNDS_VOLUME: usize = 1 << 32;
+/// The largest bounds volume accepted: 2^24 cells. A lattice is a bit a
+/// cell (2 MiB), but a run keeps tables a cell or a face (the compiler's
+/// fields, the searches' scratch, a connectivity check's marks), and a
+/// scenario must not make any of them reach gigabytes; the largest
+/// benchmarked bounds (the 100,000-voxel box's) are about 40 times
+/// smaller.
+pub const MAX_BOUNDS_VOLUME: usize = 1 << 24;
+
+/// The largest scenario file read: 4 MiB. A shape that fits the cell
+/// budget is a few lines (boxes, a layers grid); a longer file is refused
+/// before it is parsed, since TOML's parser keeps the whole document.
+pub const MAX_SCENARIO_BYTES: u64 = 4 << 20;
 
 /// A scenario as written in a file (TOML) or a trace header (JSON).
 #[derive(Clone, PartialEq, Debug, Serialize, Deserialize)]
@@ -173,11 +183,24 @@ impl Scenario {
     /// Loads and checks a TOML scenario file.
     pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
         let name = path.display().to_string();
-        let src = std::fs::read_to_string(path).map_err(|e| ScenarioError {
-            source_name: name.clone(),
-            field: "file".into(),
-            message: e.to_string(),
-        })?;
+        let file_err = |message: String| ScenarioError { source_name: name.clone(), field: "file".into(), message };
+        let size = std::fs::metadata(path).map_err(|e| file_err(e.to_string()))?.len();
+        if size > MAX_SCENARIO_BYTES {
+            return Err(file_err(format!("{size} bytes, past the limit of {MAX_SCENARIO_BYTES} for a scenario file")));
+        }
+        // Read through a limit as well: the file may grow after the check.
+        let mut src = String::new();
+        std::io::Read::read_to_string(
+            &mut std::io::Read::take(
+                std::fs::File::open(path).map_err(|e| file_err(e.to_string()))?,
+                MAX_SCENARIO_BYTES + 1,
+            ),
+            &mut src,
+        )
+        .map_err(|e| file_err(e.to_string()))?;
+        if src.len() as u64 > MAX_SCENARIO_BYTES {
+            return Err(file_err(format!("past the limit of {MAX_SCENARIO_BYTES} bytes for a scenario file")));
+        }
         Scenario::from_toml(&src, &name)
     }
 
@@ -229,10 +252,7 @@ impl Scenario {
             None => shapes_box.grown(DEFAULT_MARGIN),
         };
         if bounds.volume() > MAX_BOUNDS_VOLUME {
-            return Err(err(
-                "bounds",
-                format!("{} cells is more than the limit of {MAX_BOUNDS_VOLUME}", bounds.volume()),
-            ));
+            return Err(err("bounds", format!("{} cells, past the limit of {MAX_BOUNDS_VOLUME}", bounds.volume())));
         }
         let initial = Lattice::from_cells(bounds, initial_cells.iter().copied())
             .map_err(|c| err("initial", format!("cell {c} is outside the bounds {}..{}", bounds.min, bounds.max)))?;

@@ -4,9 +4,18 @@ use crate::cell::Cell;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeSet;
 
-/// The largest number of cells one shape may produce (a guard against a typo
-/// such as a box of a billion voxels exhausting memory).
-pub const MAX_SHAPE_CELLS: usize = 20_000_000;
+/// The most cells evaluating one shape may enumerate: its boxes' volumes,
+/// its spheres' bounding boxes, its lists and grids, summed over every
+/// part of a union, intersection or difference. Checked on the shape as
+/// written, before anything is enumerated or allocated, so that a few
+/// bytes of TOML (a union of large boxes, a large sphere) are refused at
+/// once with this limit named, not after seconds and gigabytes. 2^21
+/// cells take about 30 MiB as a sorted set: ten times the largest bundled
+/// or benchmarked shape (the 100,000-voxel box is 20 times smaller).
+pub const MAX_SHAPE_WORK: u64 = 1 << 21;
+
+/// The largest number of cells one shape may produce.
+pub const MAX_SHAPE_CELLS: usize = MAX_SHAPE_WORK as usize;
 
 /// A coordinate axis.
 #[derive(Clone, Copy, PartialEq, Eq, Debug, Serialize, Deserialize)]
@@ -82,11 +91,42 @@ impl Shape {
     /// The cells of the shape, sorted and without repeats; an error says
     /// which part of the shape is wrong.
     pub fn cells(&self) -> Result<BTreeSet<Cell>, String> {
+        let work = self.work();
+        if work > MAX_SHAPE_WORK {
+            return Err(format!(
+                "evaluating the shape enumerates {work} cells or more, past the limit of {MAX_SHAPE_WORK}"
+            ));
+        }
         let out = self.eval()?;
         if out.len() > MAX_SHAPE_CELLS {
             return Err(format!("shape has {} cells, more than the limit of {MAX_SHAPE_CELLS}", out.len()));
         }
         Ok(out)
+    }
+
+    /// How many cells evaluating the shape enumerates, at most (saturating):
+    /// what [`MAX_SHAPE_WORK`] bounds.
+    pub fn work(&self) -> u64 {
+        let span = |lo: f64, hi: f64| if hi >= lo { (hi - lo + 1.0).min(u32::MAX as f64) as u64 } else { 0 };
+        match self {
+            Shape::Box { min, max } => {
+                let d = |a: i32, b: i32| if b >= a { (b as i64 - a as i64 + 1) as u64 } else { 0 };
+                d(min.x, max.x).saturating_mul(d(min.y, max.y)).saturating_mul(d(min.z, max.z))
+            }
+            Shape::Cells(v) => v.len() as u64,
+            Shape::Layers { grid, .. } => grid.iter().flatten().map(|row| row.chars().count() as u64).sum(),
+            Shape::Sphere { center, radius } => {
+                if !(radius.is_finite() && center.iter().all(|c| c.is_finite())) {
+                    return 0; // refused by its evaluation, with its own message
+                }
+                let side = |c: f64| span((c - radius).floor(), (c + radius).ceil());
+                side(center[0]).saturating_mul(side(center[1])).saturating_mul(side(center[2]))
+            }
+            Shape::Union(v) | Shape::Intersection(v) | Shape::Difference(v) => {
+                v.iter().fold(0u64, |w, s| w.saturating_add(s.work()))
+            }
+            Shape::Translate { shape, .. } | Shape::Rotate { shape, .. } => shape.work(),
+        }
     }
 
     fn eval(&self) -> Result<BTreeSet<Cell>, String> {
@@ -106,9 +146,6 @@ impl Shape {
             Shape::Sphere { center, radius } => {
                 if !(radius.is_finite() && *radius >= 0.0 && center.iter().all(|c| c.is_finite())) {
                     return Err("sphere: center and radius must be finite, radius >= 0".into());
-                }
-                if *radius > 200.0 {
-                    return Err(format!("sphere: radius {radius} is larger than 200"));
                 }
                 let lo = |c: f64| (c - radius).floor() as i32;
                 let hi = |c: f64| (c + radius).ceil() as i32;

@@ -71,6 +71,7 @@ fn malformed_scenarios_are_refused_with_file_and_field() {
         ("no-robots", "robots", "no robots"),
         ("robots-inside-target", "target.robots", "`robots` is inside [target]"),
         ("bounds-inside-layers", "initial.*.bounds", "`bounds` is inside [initial.…]"),
+        ("control-bytes", "line 2", "invalid key"),
     ];
     let dir = repo().join("core/tests/data/bad");
     assert_eq!(std::fs::read_dir(&dir).unwrap().count(), cases.len(), "every bad file is listed here");

@@ -32,7 +32,9 @@ fn main() -> ExitCode {
     match result {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            // What a bad file or message put in the error (a key, a
+            // character) reaches the terminal escaped, as one line.
+            eprintln!("error: {}", cmd::printable(&format!("{e:#}")));
             ExitCode::FAILURE
         }
     }

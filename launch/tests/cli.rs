@@ -47,7 +47,72 @@ fn scenario_fails_clearly_on_every_malformed_file() {
         let name = f.file_name().unwrap().to_str().unwrap();
         assert!(stderr.starts_with("error: ") && stderr.contains(name), "names the file: {stderr}");
         assert!(!stderr.contains("panicked"), "{stderr}");
+        assert!(!stderr.chars().any(|c| c.is_control() && c != '\n'), "control bytes escaped: {stderr:?}");
     }
+}
+
+/// `trellis scenario` under a 256 MiB address-space limit: it must refuse
+/// these before it allocates for them, naming the limit, or it aborts.
+fn scenario_within_256_mib(path: &Path) -> Output {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_trellis"));
+    c.args(["scenario", path.to_str().unwrap()]).current_dir(repo());
+    #[cfg(unix)]
+    // SAFETY: setrlimit in the child before exec touches no parent memory.
+    unsafe {
+        use std::os::unix::process::CommandExt;
+        c.pre_exec(|| {
+            let lim = libc::rlimit { rlim_cur: 256 << 20, rlim_max: 256 << 20 };
+            libc::setrlimit(libc::RLIMIT_AS, &lim);
+            Ok(())
+        });
+    }
+    c.output().expect("trellis runs")
+}
+
+#[test]
+fn scenarios_past_the_budgets_are_refused_before_they_are_built() {
+    let dir = std::env::temp_dir().join(format!("trellis-budgets-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let tail = "[target]\nbox = { min = [2, 0, 0], max = [5, 0, 0] }\n";
+    let small = "[initial]\nbox = { min = [0, 0, 0], max = [3, 0, 0] }\n";
+    let boxes: Vec<String> = (0..200)
+        .map(|i| format!("{{ box = {{ min = [0, 0, {}], max = [266, 266, {}] }} }}", 300 * i, 300 * i + 266))
+        .collect();
+    let cells: Vec<String> = (0..1_000_000).map(|i| format!("[{i}, 0, 0]")).collect();
+    let cases = [
+        (
+            "bounds",
+            format!("name = \"b\"\nbounds = {{ min = [0, 0, 0], max = [999, 999, 999] }}\n{small}{tail}"),
+            "past the limit of 16777216",
+        ),
+        (
+            "union",
+            format!("name = \"u\"\n[initial]\nunion = [ {} ]\n{tail}", boxes.join(", ")),
+            "past the limit of 2097152",
+        ),
+        (
+            "sphere",
+            format!("name = \"s\"\n[initial]\nsphere = {{ center = [0, 0, 0], radius = 200 }}\n{tail}"),
+            "past the limit of 2097152",
+        ),
+        (
+            "list",
+            format!("name = \"l\"\n[initial]\ncells = [ {} ]\n{tail}", cells.join(", ")),
+            "past the limit of 4194304",
+        ),
+    ];
+    for (name, text, limit) in cases {
+        let path = dir.join(format!("{name}.toml"));
+        std::fs::write(&path, text).unwrap();
+        let out = scenario_within_256_mib(&path);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{name}: {stderr}");
+        assert!(stderr.contains(limit) && stderr.trim().lines().count() == 1, "{name}: {stderr}");
+    }
+    // The budgets leave room for what runs: the bundled scenarios load within it.
+    let out = scenario_within_256_mib(&repo().join("scenarios/slab-shift-60robots.toml"));
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]

@@ -561,6 +561,10 @@ pub async fn run(a: &AgentArgs) -> anyhow::Result<Exit> {
         Exit::ServerGone => tracing::warn!("robot {}: the server did not come back: leaving", agent.me),
         Exit::Ended | Exit::Signalled => {}
     }
+    if agent.intents.oversized() > 0 {
+        let (n, max) = (agent.intents.oversized(), crate::zones::MAX_ROUND1_BYTES);
+        tracing::warn!("robot {}: {n} round-1 messages refused, larger than {max} bytes", agent.me);
+    }
     if agent.intents.dropped() > 0 {
         tracing::warn!("robot {}: {} round-1 intents dropped (queue full)", agent.me, agent.intents.dropped());
     }

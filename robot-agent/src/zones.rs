@@ -27,6 +27,13 @@ use zenoh::sample::Sample;
 /// neighbour's intent only makes the agent treat it as waiting.
 pub const QUEUE: usize = 8192;
 
+/// The most bytes a round-1 message may take, payload and seal: a digest
+/// is at most 674 bytes and a paired seal at most 1,351 (64 tags; past
+/// that it is a 70-byte signature), so an honest one is under half of it.
+/// A larger one is refused before it is queued, so the queue holds at most
+/// [`QUEUE`] times this (32 MiB) whatever a flood sends.
+pub const MAX_ROUND1_BYTES: usize = 4096;
+
 /// Cells a zone stays subscribed past the box that needs it: declaring and
 /// undeclaring a subscription is a round of routing in the router, and a
 /// robot that steps to and fro over a zone's edge would do both every step.
@@ -38,6 +45,8 @@ pub struct Zones {
     rx: Receiver<Sample>,
     /// Intents dropped because the queue was full.
     dropped: Arc<AtomicU64>,
+    /// Messages refused for their size.
+    oversized: Arc<AtomicU64>,
     zones: BTreeMap<[i32; 3], Subscriber<()>>,
     everything: Option<Subscriber<()>>,
 }
@@ -46,10 +55,10 @@ impl Zones {
     /// Listens to every zone of the run until [`Zones::follow`] narrows it.
     pub async fn new(session: &zenoh::Session, keys: &Keys) -> zenoh::Result<Self> {
         let (tx, rx) = channel(QUEUE);
-        let dropped = Arc::new(AtomicU64::new(0));
-        let feed = feeder(&tx, &dropped);
+        let (dropped, oversized) = (Arc::new(AtomicU64::new(0)), Arc::new(AtomicU64::new(0)));
+        let feed = feeder(&tx, &dropped, &oversized);
         let everything = session.declare_subscriber(keys.zone_intents()).callback(feed).await?;
-        Ok(Zones { tx, rx, dropped, zones: BTreeMap::new(), everything: Some(everything) })
+        Ok(Zones { tx, rx, dropped, oversized, zones: BTreeMap::new(), everything: Some(everything) })
     }
 
     /// Listens to the zones of the box of radius `radius + 1` around `body`
@@ -71,7 +80,7 @@ impl Zones {
             for y in lo[1]..=hi[1] {
                 for z in lo[2]..=hi[2] {
                     if !self.zones.contains_key(&[x, y, z]) {
-                        let feed = feeder(&self.tx, &self.dropped);
+                        let feed = feeder(&self.tx, &self.dropped, &self.oversized);
                         let s = session.declare_subscriber(keys.zone_intent([x, y, z])).callback(feed).await?;
                         self.zones.insert([x, y, z], s);
                     }
@@ -93,15 +102,63 @@ impl Zones {
     pub fn dropped(&self) -> u64 {
         self.dropped.load(Ordering::Relaxed)
     }
+
+    /// Messages refused so far for their size ([`MAX_ROUND1_BYTES`]).
+    pub fn oversized(&self) -> u64 {
+        self.oversized.load(Ordering::Relaxed)
+    }
 }
 
 /// A subscription's callback: the sample into the queue, or counted as
-/// dropped when the queue is full.
-fn feeder(tx: &Sender<Sample>, dropped: &Arc<AtomicU64>) -> impl Fn(Sample) + Send + Sync + 'static {
-    let (tx, dropped) = (tx.clone(), dropped.clone());
+/// dropped when the queue is full, or as oversized past [`MAX_ROUND1_BYTES`].
+fn feeder(
+    tx: &Sender<Sample>,
+    dropped: &Arc<AtomicU64>,
+    oversized: &Arc<AtomicU64>,
+) -> impl Fn(Sample) + Send + Sync + 'static {
+    let (tx, dropped, oversized) = (tx.clone(), dropped.clone(), oversized.clone());
     move |s| {
-        if tx.try_send(s).is_err() {
+        if !fits(s.payload().len(), s.attachment().map_or(0, |a| a.len())) {
+            oversized.fetch_add(1, Ordering::Relaxed);
+        } else if tx.try_send(s).is_err() {
             dropped.fetch_add(1, Ordering::Relaxed);
         }
+    }
+}
+
+/// Whether a message of `payload` and `attachment` bytes fits
+/// [`MAX_ROUND1_BYTES`].
+fn fits(payload: usize, attachment: usize) -> bool {
+    payload.saturating_add(attachment) <= MAX_ROUND1_BYTES
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use trellis_wire::gossip::{Digest, Round1Msg};
+    use trellis_wire::{Credential, Identity, RunSecret};
+
+    #[test]
+    fn the_largest_honest_round_1_message_fits_and_a_flood_s_does_not() {
+        // A full digest, sealed for as many robots as a paired seal holds.
+        let pose = trellis_core::Pose::new(trellis_core::Cell::new(1 << 20, 1 << 20, 1 << 20), trellis_core::Dir::NegZ);
+        let failed = |i| trellis_wire::gossip::FailedFact {
+            id: u32::MAX - i,
+            pose,
+            state: trellis_wire::gossip::Stranded::Holding,
+        };
+        let news = Digest {
+            done: (0..32).map(|i| trellis_core::Cell::new(i, -i, 1 << 20)).collect(),
+            failed: (0..8).map(failed).collect(),
+        };
+        let m =
+            trellis_wire::encode(&Round1Msg { t: u64::MAX, robot: u32::MAX, action: trellis_core::Action::Wait, news });
+        let s = RunSecret::from_bytes([9; 32]);
+        let robots: Vec<u32> = (0..trellis_wire::seal::MAX_PAIRED as u32 + 1).collect();
+        let c: Credential = s.credential(Identity::Robot(0), s.publics(robots.iter().copied()));
+        let to: Vec<Identity> = robots[1..].iter().map(|&r| Identity::Robot(r)).collect();
+        let seal = trellis_wire::seal::paired(&c, &to, "trellis/r/zone/0/0/0/intent", &m);
+        assert!(fits(m.len(), seal.len()), "{} + {} bytes", m.len(), seal.len());
+        assert!(!fits(15 << 20, 0) && !fits(usize::MAX, 1));
     }
 }

@@ -73,6 +73,10 @@ impl Endpoints {
         }
         // Explicit endpoints keep runs and tests on loopback and deterministic.
         c.insert_json5("scouting/multicast/enabled", "false")?;
+        // No message larger than the largest a process decodes is taken off
+        // the wire (zenoh's default is 1 GiB): what a flood can make a
+        // process hold is bounded by it and the queues' counts.
+        c.insert_json5("transport/link/rx/max_message_size", &(crate::msg::MAX_MESSAGE + (1 << 20)).to_string())?;
         let lease = login.lease_ms.unwrap_or(DEFAULT_LEASE_MS);
         c.insert_json5("transport/link/tx/lease", &lease.to_string())?;
         // A client whose router went (a lattice-server that died and is

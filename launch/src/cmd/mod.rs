@@ -36,6 +36,14 @@ pub fn trace_path(given: Option<&std::path::Path>, s: &Scenario, kind: &str) -> 
     p
 }
 
+/// `s` with every control character (ESC, a line break, ...) written as
+/// a `\u{..}` escape, so that text from an untrusted file cannot move the
+/// cursor, recolour or retitle the terminal it is printed on, nor split a
+/// one-line error.
+pub fn printable(s: &str) -> String {
+    s.chars().map(|c| if c.is_control() { c.escape_unicode().to_string() } else { c.to_string() }).collect()
+}
+
 /// `n` and the word, plural unless `n` is 1 (`1 robot`, `2 robots`).
 pub fn count(n: impl Into<u64>, word: &str) -> String {
     counted(n, word, &format!("{word}s"))
@@ -72,4 +80,15 @@ pub(crate) fn status_kib(who: &str, key: &str) -> u64 {
         .ok()
         .and_then(|s| s.lines().find(|l| l.starts_with(key)).and_then(|l| l.split_whitespace().nth(1)?.parse().ok()))
         .unwrap_or(0)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn control_characters_are_escaped_and_the_rest_kept() {
+        assert_eq!(super::printable("a\u{1b}]0;title\u{7}b\nc é"), "a\\u{1b}]0;title\\u{7}b\\u{a}c é");
+        assert_eq!(super::count(1u64, "robot"), "1 robot");
+        assert_eq!(super::count(2u64, "robot"), "2 robots");
+        assert_eq!(super::counted(1u64, "search", "searches"), "1 search");
+    }
 }
