@@ -452,3 +452,59 @@ fn lost_messages_cost_resends_and_leave_the_trace_as_without_loss() {
         .sum();
     assert!(dropped > 10, "messages were lost: {dropped}");
 }
+
+#[test]
+fn a_launcher_killed_with_sigkill_leaves_no_secret_on_the_disk_nor_a_child() {
+    let dir = scratch("sigkill");
+    let run = dir.join("run.jsonl");
+    let mut launcher = trellis()
+        .args(["run", "scenarios/d-cube-translation.toml", "--agents", "5", "--stall-steps", "1000000", "-q", "-o"])
+        .arg(&run)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let pid = launcher.id();
+    let start = std::time::Instant::now();
+    let mut kids = Vec::new();
+    while start.elapsed() < Duration::from_secs(30) {
+        kids = children(pid);
+        let partial = dir.join("run.jsonl.partial");
+        if kids.len() == 7 && partial.exists() && std::fs::metadata(&partial).unwrap().len() > 2000 {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    assert_eq!(kids.len(), 7, "server, compiler and 5 agents running");
+    // The children were handed their keys on descriptors, not as files
+    // or arguments.
+    for k in &kids {
+        let cmdline = std::fs::read_to_string(format!("/proc/{k}/cmdline")).unwrap_or_default();
+        assert!(cmdline.contains("--credential\0/dev/fd/3\0"), "{cmdline:?}");
+    }
+    // SAFETY: signalling our own child.
+    unsafe { libc::kill(pid as i32, libc::SIGKILL) };
+    let _ = launcher.wait();
+    let until = std::time::Instant::now() + Duration::from_secs(10);
+    while kids.iter().any(|&k| exists(k)) && std::time::Instant::now() < until {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    assert!(kids.iter().all(|&k| !exists(k)), "children outlived the launcher");
+    // Nothing written beside the trace holds a key.
+    let mut files = vec![dir.clone()];
+    while let Some(d) = files.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                files.push(p);
+            } else {
+                let text = String::from_utf8_lossy(&std::fs::read(&p).unwrap()).to_string();
+                assert!(
+                    !text.contains("zenoh_password") && !text.contains("agreement = "),
+                    "{} holds secrets",
+                    p.display()
+                );
+            }
+        }
+    }
+}

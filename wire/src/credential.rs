@@ -335,7 +335,8 @@ impl Credential {
         Self::from_toml(&text).map_err(|e| format!("{name}: {e}"))
     }
 
-    fn from_toml(text: &str) -> Result<Self, String> {
+    /// Reads a credential from its file's text; the error names the field.
+    pub fn from_toml(text: &str) -> Result<Self, String> {
         #[derive(serde::Deserialize)]
         #[serde(deny_unknown_fields)]
         struct File {

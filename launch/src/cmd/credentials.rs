@@ -114,69 +114,86 @@ fn write_private(path: &Path, text: &str) -> anyhow::Result<()> {
     f.write_all(text.as_bytes()).with_context(|| path.display().to_string())
 }
 
-/// The credentials of a run's processes, in a folder beside the trace
-/// (readable by its owner only) that goes when the run does: they are of
-/// no use after it, and they are secrets.
+/// The descriptor on which a child of the launcher reads its credential.
+pub const CREDENTIAL_FD: i32 = 3;
+
+/// The descriptor on which the server reads the router's user dictionary.
+pub const USERS_FD: i32 = 4;
+
+/// What a child reads from inherited descriptors: (descriptor, text).
+pub type Inputs = Vec<(i32, String)>;
+
+/// The credentials of a run's processes, kept in the launcher's memory and
+/// handed to each child over a pipe on an inherited descriptor (the child
+/// reads `/dev/fd/N` as its file): no secret is ever on the disk, so none
+/// outlives the run, however the launcher ends (a SIGKILL included).
 pub struct RunCredentials {
-    dir: Option<PathBuf>,
+    secrets: Option<Secrets>,
+}
+
+struct Secrets {
+    /// Each process's credential file, as text.
+    files: std::collections::BTreeMap<Identity, String>,
+    /// The router's user dictionary, as text.
+    users: String,
 }
 
 impl RunCredentials {
-    /// Writes them for run `run` beside `trace`, from `secret` or a fresh
-    /// one (none when `insecure`).
-    pub fn write(
-        insecure: bool,
-        secret: Option<&Path>,
-        trace: &Path,
-        ids: &[RobotId],
-        run: &str,
-    ) -> anyhow::Result<Self> {
+    /// Makes them for run `run`, from `secret` or a fresh one (none when
+    /// `insecure`).
+    pub fn make(insecure: bool, secret: Option<&Path>, ids: &[RobotId], run: &str) -> anyhow::Result<Self> {
         if insecure {
-            return Ok(RunCredentials { dir: None });
+            return Ok(RunCredentials { secrets: None });
         }
         let secret = match secret {
             Some(p) => RunSecret::load(p).map_err(|e| anyhow!("--secret {e}"))?,
             None => new_secret(),
         };
-        let dir = trace.with_extension("credentials");
-        write_all(&secret, ids, &dir, run)?;
-        Ok(RunCredentials { dir: Some(dir) })
+        let publics = secret.publics(ids.iter().copied());
+        let files = Identity::of_run(ids.iter().copied())
+            .into_iter()
+            .map(|w| (w, secret.credential(w, publics.clone()).for_run(run).to_toml()))
+            .collect();
+        Ok(RunCredentials { secrets: Some(Secrets { files, users: secret.zenoh_users(ids.iter().copied()) }) })
     }
 
     /// The options that give process `who` its credential.
-    pub fn args(&self, who: Identity) -> Vec<String> {
-        match &self.dir {
-            Some(d) => vec!["--credential".into(), file_of(d, who).display().to_string()],
+    pub fn args(&self, _who: Identity) -> Vec<String> {
+        match &self.secrets {
+            Some(_) => vec!["--credential".into(), format!("/dev/fd/{CREDENTIAL_FD}")],
             None => vec!["--insecure".into()],
         }
     }
 
     /// The router's user dictionary, when the server is the router.
     pub fn users_args(&self, host: &NetArgs) -> Vec<String> {
-        match &self.dir {
-            Some(d) if host.connect.is_empty() => {
-                vec!["--zenoh-users".into(), d.join(USERS).display().to_string()]
-            }
+        match &self.secrets {
+            Some(_) if host.connect.is_empty() => vec!["--zenoh-users".into(), format!("/dev/fd/{USERS_FD}")],
             _ => vec![],
         }
     }
 
+    /// What process `who` reads from its descriptors (with the router's
+    /// dictionary when `users`): what [`RunCredentials::args`] and
+    /// [`RunCredentials::users_args`] point it to.
+    pub fn inputs(&self, who: Identity, users: bool) -> Inputs {
+        let Some(s) = &self.secrets else { return Vec::new() };
+        let mut v: Inputs = s.files.get(&who).map(|f| (CREDENTIAL_FD, f.clone())).into_iter().collect();
+        if users {
+            v.push((USERS_FD, s.users.clone()));
+        }
+        v
+    }
+
     /// The launcher's own guard: a watcher that checks the server's seal.
     pub fn watcher(&self) -> anyhow::Result<Guard> {
-        match &self.dir {
-            Some(d) => {
-                let c = trellis_wire::Credential::load(&file_of(d, Identity::Watcher));
-                Ok(Guard::new(c.map_err(|e| anyhow!(e))?))
+        match self.secrets.as_ref().and_then(|s| s.files.get(&Identity::Watcher)) {
+            Some(text) => {
+                let c =
+                    trellis_wire::Credential::from_toml(text).map_err(|e| anyhow!("the watcher's credential: {e}"))?;
+                Ok(Guard::new(c))
             }
             None => Ok(Guard::insecure()),
-        }
-    }
-}
-
-impl Drop for RunCredentials {
-    fn drop(&mut self) {
-        if let Some(d) = &self.dir {
-            let _ = std::fs::remove_dir_all(d);
         }
     }
 }

@@ -14,7 +14,7 @@ pub mod chaos;
 mod follow;
 mod server;
 
-use super::credentials::RunCredentials;
+use super::credentials::{Inputs, RunCredentials};
 use crate::cli::ScenarioArgs;
 use anyhow::{anyhow, Context};
 use serde::Serialize;
@@ -199,7 +199,7 @@ async fn launch(a: &RunCmd) -> anyhow::Result<ExitCode> {
     trellis_core::trace::create_parent(&a.output)?;
     let logs = a.output.with_extension("logs");
     std::fs::create_dir_all(&logs).with_context(|| logs.display().to_string())?;
-    let credentials = RunCredentials::write(a.insecure, a.secret.as_deref(), &a.output, &ids, &run)?;
+    let credentials = RunCredentials::make(a.insecure, a.secret.as_deref(), &ids, &run)?;
     let mut started = start(a, &scenario_args, &nets, &ids, &logs, &credentials, &plan)?;
     if !a.quiet {
         eprintln!(
@@ -317,14 +317,17 @@ fn start(
     if a.no_fsync {
         server_args.push("--no-fsync".into());
     }
-    server_args.extend(credentials.users_args(host));
-    let server = server::Server::start(&exe, server_args, logs)?;
+    let users = credentials.users_args(host);
+    server_args.extend(users.iter().cloned());
+    let server_inputs = credentials.inputs(Identity::Server, !users.is_empty());
+    let server = server::Server::start(&exe, server_args, logs, server_inputs)?;
     let mut compiler_args = vec!["compiler".to_string()];
     compiler_args.extend(scen.iter().cloned());
     compiler_args.extend(join.to_args());
     compiler_args.extend(["--ordering".into(), format!("{:?}", a.ordering).to_lowercase()]);
     compiler_args.extend(credentials.args(Identity::Compiler));
-    let compiler = spawn(&exe, &compiler_args, &logs.join("compiler.log"), false)?;
+    let compiler =
+        spawn(&exe, &compiler_args, &logs.join("compiler.log"), false, credentials.inputs(Identity::Compiler, false))?;
     let mut procs = vec![Proc {
         role: "compiler".into(),
         robot: None,
@@ -349,7 +352,8 @@ fn start(
         if plan.delay.0 > 0.0 {
             args.extend(["--delay".to_string(), format!("{}:{}", plan.delay.0, plan.delay.1)]);
         }
-        let c = spawn(&exe, &args, &logs.join(format!("agent-{id}.log")), false)?;
+        let inputs = credentials.inputs(Identity::Robot(id), false);
+        let c = spawn(&exe, &args, &logs.join(format!("agent-{id}.log")), false, inputs)?;
         procs.push(Proc {
             role: format!("agent {id}"),
             robot: Some(id),
@@ -433,7 +437,9 @@ fn record(a: &RunCmd, name: &str, report: &LaunchReport, status: std::process::E
     Ok(if complete { ExitCode::SUCCESS } else { ExitCode::FAILURE })
 }
 
-fn spawn(exe: &Path, args: &[String], log: &Path, piped: bool) -> anyhow::Result<Child> {
+/// Starts `exe` with `args`, its stderr in `log` (its stdout piped when
+/// `piped`), each text of `inputs` on a pipe at its descriptor.
+fn spawn(exe: &Path, args: &[String], log: &Path, piped: bool, inputs: Inputs) -> anyhow::Result<Child> {
     let log_file = std::fs::File::create(log).with_context(|| log.display().to_string())?;
     let mut c = Command::new(exe);
     c.args(args)
@@ -441,16 +447,46 @@ fn spawn(exe: &Path, args: &[String], log: &Path, piped: bool) -> anyhow::Result
         .stdout(if piped { Stdio::piped() } else { Stdio::null() })
         .stderr(log_file)
         .kill_on_drop(true);
-    #[cfg(target_os = "linux")]
-    // SAFETY: prctl is async-signal-safe and touches no memory of the parent.
-    unsafe {
-        c.pre_exec(|| {
-            // The child dies with the launcher, even when the launcher is SIGKILLed.
-            libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL);
-            Ok(())
+    let mut pipes = Vec::new();
+    for (fd, text) in inputs {
+        let (reader, writer) = std::io::pipe().context("a pipe for a child's credential")?;
+        pipes.push((fd, reader, writer, text));
+    }
+    #[cfg(unix)]
+    {
+        use std::os::fd::AsRawFd;
+        let moves: Vec<(i32, i32)> = pipes.iter().map(|(fd, r, _, _)| (r.as_raw_fd(), *fd)).collect();
+        // SAFETY: dup2, fcntl and prctl are async-signal-safe and touch no
+        // memory of the parent.
+        unsafe {
+            c.pre_exec(move || {
+                for &(from, to) in &moves {
+                    // The pipe's ends are close-on-exec; the copy at `to`
+                    // is not (dup2 clears it), unless it already is `to`.
+                    if from == to {
+                        libc::fcntl(to, libc::F_SETFD, 0);
+                    } else if libc::dup2(from, to) < 0 {
+                        return Err(std::io::Error::last_os_error());
+                    }
+                }
+                #[cfg(target_os = "linux")]
+                // The child dies with the launcher, even when the launcher is SIGKILLed.
+                libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL);
+                Ok(())
+            });
+        }
+    }
+    let child = c.spawn().with_context(|| format!("starting {} {}", exe.display(), args.join(" ")))?;
+    for (_, reader, mut writer, text) in pipes {
+        drop(reader);
+        // A thread, as the text may be larger than the pipe holds until
+        // the child reads it; the end closes when it is written.
+        std::thread::spawn(move || {
+            use std::io::Write;
+            let _ = writer.write_all(text.as_bytes());
         });
     }
-    c.spawn().with_context(|| format!("starting {} {}", exe.display(), args.join(" ")))
+    Ok(child)
 }
 
 /// Waits up to `grace` for the children to leave, then SIGKILLs and reaps the rest.

@@ -18,6 +18,8 @@ pub struct Server {
     exe: PathBuf,
     args: Vec<String>,
     logs: PathBuf,
+    /// What it reads from its descriptors, each time it starts.
+    inputs: super::Inputs,
     /// Deaths so far, each followed by a restart: the last step begun.
     pub restarts: Vec<u64>,
 }
@@ -38,10 +40,12 @@ impl Ended {
 }
 
 impl Server {
-    /// Starts `exe` with `args` in the server role, its log in `logs`.
-    pub fn start(exe: &Path, args: Vec<String>, logs: &Path) -> anyhow::Result<Self> {
-        let (child, pid, reader) = spawn(exe, &args, &logs.join("server.log"))?;
-        Ok(Server { child, pid, reader, exe: exe.to_path_buf(), args, logs: logs.to_path_buf(), restarts: Vec::new() })
+    /// Starts `exe` with `args` in the server role, its log in `logs`,
+    /// `inputs` on its descriptors.
+    pub fn start(exe: &Path, args: Vec<String>, logs: &Path, inputs: super::Inputs) -> anyhow::Result<Self> {
+        let (child, pid, reader) = spawn(exe, &args, &logs.join("server.log"), inputs.clone())?;
+        let (exe, logs) = (exe.to_path_buf(), logs.to_path_buf());
+        Ok(Server { child, pid, reader, exe, args, logs, inputs, restarts: Vec::new() })
     }
 
     /// Waits for the process to end, and reads what it printed.
@@ -60,13 +64,18 @@ impl Server {
             args.extend(["--resume".to_string(), trace.display().to_string()]);
         }
         let log = self.logs.join(format!("server.{}.log", self.restarts.len()));
-        (self.child, self.pid, self.reader) = spawn(&self.exe, &args, &log)?;
+        (self.child, self.pid, self.reader) = spawn(&self.exe, &args, &log, self.inputs.clone())?;
         Ok(())
     }
 }
 
-fn spawn(exe: &Path, args: &[String], log: &Path) -> anyhow::Result<(Child, u32, tokio::task::JoinHandle<String>)> {
-    let mut child = super::spawn(exe, args, log, true)?;
+fn spawn(
+    exe: &Path,
+    args: &[String],
+    log: &Path,
+    inputs: super::Inputs,
+) -> anyhow::Result<(Child, u32, tokio::task::JoinHandle<String>)> {
+    let mut child = super::spawn(exe, args, log, true, inputs)?;
     let mut out = child.stdout.take().context("the server's stdout")?;
     let pid = child.id().unwrap_or(0);
     let reader = tokio::spawn(async move {
