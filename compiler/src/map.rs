@@ -7,10 +7,10 @@ use crate::way::Way;
 use serde::{Deserialize, Serialize};
 use trellis_core::{Bounds, Cell, Lattice, Pose, Scenario};
 
-/// The map format version (6: the protocol version; 5: the number of
-/// robots, the size of the order's first window; 4: the dry run's ways,
-/// `crate::way`).
-pub const MAP_VERSION: u32 = 6;
+/// The map format version (7: the robots' ids; 6: the protocol version;
+/// 5: the number of robots, the size of the order's first window; 4: the
+/// dry run's ways, `crate::way`).
+pub const MAP_VERSION: u32 = 7;
 
 /// "No rank": the cell neither is removed nor added.
 pub use trellis_wire::front::NO_RANK;
@@ -52,8 +52,11 @@ pub struct GradientMap {
     /// has one then; see [`crate::way`]).
     pub ways: bool,
     /// The scenario's robots at the start: the order's window starts at
-    /// one piece of work each (see [`crate::front::Front`]).
+    /// one piece of work each (see `trellis_robot_agent::front`).
     pub robots: u32,
+    /// The ids of the run's robots, sorted: a fact about any other robot
+    /// (a failed robot a digest names) is about no robot of the run.
+    pub robot_ids: Vec<trellis_core::RobotId>,
 }
 
 /// FNV-1a over the resolved scenario's JSON: the map's version tag.
@@ -154,6 +157,7 @@ impl GradientMap {
             via,
             ways,
             robots: s.robots.len() as u32,
+            robot_ids: s.robots.iter().map(|r| r.id).collect(),
         }
     }
 

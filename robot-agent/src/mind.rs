@@ -69,8 +69,8 @@ impl Mind {
 
     /// Round 1, heard: the digest of robot `from`, kept for the next step
     /// if `msg` (the robot's message of this step) says it is in range. A
-    /// digest that breaks the caps or names no work of the map is refused,
-    /// with the reason.
+    /// digest that breaks the caps, names no work of the map or a failed
+    /// robot that is none of the run's is refused, with the reason.
     pub fn hear(
         &mut self,
         msg: &ViewMsg,
@@ -82,7 +82,8 @@ impl Mind {
         if !msg.hears.contains(&from) || d.is_empty() {
             return Ok(());
         }
-        d.check(|c| work.place(c).is_some(), &map.bounds).map_err(|e| format!("robot {from}: {e}"))?;
+        let is_robot = |id| map.robot_ids.binary_search(&id).is_ok();
+        d.check(|c| work.place(c).is_some(), is_robot, &map.bounds).map_err(|e| format!("robot {from}: {e}"))?;
         self.heard.push(d);
         Ok(())
     }

@@ -128,3 +128,23 @@ fn the_largest_digest_encodes_within_the_stated_bound() {
     let bytes = bincode::serde::encode_to_vec(&d, bincode::config::standard()).unwrap();
     assert!(bytes.len() <= MAX_DIGEST_BYTES, "{} > {MAX_DIGEST_BYTES}", bytes.len());
 }
+
+#[test]
+fn a_digest_naming_a_failed_robot_of_no_run_is_refused() {
+    let (s, map) = row();
+    let work = WorkList::new(&map);
+    let cfg = s.configuration();
+    let mut mind = Mind::new(0, 0, &map, &work);
+    let m = msg(&cfg, 0, 1, &[1]);
+    let fact = |id| trellis_wire::gossip::FailedFact {
+        id,
+        pose: cfg.robots()[2].pose,
+        state: trellis_wire::gossip::Stranded::Empty,
+    };
+    let phantom = Digest { done: vec![], failed: vec![fact(99)] };
+    let e = mind.hear(&m, 1, phantom, &map, &work).unwrap_err();
+    assert!(e.contains("failed robot 99 is no robot of this run"), "{e}");
+    // A claim about a robot of the run passes the check (what it is worth
+    // is the belief's to weigh).
+    mind.hear(&m, 1, Digest { done: vec![], failed: vec![fact(2)] }, &map, &work).unwrap();
+}

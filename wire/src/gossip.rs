@@ -61,9 +61,14 @@ impl Digest {
     }
 
     /// Checks a digest from the network: within the caps, every cell one of
-    /// the map's work items (`is_work`), every failed robot's pose within
-    /// `bounds`.
-    pub fn check(&self, is_work: impl Fn(Cell) -> bool, bounds: &Bounds) -> Result<(), String> {
+    /// the map's work items (`is_work`), every failed robot one of the
+    /// run's (`is_robot`) and its pose within `bounds`.
+    pub fn check(
+        &self,
+        is_work: impl Fn(Cell) -> bool,
+        is_robot: impl Fn(RobotId) -> bool,
+        bounds: &Bounds,
+    ) -> Result<(), String> {
         if self.done.len() > MAX_DONE || self.failed.len() > MAX_FAILED {
             return Err(format!(
                 "digest of {} cells and {} robots exceeds the caps of {MAX_DONE} and {MAX_FAILED}",
@@ -73,6 +78,9 @@ impl Digest {
         }
         if let Some(c) = self.done.iter().find(|c| !is_work(**c)) {
             return Err(format!("digest: cell {c} is not work of this map"));
+        }
+        if let Some(f) = self.failed.iter().find(|f| !is_robot(f.id)) {
+            return Err(format!("digest: failed robot {} is no robot of this run", f.id));
         }
         if let Some(f) = self.failed.iter().find(|f| !bounds.contains(f.pose.foot) || !bounds.contains(f.pose.body())) {
             return Err(format!("digest: failed robot {} stands outside the map's bounds", f.id));
