@@ -218,7 +218,7 @@ fn bench_planner(a: &BenchPlanner) -> anyhow::Result<ExitCode> {
     let mut scenarios = files.iter().map(|f| trellis_core::Scenario::load(f)).collect::<Result<Vec<_>, _>>()?;
     if a.scale {
         scenarios.push(trellis_core::Scenario::load(std::path::Path::new("scenarios/slab-shift-60robots.toml"))?);
-        scenarios.push(translation("slab-40x40x4-200robots", [40, 40, 4], 10, 200)?);
+        scenarios.push(trellis_core::Scenario::load(std::path::Path::new(SLAB))?);
     }
     println!(
         "| scenario | robots | complete | makespan | distance | expanded | nodes/s | search MiB | peak RSS MiB | wall s | \
@@ -286,6 +286,9 @@ fn peak_rss_kib() -> u64 {
     super::status_kib("self", "VmHWM:")
 }
 
+/// The swarm-size slab, as `trellis run` and `bench run --scenario` take it.
+const SLAB: &str = "scenarios/slab-40x40x4-200robots.toml";
+
 /// A box of `size` cells translated by `by` along x, with `robots` robots
 /// placed at random (placement seed 0).
 fn translation(name: &str, size: [i32; 3], by: i32, robots: usize) -> anyhow::Result<trellis_core::Scenario> {
@@ -299,7 +302,7 @@ fn translation(name: &str, size: [i32; 3], by: i32, robots: usize) -> anyhow::Re
 
 fn bench_simulate(a: &BenchSimulate) -> anyhow::Result<ExitCode> {
     let cases = [
-        (translation("slab-40x40x4-200robots", [40, 40, 4], 10, 200)?, a.slab_steps),
+        (trellis_core::Scenario::load(std::path::Path::new(SLAB))?, a.slab_steps),
         (translation("box-100x100x10-2000robots", [100, 100, 10], 10, 2000)?, a.large_steps),
     ];
     println!("information: {}", a.information);
