@@ -112,15 +112,18 @@ fn bench_run(a: &BenchRun) -> anyhow::Result<ExitCode> {
         a.repeat
     );
     println!(
-        "CPU is that of all the run's processes (user and system) over the whole run, their start included, per \
-         step; the context switches theirs, per agent and step, which move least with the machine's load."
+        "CPU is that of all the run's processes (user and system, the launcher's included): over the whole run \
+         per step; until step 1 began (the start-up: sessions, key agreements, the map) per agent; and over the \
+         steps alone per agent and step. The context switches likewise, per agent and step, which move least with \
+         the machine's load."
     );
     println!(
         "| agents | steps | steps/s | step p50 ms | step p99 ms | CPU ms per step | switches per agent-step | \
+         start-up CPU ms per agent | steps' CPU ms per agent-step | steps' switches per agent-step | \
          agent RSS mean MiB | agent RSS max MiB | steps/s insecure | with / insecure | steps/s no fsync | \
          with / no fsync |"
     );
-    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for &n in &a.agents {
         let (mut secure, mut open, mut unsynced) = (Vec::new(), Vec::new(), Vec::new());
         for _ in 0..a.repeat.max(1) {
@@ -138,13 +141,16 @@ fn bench_run(a: &BenchRun) -> anyhow::Result<ExitCode> {
         let sps = "/server/steps_per_s";
         let (with, insecure, no_fsync) = (median(&secure, sps), median(&open, sps), median(&unsynced, sps));
         println!(
-            "| {n} | {} | {with:.0} | {:.2} | {:.2} | {:.1} | {:.1} | {:.1} | {:.1} | {insecure:.0} | {:.2} | \
-             {no_fsync:.0} | {:.2} |",
+            "| {n} | {} | {with:.0} | {:.2} | {:.2} | {:.1} | {:.1} | {:.1} | {:.2} | {:.1} | {:.1} | {:.1} | \
+             {insecure:.0} | {:.2} | {no_fsync:.0} | {:.2} |",
             secure[0]["server"]["summary"]["makespan"],
             median(&secure, "/server/step_ms_p50"),
             median(&secure, "/server/step_ms_p99"),
             median(&secure, "/bench/cpu_ms_per_step"),
             median(&secure, "/bench/switches_per_agent_step"),
+            median(&secure, "/bench/startup_cpu_ms_per_agent"),
+            median(&secure, "/bench/steps_cpu_ms_per_agent_step"),
+            median(&secure, "/bench/steps_switches_per_agent_step"),
             median(&secure, "/agent_rss_mib_mean"),
             median(&secure, "/agent_rss_mib_max"),
             with / insecure,
@@ -180,9 +186,17 @@ fn one_run(exe: &std::path::Path, a: &BenchRun, n: usize, setting: &str) -> anyh
         .with_context(|| format!("{} (trellis run exited with {st})", summary.display()))?;
     let mut v: serde_json::Value = serde_json::from_str(&text).with_context(|| summary.display().to_string())?;
     let steps = v.pointer("/server/summary/makespan").and_then(|x| x.as_f64()).unwrap_or(0.0).max(1.0);
+    let agents = n.max(1) as f64;
+    let (cpu_ms, switches) = ((after.0 - before.0) * 1e3, (after.1 - before.1) as f64);
+    // What every process had used when step 1 began: the start-up.
+    let start_cpu = v.pointer("/at_start/0").and_then(|x| x.as_f64()).unwrap_or(0.0);
+    let start_sw = v.pointer("/at_start/1").and_then(|x| x.as_f64()).unwrap_or(0.0);
     v["bench"] = serde_json::json!({
-        "cpu_ms_per_step": (after.0 - before.0) * 1e3 / steps,
-        "switches_per_agent_step": (after.1 - before.1) as f64 / steps / n.max(1) as f64,
+        "cpu_ms_per_step": cpu_ms / steps,
+        "switches_per_agent_step": switches / steps / agents,
+        "startup_cpu_ms_per_agent": start_cpu / agents,
+        "steps_cpu_ms_per_agent_step": (cpu_ms - start_cpu).max(0.0) / steps / agents,
+        "steps_switches_per_agent_step": (switches - start_sw).max(0.0) / steps / agents,
     });
     Ok(v)
 }

@@ -73,6 +73,22 @@ pub(crate) fn rss_kib(pid: u32) -> u64 {
     status_kib(&pid.to_string(), "VmRSS:")
 }
 
+/// The CPU time (user and system, in milliseconds) and the context
+/// switches (voluntary and not) of a process so far, from /proc (zeros
+/// where there is none): `who` a pid or `self`.
+pub(crate) fn usage_of(who: &str) -> (f64, u64) {
+    let stat = std::fs::read_to_string(format!("/proc/{who}/stat")).unwrap_or_default();
+    // pid (comm) state ...: comm may hold spaces, so count after ')'.
+    let fields: Vec<&str> = stat.rsplit_once(')').map_or(vec![], |x| x.1.split_whitespace().collect());
+    let ticks = |k: usize| fields.get(k).and_then(|v| v.parse::<u64>().ok()).unwrap_or(0);
+    // SAFETY: sysconf reads a constant of the system.
+    let hz = unsafe { libc::sysconf(libc::_SC_CLK_TCK) }.max(1) as f64;
+    // utime and stime are the 14th and 15th fields, the 12th and 13th after comm.
+    let cpu_ms = (ticks(11) + ticks(12)) as f64 * 1e3 / hz;
+    let switches = status_kib(who, "voluntary_ctxt_switches:") + status_kib(who, "nonvoluntary_ctxt_switches:");
+    (cpu_ms, switches)
+}
+
 /// Field `key` (in KiB) of `/proc/<who>/status`, `who` a pid or `self`
 /// (0 where there is none).
 pub(crate) fn status_kib(who: &str, key: &str) -> u64 {

@@ -39,6 +39,9 @@ pub struct Followed {
     pub stalls: Vec<(RobotId, u64, f64)>,
     /// How the last server ended; None when a signal stopped the run.
     pub ended: Option<Ended>,
+    /// What the launcher and every process it started had used when the
+    /// run's first step began: CPU milliseconds and context switches.
+    pub at_start: Option<(f64, u64)>,
 }
 
 /// The faults of the run, as they are injected.
@@ -93,6 +96,7 @@ pub async fn follow(
         server_kills: plan.server_kills.clone(),
     };
     let mut last_t = 0;
+    let mut at_start = None;
     let ended = loop {
         let woke = tokio::select! {
             e = server.ended() => Woke::Server(e),
@@ -111,6 +115,9 @@ pub async fn follow(
             Woke::Step(s) => {
                 // A server's first step (the start, or a resumed server's).
                 let Some(StepMsg::Begin { t, .. }) = from_server(&s, &keys.step(), guard) else { continue };
+                if at_start.is_none() {
+                    at_start = Some(usage(server, procs));
+                }
                 last_t = t;
                 show(bar.as_ref(), keys, t);
                 faults.begin(t, ids, server, procs).await?;
@@ -134,7 +141,16 @@ pub async fn follow(
         b.finish_and_clear();
     }
     let _ = session.close().await;
-    Ok(Followed { kills: faults.kills, stalls: faults.stalls, ended })
+    Ok(Followed { kills: faults.kills, stalls: faults.stalls, ended, at_start })
+}
+
+/// The CPU milliseconds and context switches of the launcher and of the
+/// processes it started, so far.
+fn usage(server: &Server, procs: &[Proc]) -> (f64, u64) {
+    let pids = std::iter::once("self".to_string())
+        .chain(std::iter::once(server.pid.to_string()))
+        .chain(procs.iter().map(|p| p.pid.to_string()));
+    pids.map(|p| crate::cmd::usage_of(&p)).fold((0.0, 0), |(c, s), (c2, s2)| (c + c2, s + s2))
 }
 
 /// The progress line at the start of step `t`.

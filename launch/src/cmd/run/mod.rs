@@ -156,6 +156,10 @@ pub struct LaunchReport {
     pub pids: Vec<(String, u32)>,
     /// Where the processes' logs are.
     pub logs: String,
+    /// CPU milliseconds and context switches of the launcher and every
+    /// process it started when the first step began: the start-up, which
+    /// `trellis bench run` reports apart from the steps.
+    pub at_start: Option<(f64, u64)>,
 }
 
 struct Proc {
@@ -411,6 +415,7 @@ async fn finish(
         server_restarts: started.server.restarts.clone(),
         pids: started.pids,
         logs: logs.display().to_string(),
+        at_start: followed.at_start,
     }
 }
 
