@@ -248,24 +248,13 @@ fn a_late_agent_fetches_the_map_from_the_queryable() {
     }
 }
 
-#[test]
-fn ctrl_c_on_the_launcher_leaves_no_child_behind() {
-    let dir = scratch("ctrlc");
-    let run = dir.join("run.jsonl");
-    // Shape d with 5 robots takes about 2,000 steps, seconds with five agent
-    // processes; the interruption comes as soon as they all run.
-    let mut launcher = trellis()
-        .args([
-            "run",
-            "scenarios/d-cube-translation.toml",
-            "--agents",
-            "5",
-            "--stall-steps",
-            "1000000",
-            "-q",
-            "-o",
-            run.to_str().unwrap(),
-        ])
+/// A launcher of a long run (shape d with 5 agents takes about 2,000
+/// steps, seconds) writing `run`, once its server, compiler and agents all
+/// run and steps are being written; with its children's pids.
+fn a_long_run_going(run: &std::path::Path) -> (std::process::Child, Vec<u32>) {
+    let launcher = trellis()
+        .args(["run", "scenarios/d-cube-translation.toml", "--agents", "5", "--stall-steps", "1000000", "-q", "-o"])
+        .arg(run)
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
@@ -273,15 +262,24 @@ fn ctrl_c_on_the_launcher_leaves_no_child_behind() {
     let pid = launcher.id();
     let start = std::time::Instant::now();
     let mut kids = Vec::new();
+    let partial = run.with_extension("jsonl.partial");
     while start.elapsed() < Duration::from_secs(30) {
         kids = children(pid);
-        let partial = dir.join("run.jsonl.partial");
         if kids.len() == 7 && partial.exists() && std::fs::metadata(&partial).unwrap().len() > 2000 {
             break;
         }
         std::thread::sleep(Duration::from_millis(50));
     }
     assert_eq!(kids.len(), 7, "server, compiler and 5 agents running");
+    (launcher, kids)
+}
+
+#[test]
+fn ctrl_c_on_the_launcher_leaves_no_child_behind() {
+    let dir = scratch("ctrlc");
+    let run = dir.join("run.jsonl");
+    let (mut launcher, kids) = a_long_run_going(&run);
+    let pid = launcher.id();
     // SAFETY: signalling our own child.
     unsafe { libc::kill(pid as i32, libc::SIGINT) };
     let st = wait_for(&mut launcher, Duration::from_secs(15), "the interrupted launcher");
@@ -457,25 +455,8 @@ fn lost_messages_cost_resends_and_leave_the_trace_as_without_loss() {
 fn a_launcher_killed_with_sigkill_leaves_no_secret_on_the_disk_nor_a_child() {
     let dir = scratch("sigkill");
     let run = dir.join("run.jsonl");
-    let mut launcher = trellis()
-        .args(["run", "scenarios/d-cube-translation.toml", "--agents", "5", "--stall-steps", "1000000", "-q", "-o"])
-        .arg(&run)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let (mut launcher, kids) = a_long_run_going(&run);
     let pid = launcher.id();
-    let start = std::time::Instant::now();
-    let mut kids = Vec::new();
-    while start.elapsed() < Duration::from_secs(30) {
-        kids = children(pid);
-        let partial = dir.join("run.jsonl.partial");
-        if kids.len() == 7 && partial.exists() && std::fs::metadata(&partial).unwrap().len() > 2000 {
-            break;
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    }
-    assert_eq!(kids.len(), 7, "server, compiler and 5 agents running");
     // The children were handed their keys on descriptors, not as files
     // or arguments.
     for k in &kids {
