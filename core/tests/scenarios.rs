@@ -25,6 +25,7 @@ fn bundled_scenarios_have_the_studys_regions() {
         ("test6-cube-3robots", 144, 72, 3, false),
         ("test7-cube-5robots", 144, 72, 5, false),
         ("slab-shift-60robots", 360, 1440, 60, false),
+        ("slab-40x40x4-200robots", 1600, 4800, 200, false),
     ];
     let mut files: Vec<_> = std::fs::read_dir(repo().join("scenarios"))
         .unwrap()
