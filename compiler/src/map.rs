@@ -258,11 +258,6 @@ impl GradientMap {
         }
         Ok(m)
     }
-
-    /// Number of faces with a finite distance to each front.
-    pub fn coverage(&self) -> (usize, usize) {
-        (self.to_d.iter().filter(|&&x| x != FAR).count(), self.to_a.iter().filter(|&&x| x != FAR).count())
-    }
 }
 
 /// The map's regions, as the dead-end test reads them.

@@ -1,6 +1,5 @@
 //! A configuration: the lattice and the robots at one time step.
 
-use crate::cell::Cell;
 use crate::lattice::Lattice;
 use crate::robot::{Robot, RobotId};
 
@@ -69,10 +68,5 @@ impl Configuration {
         self.lattice.len() == target.len()
             && self.lattice.words() == target.words()
             && !self.robots.iter().any(|r| r.carrying)
-    }
-
-    /// Which robot's body is at `c`, if any (linear; for tools, not hot paths).
-    pub fn robot_at(&self, c: Cell) -> Option<&Robot> {
-        self.robots.iter().find(|r| r.body() == c)
     }
 }

@@ -1,7 +1,7 @@
 //! Failure exposure: the robot-steps in which a robot failure blocks work.
 //!
 //! A failed robot stays where it is until a live neighbour clears it
-//! (MODEL.md v2). Standing on a voxel still to remove, it keeps that voxel
+//! (docs/model.md (model v2)). Standing on a voxel still to remove, it keeps that voxel
 //! from being detached (rule 6) until then; with its body in a cell still
 //! to fill, it keeps that cell from being filled (rule 5). Such a failure no
 //! longer ends a run, but it costs the swarm a detour and a clear: the

@@ -99,7 +99,7 @@ impl FailureDraw {
 /// Why `cfg` can no longer reach the target of `s`, if it cannot.
 ///
 /// A failed robot is an obstacle only until a live neighbour clears it
-/// (MODEL.md v2), so a failure ends a run in two ways only:
+/// (docs/model.md (model v2)), so a failure ends a run in two ways only:
 ///
 /// - no live robot is left to do the work;
 /// - a failed robot that must be dealt with (it carries a voxel the target

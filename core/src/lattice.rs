@@ -232,11 +232,6 @@ impl Lattice {
     pub fn words(&self) -> &[u64] {
         &self.bits
     }
-
-    /// Whether the voxel at `c` has an exposed face toward `d`.
-    pub fn is_exposed(&self, c: Cell, d: crate::cell::Dir) -> bool {
-        self.contains(c) && !self.contains(c.step(d))
-    }
 }
 
 #[cfg(test)]

@@ -1,4 +1,4 @@
-//! The run metrics of MODEL.md, accumulated step by step.
+//! The run metrics of docs/model.md, accumulated step by step.
 
 use crate::step::StepStats;
 use crate::trace::Summary;

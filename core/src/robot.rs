@@ -23,7 +23,7 @@ impl Pose {
     }
 
     /// Every pose from which a robot could act on cell `c` (detach the
-    /// voxel there, or attach into it) by MODEL.md's geometry, with the
+    /// voxel there, or attach into it) by docs/model.md's geometry, with the
     /// direction `d` of the action: the foot `c - d`, the normal `⊥ d`,
     /// both in `plane`. Whether the foot, the body and the lifting cell
     /// `c + normal` are as the action needs is the caller's to check.
@@ -47,7 +47,7 @@ impl Pose {
         l.contains(self.foot) && !l.contains(self.body())
     }
 
-    /// The pose after `move d` in `l` (MODEL.md: concave, flat, convex, in that order).
+    /// The pose after `move d` in `l` (docs/model.md: concave, flat, convex, in that order).
     /// `d` must be perpendicular to the normal.
     #[inline]
     pub fn moved(&self, d: Dir, l: &Lattice) -> (Pose, MoveKind) {

@@ -217,7 +217,7 @@ impl Scenario {
         Scenario::resolve(&file).map_err(with_source)
     }
 
-    /// Resolves shapes and robots and checks every MODEL.md rejection.
+    /// Resolves shapes and robots and checks every docs/model.md rejection.
     pub fn resolve(f: &ScenarioFile) -> Result<Scenario, ScenarioError> {
         if f.name.trim().is_empty() {
             return Err(err("name", "must not be empty"));

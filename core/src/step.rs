@@ -1,4 +1,4 @@
-//! The rules of one time step (MODEL.md "One time step"), in one place.
+//! The rules of one time step (docs/model.md "One time step"), in one place.
 //!
 //! Every runtime calls this module: the validator replays traces through
 //! [`Stepper::apply`], the simulator and the lattice-server arbitrate requests
@@ -32,7 +32,7 @@ pub struct Rules {
 /// Why a step was rejected.
 #[derive(Clone, PartialEq, Eq, Debug, Error)]
 pub enum StepError {
-    /// The step breaks rule `rule` of MODEL.md.
+    /// The step breaks rule `rule` of docs/model.md.
     #[error("rule {rule}: {detail} (robots {robots:?})")]
     Rule {
         /// The rule number, 1 to 11.

@@ -43,7 +43,7 @@ pub enum ValidateError {
 }
 
 impl ValidateError {
-    /// The MODEL.md rule broken, when a step was illegal.
+    /// The docs/model.md rule broken, when a step was illegal.
     pub fn rule(&self) -> Option<u8> {
         match self {
             ValidateError::Illegal { error, .. } => error.rule(),

@@ -1,5 +1,5 @@
-//! The step rules with `clear` (MODEL.md v2) against a brute-force
-//! reference: a direct transcription of MODEL.md's "One time step" that
+//! The step rules with `clear` (docs/model.md (model v2)) against a brute-force
+//! reference: a direct transcription of docs/model.md's "One time step" that
 //! copies the lattice, checks every rule independently and collects all the
 //! rules broken. The stepper must agree on legality, on the resulting
 //! configuration, and name one of the rules the reference finds broken.

@@ -1,4 +1,4 @@
-//! One legal and one illegal step for every rule of MODEL.md's time step.
+//! One legal and one illegal step for every rule of docs/model.md's time step.
 
 use trellis_core::{
     next_configuration, Action, Bounds, Cell, Configuration, Dir, Event, Lattice, Plane, Pose, Robot, RobotAction,

@@ -214,7 +214,7 @@ fn a_robot_without_work_of_its_own_keeps_off_work_another_has_taken() {
 #[test]
 fn the_robot_beside_a_voxel_another_stands_on_does_not_flip_and_the_other_gets_off() {
     // The plate again; robot 0 beside the voxel to go, robot 1
-    // standing on its far face (MODEL.md rule 6: it cannot be lifted
+    // standing on its far face (docs/model.md rule 6: it cannot be lifted
     // then). On the 100,000-voxel box such robots stood on the last voxels
     // for thousands of steps, each counting itself the nearest, while the
     // one beside gave up, flipped its charge and walked off.

@@ -134,11 +134,6 @@ impl Heuristic {
         self.kind
     }
 
-    /// Whether it never overestimates (exact mode needs that).
-    pub fn is_admissible(&self) -> bool {
-        self.kind == HeuristicKind::LowerBound
-    }
-
     /// Bytes held by the voxel-matching cache and the pose distances.
     pub fn cache_bytes(&self) -> usize {
         self.da_cache.capacity() * 17 + self.reach.bytes() + self.bound_bytes

@@ -1,6 +1,6 @@
 //! How many moves a robot needs before it can act on a cell: breadth-first
 //! distances over the pose graph of one lattice (every face a robot can
-//! stand on, joined by MODEL.md's moves), from the poses that can detach a
+//! stand on, joined by docs/model.md's moves), from the poses that can detach a
 //! given voxel or attach into a given cell.
 //!
 //! The L1 distance from the foot to the cell leaves the search on

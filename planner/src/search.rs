@@ -157,12 +157,7 @@ pub const LACAM_ROBOTS: usize = 10;
 /// with one or two, A* (and its exact searches) plans shorter.
 pub const LACAM_FROM: usize = 3;
 
-impl SearchStats {
-    /// Expansions per second.
-    pub fn nodes_per_second(&self) -> f64 {
-        self.expanded as f64 / (self.wall_ms.max(1) as f64 / 1000.0)
-    }
-}
+impl SearchStats {}
 
 /// A search in progress, for progress displays.
 #[derive(Clone, Copy, Debug)]

@@ -3,7 +3,7 @@
 //!
 //! A robot in a pose to act on work sees the cells that must stay clear for
 //! it: the lifting cell, and the voxel itself (a robot on it keeps it from
-//! being lifted, MODEL.md rule 6) or the cell (a body there keeps it from
+//! being lifted, docs/model.md rule 6) or the cell (a body there keeps it from
 //! being filled, rule 5). The deadlocks of the large boxes were of this
 //! kind: empty robots stood on the last voxel to remove, and parked robots
 //! sat in a pit still to fill, where every single move keeps the body in

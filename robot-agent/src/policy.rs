@@ -185,7 +185,7 @@ const CROWDING: i64 = 20;
 /// and never gives way.
 fn taken_by_another(view: &View, c: Cell) -> bool {
     let me = view.me;
-    // A robot standing on the voxel cannot lift it (MODEL.md rule 6): it is
+    // A robot standing on the voxel cannot lift it (docs/model.md rule 6): it is
     // farther from the work than any robot beside it. Counted as nearest,
     // a robot on a voxel keeps it as its goal and stays on it, while the
     // one beside, which could lift it, waits.

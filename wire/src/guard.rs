@@ -29,11 +29,6 @@ impl Guard {
         Guard::default()
     }
 
-    /// Whether messages are sealed and checked.
-    pub fn is_secure(&self) -> bool {
-        self.credential.is_some()
-    }
-
     /// The credential, in a secure run.
     pub fn credential(&self) -> Option<&Credential> {
         self.credential.as_ref()

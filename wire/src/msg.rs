@@ -128,7 +128,7 @@ pub struct EventsMsg {
     pub t: u64,
     /// The step's trace line (JSON).
     pub record: String,
-    /// Requests the server dropped: robot, action, the MODEL.md rule broken.
+    /// Requests the server dropped: robot, action, the docs/model.md rule broken.
     pub rejected: Vec<(RobotId, Action, u8)>,
     /// Robots declared failed this step because their agent went away.
     pub lost: Vec<RobotId>,

@@ -158,7 +158,7 @@ fn failures(o: &mut String, rows: &[Row], tests: &[String]) {
         o,
         "Failure rate per robot per step, {seeds} (the centralized planner with replanning on tests 1 to 4 \
          only: a search of tests 5 to 7 takes tens of seconds, one per failure). A failed robot stays where it is \
-         until a live neighbour clears it (MODEL.md v2), so a run can only be lost for want of live robots. \
+         until a live neighbour clears it (docs/model.md (model v2)), so a run can only be lost for want of live robots. \
          *Luck allows*: the chance that the robots' summed lifetimes reach the robot-steps the failure-free run \
          spent (robots × its mean time): a reference, not a bound (robots that fail late leave less idle time to \
          spend, and the survivors may finish with fewer robot-steps). \
