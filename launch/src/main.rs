@@ -9,6 +9,8 @@ use trellis_launch::cmd;
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 fn main() -> ExitCode {
+    // SAFETY: first thing in main, before any thread starts.
+    unsafe { trellis_wire::choose_zenoh_threads() };
     let cli = Cli::parse();
     if writes_only_to_the_terminal(&cli.command) {
         die_quietly_on_a_closed_pipe();

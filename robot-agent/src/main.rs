@@ -13,5 +13,7 @@ struct Cli {
 }
 
 fn main() -> ExitCode {
+    // SAFETY: first thing in main, before any thread starts.
+    unsafe { trellis_wire::choose_zenoh_threads() };
     process_main(&Cli::parse().args)
 }

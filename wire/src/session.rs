@@ -189,17 +189,25 @@ pub async fn fetch(
 /// thread (docs/design.md, "Layers", has the measurements).
 pub const ZENOH_THREADS: &str = "(app: (handover: rx))";
 
-/// A tokio runtime as zenoh needs it (multi-threaded; it refuses the
-/// current-thread flavour), with `workers` threads; and zenoh's own threads
-/// as [`ZENOH_THREADS`] has them, when the environment does not choose.
-pub fn runtime(workers: usize) -> std::io::Result<tokio::runtime::Runtime> {
+/// Lays zenoh's threads out as [`ZENOH_THREADS`] has them, unless the
+/// environment's `ZENOH_RUNTIME` chooses: zenoh reads the variable once,
+/// when its first session starts. Each Trellis binary calls it first thing
+/// in `main`; the launcher's processes inherit it.
+///
+/// # Safety
+///
+/// It sets an environment variable, which is sound only while no other
+/// thread may read or write the environment: call it before the process
+/// starts any thread.
+pub unsafe fn choose_zenoh_threads() {
     if std::env::var_os("ZENOH_RUNTIME").is_none() {
-        // zenoh reads the variable once, when its first session starts its
-        // runtimes; this is before any session and before this process's
-        // runtime, while no other thread reads the environment. The
-        // launcher's processes inherit it.
         std::env::set_var("ZENOH_RUNTIME", ZENOH_THREADS);
     }
+}
+
+/// A tokio runtime as zenoh needs it (multi-threaded; it refuses the
+/// current-thread flavour), with `workers` threads.
+pub fn runtime(workers: usize) -> std::io::Result<tokio::runtime::Runtime> {
     tokio::runtime::Builder::new_multi_thread().worker_threads(workers).enable_all().build()
 }
 
