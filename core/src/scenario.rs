@@ -184,20 +184,11 @@ impl Scenario {
     pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
         let name = path.display().to_string();
         let file_err = |message: String| ScenarioError { source_name: name.clone(), field: "file".into(), message };
-        let size = std::fs::metadata(path).map_err(|e| file_err(e.to_string()))?.len();
-        if size > MAX_SCENARIO_BYTES {
-            return Err(file_err(format!("{size} bytes, past the limit of {MAX_SCENARIO_BYTES} for a scenario file")));
-        }
-        // Read through a limit as well: the file may grow after the check.
+        // At most one byte past the limit is read, whatever the file holds.
+        let file = std::fs::File::open(path).map_err(|e| file_err(e.to_string()))?;
         let mut src = String::new();
-        std::io::Read::read_to_string(
-            &mut std::io::Read::take(
-                std::fs::File::open(path).map_err(|e| file_err(e.to_string()))?,
-                MAX_SCENARIO_BYTES + 1,
-            ),
-            &mut src,
-        )
-        .map_err(|e| file_err(e.to_string()))?;
+        std::io::Read::read_to_string(&mut std::io::Read::take(file, MAX_SCENARIO_BYTES + 1), &mut src)
+            .map_err(|e| file_err(e.to_string()))?;
         if src.len() as u64 > MAX_SCENARIO_BYTES {
             return Err(file_err(format!("past the limit of {MAX_SCENARIO_BYTES} bytes for a scenario file")));
         }

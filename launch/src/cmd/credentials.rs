@@ -80,13 +80,19 @@ pub fn file_of(dir: &Path, who: Identity) -> PathBuf {
 /// dictionary to `dir`.
 pub fn write_all(secret: &RunSecret, ids: &[RobotId], dir: &Path, run: &str) -> anyhow::Result<()> {
     make_private_dir(dir)?;
-    let publics = secret.publics(ids.iter().copied());
-    let mut who = vec![Identity::Server, Identity::Compiler, Identity::Watcher];
-    who.extend(ids.iter().map(|&id| Identity::Robot(id)));
-    for w in who {
-        write_private(&file_of(dir, w), &secret.credential(w, publics.clone()).for_run(run).to_toml())?;
+    for (w, text) in credential_files(secret, ids, run) {
+        write_private(&file_of(dir, w), &text)?;
     }
     write_private(&dir.join(USERS), &secret.zenoh_users(ids.iter().copied()))
+}
+
+/// Every process's credential file for run `run` of the robots `ids`, as text.
+fn credential_files(secret: &RunSecret, ids: &[RobotId], run: &str) -> std::collections::BTreeMap<Identity, String> {
+    let publics = secret.publics(ids.iter().copied());
+    Identity::of_run(ids.iter().copied())
+        .into_iter()
+        .map(|w| (w, secret.credential(w, publics.clone()).for_run(run).to_toml()))
+        .collect()
 }
 
 fn make_private_dir(dir: &Path) -> anyhow::Result<()> {
@@ -149,16 +155,13 @@ impl RunCredentials {
             Some(p) => RunSecret::load(p).map_err(|e| anyhow!("--secret {e}"))?,
             None => new_secret(),
         };
-        let publics = secret.publics(ids.iter().copied());
-        let files = Identity::of_run(ids.iter().copied())
-            .into_iter()
-            .map(|w| (w, secret.credential(w, publics.clone()).for_run(run).to_toml()))
-            .collect();
+        let files = credential_files(&secret, ids, run);
         Ok(RunCredentials { secrets: Some(Secrets { files, users: secret.zenoh_users(ids.iter().copied()) }) })
     }
 
-    /// The options that give process `who` its credential.
-    pub fn args(&self, _who: Identity) -> Vec<String> {
+    /// The options that give a process its credential (the one
+    /// [`RunCredentials::inputs`] hands it).
+    pub fn args(&self) -> Vec<String> {
         match &self.secrets {
             Some(_) => vec!["--credential".into(), format!("/dev/fd/{CREDENTIAL_FD}")],
             None => vec!["--insecure".into()],

@@ -317,7 +317,7 @@ fn start(
     if a.resume.is_some() {
         server_args.extend(["--resume".to_string(), a.output.display().to_string()]);
     }
-    server_args.extend(credentials.args(Identity::Server));
+    server_args.extend(credentials.args());
     if a.no_fsync {
         server_args.push("--no-fsync".into());
     }
@@ -329,7 +329,7 @@ fn start(
     compiler_args.extend(scen.iter().cloned());
     compiler_args.extend(join.to_args());
     compiler_args.extend(["--ordering".into(), format!("{:?}", a.ordering).to_lowercase()]);
-    compiler_args.extend(credentials.args(Identity::Compiler));
+    compiler_args.extend(credentials.args());
     let compiler =
         spawn(&exe, &compiler_args, &logs.join("compiler.log"), false, credentials.inputs(Identity::Compiler, false))?;
     let mut procs = vec![Proc {
@@ -344,7 +344,7 @@ fn start(
         let mut args =
             vec!["agent".to_string(), "--robot".into(), id.to_string(), "--seed".into(), a.sim.seed.to_string()];
         args.extend(join.to_args());
-        args.extend(credentials.args(Identity::Robot(id)));
+        args.extend(credentials.args());
         // A scheduled kill is the agent's own crash at that step, so that
         // the failure lands on the step asked for however loaded the machine.
         if let Some(k) = a.kill.iter().find(|k| k.robot == id) {
@@ -452,6 +452,9 @@ fn spawn(exe: &Path, args: &[String], log: &Path, piped: bool, inputs: Inputs) -
         .stdout(if piped { Stdio::piped() } else { Stdio::null() })
         .stderr(log_file)
         .kill_on_drop(true);
+    // pre_exec may not allocate: the descriptors move through an array.
+    const MAX_INPUTS: usize = 8;
+    anyhow::ensure!(inputs.len() <= MAX_INPUTS, "at most {MAX_INPUTS} inputs for a child, not {}", inputs.len());
     let mut pipes = Vec::new();
     for (fd, text) in inputs {
         let (reader, writer) = std::io::pipe().context("a pipe for a child's credential")?;
@@ -461,16 +464,23 @@ fn spawn(exe: &Path, args: &[String], log: &Path, piped: bool, inputs: Inputs) -
     {
         use std::os::fd::AsRawFd;
         let moves: Vec<(i32, i32)> = pipes.iter().map(|(fd, r, _, _)| (r.as_raw_fd(), *fd)).collect();
-        // SAFETY: dup2, fcntl and prctl are async-signal-safe and touch no
-        // memory of the parent.
+        // SAFETY: fcntl, dup2, close and prctl are async-signal-safe and
+        // touch no memory of the parent.
         unsafe {
             c.pre_exec(move || {
-                for &(from, to) in &moves {
-                    // The pipe's ends are close-on-exec; the copy at `to`
-                    // is not (dup2 clears it), unless it already is `to`.
-                    if from == to {
-                        libc::fcntl(to, libc::F_SETFD, 0);
-                    } else if libc::dup2(from, to) < 0 {
+                // Each pipe's end first to a descriptor above every target,
+                // so that no move overwrites an end still to be moved; the
+                // copies at the targets are not close-on-exec (dup2 clears
+                // it), the pipe's own ends are.
+                let mut high = [0; MAX_INPUTS];
+                for (k, &(from, _)) in moves.iter().enumerate() {
+                    high[k] = libc::fcntl(from, libc::F_DUPFD_CLOEXEC, 64);
+                    if high[k] < 0 {
+                        return Err(std::io::Error::last_os_error());
+                    }
+                }
+                for (k, &(_, to)) in moves.iter().enumerate() {
+                    if libc::dup2(high[k], to) < 0 {
                         return Err(std::io::Error::last_os_error());
                     }
                 }
