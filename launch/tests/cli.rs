@@ -344,3 +344,35 @@ fn plan_rejects_a_suboptimality_below_one_and_proves_its_bound_with_one() {
     assert!(check.status.success(), "{}", String::from_utf8_lossy(&check.stderr));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn simulate_names_its_trace_after_the_scenario_and_says_when_it_replaces_one() {
+    let dir = std::env::temp_dir().join(format!("trellis-default-out-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scenario = repo().join("scenarios/test1-rotation-1robot-2dof.toml");
+    let run = || {
+        Command::new(env!("CARGO_BIN_EXE_trellis"))
+            .args(["simulate", scenario.to_str().unwrap()])
+            .current_dir(&dir)
+            .output()
+            .expect("trellis runs")
+    };
+    let first = run();
+    assert!(first.status.success(), "{}", String::from_utf8_lossy(&first.stderr));
+    assert!(dir.join("out/test1-rotation-1robot-2dof.simulate.jsonl").exists());
+    assert!(!String::from_utf8_lossy(&first.stderr).contains("replacing"));
+    let second = run();
+    assert!(String::from_utf8_lossy(&second.stderr).contains("replacing out/test1-rotation-1robot-2dof.simulate.jsonl"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bench_help_names_every_benchmark() {
+    let out = trellis(&["bench", "--help"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    for b in ["run", "planner", "simulate"] {
+        assert!(text.contains(&format!("  {b}")), "{text}");
+    }
+    let top = String::from_utf8_lossy(&trellis(&["--help"]).stdout).to_string();
+    assert!(top.contains("bench simulate"), "{top}");
+}

@@ -149,3 +149,21 @@ fn improved(cost: u64, bound: u64, elapsed: Duration) -> String {
         elapsed.as_secs_f64()
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use trellis_core::{Event, StepRecord};
+
+    #[test]
+    fn the_summary_names_the_robots_that_failed_and_the_progress_line_its_engine() {
+        let rec = |t, events| StepRecord { t, actions: vec![], events };
+        let none = [rec(1, vec![])];
+        assert_eq!(failed_and_cleared(&none, 0), "");
+        let two = [rec(3, vec![Event::RobotFailed { robot: 1 }]), rec(9, vec![Event::RobotFailed { robot: 4 }])];
+        assert_eq!(failed_and_cleared(&two[..1], 1), "; robot 1 failed, 1 cleared");
+        assert_eq!(failed_and_cleared(&two, 2), "; robots 1, 4 failed, 2 cleared");
+        let line = improved(16, 8, Duration::from_millis(10));
+        assert!(line.starts_with("LaCAM: a plan of cost 16") && line.contains("the summary names the plan kept"));
+    }
+}
