@@ -8,7 +8,7 @@ use trellis_core::{
     Action, Cell, Configuration, Event, FailureDraw, FailureRates, Metrics, Pose, Rejection, RobotAction, RobotId,
     Scenario, StepRecord, Stepper,
 };
-use trellis_robot_agent::Information;
+use trellis_robot_agent::{foothold, Information};
 use trellis_wire::{Guidance, View, ViewMsg};
 
 /// The lattice-server's state.
@@ -162,16 +162,18 @@ impl Authority {
         self.guide.get_or_insert_with(|| {
             // Failed robots that hold a voxel, or block work, are work for
             // the empty robots: the guide leads to the faces beside them.
-            let filled = |c: Cell| cfg.lattice.contains(c);
             let stranded: Vec<Cell> = cfg
                 .robots()
                 .iter()
-                .filter(|r| r.failed && (r.carrying || trellis_core::exposure::blocks_work(map, filled, r.pose)))
+                .filter(|r| foothold::must_be_dealt_with(map, &cfg.lattice, r))
                 .map(|r| r.body())
                 .collect();
             let mut failed: Vec<Cell> = cfg.robots().iter().filter(|r| r.failed).map(|r| r.body()).collect();
             failed.sort_unstable();
-            Guide::build(map, &cfg.lattice, front, &stranded, &progress.window(front, &cfg.lattice), &failed)
+            let filled = |c: Cell| Some(cfg.lattice.contains(c));
+            let kept = foothold::kept_work(map, &filled, cfg.robots().iter().filter(|r| r.failed).map(|r| r.pose));
+            let work = progress.window(front, &cfg.lattice);
+            Guide::build(map, &cfg.lattice, front, &stranded, &work, &failed, &kept)
         });
     }
 

@@ -45,6 +45,8 @@ impl Guide {
     /// fields lead around: led through one, a carrier can walk into a
     /// failed robot on the only edge the field shows, back and forth, while
     /// the way around the other side is open.
+    /// `kept`: the work failed robots beyond reach keep
+    /// (`trellis_robot_agent::foothold::kept_work`).
     pub fn build(
         map: &GradientMap,
         l: &Lattice,
@@ -52,6 +54,7 @@ impl Guide {
         stranded: &[Cell],
         work: &[Cell],
         obstacles: &[Cell],
+        kept: &[Cell],
     ) -> Self {
         let filled = |c: Cell| Some(l.contains(c));
         // The faces from which `c` can be acted on, lifting through a free
@@ -61,7 +64,7 @@ impl Guide {
         let next = |removal: bool| {
             work.iter()
                 .copied()
-                .filter(move |&c| l.contains(c) == removal && next_in_order(map, front, &filled, c, removal))
+                .filter(move |&c| l.contains(c) == removal && next_in_order(map, front, &filled, kept, c, removal))
         };
         let beside = stranded
             .iter()

@@ -4,6 +4,7 @@
 //! the one rule, [`next_in_order`], by which the robots keep the
 //! compiler's order locally and the guides pick their targets.
 
+use crate::foothold::removal_rank;
 use trellis_compiler::GradientMap;
 use trellis_core::Cell;
 pub use trellis_wire::front::Front;
@@ -22,18 +23,21 @@ pub const ORDER_REACH: i32 = 2;
 /// lower-ranked one of its kind within [`ORDER_REACH`] that could be
 /// done now.
 /// `filled` reads the lattice as far as it is known (`None` past a
-/// robot's view: unknown cells hold nothing back).
+/// robot's view: unknown cells hold nothing back); `kept` is the work that
+/// failed robots beyond reach keep (`crate::foothold::kept_work`, sorted),
+/// which holds nothing back either.
 pub fn next_in_order(
     map: &GradientMap,
     front: Front,
     filled: &dyn Fn(Cell) -> Option<bool>,
+    kept: &[Cell],
     c: Cell,
     removal: bool,
 ) -> bool {
     let todo = |x: Cell| -> Option<u32> {
         let f = filled(x)?;
-        if removal && f && map.is_disassembly(x) {
-            Some(map.remove_rank(x))
+        if removal && f {
+            removal_rank(map, x)
         } else if !removal && !f && map.is_assembly(x) {
             Some(map.add_rank(x))
         } else {
@@ -41,7 +45,9 @@ pub fn next_in_order(
         }
     };
     let Some(k) = todo(c) else { return false };
-    let in_window = if removal { front.may_remove(k) } else { front.may_add(k) };
+    // A scaffold (rank 0 off the order) is always in the window.
+    let scaffold = removal && !map.is_disassembly(c);
+    let in_window = if removal { scaffold || front.may_remove(k) } else { front.may_add(k) };
     if !in_window {
         return false;
     }
@@ -50,7 +56,7 @@ pub fn next_in_order(
     // that waits for one that must itself wait for it (a lone voxel on a
     // wall still to go, freed only by the wall's voxels after it) would
     // wait for good, and with it the work that waits for it.
-    let waits_for = |x: Cell| can_act_on(map, filled, x);
+    let waits_for = |x: Cell| can_act_on(map, filled, x) && kept.binary_search(&x).is_err();
     !(-r..=r).any(|dx| {
         (-r..=r).any(|dy| {
             let rz = r - dx.abs() - dy.abs();

@@ -21,6 +21,7 @@
 
 pub mod belief;
 pub mod escape;
+pub mod foothold;
 pub mod front;
 pub mod information;
 pub mod lossy;

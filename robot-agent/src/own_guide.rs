@@ -23,6 +23,7 @@
 //! around, and where it is flat the L1 distance leads on.
 
 use crate::belief::Belief;
+use crate::foothold::kept_work;
 use crate::front::{next_in_order, Front};
 use crate::worklist::WorkList;
 use rustc_hash::FxHashMap;
@@ -237,8 +238,10 @@ fn search(
         .filter(|c| !shunned.iter().any(|s| s.0 == *c))
         .map(|c| Reverse(((c - body).manhattan(), c)))
         .collect();
+    let live_failed = belief.failed().iter().filter(|f| f.state != Stranded::Cleared);
+    let kept = kept_work(map, &filled, live_failed.clone().map(|f| f.pose));
     let mut next = std::iter::from_fn(|| by_distance.pop().map(|r| r.0))
-        .filter(|&(_, c)| next_in_order(map, front, &filled, c, removal));
+        .filter(|&(_, c)| next_in_order(map, front, &filled, &kept, c, removal));
     let aim = next.next();
     let targets: Vec<Cell> =
         aim.into_iter().chain(next).take_while(|&(_, c)| near(c)).take(SOURCES).map(|(_, c)| c).collect();
@@ -246,7 +249,6 @@ fn search(
         .iter()
         .flat_map(|&c| Pose::acting_on(c, map.plane).map(|(_, p)| p).filter(move |p| !l.contains(c.step(p.normal))))
         .collect();
-    let live_failed = belief.failed().iter().filter(|f| f.state != Stranded::Cleared);
     let mut obstacles: Vec<Cell> = live_failed.clone().map(|f| f.pose.body()).collect();
     obstacles.sort_unstable();
     if removal {

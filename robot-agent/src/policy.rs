@@ -38,6 +38,7 @@
 //! proposal.
 
 use crate::escape;
+use crate::foothold;
 use crate::front::next_in_order;
 use crate::memory::{Memory, STUCK_AFTER, VISITED};
 use crate::safety;
@@ -94,7 +95,7 @@ const ESCAPE: i64 = 20_000;
 /// The moves counted for a pose from which no way out is in view.
 const ESCAPE_UNKNOWN: i64 = 10;
 
-/// What a pose out of every other robot's reach ([`out_of_reach`]) costs a
+/// What a pose out of every other robot's reach ([`foothold::out_of_reach`]) costs a
 /// robot that carries a voxel or stands on one still to remove (unless it
 /// is where its own work is done): one move. A failure there could never
 /// be mended: no live robot could take the voxel or clear the robot (both
@@ -109,21 +110,6 @@ const OUT_OF_REACH: i64 = 4;
 
 /// [`OUT_OF_REACH`] where robots move in three dimensions.
 const OUT_OF_REACH_3D: i64 = 16;
-
-/// Whether no robot could have its body next to the body of a robot in
-/// pose `p` on `l`: every cell beside the body is a voxel, outside the
-/// plane's layers, or beside no voxel that a robot could stand on (looking
-/// only at what `seen` shows; a cell beyond it counts as a foothold).
-pub fn out_of_reach(l: &Lattice, seen: trellis_core::Bounds, plane: Option<trellis_core::Plane>, p: Pose) -> bool {
-    let b = p.body();
-    !b.neighbours().filter(|c| !l.contains(*c)).any(|c| {
-        Dir::ALL
-            .into_iter()
-            .filter(|m| plane.is_none_or(|pl| pl.contains(*m)))
-            .map(|m| c.step(m.opposite()))
-            .any(|foot| foot != p.foot && (!seen.contains(foot) || l.contains(foot)))
-    })
-}
 
 /// A robot's round-1 proposal: its actions, best first (the last is `Wait`).
 #[derive(Clone, PartialEq, Eq, Debug, serde::Serialize, serde::Deserialize)]
@@ -199,20 +185,22 @@ fn taken_by_another(view: &View, c: Cell) -> bool {
 fn local_fronts(view: &View, front: trellis_wire::Front, l: &Lattice, map: &GradientMap, from: Cell) -> LocalFronts {
     let seen = view.window();
     let filled = |x: Cell| seen.contains(x).then(|| l.contains(x));
+    let known = foothold::known(map, l, seen);
+    let kept = foothold::kept_work(map, &known, view.robots.iter().filter(|o| o.failed).map(|o| o.pose));
+    let next_in_order = |c: Cell, removal: bool| next_in_order(map, front, &filled, &kept, c, removal);
     let mut r = (NO_RANK, None, i32::MAX);
     let mut a = (NO_RANK, None, i32::MAX);
     let mut next = Vec::new();
     for c in seen.cells() {
         let dist = (c - from).manhattan();
         if l.contains(c) {
-            if map.is_disassembly(c) && next_in_order(map, front, &filled, c, true) {
+            if let Some(k) = foothold::removal_rank(map, c).filter(|_| next_in_order(c, true)) {
                 next.push(c);
-                let k = map.remove_rank(c);
                 if (k, dist) < (r.0, r.2) && (view.me.carrying || !taken_by_another(view, c)) {
                     r = (k, Some(c), dist);
                 }
             }
-        } else if map.is_assembly(c) && next_in_order(map, front, &filled, c, false) {
+        } else if map.is_assembly(c) && next_in_order(c, false) {
             next.push(c);
             let k = map.add_rank(c);
             if (k, dist) < (a.0, a.2) && (!view.me.carrying || !taken_by_another(view, c)) {
@@ -239,6 +227,9 @@ struct Reading<'a> {
     /// only gets in the carriers' way: it parks, away from the cells still
     /// to fill.
     parking: bool,
+    /// For a carrier: the cell where its voxel would give a failed robot
+    /// out of reach a foothold ([`foothold::scaffold_goal`]).
+    scaffold: Option<Cell>,
 }
 
 impl<'a> Reading<'a> {
@@ -258,8 +249,16 @@ impl<'a> Reading<'a> {
                 .map(|o| o.body())
                 .next()
         };
-        let goal = if me.carrying { fronts.add } else { stranded_voxel.or_else(blocker).or(fronts.remove) };
-        let mut r = Reading { view, guidance, map, l, fronts, goal, parking: false };
+        let scaffold = if me.carrying {
+            let seen = view.window();
+            let allowed = |c: Cell| !safety::seals(map, guidance.front, &l, seen, c);
+            foothold::scaffold_goal(map, &l, seen, &view.robots, me.pose.foot, &allowed)
+        } else {
+            None
+        };
+        let goal =
+            if me.carrying { scaffold.or(fronts.add) } else { stranded_voxel.or_else(blocker).or(fronts.remove) };
+        let mut r = Reading { view, guidance, map, l, fronts, goal, parking: false, scaffold };
         r.parking = !me.carrying && goal.is_none() && r.live(me.pose) == FAR;
         r
     }
@@ -348,19 +347,32 @@ fn work_here(r: &Reading, mem: &Memory) -> (Vec<(i64, Action)>, bool) {
         }
         // The cells a robot can act on are in its view: `fronts` has them.
         let next = r.fronts.next.contains(&c);
-        let removable =
-            !me.carrying && l.contains(c) && map.is_disassembly(c) && next && !safety::strands(map, front, l, seen, c);
+        let removal_rank = foothold::removal_rank(map, c);
+        let removable = !me.carrying
+            && l.contains(c)
+            && removal_rank.is_some()
+            && next
+            && !safety::strands(map, front, l, seen, c)
+            && !foothold::serves(map, l, seen, &r.view.robots, c);
         let fillable =
             me.carrying && !l.contains(c) && map.is_assembly(c) && next && !safety::seals(map, front, l, seen, c);
-        if !removable && !fillable {
+        // The scaffold was chosen among the cells the way rules let fill.
+        let scaffolding = r.scaffold == Some(c) && !r.occupied(c);
+        if !removable && !fillable && !scaffolding {
             continue;
         }
         // The robots in the way of acting on `c` (see [`escape::Claim`]).
         let claim = escape::Claim { work: c, lift, removal: removable };
         let mut in_the_way = r.view.robots.iter().filter(|o| claim.blocked_by(o.pose)).peekable();
         if in_the_way.peek().is_none() {
-            let rank = if removable { map.remove_rank(c) } else { map.add_rank(c) };
-            ranked.push((ACT + rank as i64, if removable { Action::Detach(d) } else { Action::Attach(d) }));
+            // A scaffold goes before any work: the work a failed robot out
+            // of reach keeps waits for it.
+            let rank = match removal_rank {
+                Some(k) if removable => k as i64,
+                _ if scaffolding => -1,
+                _ => map.add_rank(c) as i64,
+            };
+            ranked.push((ACT + rank, if removable { Action::Detach(d) } else { Action::Attach(d) }));
         } else if r.goal == Some(c) && !in_the_way.any(|o| o.failed) && mem.visits(foot) < VISITED {
             held_up = true;
         }
@@ -455,7 +467,7 @@ impl<'r, 'a> Values<'r, 'a> {
         // Not where the robot's own work is done: it must stand there to act.
         let at_work = r.goal.is_some_and(|g| (p.foot - g).manhattan() <= 1);
         let risky = !at_work && (me.carrying || (r.l.contains(p.foot) && map.is_disassembly(p.foot)));
-        let unreachable = risky && out_of_reach(&r.l, r.view.window(), map.plane, p);
+        let unreachable = risky && foothold::out_of_reach(&r.l, r.view.window(), map.plane, p);
         let cost = if map.plane.is_some() { OUT_OF_REACH } else { OUT_OF_REACH_3D };
         let out_of_reach = if unreachable { cost } else { 0 };
         f + pull + blocking + crowding + (phi * 2.0) as i64 + visits + out_of_reach
@@ -660,32 +672,5 @@ pub fn observe(mem: &mut Memory, before: &Robot, after: &Robot, chose: Action, m
     } else if mem.stuck >= STUCK_AFTER {
         mem.flipped = 3 + (after.id % 3);
         mem.stuck = 0;
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use trellis_core::Bounds;
-
-    #[test]
-    fn the_outer_face_of_a_lone_protrusion_is_out_of_reach_and_the_faces_beside_it_are_not() {
-        // A 3 x 3 wall at x = 0 with one voxel sticking out at [-1, 0, 0].
-        let seen = Bounds::new(Cell::new(-5, -5, -5), Cell::new(5, 5, 5));
-        let mut l = Lattice::new(seen.grown(1));
-        for y in -1..=1 {
-            for z in -1..=1 {
-                l.insert(Cell::new(0, y, z));
-            }
-        }
-        l.insert(Cell::new(-1, 0, 0));
-        let tip = Pose::new(Cell::new(-1, 0, 0), Dir::NegX);
-        assert!(out_of_reach(&l, seen, None, tip));
-        // Its side faces touch bodies on the wall's face.
-        assert!(!out_of_reach(&l, seen, None, Pose::new(Cell::new(-1, 0, 0), Dir::PosY)));
-        assert!(!out_of_reach(&l, seen, None, Pose::new(Cell::new(0, 1, 0), Dir::NegX)));
-        // Beyond the view, a cell counts as a foothold.
-        let small = Bounds::new(Cell::new(-3, -1, -1), Cell::new(-1, 1, 1));
-        assert!(!out_of_reach(&l, small, None, tip));
     }
 }

@@ -1,0 +1,185 @@
+//! Footholds beside failed robots: whether a live robot could stand beside
+//! one at all, the work a failed robot beyond reach keeps, and the
+//! temporary voxels (scaffolds) that make a foothold where none is.
+//!
+//! A failed robot is dealt with by a live robot whose body is next to its
+//! body (`take` its voxel, `clear` it). A body needs a foot: a voxel next
+//! to it. At the tip of a row already taken apart, or in a pocket, no cell
+//! beside a failed robot's body has one, and the work it keeps (the voxel
+//! it stands on, the cell its body is in, the voxel it holds) would wait
+//! for good. A carrier that sees such a robot puts its voxel, for now, in
+//! a cell of the disassembly next to the lattice that gives a cell beside
+//! the failed robot a foot: the scaffold. It is a voxel still to remove
+//! like any other of the disassembly (the map ranks it, beliefs and
+//! digests carry it), held only while it is the last foothold beside a
+//! failed robot that must be dealt with ([`serves`]).
+
+use trellis_compiler::GradientMap;
+use trellis_core::exposure::blocks_work;
+use trellis_core::{Bounds, Cell, Dir, Lattice, Plane, Pose, Robot};
+
+/// Whether no robot could have its body next to the body of a robot in
+/// pose `p`: every cell beside the body is a voxel, or beside no voxel a
+/// robot could stand on, in the plane's directions, as far as `filled`
+/// knows (`None`: unknown, which counts as a foothold).
+pub fn beyond_reach(filled: &dyn Fn(Cell) -> Option<bool>, plane: Option<Plane>, p: Pose) -> bool {
+    let b = p.body();
+    !b.neighbours().filter(|&c| filled(c) != Some(true)).any(|c| {
+        Dir::ALL
+            .into_iter()
+            .filter(|m| plane.is_none_or(|pl| pl.contains(*m)))
+            .map(|m| c.step(m.opposite()))
+            .any(|foot| foot != p.foot && filled(foot) != Some(false))
+    })
+}
+
+/// [`beyond_reach`] over a view: the lattice `l` as far as `seen` shows it.
+pub fn out_of_reach(l: &Lattice, seen: Bounds, plane: Option<Plane>, p: Pose) -> bool {
+    beyond_reach(&|c| seen.contains(c).then(|| l.contains(c)), plane, p)
+}
+
+/// The lattice as a robot knows it from its view (`l` over `seen`) and the
+/// map: past the view, the intersection's voxels are there and the void's
+/// cells empty; only the cells still to move are unknown.
+pub fn known<'a>(map: &'a GradientMap, l: &'a Lattice, seen: Bounds) -> impl Fn(Cell) -> Option<bool> + 'a {
+    move |c| {
+        if seen.contains(c) {
+            Some(l.contains(c))
+        } else if map.is_intersection(c) {
+            Some(true)
+        } else if map.is_assembly(c) || map.is_disassembly(c) {
+            None
+        } else {
+            Some(false)
+        }
+    }
+}
+
+/// Whether failed robot `o` must be dealt with before the work is done: it
+/// holds a voxel, or it blocks work ([`blocks_work`]).
+pub fn must_be_dealt_with(map: &GradientMap, l: &Lattice, o: &Robot) -> bool {
+    o.failed && (o.carrying || blocks_work(map, |c| l.contains(c), o.pose))
+}
+
+/// The work failed robots beyond reach keep from being done (the voxel one
+/// stands on, the cell its body is in): it can not be done now, so it
+/// holds back no work near it ([`crate::front::next_in_order`]).
+pub fn kept_work(
+    map: &GradientMap,
+    filled: &dyn Fn(Cell) -> Option<bool>,
+    failed: impl Iterator<Item = Pose>,
+) -> Vec<Cell> {
+    let mut kept = Vec::new();
+    for p in failed.filter(|&p| beyond_reach(filled, map.plane, p)) {
+        if filled(p.foot) == Some(true) && map.is_disassembly(p.foot) {
+            kept.push(p.foot);
+        }
+        if map.is_assembly(p.body()) {
+            kept.push(p.body());
+        }
+    }
+    kept.sort_unstable();
+    kept.dedup();
+    kept
+}
+
+/// The rank by which a voxel at `c` is to be removed: its rank in the
+/// order for a voxel of the disassembly, 0 for a scaffold (a voxel in
+/// neither shape: it goes as soon as it no longer serves, before the work
+/// near it), none for a cell of the target.
+pub fn removal_rank(map: &GradientMap, c: Cell) -> Option<u32> {
+    if map.is_disassembly(c) {
+        Some(map.remove_rank(c))
+    } else if map.is_assembly(c) || map.is_intersection(c) {
+        None
+    } else {
+        Some(0)
+    }
+}
+
+/// The cells where a voxel would give a foot to a cell beside the body of
+/// failed robot `o`, out of reach on `l` (seen over `seen`): free cells
+/// inside the bounds and the view, next to a voxel (so that a robot can
+/// attach there and the lattice stays connected), in no robot's body
+/// (`occupied`). Sorted.
+pub fn scaffolds_for(
+    map: &GradientMap,
+    l: &Lattice,
+    seen: Bounds,
+    occupied: &dyn Fn(Cell) -> bool,
+    o: &Robot,
+) -> Vec<Cell> {
+    let in_plane = |d: &Dir| map.plane.is_none_or(|p| p.contains(*d));
+    let free = |c: Cell| seen.contains(c) && map.bounds.contains(c) && !l.contains(c) && !occupied(c);
+    let mut cells: Vec<Cell> = o
+        .body()
+        .neighbours()
+        .filter(|&b| free(b))
+        .flat_map(|b| Dir::ALL.into_iter().filter(in_plane).map(move |m| b.step(m.opposite())))
+        .filter(|&s| s != o.body() && free(s) && s.neighbours().any(|x| l.contains(x)))
+        .collect();
+    cells.sort_unstable();
+    cells.dedup();
+    cells
+}
+
+/// The scaffold a carrying robot at `from` makes for: of the cells of
+/// [`scaffolds_for`] any failed robot in view that must be dealt with and
+/// is out of reach, whose filling the way rules allow (`allowed`), a cell
+/// still to fill first (the voxel is then where it belongs for good), then
+/// the nearest, then the lowest.
+pub fn scaffold_goal(
+    map: &GradientMap,
+    l: &Lattice,
+    seen: Bounds,
+    robots: &[Robot],
+    from: Cell,
+    allowed: &dyn Fn(Cell) -> bool,
+) -> Option<Cell> {
+    let occupied = |c: Cell| robots.iter().any(|r| r.body() == c);
+    let filled = known(map, l, seen);
+    robots
+        .iter()
+        .filter(|o| must_be_dealt_with(map, l, o) && beyond_reach(&filled, map.plane, o.pose))
+        .flat_map(|o| scaffolds_for(map, l, seen, &occupied, o))
+        .filter(|&s| allowed(s))
+        .min_by_key(|&s| (!map.is_assembly(s), (s - from).manhattan(), s))
+}
+
+/// Whether voxel `c` is the last foothold beside a failed robot in view
+/// that must be dealt with: without it, that robot would be out of reach.
+/// Such a voxel stays until the robot is dealt with.
+pub fn serves(map: &GradientMap, l: &Lattice, seen: Bounds, robots: &[Robot], c: Cell) -> bool {
+    let near = |o: &&Robot| (o.body() - c).manhattan() <= 2;
+    let filled = known(map, l, seen);
+    robots.iter().filter(near).filter(|o| must_be_dealt_with(map, l, o)).any(|o| {
+        let without = |x: Cell| if x == c { Some(false) } else { filled(x) };
+        !beyond_reach(&filled, map.plane, o.pose) && beyond_reach(&without, map.plane, o.pose)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_outer_face_of_a_lone_protrusion_is_out_of_reach_and_the_faces_beside_it_are_not() {
+        // A 3 x 3 wall at x = 0 with one voxel sticking out at [-1, 0, 0].
+        let seen = Bounds::new(Cell::new(-5, -5, -5), Cell::new(5, 5, 5));
+        let mut l = Lattice::new(seen.grown(1));
+        for y in -1..=1 {
+            for z in -1..=1 {
+                l.insert(Cell::new(0, y, z));
+            }
+        }
+        l.insert(Cell::new(-1, 0, 0));
+        let tip = Pose::new(Cell::new(-1, 0, 0), Dir::NegX);
+        assert!(out_of_reach(&l, seen, None, tip));
+        // Its side faces touch bodies on the wall's face.
+        assert!(!out_of_reach(&l, seen, None, Pose::new(Cell::new(-1, 0, 0), Dir::PosY)));
+        assert!(!out_of_reach(&l, seen, None, Pose::new(Cell::new(0, 1, 0), Dir::NegX)));
+        // Beyond the view, a cell counts as a foothold.
+        let small = Bounds::new(Cell::new(-3, -1, -1), Cell::new(-1, 1, 1));
+        assert!(!out_of_reach(&l, small, None, tip));
+    }
+}
