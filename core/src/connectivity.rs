@@ -66,6 +66,14 @@ pub fn connected_after_change(e: &Lattice, removed: &[Cell], added: &[Cell]) -> 
     global_check(e, removed, added)
 }
 
+/// Whether `e` (a lattice after `removed` was taken out of a connected
+/// one) is proven connected within a window of radius 2 around the
+/// removed voxels: false means "not proven", not "disconnected". For a
+/// robot's check over its view, where the rest of the lattice is unknown.
+pub fn proven_connected_nearby(e: &Lattice, removed: &[Cell]) -> bool {
+    local_check(e, removed, &[])
+}
+
 fn in_list(list: &[Cell], c: Cell) -> bool {
     list.contains(&c)
 }

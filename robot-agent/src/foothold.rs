@@ -62,20 +62,35 @@ pub fn must_be_dealt_with(map: &GradientMap, l: &Lattice, o: &Robot) -> bool {
 }
 
 /// The work failed robots beyond reach keep from being done (the voxel one
-/// stands on, the cell its body is in): it can not be done now, so it
-/// holds back no work near it ([`crate::front::next_in_order`]).
+/// stands on, the cell its body is in, and with the dry run's ways every
+/// voxel still to remove that is the foot of the way of kept work, which
+/// the way rules keep in turn): it can not be done now, so it holds back
+/// no work near it ([`crate::front::next_in_order`]). Without that, a
+/// failed robot on the tip of a row held back the row, the row the work
+/// around it, and so on over the whole structure.
 pub fn kept_work(
     map: &GradientMap,
     filled: &dyn Fn(Cell) -> Option<bool>,
     failed: impl Iterator<Item = Pose>,
 ) -> Vec<Cell> {
     let mut kept = Vec::new();
+    let to_remove = |c: Cell| filled(c) == Some(true) && map.is_disassembly(c);
     for p in failed.filter(|&p| beyond_reach(filled, map.plane, p)) {
-        if filled(p.foot) == Some(true) && map.is_disassembly(p.foot) {
+        if to_remove(p.foot) {
             kept.push(p.foot);
         }
         if map.is_assembly(p.body()) {
             kept.push(p.body());
+        }
+    }
+    // Each voxel is added once and a way has one foot: at most one pass
+    // over the disassembly.
+    let mut k = 0;
+    while k < kept.len() {
+        let x = kept[k];
+        k += 1;
+        if let Some(u) = map.way(x).map(|w| w.foot(x)).filter(|&u| to_remove(u) && !kept.contains(&u)) {
+            kept.push(u);
         }
     }
     kept.sort_unstable();
@@ -144,6 +159,36 @@ pub fn scaffold_goal(
         .flat_map(|o| scaffolds_for(map, l, seen, &occupied, o))
         .filter(|&s| allowed(s))
         .min_by_key(|&s| (!map.is_assembly(s), (s - from).manhattan(), s))
+}
+
+/// Whether an empty robot may lift a voxel to make a scaffold of it
+/// (borrow it): a failed robot in view must be dealt with and is out of
+/// reach, a scaffold could be placed for it, and no live robot in view
+/// carries a voxel that could be. The voxel borrowed is checked by the
+/// caller ([`may_borrow`]).
+pub fn needs_borrowing(
+    map: &GradientMap,
+    l: &Lattice,
+    seen: Bounds,
+    robots: &[Robot],
+    allowed: &dyn Fn(Cell) -> bool,
+) -> bool {
+    !robots.iter().any(|r| r.carrying && !r.failed)
+        && scaffold_goal(map, l, seen, robots, Cell::new(0, 0, 0), allowed).is_some()
+}
+
+/// Whether voxel `c` may be borrowed for a scaffold: not of the
+/// intersection (an intersection cell is never work to fill again), not a
+/// foothold beside a failed robot ([`serves`]), and its removal proven to
+/// keep the view's lattice connected. A voxel of the target so borrowed is a
+/// cell to fill again, by its rank.
+pub fn may_borrow(map: &GradientMap, l: &Lattice, seen: Bounds, robots: &[Robot], c: Cell) -> bool {
+    if map.is_intersection(c) || serves(map, l, seen, robots, c) {
+        return false;
+    }
+    let mut after = l.clone();
+    after.remove(c);
+    trellis_core::connectivity::proven_connected_nearby(&after, &[c])
 }
 
 /// Whether voxel `c` is the last foothold beside a failed robot in view

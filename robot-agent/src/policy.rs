@@ -69,6 +69,11 @@ const ACT: i64 = -(1 << 40);
 /// to be beside it, at most once per failure, and no robot walks to a
 /// harmless one to clear it.
 const CLEAR_BLOCKING: i64 = -(1 << 41);
+
+/// What lifting a voxel for a scaffold ([`foothold::may_borrow`]) adds to
+/// [`ACT`]: after every piece of work next in order (the voxel of work
+/// lifted is as good a scaffold), before clearing a harmless robot.
+const BORROW: i64 = 1 << 38;
 const CLEAR_HARMLESS: i64 = -(1 << 39);
 
 /// What standing in the way of work next in order costs a pose: as much as
@@ -230,6 +235,10 @@ struct Reading<'a> {
     /// For a carrier: the cell where its voxel would give a failed robot
     /// out of reach a foothold ([`foothold::scaffold_goal`]).
     scaffold: Option<Cell>,
+    /// For an empty robot: no carrier in view can make the scaffold a
+    /// failed robot out of reach needs, so it lifts a voxel for it
+    /// ([`foothold::needs_borrowing`]).
+    borrowing: bool,
 }
 
 impl<'a> Reading<'a> {
@@ -249,16 +258,16 @@ impl<'a> Reading<'a> {
                 .map(|o| o.body())
                 .next()
         };
-        let scaffold = if me.carrying {
-            let seen = view.window();
-            let allowed = |c: Cell| !safety::seals(map, guidance.front, &l, seen, c);
-            foothold::scaffold_goal(map, &l, seen, &view.robots, me.pose.foot, &allowed)
+        let seen = view.window();
+        let allowed = |c: Cell| !safety::seals(map, guidance.front, &l, seen, c);
+        let (scaffold, borrowing) = if me.carrying {
+            (foothold::scaffold_goal(map, &l, seen, &view.robots, me.pose.foot, &allowed), false)
         } else {
-            None
+            (None, foothold::needs_borrowing(map, &l, seen, &view.robots, &allowed))
         };
         let goal =
             if me.carrying { scaffold.or(fronts.add) } else { stranded_voxel.or_else(blocker).or(fronts.remove) };
-        let mut r = Reading { view, guidance, map, l, fronts, goal, parking: false, scaffold };
+        let mut r = Reading { view, guidance, map, l, fronts, goal, parking: false, scaffold, borrowing };
         r.parking = !me.carrying && goal.is_none() && r.live(me.pose) == FAR;
         r
     }
@@ -358,21 +367,29 @@ fn work_here(r: &Reading, mem: &Memory) -> (Vec<(i64, Action)>, bool) {
             me.carrying && !l.contains(c) && map.is_assembly(c) && next && !safety::seals(map, front, l, seen, c);
         // The scaffold was chosen among the cells the way rules let fill.
         let scaffolding = r.scaffold == Some(c) && !r.occupied(c);
-        if !removable && !fillable && !scaffolding {
+        let borrowed = r.borrowing
+            && !removable
+            && l.contains(c)
+            && (removal_rank.is_some() || map.is_assembly(c))
+            && !safety::strands(map, front, l, seen, c)
+            && foothold::may_borrow(map, l, seen, &r.view.robots, c);
+        if !removable && !fillable && !scaffolding && !borrowed {
             continue;
         }
         // The robots in the way of acting on `c` (see [`escape::Claim`]).
-        let claim = escape::Claim { work: c, lift, removal: removable };
+        let claim = escape::Claim { work: c, lift, removal: removable || borrowed };
         let mut in_the_way = r.view.robots.iter().filter(|o| claim.blocked_by(o.pose)).peekable();
         if in_the_way.peek().is_none() {
             // A scaffold goes before any work: the work a failed robot out
             // of reach keeps waits for it.
             let rank = match removal_rank {
                 Some(k) if removable => k as i64,
+                _ if borrowed => BORROW,
                 _ if scaffolding => -1,
                 _ => map.add_rank(c) as i64,
             };
-            ranked.push((ACT + rank, if removable { Action::Detach(d) } else { Action::Attach(d) }));
+            let lift_out = removable || borrowed;
+            ranked.push((ACT + rank, if lift_out { Action::Detach(d) } else { Action::Attach(d) }));
         } else if r.goal == Some(c) && !in_the_way.any(|o| o.failed) && mem.visits(foot) < VISITED {
             held_up = true;
         }
