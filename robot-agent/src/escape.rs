@@ -10,6 +10,7 @@
 //! the pit (they are all concave), so a one-move lookahead never saw the
 //! way out.
 
+use crate::foothold::removal_rank;
 use std::collections::VecDeque;
 use trellis_compiler::GradientMap;
 use trellis_core::{Bounds, Cell, Lattice, Pose};
@@ -58,8 +59,11 @@ pub fn claims(view: &View, l: &Lattice, map: &GradientMap, next: &[Cell]) -> Vec
                 continue;
             }
             let removal = l.contains(work);
-            let able =
-                if removal { !o.carrying && map.is_disassembly(work) } else { o.carrying && map.is_assembly(work) };
+            let able = if removal {
+                !o.carrying && removal_rank(map, work).is_some()
+            } else {
+                o.carrying && map.is_assembly(work)
+            };
             if able {
                 out.push(Claim { work, lift, removal });
             }

@@ -105,11 +105,16 @@ pub fn kept_work(
 pub fn removal_rank(map: &GradientMap, c: Cell) -> Option<u32> {
     if map.is_disassembly(c) {
         Some(map.remove_rank(c))
-    } else if map.is_assembly(c) || map.is_intersection(c) {
-        None
-    } else {
+    } else if is_scaffold(map, c) {
         Some(0)
+    } else {
+        None
     }
+}
+
+/// Whether a voxel at `c` would be a scaffold: in neither shape.
+pub fn is_scaffold(map: &GradientMap, c: Cell) -> bool {
+    !(map.is_disassembly(c) || map.is_assembly(c) || map.is_intersection(c))
 }
 
 /// The cells where a voxel would give a foot to a cell beside the body of
@@ -175,6 +180,18 @@ pub fn needs_borrowing(
 ) -> bool {
     !robots.iter().any(|r| r.carrying && !r.failed)
         && scaffold_goal(map, l, seen, robots, Cell::new(0, 0, 0), allowed).is_some()
+}
+
+/// Whether a carrying robot should put its voxel down out of order, where
+/// the way rules let it, so that its hands are free: a failed robot in view
+/// that holds a voxel could be reached, and no live robot in view has
+/// empty hands to take it. (With every live robot carrying, failed
+/// carriers in the cells still to fill kept the fill work from going on,
+/// and the swarm stood still for good.)
+pub fn needs_unloading(map: &GradientMap, l: &Lattice, seen: Bounds, robots: &[Robot]) -> bool {
+    let filled = known(map, l, seen);
+    !robots.iter().any(|r| !r.carrying && !r.failed)
+        && robots.iter().any(|o| o.failed && o.carrying && !beyond_reach(&filled, map.plane, o.pose))
 }
 
 /// Whether voxel `c` may be borrowed for a scaffold: not of the

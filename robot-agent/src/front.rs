@@ -4,7 +4,7 @@
 //! the one rule, [`next_in_order`], by which the robots keep the
 //! compiler's order locally and the guides pick their targets.
 
-use crate::foothold::removal_rank;
+use crate::foothold::{is_scaffold, removal_rank};
 use trellis_compiler::GradientMap;
 use trellis_core::Cell;
 pub use trellis_wire::front::Front;
@@ -46,7 +46,7 @@ pub fn next_in_order(
     };
     let Some(k) = todo(c) else { return false };
     // A scaffold (rank 0 off the order) is always in the window.
-    let scaffold = removal && !map.is_disassembly(c);
+    let scaffold = removal && is_scaffold(map, c);
     let in_window = if removal { scaffold || front.may_remove(k) } else { front.may_add(k) };
     if !in_window {
         return false;

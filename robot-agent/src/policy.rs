@@ -239,6 +239,9 @@ struct Reading<'a> {
     /// failed robot out of reach needs, so it lifts a voxel for it
     /// ([`foothold::needs_borrowing`]).
     borrowing: bool,
+    /// For a carrier: it puts its voxel down out of order to free its hands
+    /// ([`foothold::needs_unloading`]).
+    unloading: bool,
 }
 
 impl<'a> Reading<'a> {
@@ -260,14 +263,15 @@ impl<'a> Reading<'a> {
         };
         let seen = view.window();
         let allowed = |c: Cell| !safety::seals(map, guidance.front, &l, seen, c);
-        let (scaffold, borrowing) = if me.carrying {
-            (foothold::scaffold_goal(map, &l, seen, &view.robots, me.pose.foot, &allowed), false)
+        let (scaffold, borrowing, unloading) = if me.carrying {
+            let scaffold = foothold::scaffold_goal(map, &l, seen, &view.robots, me.pose.foot, &allowed);
+            (scaffold, false, foothold::needs_unloading(map, &l, seen, &view.robots))
         } else {
-            (None, foothold::needs_borrowing(map, &l, seen, &view.robots, &allowed))
+            (None, foothold::needs_borrowing(map, &l, seen, &view.robots, &allowed), false)
         };
         let goal =
             if me.carrying { scaffold.or(fronts.add) } else { stranded_voxel.or_else(blocker).or(fronts.remove) };
-        let mut r = Reading { view, guidance, map, l, fronts, goal, parking: false, scaffold, borrowing };
+        let mut r = Reading { view, guidance, map, l, fronts, goal, parking: false, scaffold, borrowing, unloading };
         r.parking = !me.carrying && goal.is_none() && r.live(me.pose) == FAR;
         r
     }
@@ -363,8 +367,14 @@ fn work_here(r: &Reading, mem: &Memory) -> (Vec<(i64, Action)>, bool) {
             && next
             && !safety::strands(map, front, l, seen, c)
             && !foothold::serves(map, l, seen, &r.view.robots, c);
-        let fillable =
-            me.carrying && !l.contains(c) && map.is_assembly(c) && next && !safety::seals(map, front, l, seen, c);
+        // A carrier making for a scaffold keeps its voxel for it: filling
+        // the cell a voxel was borrowed from put it straight back.
+        let fillable = me.carrying
+            && r.scaffold.is_none()
+            && !l.contains(c)
+            && map.is_assembly(c)
+            && (next || r.unloading)
+            && !safety::seals(map, front, l, seen, c);
         // The scaffold was chosen among the cells the way rules let fill.
         let scaffolding = r.scaffold == Some(c) && !r.occupied(c);
         let borrowed = r.borrowing
@@ -384,7 +394,7 @@ fn work_here(r: &Reading, mem: &Memory) -> (Vec<(i64, Action)>, bool) {
             // of reach keeps waits for it.
             let rank = match removal_rank {
                 Some(k) if removable => k as i64,
-                _ if borrowed => BORROW,
+                _ if borrowed || (fillable && !next) => BORROW,
                 _ if scaffolding => -1,
                 _ => map.add_rank(c) as i64,
             };
@@ -477,7 +487,13 @@ impl<'r, 'a> Values<'r, 'a> {
         // guide and holds carriers back.
         let phi = phi.clamp(-1.5, 1.5);
         // In sight of its front, a robot heads for the voxel (cell) next in order.
-        let pull = r.goal.map_or(0, |g| 3 * (p.foot - g).manhattan() as i64);
+        // Standing on a scaffold, a robot cannot lift it: it counts as two
+        // cells away (the guide, which knows only the order's work, leads
+        // to the faces beside the order's voxels, not to a scaffold).
+        let pull = r.goal.map_or(0, |g| {
+            let d = (p.foot - g).manhattan() as i64;
+            3 * if d == 0 && foothold::is_scaffold(map, g) { 2 } else { d }
+        });
         let blocking = if self.in_the_way_of_work(p) { BLOCKING } else { 0 };
         let crowding = if r.goal.is_none() { CROWDING * self.crowding_at(p) } else { 0 };
         let visits = if self.held_up && p == me.pose { 0 } else { 3 * self.mem.visits(p.foot) as i64 };
