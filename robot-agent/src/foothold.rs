@@ -8,12 +8,17 @@
 //! beside a failed robot's body has one, and the work it keeps (the voxel
 //! it stands on, the cell its body is in, the voxel it holds) would wait
 //! for good. A carrier that sees such a robot puts its voxel, for now, in
-//! a cell of the disassembly next to the lattice that gives a cell beside
-//! the failed robot a foot: the scaffold. It is a voxel still to remove
-//! like any other of the disassembly (the map ranks it, beliefs and
-//! digests carry it), held only while it is the last foothold beside a
-//! failed robot that must be dealt with ([`serves`]).
+//! a free cell next to the lattice that gives a cell beside the failed
+//! robot a foot: the scaffold ([`Scene::scaffold_goal`]); with no carrier
+//! in view, an empty robot lifts a voxel for it first
+//! ([`Scene::needs_borrowing`]). A scaffold in a cell still to fill stays
+//! there; one in a cell of the disassembly is a voxel still to remove like
+//! the others (the map ranks it, beliefs and digests carry it); one in
+//! neither shape is removed before any work near it ([`removal_rank`]).
+//! Each is held only while it is the last foothold beside a failed robot
+//! that must be dealt with ([`Scene::serves`]).
 
+use crate::front::Front;
 use trellis_compiler::GradientMap;
 use trellis_core::exposure::blocks_work;
 use trellis_core::{Bounds, Cell, Dir, Lattice, Plane, Pose, Robot};
@@ -36,23 +41,6 @@ pub fn beyond_reach(filled: &dyn Fn(Cell) -> Option<bool>, plane: Option<Plane>,
 /// [`beyond_reach`] over a view: the lattice `l` as far as `seen` shows it.
 pub fn out_of_reach(l: &Lattice, seen: Bounds, plane: Option<Plane>, p: Pose) -> bool {
     beyond_reach(&|c| seen.contains(c).then(|| l.contains(c)), plane, p)
-}
-
-/// The lattice as a robot knows it from its view (`l` over `seen`) and the
-/// map: past the view, the intersection's voxels are there and the void's
-/// cells empty; only the cells still to move are unknown.
-pub fn known<'a>(map: &'a GradientMap, l: &'a Lattice, seen: Bounds) -> impl Fn(Cell) -> Option<bool> + 'a {
-    move |c| {
-        if seen.contains(c) {
-            Some(l.contains(c))
-        } else if map.is_intersection(c) {
-            Some(true)
-        } else if map.is_assembly(c) || map.is_disassembly(c) {
-            None
-        } else {
-            Some(false)
-        }
-    }
 }
 
 /// Whether failed robot `o` must be dealt with before the work is done: it
@@ -117,107 +105,142 @@ pub fn is_scaffold(map: &GradientMap, c: Cell) -> bool {
     !(map.is_disassembly(c) || map.is_assembly(c) || map.is_intersection(c))
 }
 
-/// The cells where a voxel would give a foot to a cell beside the body of
-/// failed robot `o`, out of reach on `l` (seen over `seen`): free cells
-/// inside the bounds and the view, next to a voxel (so that a robot can
-/// attach there and the lattice stays connected), in no robot's body
-/// (`occupied`). Sorted.
-pub fn scaffolds_for(
-    map: &GradientMap,
-    l: &Lattice,
-    seen: Bounds,
-    occupied: &dyn Fn(Cell) -> bool,
-    o: &Robot,
-) -> Vec<Cell> {
-    let in_plane = |d: &Dir| map.plane.is_none_or(|p| p.contains(*d));
-    let free = |c: Cell| seen.contains(c) && map.bounds.contains(c) && !l.contains(c) && !occupied(c);
-    let mut cells: Vec<Cell> = o
-        .body()
-        .neighbours()
-        .filter(|&b| free(b))
-        .flat_map(|b| Dir::ALL.into_iter().filter(in_plane).map(move |m| b.step(m.opposite())))
-        .filter(|&s| s != o.body() && free(s) && s.neighbours().any(|x| l.contains(x)))
-        .collect();
-    cells.sort_unstable();
-    cells.dedup();
-    cells
+/// What a robot knows around it, for the decisions of this module: its
+/// view's lattice `l` over `seen`, the robots in view, the map and the
+/// front of the order as its guidance has it.
+pub struct Scene<'a> {
+    /// The map.
+    pub map: &'a GradientMap,
+    /// The view's voxels.
+    pub l: &'a Lattice,
+    /// The view's window.
+    pub seen: Bounds,
+    /// The robots in view (the robot itself not among them).
+    pub robots: &'a [Robot],
+    /// The front of the order.
+    pub front: Front,
 }
 
-/// The scaffold a carrying robot at `from` makes for: of the cells of
-/// [`scaffolds_for`] any failed robot in view that must be dealt with and
-/// is out of reach, whose filling the way rules allow (`allowed`), a cell
-/// still to fill first (the voxel is then where it belongs for good), then
-/// the nearest, then the lowest.
-pub fn scaffold_goal(
-    map: &GradientMap,
-    l: &Lattice,
-    seen: Bounds,
-    robots: &[Robot],
-    from: Cell,
-    allowed: &dyn Fn(Cell) -> bool,
-) -> Option<Cell> {
-    let occupied = |c: Cell| robots.iter().any(|r| r.body() == c);
-    let filled = known(map, l, seen);
-    robots
-        .iter()
-        .filter(|o| must_be_dealt_with(map, l, o) && beyond_reach(&filled, map.plane, o.pose))
-        .flat_map(|o| scaffolds_for(map, l, seen, &occupied, o))
-        .filter(|&s| allowed(s))
-        .min_by_key(|&s| (!map.is_assembly(s), (s - from).manhattan(), s))
-}
-
-/// Whether an empty robot may lift a voxel to make a scaffold of it
-/// (borrow it): a failed robot in view must be dealt with and is out of
-/// reach, a scaffold could be placed for it, and no live robot in view
-/// carries a voxel that could be. The voxel borrowed is checked by the
-/// caller ([`may_borrow`]).
-pub fn needs_borrowing(
-    map: &GradientMap,
-    l: &Lattice,
-    seen: Bounds,
-    robots: &[Robot],
-    allowed: &dyn Fn(Cell) -> bool,
-) -> bool {
-    !robots.iter().any(|r| r.carrying && !r.failed)
-        && scaffold_goal(map, l, seen, robots, Cell::new(0, 0, 0), allowed).is_some()
-}
-
-/// Whether a carrying robot should put its voxel down out of order, where
-/// the way rules let it, so that its hands are free: a failed robot in view
-/// that holds a voxel could be reached, and no live robot in view has
-/// empty hands to take it. (With every live robot carrying, failed
-/// carriers in the cells still to fill kept the fill work from going on,
-/// and the swarm stood still for good.)
-pub fn needs_unloading(map: &GradientMap, l: &Lattice, seen: Bounds, robots: &[Robot]) -> bool {
-    let filled = known(map, l, seen);
-    !robots.iter().any(|r| !r.carrying && !r.failed)
-        && robots.iter().any(|o| o.failed && o.carrying && !beyond_reach(&filled, map.plane, o.pose))
-}
-
-/// Whether voxel `c` may be borrowed for a scaffold: not of the
-/// intersection (an intersection cell is never work to fill again), not a
-/// foothold beside a failed robot ([`serves`]), and its removal proven to
-/// keep the view's lattice connected. A voxel of the target so borrowed is a
-/// cell to fill again, by its rank.
-pub fn may_borrow(map: &GradientMap, l: &Lattice, seen: Bounds, robots: &[Robot], c: Cell) -> bool {
-    if map.is_intersection(c) || serves(map, l, seen, robots, c) {
-        return false;
+impl Scene<'_> {
+    /// Whether cell `c` holds a voxel, as far as the robot can tell: in
+    /// view, what it sees; past it, the intersection's voxels are there,
+    /// the void's cells empty, and of the cells still to move those before
+    /// the front are done (the front is the lowest rank still to do); only
+    /// the rest is unknown (`None`).
+    pub fn known(&self, c: Cell) -> Option<bool> {
+        let map = self.map;
+        if self.seen.contains(c) {
+            Some(self.l.contains(c))
+        } else if map.is_intersection(c) {
+            Some(true)
+        } else if map.is_disassembly(c) {
+            (map.remove_rank(c) < self.front.remove).then_some(false)
+        } else if map.is_assembly(c) {
+            (map.add_rank(c) < self.front.add).then_some(true)
+        } else {
+            Some(false)
+        }
     }
-    let mut after = l.clone();
-    after.remove(c);
-    trellis_core::connectivity::proven_connected_nearby(&after, &[c])
-}
 
-/// Whether voxel `c` is the last foothold beside a failed robot in view
-/// that must be dealt with: without it, that robot would be out of reach.
-/// Such a voxel stays until the robot is dealt with.
-pub fn serves(map: &GradientMap, l: &Lattice, seen: Bounds, robots: &[Robot], c: Cell) -> bool {
-    let near = |o: &&Robot| (o.body() - c).manhattan() <= 2;
-    let filled = known(map, l, seen);
-    robots.iter().filter(near).filter(|o| must_be_dealt_with(map, l, o)).any(|o| {
-        let without = |x: Cell| if x == c { Some(false) } else { filled(x) };
-        !beyond_reach(&filled, map.plane, o.pose) && beyond_reach(&without, map.plane, o.pose)
-    })
+    /// [`beyond_reach`] by what the robot knows ([`Scene::known`]).
+    pub fn beyond_reach(&self, p: Pose) -> bool {
+        beyond_reach(&|c| self.known(c), self.map.plane, p)
+    }
+
+    fn occupied(&self, c: Cell) -> bool {
+        self.robots.iter().any(|r| r.body() == c)
+    }
+
+    /// The failed robots in view that must be dealt with and are out of
+    /// reach: the ones a scaffold is for.
+    fn stranded(&self) -> impl Iterator<Item = &Robot> + '_ {
+        self.robots.iter().filter(|o| must_be_dealt_with(self.map, self.l, o) && self.beyond_reach(o.pose))
+    }
+
+    /// The cells where a voxel would give a foot to a cell beside the body
+    /// of failed robot `o`: free cells inside the bounds and the view, next
+    /// to a voxel (so that a robot can attach there and the lattice stays
+    /// connected), in no robot's body. Sorted.
+    pub fn scaffolds_for(&self, o: &Robot) -> Vec<Cell> {
+        let map = self.map;
+        let in_plane = |d: &Dir| map.plane.is_none_or(|p| p.contains(*d));
+        let free =
+            |c: Cell| self.seen.contains(c) && map.bounds.contains(c) && !self.l.contains(c) && !self.occupied(c);
+        let mut cells: Vec<Cell> = o
+            .body()
+            .neighbours()
+            .filter(|&b| free(b))
+            .flat_map(|b| Dir::ALL.into_iter().filter(in_plane).map(move |m| b.step(m.opposite())))
+            .filter(|&s| s != o.body() && free(s) && s.neighbours().any(|x| self.l.contains(x)))
+            .collect();
+        cells.sort_unstable();
+        cells.dedup();
+        cells
+    }
+
+    /// The scaffold a carrying robot at `from` makes for: of the cells of
+    /// [`Scene::scaffolds_for`] a failed robot in view that must be dealt
+    /// with and is out of reach, whose filling the way rules allow
+    /// (`allowed`), a cell still to fill first (the voxel is then where it
+    /// belongs for good), then the nearest, then the lowest.
+    pub fn scaffold_goal(&self, from: Cell, allowed: &dyn Fn(Cell) -> bool) -> Option<Cell> {
+        self.stranded()
+            .flat_map(|o| self.scaffolds_for(o))
+            .filter(|&s| allowed(s))
+            .min_by_key(|&s| (!self.map.is_assembly(s), (s - from).manhattan(), s))
+    }
+
+    /// Whether an empty robot lifts a voxel to make a scaffold of it
+    /// (borrows it): a scaffold could be placed for a failed robot in view,
+    /// and no live robot in view carries a voxel that could be it.
+    pub fn needs_borrowing(&self, allowed: &dyn Fn(Cell) -> bool) -> bool {
+        !self.robots.iter().any(|r| r.carrying && !r.failed)
+            && self.scaffold_goal(Cell::new(0, 0, 0), allowed).is_some()
+    }
+
+    /// Whether a carrying robot puts its voxel down out of order, where the
+    /// way rules let it, so that its hands are free: a failed robot in view
+    /// that holds a voxel could be reached, and no live robot in view has
+    /// empty hands to take it. (With every live robot carrying, failed
+    /// carriers in the cells still to fill kept the fill work from going
+    /// on, and the swarm stood still for good.)
+    pub fn needs_unloading(&self) -> bool {
+        !self.robots.iter().any(|r| !r.carrying && !r.failed)
+            && self.robots.iter().any(|o| o.failed && o.carrying && !self.beyond_reach(o.pose))
+    }
+
+    /// Whether voxel `c` may be borrowed for a scaffold: not of the
+    /// intersection (an intersection cell is never work to fill again), no
+    /// failed robot's foot, not a foothold beside a failed robot
+    /// ([`Scene::serves`]), and its removal proven to keep the view's
+    /// lattice connected. A voxel of the target so borrowed is a cell to
+    /// fill again, by its rank.
+    pub fn may_borrow(&self, c: Cell) -> bool {
+        let under_failed = self.robots.iter().any(|o| o.failed && o.pose.foot == c);
+        if self.map.is_intersection(c) || under_failed || self.serves(c) {
+            return false;
+        }
+        let mut after = self.l.clone();
+        after.remove(c);
+        trellis_core::connectivity::proven_connected_nearby(&after, &[c])
+    }
+
+    /// Whether voxel `c` is the last foothold beside a failed robot in
+    /// view that must be dealt with: without it, that robot would be out
+    /// of reach. Such a voxel stays until the robot is dealt with.
+    pub fn serves(&self, c: Cell) -> bool {
+        let near = |o: &&Robot| (o.body() - c).manhattan() <= 2;
+        self.robots.iter().filter(near).filter(|o| must_be_dealt_with(self.map, self.l, o)).any(|o| {
+            let without = |x: Cell| if x == c { Some(false) } else { self.known(x) };
+            !self.beyond_reach(o.pose) && beyond_reach(&without, self.map.plane, o.pose)
+        })
+    }
+
+    /// The work failed robots in view that are out of reach keep
+    /// ([`kept_work`]).
+    pub fn kept_work(&self) -> Vec<Cell> {
+        kept_work(self.map, &|c| self.known(c), self.robots.iter().filter(|o| o.failed).map(|o| o.pose))
+    }
 }
 
 #[cfg(test)]

@@ -70,7 +70,7 @@ const ACT: i64 = -(1 << 40);
 /// harmless one to clear it.
 const CLEAR_BLOCKING: i64 = -(1 << 41);
 
-/// What lifting a voxel for a scaffold ([`foothold::may_borrow`]) adds to
+/// What lifting a voxel for a scaffold ([`foothold::Scene::may_borrow`]) adds to
 /// [`ACT`]: after every piece of work next in order (the voxel of work
 /// lifted is as good a scaffold), before clearing a harmless robot.
 const BORROW: i64 = 1 << 38;
@@ -190,8 +190,7 @@ fn taken_by_another(view: &View, c: Cell) -> bool {
 fn local_fronts(view: &View, front: trellis_wire::Front, l: &Lattice, map: &GradientMap, from: Cell) -> LocalFronts {
     let seen = view.window();
     let filled = |x: Cell| seen.contains(x).then(|| l.contains(x));
-    let known = foothold::known(map, l, seen);
-    let kept = foothold::kept_work(map, &known, view.robots.iter().filter(|o| o.failed).map(|o| o.pose));
+    let kept = foothold::Scene { map, l, seen, robots: &view.robots, front }.kept_work();
     let next_in_order = |c: Cell, removal: bool| next_in_order(map, front, &filled, &kept, c, removal);
     let mut r = (NO_RANK, None, i32::MAX);
     let mut a = (NO_RANK, None, i32::MAX);
@@ -233,14 +232,14 @@ struct Reading<'a> {
     /// to fill.
     parking: bool,
     /// For a carrier: the cell where its voxel would give a failed robot
-    /// out of reach a foothold ([`foothold::scaffold_goal`]).
+    /// out of reach a foothold ([`foothold::Scene::scaffold_goal`]).
     scaffold: Option<Cell>,
     /// For an empty robot: no carrier in view can make the scaffold a
     /// failed robot out of reach needs, so it lifts a voxel for it
-    /// ([`foothold::needs_borrowing`]).
+    /// ([`foothold::Scene::needs_borrowing`]).
     borrowing: bool,
     /// For a carrier: it puts its voxel down out of order to free its hands
-    /// ([`foothold::needs_unloading`]).
+    /// ([`foothold::Scene::needs_unloading`]).
     unloading: bool,
 }
 
@@ -262,18 +261,29 @@ impl<'a> Reading<'a> {
                 .next()
         };
         let seen = view.window();
+        let scene = foothold::Scene { map, l: &l, seen, robots: &view.robots, front: guidance.front };
         let allowed = |c: Cell| !safety::seals(map, guidance.front, &l, seen, c);
         let (scaffold, borrowing, unloading) = if me.carrying {
-            let scaffold = foothold::scaffold_goal(map, &l, seen, &view.robots, me.pose.foot, &allowed);
-            (scaffold, false, foothold::needs_unloading(map, &l, seen, &view.robots))
+            (scene.scaffold_goal(me.pose.foot, &allowed), false, scene.needs_unloading())
         } else {
-            (None, foothold::needs_borrowing(map, &l, seen, &view.robots, &allowed), false)
+            (None, scene.needs_borrowing(&allowed), false)
         };
         let goal =
             if me.carrying { scaffold.or(fronts.add) } else { stranded_voxel.or_else(blocker).or(fronts.remove) };
         let mut r = Reading { view, guidance, map, l, fronts, goal, parking: false, scaffold, borrowing, unloading };
         r.parking = !me.carrying && goal.is_none() && r.live(me.pose) == FAR;
         r
+    }
+
+    /// What the robot knows around it, for the footholds beside failed robots.
+    fn scene(&self) -> foothold::Scene<'_> {
+        foothold::Scene {
+            map: self.map,
+            l: &self.l,
+            seen: self.view.window(),
+            robots: &self.view.robots,
+            front: self.guidance.front,
+        }
     }
 
     /// The guide at `p` toward the robot's own kind of work.
@@ -366,7 +376,7 @@ fn work_here(r: &Reading, mem: &Memory) -> (Vec<(i64, Action)>, bool) {
             && removal_rank.is_some()
             && next
             && !safety::strands(map, front, l, seen, c)
-            && !foothold::serves(map, l, seen, &r.view.robots, c);
+            && !r.scene().serves(c);
         // A carrier making for a scaffold keeps its voxel for it: filling
         // the cell a voxel was borrowed from put it straight back.
         let fillable = me.carrying
@@ -382,7 +392,7 @@ fn work_here(r: &Reading, mem: &Memory) -> (Vec<(i64, Action)>, bool) {
             && l.contains(c)
             && (removal_rank.is_some() || map.is_assembly(c))
             && !safety::strands(map, front, l, seen, c)
-            && foothold::may_borrow(map, l, seen, &r.view.robots, c);
+            && r.scene().may_borrow(c);
         if !removable && !fillable && !scaffolding && !borrowed {
             continue;
         }
