@@ -23,7 +23,7 @@
 //! around, and where it is flat the L1 distance leads on.
 
 use crate::belief::Belief;
-use crate::foothold::kept_work;
+use crate::foothold::{kept_work, must_be_dealt_with, Scene};
 use crate::front::{next_in_order, Front};
 use crate::worklist::WorkList;
 use rustc_hash::FxHashMap;
@@ -32,7 +32,7 @@ use std::collections::{BinaryHeap, VecDeque};
 use trellis_compiler::fields::{face_index, FAR};
 use trellis_compiler::GradientMap;
 use trellis_core::exposure::blocks_work;
-use trellis_core::{Bounds, Cell, Dir, Lattice, Pose};
+use trellis_core::{Bounds, Cell, Dir, Lattice, Pose, Robot};
 use trellis_wire::gossip::Stranded;
 use trellis_wire::view::{Guidance, View};
 
@@ -251,6 +251,15 @@ fn search(
         .collect();
     let mut obstacles: Vec<Cell> = live_failed.clone().map(|f| f.pose.body()).collect();
     obstacles.sort_unstable();
+    let scaffolds = if removal { Vec::new() } else { scaffold_cells(belief, map, front, &near) };
+    if !scaffolds.is_empty() {
+        // A failed robot out of reach keeps work that waits for it: the
+        // carriers make for where a scaffold would reach it first.
+        sources = scaffolds
+            .iter()
+            .flat_map(|&c| Pose::acting_on(c, map.plane).map(|(_, p)| p).filter(move |p| !l.contains(c.step(p.normal))))
+            .collect();
+    }
     if removal {
         // Failed robots holding a voxel, or in the way of work, are work for
         // the empty robots: the faces beside them (the oracle's rule).
@@ -268,6 +277,30 @@ fn search(
     f.origin = body;
     f.aim = aim.map(|a| a.1);
     (f, targets)
+}
+
+/// The cells where a scaffold would reach a failed robot near the robot
+/// (`near`) that the belief has out of reach and that must be dealt with
+/// (`crate::foothold::Scene::scaffolds_for`, over the believed lattice).
+fn scaffold_cells(belief: &Belief, map: &GradientMap, front: Front, near: &dyn Fn(Cell) -> bool) -> Vec<Cell> {
+    let stranded: Vec<Robot> = belief
+        .failed()
+        .iter()
+        .filter(|f| f.state != Stranded::Cleared && near(f.pose.body()))
+        .map(|f| Robot { id: f.id, pose: f.pose, carrying: f.state == Stranded::Holding, failed: true })
+        .collect();
+    if stranded.is_empty() {
+        return Vec::new();
+    }
+    let scene = Scene { map, l: belief.lattice(), seen: map.bounds, robots: &stranded, front };
+    let mut cells: Vec<Cell> = stranded
+        .iter()
+        .filter(|o| must_be_dealt_with(map, scene.l, o) && scene.beyond_reach(o.pose))
+        .flat_map(|o| scene.scaffolds_for(o))
+        .collect();
+    cells.sort_unstable();
+    cells.dedup();
+    cells
 }
 
 /// The dense array one thread's searches share: per face of the map's

@@ -241,6 +241,9 @@ struct Reading<'a> {
     /// For a carrier: it puts its voxel down out of order to free its hands
     /// ([`foothold::Scene::needs_unloading`]).
     unloading: bool,
+    /// The goal is a failed robot's body: a robot deals with it from a
+    /// body next to it.
+    to_body: bool,
 }
 
 impl<'a> Reading<'a> {
@@ -268,9 +271,21 @@ impl<'a> Reading<'a> {
         } else {
             (None, scene.needs_borrowing(&allowed), false)
         };
-        let goal =
-            if me.carrying { scaffold.or(fronts.add) } else { stranded_voxel.or_else(blocker).or(fronts.remove) };
-        let mut r = Reading { view, guidance, map, l, fronts, goal, parking: false, scaffold, borrowing, unloading };
+        let failed_goal = if me.carrying { None } else { stranded_voxel.or_else(blocker) };
+        let goal = if me.carrying { scaffold.or(fronts.add) } else { failed_goal.or(fronts.remove) };
+        let mut r = Reading {
+            view,
+            guidance,
+            map,
+            l,
+            fronts,
+            goal,
+            parking: false,
+            scaffold,
+            borrowing,
+            unloading,
+            to_body: failed_goal.is_some(),
+        };
         r.parking = !me.carrying && goal.is_none() && r.live(me.pose) == FAR;
         r
     }
@@ -327,7 +342,8 @@ fn exchanges(r: &Reading) -> Vec<(i64, Action)> {
     let me = r.view.me;
     let mut ranked: Vec<(i64, Action)> = Vec::new();
     for o in r.view.robots.iter().filter(|o| o.body().is_adjacent(me.body())) {
-        if me.carrying && !o.carrying && !o.failed && r.nearer_fill(o.pose, me.pose) {
+        // A carrier making for a scaffold keeps its voxel for it.
+        if me.carrying && r.scaffold.is_none() && !o.carrying && !o.failed && r.nearer_fill(o.pose, me.pose) {
             ranked.push((HANDOFF - o.id as i64, Action::Give(o.id)));
         }
         if !me.carrying && o.carrying && (o.failed || r.nearer_fill(me.pose, o.pose)) {
@@ -461,7 +477,9 @@ impl<'r, 'a> Values<'r, 'a> {
     /// counts: alone, a robot is in no one's way, and avoiding such cells
     /// would only lengthen its path.
     fn in_the_way_of_work(&self, p: Pose) -> bool {
-        let others_near = |c: &Cell| self.r.view.robots.iter().any(|o| (o.pose.foot - *c).manhattan() <= 2);
+        // A failed robot does no work: it is in nobody's way.
+        let others_near =
+            |c: &Cell| self.r.view.robots.iter().any(|o| !o.failed && (o.pose.foot - *c).manhattan() <= 2);
         self.r.fronts.next.iter().any(|c| c.is_adjacent(p.body()) && others_near(c))
     }
 
@@ -500,8 +518,11 @@ impl<'r, 'a> Values<'r, 'a> {
         // Standing on a scaffold, a robot cannot lift it: it counts as two
         // cells away (the guide, which knows only the order's work, leads
         // to the faces beside the order's voxels, not to a scaffold).
+        // A failed robot's body is reached with a body next to it: on a
+        // scaffold, the foot is as far from it as from poses that are not.
+        let near = if r.to_body { p.body() } else { p.foot };
         let pull = r.goal.map_or(0, |g| {
-            let d = (p.foot - g).manhattan() as i64;
+            let d = (near - g).manhattan() as i64;
             3 * if d == 0 && foothold::is_scaffold(map, g) { 2 } else { d }
         });
         let blocking = if self.in_the_way_of_work(p) { BLOCKING } else { 0 };
