@@ -385,6 +385,35 @@ fn a_robot_killed_on_the_last_voxel_is_relieved_of_its_voxel_and_cleared_by_the_
 }
 
 #[test]
+fn agents_put_up_a_scaffold_beside_a_robot_killed_out_of_reach_as_the_simulator_does() {
+    for name in ["failed-on-the-tip-of-a-row", "failed-in-a-pocket", "failed-carrier-out-of-reach"] {
+        let dir = scratch(name);
+        let (run, sim) = (dir.join("run.jsonl"), dir.join("sim.jsonl"));
+        let scenario = format!("tests/scenarios/{name}.toml");
+        let out = trellis().args(["run", &scenario, "--kill", "0@1", "-q", "-o"]).arg(&run).output().unwrap();
+        assert!(out.status.success(), "{name}: trellis run: {}", String::from_utf8_lossy(&out.stderr));
+        validate(&run);
+        let s = summary(&run);
+        assert_eq!(s["complete"], true, "{name}");
+        // Robot 0 fails at step 1 or 2 (its agent's token goes before or
+        // after step 1's commit): the simulator is told the step it did.
+        let failed = steps(&run)
+            .iter()
+            .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+            .find(|v| v["events"].as_array().is_some_and(|e| e.iter().any(|e| e["kind"] == "robot_failed")))
+            .map(|v| v["t"].as_u64().unwrap())
+            .expect("robot 0 fails");
+        let kill = format!("0@{failed}");
+        let out = trellis().args(["simulate", &scenario, "--kill", &kill, "-o"]).arg(&sim).output().unwrap();
+        assert!(out.status.success(), "{name}: trellis simulate: {}", String::from_utf8_lossy(&out.stderr));
+        assert_eq!(steps(&run), steps(&sim), "{name}: the same steps, scaffold included, in both runtimes");
+        // Each scenario lacks two cells or one; the scaffold is one attach more.
+        let to_fill = if name == "failed-in-a-pocket" { 1 } else { 2 };
+        assert_eq!(s["attaches"], to_fill + 1, "{name}");
+    }
+}
+
+#[test]
 fn gossiping_agents_on_test5_give_the_simulators_trace_which_news_changed() {
     let dir = scratch("gossip-test5");
     let (run, sim, local) = (dir.join("run.jsonl"), dir.join("sim.jsonl"), dir.join("local.jsonl"));
