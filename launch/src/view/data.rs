@@ -42,7 +42,8 @@ pub struct ViewData {
     /// Lowest and highest corner of the bounds.
     pub bounds: [[i32; 3]; 2],
     /// Every cell that ever matters: x, y, z, kind (0 intersection, 1
-    /// assembly, 2 disassembly, 3 any other cell a voxel was put in).
+    /// assembly, 2 disassembly, 3 any other cell a voxel was put in: a
+    /// scaffold, drawn in its own colour).
     pub cells: Vec<[i32; 4]>,
     /// Which cells hold a voxel at the start.
     pub present: Vec<u8>,
