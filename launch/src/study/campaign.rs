@@ -44,10 +44,11 @@ pub const MAX_STEPS: u64 = 3_000;
 pub const RUN_LIMIT: Duration = Duration::from_secs(900);
 
 /// The faults: a name, and the `--chaos` spec (the window is added).
-pub const CONDITIONS: [(&str, Option<&str>); 7] = [
+pub const CONDITIONS: [(&str, Option<&str>); 8] = [
     ("no faults", None),
     ("10% of agents killed", Some("kill=0.1")),
     ("25% of agents killed", Some("kill=0.25")),
+    ("40% of agents killed", Some("kill=0.4")),
     ("server killed twice", Some("server=2")),
     ("1% of messages dropped", Some("drop=0.01")),
     ("5% of messages dropped", Some("drop=0.05")),
@@ -81,6 +82,9 @@ pub struct CampaignRow {
     pub restarts: u64,
     /// Robots failed during the run.
     pub failed: u64,
+    /// Voxels put in a cell of neither shape (scaffolds) during the run.
+    #[serde(default)]
+    pub scaffolds: u64,
     /// Wall time, in seconds.
     pub wall_s: f64,
     /// Why the run did not complete, when it did not.
@@ -243,6 +247,7 @@ fn check(trace: &Path) -> CampaignRow {
                 c.lattice.len() as i64 + c.robots().iter().filter(|r| r.carrying).count() as i64
             };
             row.voxels_lost = voxels(&initial) - voxels(&v.last);
+            row.scaffolds = scaffolds(&path).unwrap_or(0);
             row.makespan = v.last_t;
             row.completed = v.recorded.is_some_and(|s| s.complete);
             row.valid = true;
@@ -250,6 +255,22 @@ fn check(trace: &Path) -> CampaignRow {
         Err(e) => row.note = e,
     }
     row
+}
+
+/// How many times a voxel was put in a cell of neither shape (a scaffold)
+/// in the trace at `path`.
+fn scaffolds(path: &Path) -> Result<u64, String> {
+    let reader = TraceReader::open(path).map_err(|e| e.to_string())?;
+    let s = trellis_core::Scenario::resolve(&reader.header().scenario).map_err(|e| e.to_string())?;
+    let (mut up, mut placed) = (HashSet::new(), 0);
+    trellis_core::validate::replay(reader, |_, cfg| {
+        let now: HashSet<trellis_core::Cell> =
+            cfg.lattice.iter().filter(|&c| !s.initial.contains(c) && !s.target.contains(c)).collect();
+        placed += now.difference(&up).count() as u64;
+        up = now;
+    })
+    .map_err(|e| e.to_string())?;
+    Ok(placed)
 }
 
 /// The t of every step line of a trace.
@@ -290,8 +311,8 @@ pub fn markdown(rows: &[CampaignRow], same: &[bool]) -> String {
     );
     md.push_str(
         "| test | faults | completed | makespan (mean of completed) | steps lost or repeated | voxels lost | \
-         robots failed (mean) | server restarts | steps as without faults | invalid traces |\n\
-         |---|---|---|---|---|---|---|---|---|---|\n",
+         robots failed (mean) | scaffolds (per run) | server restarts | steps as without faults | invalid traces |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for test in TESTS_CAMPAIGN {
         let stem = Path::new(test).file_stem().and_then(|s| s.to_str()).unwrap_or("?");
@@ -312,9 +333,10 @@ pub fn markdown(rows: &[CampaignRow], same: &[bool]) -> String {
             let voxels: i64 = rs.iter().map(|r| r.voxels_lost).sum();
             let failed = rs.iter().map(|r| r.failed as f64).sum::<f64>() / rs.len() as f64;
             let restarts: u64 = rs.iter().map(|r| r.restarts).sum();
+            let scaffolds = rs.iter().map(|r| r.scaffolds as f64).sum::<f64>() / rs.len() as f64;
             let invalid = rs.iter().filter(|r| !r.valid).count();
             md += &format!(
-                "| {stem} | {name} | {}/{} | {makespan} | {steps} | {voxels} | {failed:.1} | {restarts} | {alike}/{} | {invalid} |\n",
+                "| {stem} | {name} | {}/{} | {makespan} | {steps} | {voxels} | {failed:.1} | {scaffolds:.1} | {restarts} | {alike}/{} | {invalid} |\n",
                 done.len(),
                 rs.len(),
                 rs.len()
