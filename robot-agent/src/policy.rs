@@ -33,7 +33,9 @@
 //! robot in view is work: an empty neighbour takes its voxel, then one
 //! clears it off the structure (`trellis_core::exposure::blocks_work` says which failed robots
 //! an empty robot heads for; a harmless one is cleared only by a robot
-//! that happens to be beside it). Conflicts
+//! that happens to be beside it). Where no robot could stand beside it, a
+//! carrier puts up a scaffold that gives it a foothold, taken away after
+//! (`crate::foothold`). Conflicts
 //! among neighbours are resolved by right-of-pass: the lower id keeps its
 //! proposal.
 
@@ -69,12 +71,13 @@ const ACT: i64 = -(1 << 40);
 /// to be beside it, at most once per failure, and no robot walks to a
 /// harmless one to clear it.
 const CLEAR_BLOCKING: i64 = -(1 << 41);
-
-/// What lifting a voxel for a scaffold ([`foothold::Scene::may_borrow`]) adds to
-/// [`ACT`]: after every piece of work next in order (the voxel of work
-/// lifted is as good a scaffold), before clearing a harmless robot.
-const BORROW: i64 = 1 << 38;
 const CLEAR_HARMLESS: i64 = -(1 << 39);
+
+/// What acting out of order adds to [`ACT`] (lifting a voxel for a scaffold,
+/// [`foothold::Scene::may_borrow`], or putting one down to free the hands,
+/// [`foothold::Scene::needs_unloading`]): after every piece of work next in
+/// order, which serves as well, and before clearing a harmless robot.
+const BORROW: i64 = 1 << 38;
 
 /// What standing in the way of work next in order costs a pose: as much as
 /// two moves farther along the guide. Much more, and two robots in a plane
@@ -416,8 +419,9 @@ fn work_here(r: &Reading, mem: &Memory) -> (Vec<(i64, Action)>, bool) {
         let claim = escape::Claim { work: c, lift, removal: removable || borrowed };
         let mut in_the_way = r.view.robots.iter().filter(|o| claim.blocked_by(o.pose)).peekable();
         if in_the_way.peek().is_none() {
-            // A scaffold goes before any work: the work a failed robot out
-            // of reach keeps waits for it.
+            // The order's rank; acting out of order after all work next in
+            // order; a scaffold before any work (the work a failed robot
+            // out of reach keeps waits for it).
             let rank = match removal_rank {
                 Some(k) if removable => k as i64,
                 _ if borrowed || (fillable && !next) => BORROW,
@@ -514,12 +518,12 @@ impl<'r, 'a> Values<'r, 'a> {
         // ties, or its step at the region's border outweighs a step of the
         // guide and holds carriers back.
         let phi = phi.clamp(-1.5, 1.5);
-        // In sight of its front, a robot heads for the voxel (cell) next in order.
-        // Standing on a scaffold, a robot cannot lift it: it counts as two
-        // cells away (the guide, which knows only the order's work, leads
-        // to the faces beside the order's voxels, not to a scaffold).
-        // A failed robot's body is reached with a body next to it: on a
-        // scaffold, the foot is as far from it as from poses that are not.
+        // In sight of its front, a robot heads for the voxel (cell) next in
+        // order. A failed robot's body is reached with a body next to it
+        // (on a scaffold, the foot is as far from it as from poses that
+        // are not). Standing on a scaffold, a robot cannot lift it: it
+        // counts as two cells away (the guide knows only the order's work,
+        // so nothing else leads a robot off it).
         let near = if r.to_body { p.body() } else { p.foot };
         let pull = r.goal.map_or(0, |g| {
             let d = (near - g).manhattan() as i64;
