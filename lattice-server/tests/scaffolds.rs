@@ -83,3 +83,28 @@ fn without_the_failure_no_scaffold_goes_up() {
         assert_eq!(out.summary.attaches, to_fill, "{name}: one attach per cell to fill");
     }
 }
+
+#[test]
+fn with_four_in_ten_of_32_robots_killed_every_run_completes() {
+    // A small sweep that CI runs (the full one, ten seeds of every
+    // scenario whose robots move in three dimensions, is in the note of
+    // the change and docs/results/campaign.md for processes).
+    use rand::{Rng, SeedableRng};
+    for name in ["test5-sand-timer-4robots-3dof.toml", "test7-cube-5robots.toml"] {
+        let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios").join(name);
+        for seed in 0..2 {
+            let s = Scenario::load(&p).unwrap().with_random_robots(32, seed).unwrap();
+            let map = compile(&s, Ordering::Auto);
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let mut ids: Vec<u32> = (0..32).collect();
+            let mut kills = Vec::new();
+            for _ in 0..13 {
+                let id = ids.swap_remove(rng.gen_range(0..ids.len()));
+                kills.push((id, rng.gen_range(10..150)));
+            }
+            let p = SimParams { seed, kills, stall_steps: 500, ..Default::default() };
+            let out = simulate(&s, &map, &p, &mut |_| {});
+            assert!(out.summary.complete, "{name} seed {seed}: {:?}", out.stopped);
+        }
+    }
+}
