@@ -187,7 +187,8 @@ impl OwnGuide {
             if !self.fields[removal as usize].answers(&queries, body, view.t) {
                 let t = view.t;
                 self.shunned.retain(|s| s.1 + SHUNNED_FOR > t);
-                let (mut f, targets) = search(belief, map, work, front, removal, body, &queries, &self.shunned);
+                let (mut f, targets) =
+                    search(belief, map, work, front, removal, (body, view.radius), &queries, &self.shunned);
                 // A pocket: the search had faces to start from and ran out
                 // of faces without coming to the robot (with none to start
                 // from, the work is only not ready yet). Failed robots wall
@@ -212,8 +213,9 @@ impl OwnGuide {
     }
 }
 
-/// The search of one field from the work near `body` but the `shunned`;
-/// also returns the work it started from.
+/// The search of one field from the work near `body` but the `shunned`
+/// (`at`: the robot's body and view radius); also returns the work it
+/// started from.
 #[allow(clippy::too_many_arguments)]
 fn search(
     belief: &Belief,
@@ -221,10 +223,11 @@ fn search(
     work: &WorkList,
     front: Front,
     removal: bool,
-    body: Cell,
+    at: (Cell, i32),
     queries: &[Pose],
     shunned: &[(Cell, u64)],
 ) -> (Field, Vec<Cell>) {
+    let (body, radius) = at;
     let l = belief.lattice();
     let near = |c: Cell| (c - body).chebyshev() <= SOURCE_REACH;
     let filled = |c: Cell| Some(l.contains(c));
@@ -254,10 +257,17 @@ fn search(
     let scaffolds = if removal { Vec::new() } else { scaffold_cells(belief, map, front, &near) };
     if !scaffolds.is_empty() {
         // A failed robot out of reach keeps work that waits for it: the
-        // carriers make for where a scaffold would reach it first.
+        // carriers make for where a scaffold would reach it first, from a
+        // pose that sees the failed robot (so that one believed there but
+        // cleared long ago is found gone, not waited for).
+        let sees = move |p: &Pose, failed: Cell| (p.body() - failed).chebyshev() <= radius;
         sources = scaffolds
             .iter()
-            .flat_map(|&c| Pose::acting_on(c, map.plane).map(|(_, p)| p).filter(move |p| !l.contains(c.step(p.normal))))
+            .flat_map(|&(c, failed)| {
+                Pose::acting_on(c, map.plane)
+                    .map(|(_, p)| p)
+                    .filter(move |p| !l.contains(c.step(p.normal)) && sees(p, failed))
+            })
             .collect();
     }
     if removal {
@@ -281,8 +291,9 @@ fn search(
 
 /// The cells where a scaffold would reach a failed robot near the robot
 /// (`near`) that the belief has out of reach and that must be dealt with
-/// (`crate::foothold::Scene::scaffolds_for`, over the believed lattice).
-fn scaffold_cells(belief: &Belief, map: &GradientMap, front: Front, near: &dyn Fn(Cell) -> bool) -> Vec<Cell> {
+/// (`crate::foothold::Scene::scaffolds_for`, over the believed lattice),
+/// each with that robot's body.
+fn scaffold_cells(belief: &Belief, map: &GradientMap, front: Front, near: &dyn Fn(Cell) -> bool) -> Vec<(Cell, Cell)> {
     let stranded: Vec<Robot> = belief
         .failed()
         .iter()
@@ -293,10 +304,10 @@ fn scaffold_cells(belief: &Belief, map: &GradientMap, front: Front, near: &dyn F
         return Vec::new();
     }
     let scene = Scene { map, l: belief.lattice(), seen: map.bounds, robots: &stranded, front };
-    let mut cells: Vec<Cell> = stranded
+    let mut cells: Vec<(Cell, Cell)> = stranded
         .iter()
         .filter(|o| must_be_dealt_with(map, scene.l, o) && scene.beyond_reach(o.pose))
-        .flat_map(|o| scene.scaffolds_for(o))
+        .flat_map(|o| scene.scaffolds_for(o).into_iter().map(move |c| (c, o.body())))
         .collect();
     cells.sort_unstable();
     cells.dedup();
