@@ -6,7 +6,7 @@
 
 use std::path::Path;
 use trellis_compiler::{compile, Ordering};
-use trellis_core::{Action, Lattice, Scenario};
+use trellis_core::{Action, Region, Scenario};
 use trellis_lattice_server::{simulate, SimParams};
 use trellis_robot_agent::Information;
 
@@ -26,12 +26,11 @@ fn run_with_robot_0_failed(name: &str, information: Information) -> (Vec<u64>, u
     let out = simulate(&s, &map, &p, &mut |_| {});
     assert!(out.summary.complete, "{name} ({information:?}): {:?}", out.stopped);
     assert_eq!(out.failed, 1, "{name}");
-    let in_shape = |l: &Lattice, c| s.initial.contains(c) || s.target.contains(c) || !l.contains(c);
     let mut cfg = s.configuration();
     let mut temporary = Vec::new();
     for r in &out.records {
         cfg = trellis_core::next_configuration(&cfg, &s.rules(), &r.actions, &r.events).unwrap().0;
-        if cfg.lattice.iter().any(|c| !in_shape(&cfg.lattice, c)) {
+        if cfg.lattice.iter().any(|c| s.region(c) == Region::Void) {
             temporary.push(r.t);
         }
     }

@@ -153,7 +153,7 @@ impl Scene<'_> {
 
     /// The failed robots in view that must be dealt with and are out of
     /// reach: the ones a scaffold is for.
-    fn stranded(&self) -> impl Iterator<Item = &Robot> + '_ {
+    pub fn stranded(&self) -> impl Iterator<Item = &Robot> + '_ {
         self.robots.iter().filter(|o| must_be_dealt_with(self.map, self.l, o) && self.beyond_reach(o.pose))
     }
 
@@ -184,18 +184,20 @@ impl Scene<'_> {
     /// (`allowed`), a cell still to fill first (the voxel is then where it
     /// belongs for good), then the nearest, then the lowest.
     pub fn scaffold_goal(&self, from: Cell, allowed: &dyn Fn(Cell) -> bool) -> Option<Cell> {
-        self.stranded()
-            .flat_map(|o| self.scaffolds_for(o))
-            .filter(|&s| allowed(s))
-            .min_by_key(|&s| (!self.map.is_assembly(s), (s - from).manhattan(), s))
+        self.scaffolds(allowed).min_by_key(|&s| (!self.map.is_assembly(s), (s - from).manhattan(), s))
+    }
+
+    /// Every cell of [`Scene::scaffolds_for`] a robot of
+    /// [`Scene::stranded`] whose filling `allowed` allows.
+    fn scaffolds<'s>(&'s self, allowed: &'s dyn Fn(Cell) -> bool) -> impl Iterator<Item = Cell> + 's {
+        self.stranded().flat_map(|o| self.scaffolds_for(o)).filter(move |&s| allowed(s))
     }
 
     /// Whether an empty robot lifts a voxel to make a scaffold of it
     /// (borrows it): a scaffold could be placed for a failed robot in view,
     /// and no live robot in view carries a voxel that could be it.
     pub fn needs_borrowing(&self, allowed: &dyn Fn(Cell) -> bool) -> bool {
-        !self.robots.iter().any(|r| r.carrying && !r.failed)
-            && self.scaffold_goal(Cell::new(0, 0, 0), allowed).is_some()
+        !self.robots.iter().any(|r| r.carrying && !r.failed) && self.scaffolds(allowed).next().is_some()
     }
 
     /// Whether a carrying robot puts its voxel down out of order, where the

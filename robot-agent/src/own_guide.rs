@@ -23,7 +23,7 @@
 //! around, and where it is flat the L1 distance leads on.
 
 use crate::belief::Belief;
-use crate::foothold::{kept_work, must_be_dealt_with, Scene};
+use crate::foothold::{kept_work, Scene};
 use crate::front::{next_in_order, Front};
 use crate::worklist::WorkList;
 use rustc_hash::FxHashMap;
@@ -304,11 +304,8 @@ fn scaffold_cells(belief: &Belief, map: &GradientMap, front: Front, near: &dyn F
         return Vec::new();
     }
     let scene = Scene { map, l: belief.lattice(), seen: map.bounds, robots: &stranded, front };
-    let mut cells: Vec<(Cell, Cell)> = stranded
-        .iter()
-        .filter(|o| must_be_dealt_with(map, scene.l, o) && scene.beyond_reach(o.pose))
-        .flat_map(|o| scene.scaffolds_for(o).into_iter().map(move |c| (c, o.body())))
-        .collect();
+    let mut cells: Vec<(Cell, Cell)> =
+        scene.stranded().flat_map(|o| scene.scaffolds_for(o).into_iter().map(move |c| (c, o.body()))).collect();
     cells.sort_unstable();
     cells.dedup();
     cells

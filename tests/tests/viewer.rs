@@ -54,7 +54,7 @@ fn first_scaffold(trace: &std::path::Path, s: &trellis_core::Scenario) -> Option
     let reader = trellis_core::TraceReader::open(trace).unwrap();
     let mut first = None;
     trellis_core::validate::replay(reader, |step, cfg| {
-        let off = cfg.lattice.iter().any(|c| !s.initial.contains(c) && !s.target.contains(c));
+        let off = cfg.lattice.iter().any(|c| s.region(c) == trellis_core::Region::Void);
         if off && first.is_none() {
             first = Some(step.t);
         }

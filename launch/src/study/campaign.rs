@@ -237,17 +237,28 @@ fn check(trace: &Path) -> CampaignRow {
         }
     };
     (row.steps_lost, row.steps_repeated) = (lost, repeated);
-    match TraceReader::open(&path)
+    // One replay checks the trace and counts its scaffolds: voxels put in
+    // a cell of neither shape.
+    let mut scaffolds = 0;
+    let counted = TraceReader::open(&path).map_err(|e| e.to_string()).and_then(|r| {
+        let s = trellis_core::Scenario::resolve(&r.header().scenario).map_err(|e| e.to_string())?;
+        let mut up = HashSet::new();
+        trellis_core::validate::replay(r, |_, cfg| {
+            let now: HashSet<trellis_core::Cell> =
+                cfg.lattice.iter().filter(|&c| s.region(c) == trellis_core::Region::Void).collect();
+            scaffolds += now.difference(&up).count() as u64;
+            up = now;
+        })
         .map_err(|e| e.to_string())
-        .and_then(|r| trellis_core::validate::validate(r).map_err(|e| e.to_string()))
-    {
+    });
+    match counted {
         Ok(v) => {
             let initial = v.scenario.configuration();
             let voxels = |c: &trellis_core::Configuration| {
                 c.lattice.len() as i64 + c.robots().iter().filter(|r| r.carrying).count() as i64
             };
             row.voxels_lost = voxels(&initial) - voxels(&v.last);
-            row.scaffolds = scaffolds(&path).unwrap_or(0);
+            row.scaffolds = scaffolds;
             row.makespan = v.last_t;
             row.completed = v.recorded.is_some_and(|s| s.complete);
             row.valid = true;
@@ -255,22 +266,6 @@ fn check(trace: &Path) -> CampaignRow {
         Err(e) => row.note = e,
     }
     row
-}
-
-/// How many times a voxel was put in a cell of neither shape (a scaffold)
-/// in the trace at `path`.
-fn scaffolds(path: &Path) -> Result<u64, String> {
-    let reader = TraceReader::open(path).map_err(|e| e.to_string())?;
-    let s = trellis_core::Scenario::resolve(&reader.header().scenario).map_err(|e| e.to_string())?;
-    let (mut up, mut placed) = (HashSet::new(), 0);
-    trellis_core::validate::replay(reader, |_, cfg| {
-        let now: HashSet<trellis_core::Cell> =
-            cfg.lattice.iter().filter(|&c| !s.initial.contains(c) && !s.target.contains(c)).collect();
-        placed += now.difference(&up).count() as u64;
-        up = now;
-    })
-    .map_err(|e| e.to_string())?;
-    Ok(placed)
 }
 
 /// The t of every step line of a trace.
