@@ -17,6 +17,13 @@ pub trait Regions {
     fn is_assembly(&self, c: Cell) -> bool;
     /// The plane robots keep to, if any.
     fn plane(&self) -> Option<Plane>;
+    /// Whether a voxel at `c` is a scaffold to take away again (in neither
+    /// shape, [`crate::foothold`]). By default none is: a test that counts
+    /// a scaffold as there for good never lets one seal work, which is
+    /// what the swarm's checks before placing one want.
+    fn is_scaffold(&self, _c: Cell) -> bool {
+        false
+    }
 }
 
 /// What is known of a lattice: `filled(c)`, for the cells where `known(c)`.
@@ -51,6 +58,11 @@ impl Regions for Scenario {
     fn plane(&self) -> Option<Plane> {
         self.plane
     }
+
+    /// The planner's search takes scaffolds away like voxels to remove.
+    fn is_scaffold(&self, c: Cell) -> bool {
+        !self.initial.contains(c) && !self.target.contains(c)
+    }
 }
 
 impl DeadEnds {
@@ -71,8 +83,10 @@ impl DeadEnds {
 /// bounded search that does not know it can spend its whole budget under
 /// a sealed cell or a lone voxel stuck to a flat wall.
 ///
-/// Only disassembly voxels are ever detached and only assembly cells
-/// filled, so any other voxel stays and any other empty cell stays empty.
+/// Only disassembly voxels (and scaffolds, where `r` says so) are ever
+/// detached and only assembly cells filled, so any other voxel stays and
+/// any other empty cell stays empty (a scaffold that could open a way is
+/// not counted on: scaffolds go up only for failed robots).
 /// Acting on `c` in direction `d` needs a foot voxel at `c - d`, its face
 /// `n ⊥ d` free (the body) and `c + n` free (the lift). Take a cluster of
 /// voxels still to remove (adjacent ones); the last of it to go has every
@@ -112,7 +126,7 @@ fn has_no_way(r: &impl Regions, sight: &Sight<'_>, c: Cell) -> bool {
     }
     let plane = r.plane();
     let in_plane = |d: &Dir| plane.is_none_or(|p| p.contains(*d));
-    let stays_full = |x: Cell| filled(x) && !r.is_disassembly(x);
+    let stays_full = |x: Cell| filled(x) && !r.is_disassembly(x) && !r.is_scaffold(x);
     let stays_empty = |x: Cell| !filled(x) && !r.is_assembly(x);
     !Dir::ALL.iter().filter(|d| in_plane(d)).any(|&d| {
         let foot = c.step(d.opposite());
@@ -150,7 +164,7 @@ fn is_dead_cluster(r: &impl Regions, sight: &Sight<'_>, c: Cell, workable: &mut 
     };
     let plane = r.plane();
     let in_plane = |d: &Dir| plane.is_none_or(|p| p.contains(*d));
-    let stays_full = |x: Cell| filled(x) && !r.is_disassembly(x);
+    let stays_full = |x: Cell| filled(x) && !r.is_disassembly(x) && !r.is_scaffold(x);
     let stays_empty = |x: Cell| !filled(x) && !r.is_assembly(x);
     // `inside(x)`: whether `x` belongs to the cluster. Cells next to a
     // member are in it exactly when they are members themselves; only

@@ -128,14 +128,59 @@ pub fn infeasibility(s: &Scenario, cfg: &Configuration) -> Option<String> {
             (false, Some(Hazard::InCellToFill(_))) => "is in a cell still to fill",
             (false, None) => "is beside a voxel or cell still to change",
         };
-        (!reachable(s, &live, r.body())).then(|| {
-            format!(
-                "infeasible: robot {} failed at {} and {needs}, but no live robot can ever stand next to it",
-                r.id,
-                r.body()
-            )
-        })
+        let (id, body) = (r.id, r.body());
+        if !reachable(s, &live, body) {
+            Some(format!(
+                "infeasible: robot {id} failed at {body} and {needs}, but no live robot can ever stand next to it"
+            ))
+        } else {
+            enclosed(s, cfg, body).then(|| {
+                format!(
+                    "infeasible: robot {id} failed at {body} and {needs}, enclosed by voxels of both shapes \
+                     (which no robot takes away) and the bounds, with no live robot inside"
+                )
+            })
+        }
     })
+}
+
+/// The most free cells a pocket around a failed robot may have for
+/// [`enclosed`] to judge it (a bound on the cost of a check made every
+/// step): a larger one is taken to be open.
+const MAX_POCKET: usize = 64;
+
+/// Whether `body` lies in a pocket no live robot can ever enter: the free
+/// cells connected to it (face to face, as bodies move: a convex move
+/// passes the free corner) hold no live robot, and every voxel around them
+/// is of both shapes, which neither algorithm ever lifts (nothing would
+/// fill its cell again), or the bounds. A body leaves its free cells only
+/// where a voxel next to them is lifted, from inside. docs/model.md would
+/// allow lifting any voxel; the claim is about Trellis's algorithms.
+fn enclosed(s: &Scenario, cfg: &Configuration, body: crate::Cell) -> bool {
+    let l = &cfg.lattice;
+    let live: Vec<crate::Cell> = cfg.robots().iter().filter(|r| !r.failed).map(|r| r.body()).collect();
+    let mut pocket = vec![body];
+    let mut k = 0;
+    while k < pocket.len() {
+        let c = pocket[k];
+        k += 1;
+        if live.contains(&c) {
+            return false;
+        }
+        for n in c.neighbours().filter(|&n| s.bounds.contains(n)) {
+            if l.contains(n) {
+                if !(s.initial.contains(n) && s.target.contains(n)) {
+                    return false;
+                }
+            } else if !pocket.contains(&n) {
+                if pocket.len() == MAX_POCKET {
+                    return false;
+                }
+                pocket.push(n);
+            }
+        }
+    }
+    true
 }
 
 /// Whether some live robot could ever have its body next to `body`.
@@ -175,6 +220,29 @@ mod infeasibility_tests {
         assert!(why.contains("no live robot is left"), "{why}");
         cfg.retain_robots(|r| r.id == 0);
         assert!(infeasibility(&s, &cfg).expect("infeasible").contains("no live robot"));
+    }
+
+    #[test]
+    fn a_failed_robot_sealed_in_the_intersection_ends_a_run_and_an_open_pocket_does_not() {
+        // A 3 x 3 x 3 cube with its centre empty and to fill, one voxel to
+        // remove on top; robot 0's body is in the centre.
+        let src = "name = \"sealed\"\n\
+                   [initial]\nunion = [{ difference = [{ box = { min = [0, 0, 0], max = [2, 2, 2] } }, \
+                   { cells = [[1, 1, 1]] }] }, { cells = [[1, 1, 3]] }]\n\
+                   [target]\nbox = { min = [0, 0, 0], max = [2, 2, 2] }\n\
+                   [[robots]]\nid = 0\nfoot = [1, 1, 0]\nnormal = \"+z\"\n\
+                   [[robots]]\nid = 1\nfoot = [0, 0, 2]\nnormal = \"+z\"\n";
+        let s = Scenario::from_toml(src, "sealed").expect("a valid scenario");
+        let mut cfg = s.configuration();
+        assert_eq!(infeasibility(&s, &cfg), None);
+        cfg.robots_mut()[0].failed = true;
+        let why = infeasibility(&s, &cfg).expect("sealed in");
+        assert!(why.contains("robot 0 failed at [1, 1, 1] and is in a cell still to fill, enclosed"), "{why}");
+        // With a voxel of the wall still to remove, the pocket can open.
+        let mut open = s.clone();
+        open.target.remove(crate::Cell::new(1, 1, 2));
+        open.target.insert(crate::Cell::new(1, 1, 3));
+        assert_eq!(infeasibility(&open, &cfg), None);
     }
 
     #[test]

@@ -19,6 +19,7 @@ pub mod connectivity;
 pub mod dead_end;
 pub mod exposure;
 pub mod failures;
+pub mod foothold;
 pub mod isometry;
 pub mod key_values;
 pub mod lattice;

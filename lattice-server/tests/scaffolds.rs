@@ -107,3 +107,14 @@ fn with_four_in_ten_of_32_robots_killed_every_run_completes() {
         }
     }
 }
+
+#[test]
+fn a_failed_robot_sealed_in_by_voxels_of_both_shapes_ends_the_run_at_once() {
+    let s = scenario("failed-sealed-in");
+    let map = compile(&s, Ordering::Auto);
+    let p = SimParams { kills: vec![(0, 1)], stall_steps: 300, ..Default::default() };
+    let out = simulate(&s, &map, &p, &mut |_| {});
+    let why = out.stopped.expect("the run stops");
+    assert!(why.contains("robot 0 failed at [1, 1, 1] and is in a cell still to fill, enclosed"), "{why}");
+    assert_eq!(out.summary.makespan, 1, "at the step of the failure, not after the stall limit: {why}");
+}

@@ -133,6 +133,10 @@ pub struct PlanCmd {
     /// The seed of the failure draws.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Fail robots at the start of a step, ID@STEP, comma-separated (as
+    /// `trellis simulate --kill` does).
+    #[arg(long, value_name = "ID@STEP", value_delimiter = ',')]
+    pub kill: Vec<crate::cmd::run::KillAt>,
     /// Replan every K steps even without failures.
     #[arg(long, value_name = "K")]
     pub window: Option<usize>,

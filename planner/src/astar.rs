@@ -205,13 +205,13 @@ impl<'a> Astar<'a> {
         cutoff: Option<u32>,
     ) -> (Self, u32, u32) {
         let t0 = Instant::now();
-        let table = DistTable::new(scenario);
+        let table = DistTable::new(scenario, start);
         let kind = if params.mode == Mode::Exact { HeuristicKind::LowerBound } else { params.heuristic };
         let plane = scenario.rules().plane;
         let mut heur = Heuristic::new(kind, table.clone(), params.weights, Reach::new(plane, params.memory / 8));
         let mut lb = Heuristic::new(HeuristicKind::LowerBound, table, params.weights, Reach::new(plane, 0));
         let zob = Zobrist::new(&start.lattice);
-        let changeable = crate::hash::changeable(scenario);
+        let changeable = crate::hash::changeable(scenario, start);
         let ids: Vec<RobotId> = start.robots().iter().map(|r| r.id).collect();
         let branch = match params.mode {
             Mode::Exact => usize::MAX,

@@ -13,7 +13,8 @@
 use std::collections::VecDeque;
 use trellis_core::dead_end::Regions;
 use trellis_core::exposure::blocks_work;
-use trellis_core::{Action, Configuration, Dir, Pose, RobotAction, Scenario};
+use trellis_core::foothold::{scaffolds_needed, serves};
+use trellis_core::{Action, Cell, Configuration, Dir, Pose, RobotAction, Scenario};
 
 /// The poses a walk explores at most (a bound on the work of one call).
 const MAX_POSES: usize = 1 << 20;
@@ -37,39 +38,101 @@ pub fn clear_way(s: &Scenario, cfg: &Configuration) -> Option<Vec<Vec<RobotActio
 /// Robot `me`'s way to one of `targets`: a carrier first walks to a cell
 /// still to fill and attaches its voxel there (a robot with a voxel can
 /// neither take one nor clear), then the shortest walk beside a target and
-/// the take or the clear.
+/// the take or the clear. Where no pose beside a target can be reached, it
+/// builds one: an empty robot lifts a voxel first, and puts it where it
+/// gives a cell beside the target a foot (a scaffold,
+/// [`trellis_core::foothold`]); the joint search takes the scaffold away
+/// again once the target is dealt with.
 fn way_of(s: &Scenario, cfg: &Configuration, me: u32, targets: &[u32]) -> Option<Vec<Vec<RobotAction>>> {
-    let mut steps = Vec::new();
-    let mut cfg = std::borrow::Cow::Borrowed(cfg);
-    if cfg.robot(me)?.carrying {
-        let l = &cfg.lattice;
-        let bodies: Vec<_> = cfg.robots().iter().map(|r| r.body()).collect();
-        let attach = |p: Pose| {
-            p.normal.tangents().into_iter().filter(|&d| s.plane.is_none_or(|pl| pl.contains(d))).find_map(|d| {
-                let c = p.foot.step(d);
-                let free = !l.contains(c) && !l.contains(c.step(p.normal)) && !bodies.contains(&c);
-                (free && s.is_assembly(c) && s.bounds.contains(c)).then_some(Action::Attach(d))
-            })
-        };
-        steps = path(s, &cfg, me, &attach)?;
-        let mut next = cfg.into_owned();
+    let carrying = cfg.robot(me)?.carrying;
+    let direct = || {
+        let mut walk = Walk { s, cfg: cfg.clone(), me, steps: Vec::new() };
+        if carrying {
+            walk.then(&|cfg, p| attach_where(s, cfg, p, &|c| s.is_assembly(c)))?;
+        }
+        walk.then(&|cfg, p| finish(cfg, targets, p))?;
+        Some(walk.steps)
+    };
+    // No pose beside a target: a scaffold, with the voxel the robot holds
+    // when it came with one, else with one it lifts.
+    let scaffold = || {
+        let mut walk = Walk { s, cfg: cfg.clone(), me, steps: Vec::new() };
+        if !carrying {
+            walk.then(&|cfg, p| borrow_at(s, cfg, p))?;
+        }
+        walk.then(&|cfg, p| {
+            let cells = scaffolds_needed(s, cfg);
+            attach_where(s, cfg, p, &|c| cells.contains(&c))
+        })?;
+        walk.then(&|cfg, p| finish(cfg, targets, p))?;
+        Some(walk.steps)
+    };
+    direct().or_else(scaffold)
+}
+
+/// A walk of one robot being built, and the configuration it leads to.
+struct Walk<'a> {
+    s: &'a Scenario,
+    cfg: Configuration,
+    me: u32,
+    steps: Vec<Vec<RobotAction>>,
+}
+
+impl Walk<'_> {
+    /// The shortest walk on to a pose where `act` names an action, and the
+    /// action, applied.
+    fn then(&mut self, act: &dyn Fn(&Configuration, Pose) -> Option<Action>) -> Option<()> {
+        let cfg = &self.cfg;
+        let steps = path(self.s, cfg, self.me, &|p| act(cfg, p))?;
         let mut stepper = trellis_core::Stepper::new();
         for step in &steps {
-            stepper.apply(&mut next, &s.rules(), step, &[]).ok()?;
+            stepper.apply(&mut self.cfg, &self.s.rules(), step, &[]).ok()?;
         }
-        cfg = std::borrow::Cow::Owned(next);
+        self.steps.extend(steps);
+        Some(())
     }
-    let finish = |p: Pose| {
-        targets.iter().filter_map(|&t| cfg.robot(t)).find(|t| t.body().is_adjacent(p.body())).map(|t| {
-            if t.carrying {
-                Action::Take(t.id)
-            } else {
-                Action::Clear(t.id)
-            }
-        })
-    };
-    steps.extend(path(s, &cfg, me, &finish)?);
-    Some(steps)
+}
+
+/// The take or the clear of a target robot from pose `p`, if one is beside it.
+fn finish(cfg: &Configuration, targets: &[u32], p: Pose) -> Option<Action> {
+    targets.iter().filter_map(|&t| cfg.robot(t)).find(|t| t.body().is_adjacent(p.body())).map(|t| {
+        if t.carrying {
+            Action::Take(t.id)
+        } else {
+            Action::Clear(t.id)
+        }
+    })
+}
+
+/// An attach from pose `p` into a free cell that `into` allows.
+fn attach_where(s: &Scenario, cfg: &Configuration, p: Pose, into: &dyn Fn(Cell) -> bool) -> Option<Action> {
+    let l = &cfg.lattice;
+    p.normal.tangents().into_iter().filter(|&d| s.plane.is_none_or(|pl| pl.contains(d))).find_map(|d| {
+        let c = p.foot.step(d);
+        let free = !l.contains(c) && !l.contains(c.step(p.normal)) && !cfg.robots().iter().any(|r| r.body() == c);
+        (free && into(c) && s.bounds.contains(c)).then_some(Action::Attach(d))
+    })
+}
+
+/// A detach from pose `p` of a voxel to make a scaffold of: not of the
+/// intersection (nothing would fill its cell again), no robot's foot, no
+/// failed robot's last foothold, and the lattice connected without it.
+fn borrow_at(s: &Scenario, cfg: &Configuration, p: Pose) -> Option<Action> {
+    let l = &cfg.lattice;
+    let known = |x: Cell| Some(l.contains(x));
+    let plane = s.rules().plane;
+    p.normal.tangents().into_iter().filter(|&d| plane.is_none_or(|pl| pl.contains(d))).find_map(|d| {
+        let c = p.foot.step(d);
+        let movable =
+            l.contains(c) && !(s.initial.contains(c) && s.target.contains(c)) && !l.contains(c.step(p.normal));
+        let held = || cfg.robots().iter().any(|r| r.pose.foot == c || (r.failed && serves(&known, plane, r.pose, c)));
+        let connected = || {
+            let mut after = l.clone();
+            after.remove(c);
+            trellis_core::connectivity::is_connected(&after)
+        };
+        (movable && !held() && connected()).then_some(Action::Detach(d))
+    })
 }
 
 /// The shortest walk of robot `me` (the others standing still) to a pose

@@ -9,7 +9,7 @@ use crate::relaxed::Relaxed;
 use rustc_hash::FxHashMap;
 use std::collections::VecDeque;
 use std::rc::Rc;
-use trellis_core::{Cell, Scenario};
+use trellis_core::{Cell, Configuration, Lattice, Scenario};
 
 /// The distance tables of one scenario.
 #[derive(Clone, Debug)]
@@ -24,14 +24,19 @@ pub struct DistTable {
     pub a_index: FxHashMap<Cell, usize>,
     /// `transport[d * a_cells.len() + a]`: BFS distance from `d_cells[d]` to `a_cells[a]`.
     pub transport: Vec<u32>,
-    /// Robot moves that every lattice of the run needs (the admissible
-    /// bound's distances), over the same cells.
+    /// Robot moves that every lattice of the search needs (the admissible
+    /// bound's distances), over the same cells and the scaffold room.
     pub relaxed: Rc<Relaxed>,
+    /// The cells of neither shape that scaffolds for the failed robots of
+    /// the search's start may fill ([`trellis_core::foothold::scaffold_room`]);
+    /// a voxel in one is a scaffold still to take away.
+    pub scaffold_room: Vec<Cell>,
 }
 
 impl DistTable {
-    /// Builds the tables for `s`.
-    pub fn new(s: &Scenario) -> Self {
+    /// Builds the tables for a search of `s` from `start`.
+    pub fn new(s: &Scenario, start: &Configuration) -> Self {
+        let scaffold_room = trellis_core::foothold::scaffold_room(s, start);
         let mut d_cells = Vec::new();
         let mut a_cells = Vec::new();
         for c in s.initial.iter() {
@@ -69,8 +74,13 @@ impl DistTable {
                 }
             }
         }
-        let relaxed = Rc::new(Relaxed::new(s, &d_cells, &a_cells));
-        DistTable { d_cells, a_cells, d_index, a_index, transport, relaxed }
+        let relaxed = Rc::new(Relaxed::new(s, &d_cells, &a_cells, &scaffold_room));
+        DistTable { d_cells, a_cells, d_index, a_index, transport, relaxed, scaffold_room }
+    }
+
+    /// How many scaffolds stand in `l`: each is a detach and an attach more.
+    pub fn scaffolds(&self, l: &Lattice) -> i64 {
+        self.scaffold_room.iter().filter(|&&c| l.contains(c)).count() as i64
     }
 
     /// Transport distance between disassembly cell `d` and assembly cell `a` (indices).

@@ -1,7 +1,8 @@
 //! Zobrist hashing of planner states.
 //!
 //! The lattice part is the XOR of one key per occupied changeable cell
-//! (assembly and disassembly cells; intersection and void never change), so
+//! (assembly and disassembly cells, and where a search has failed robots the
+//! cells their scaffolds may fill; the rest never change), so
 //! a detach or attach updates it with one XOR. The robot part mixes each
 //! robot's index, pose, carrying and failed bits.
 
@@ -53,10 +54,13 @@ impl Zobrist {
     }
 }
 
-/// The cells a plan of `scenario` changes (to empty, then to fill): the
-/// only ones whose contents differ between its lattices, so the only ones
-/// a lattice hash needs.
-pub fn changeable(scenario: &trellis_core::Scenario) -> Vec<Cell> {
+/// The cells a plan of `scenario` from `start` changes (to empty, then to
+/// fill, and the room of its scaffolds,
+/// [`trellis_core::foothold::scaffold_room`]): the only ones whose contents
+/// differ between its lattices, so the only ones a lattice hash and a
+/// cached configuration need.
+pub fn changeable(scenario: &trellis_core::Scenario, start: &trellis_core::Configuration) -> Vec<Cell> {
     let (initial, target) = (&scenario.initial, &scenario.target);
-    initial.iter().filter(|c| !target.contains(*c)).chain(target.iter().filter(|c| !initial.contains(*c))).collect()
+    let moved = initial.iter().filter(|c| !target.contains(*c)).chain(target.iter().filter(|c| !initial.contains(*c)));
+    moved.chain(trellis_core::foothold::scaffold_room(scenario, start)).collect()
 }

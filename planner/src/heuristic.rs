@@ -165,6 +165,8 @@ impl Heuristic {
             self.d_front.clone_from(d);
             self.a_front.clone_from(a);
         }
+        // Scaffolds standing are work to undo, in any order.
+        self.d_front.extend(self.table.scaffold_room.iter().filter(|&&c| l.contains(c)));
     }
 
     /// The heuristic value of `cfg`, whose changeable cells hash to `lattice_hash`.
@@ -179,10 +181,11 @@ impl Heuristic {
         let w = self.w;
         let (wm, wd, wa, wt) = (w.moves as i64, w.detach as i64, w.attach as i64, w.take as i64);
         let nd = self.d_left.len() as i64;
-        if nd == 0 && carried_live == 0 && carried_failed == 0 {
+        let scaffolds = self.table.scaffolds(&cfg.lattice);
+        if nd == 0 && carried_live == 0 && carried_failed == 0 && scaffolds == 0 {
             return 0;
         }
-        let base = (wd + wa) * nd + wa * carried_live + (wt + wa) * carried_failed;
+        let base = (wd + wa) * (nd + scaffolds) + wa * carried_live + (wt + wa) * carried_failed;
         match self.kind {
             HeuristicKind::LowerBound => self.lower_bound(cfg, lattice_hash),
             HeuristicKind::Matching => {
@@ -317,8 +320,9 @@ impl Heuristic {
         let base = self.bound_base(cfg, lattice_hash, live.len());
         let relaxed = &*self.table.relaxed;
         let (d_left, a_left) = (&base.d_left, &base.a_left);
+        let scaffolds = self.table.scaffolds(&cfg.lattice);
         if live.is_empty() {
-            return if d_left.is_empty() && cfg.carried() == 0 { 0 } else { i64::MAX / 4 };
+            return if d_left.is_empty() && cfg.carried() == 0 && scaffolds == 0 { 0 } else { i64::MAX / 4 };
         }
         let (na, nd) = (a_left.len(), d_left.len());
         // The robots' poses as indices into the fields, found once each.
@@ -332,7 +336,9 @@ impl Heuristic {
         let carry_da = |d: usize, a: usize| carry_m[d * na + a];
         let to_a = |p: Option<usize>, a: usize| relaxed.to_assembly_at(a_left[a], p);
         let to_d = |p: Option<usize>, d: usize| relaxed.to_disassembly_at(d_left[d], p);
-        let mut work = (wd + wa) * nd as i64
+        // A scaffold standing is taken away and its voxel put into a cell
+        // of the target: a detach and an attach that no other term counts.
+        let mut work = (wd + wa) * (nd as i64 + scaffolds)
             + wa * carriers.len() as i64
             + (wt + wa) * cfg.robots().iter().filter(|r| r.failed && r.carrying).count() as i64;
         // Carries: every voxel still to remove and every carried one goes
@@ -554,7 +560,7 @@ pub fn start_bound_within(
     w: Weights,
     memory: usize,
 ) -> Option<u64> {
-    let changing = crate::hash::changeable(scenario).len();
+    let changing = crate::hash::changeable(scenario, start).len();
     let fields = changing.saturating_mul(start.lattice.capacity()).saturating_mul(6 * 2);
     (fields <= memory).then(|| start_bound(scenario, start, w))
 }
@@ -566,6 +572,6 @@ pub fn start_bound(scenario: &trellis_core::Scenario, start: &Configuration, w: 
     // The hash only keys the bound's cache, which this one call fills.
     let lh = zob.lattice_hash(&start.lattice, &[]);
     let reach = Reach::new(scenario.rules().plane, 0);
-    let mut lb = Heuristic::new(HeuristicKind::LowerBound, DistTable::new(scenario), w, reach);
+    let mut lb = Heuristic::new(HeuristicKind::LowerBound, DistTable::new(scenario, start), w, reach);
     lb.lower_bound(start, lh).max(0) as u64
 }

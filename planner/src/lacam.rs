@@ -126,7 +126,7 @@ struct Lacam<'a> {
 
 impl<'a> Lacam<'a> {
     fn new(scenario: &'a Scenario, start: &Configuration, params: &'a SearchParams, tuning: Tuning) -> Self {
-        let changeable = crate::hash::changeable(scenario);
+        let changeable = crate::hash::changeable(scenario, start);
         let zob = Zobrist::new(&start.lattice);
         let mut gen = Generator::new(Expander::new(scenario, usize::MAX), Order::new(scenario));
         gen.window = tuning.window;

@@ -1,8 +1,9 @@
 //! Moves that every lattice of a run needs at least: breadth-first
 //! distances over the relaxed move graph (`trellis_compiler::fields::
-//! face_bfs_relaxed`: a foot on any cell of Γ0 ∪ Γf, a body on any cell
+//! face_bfs_relaxed`: a foot on any cell of Γ0 ∪ Γf or of the room that
+//! scaffolds of the search's failed robots may fill, a body on any cell
 //! outside the intersection, every concave, flat and convex move), which
-//! holds every move of every lattice the run can pass through. So they are
+//! holds every move of every lattice the search can pass through. So they are
 //! lower bounds on the moves between two poses whatever is built or taken
 //! away meanwhile, which exact mode's admissible bound needs; L∞
 //! distances (less two for the reach of a foot) call most carries free,
@@ -36,9 +37,13 @@ pub struct Relaxed {
 
 impl Relaxed {
     /// The distances for `s`, over its disassembly cells `d_cells` and
-    /// assembly cells `a_cells`.
-    pub fn new(s: &Scenario, d_cells: &[Cell], a_cells: &[Cell]) -> Self {
-        let (u, fixed) = (union(s), intersection(s));
+    /// assembly cells `a_cells`; a foot may also stand on the cells of
+    /// `room`, which scaffolds may fill ([`trellis_core::foothold::scaffold_room`]).
+    pub fn new(s: &Scenario, d_cells: &[Cell], a_cells: &[Cell], room: &[Cell]) -> Self {
+        let (mut u, fixed) = (union(s), intersection(s));
+        for &c in room {
+            u.insert(c);
+        }
         let plane = s.rules().plane;
         let in_plane = |d: Dir| plane.is_none_or(|p| p.contains(d));
         // A pose acts on `c` from a foot next to it, lifting through a cell
@@ -113,7 +118,7 @@ mod tests {
                    [target]\ncells = [[1, 0, 0], [2, 0, 0], [3, 0, 0], [4, 0, 0], [5, 0, 0]]\n\
                    [[robots]]\nid = 0\nfoot = [2, 0, 0]\nnormal = \"+z\"\n";
         let s = Scenario::from_toml(src, "row").expect("a valid scenario");
-        let r = Relaxed::new(&s, &[Cell::new(0, 0, 0)], &[Cell::new(5, 0, 0)]);
+        let r = Relaxed::new(&s, &[Cell::new(0, 0, 0)], &[Cell::new(5, 0, 0)], &[]);
         assert_eq!(r.carry(0, 0), 3);
         let at = r.face(Pose::new(Cell::new(2, 0, 0), Dir::PosZ));
         assert_eq!(r.to_assembly_at(0, at), 2);

@@ -17,6 +17,9 @@ pub struct ExecParams {
     pub search: SearchParams,
     /// Failure rates.
     pub failures: FailureRates,
+    /// Robots failed at the start of a step, (robot, step), as
+    /// `trellis simulate --kill` fails them.
+    pub kills: Vec<(u32, u64)>,
     /// The run's seed (failure draws).
     pub seed: u64,
     /// Replan every this many steps, even without failures.
@@ -104,7 +107,13 @@ pub fn execute(
         let step = steps.next().unwrap_or_default();
         since_plan += 1;
         t += 1;
-        let failures = draw.draw(&cfg, &step);
+        let mut failures = draw.draw(&cfg, &step);
+        for &(robot, _) in params.kills.iter().filter(|k| k.1 == t) {
+            let live = cfg.robot(robot).is_some_and(|r| !r.failed);
+            if live && !failures.contains(&Event::RobotFailed { robot }) {
+                failures.push(Event::RobotFailed { robot });
+            }
+        }
         if !failures.is_empty() {
             replan_reason = Some(describe(&failures));
         }

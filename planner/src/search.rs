@@ -430,7 +430,7 @@ fn lacam(
     progress: &mut dyn FnMut(&Progress),
 ) -> (Plan, SearchStats) {
     let t0 = Instant::now();
-    let share = LACAM_RUN_BASE + LACAM_RUN_PER_CELL * crate::hash::changeable(scenario).len() as u64;
+    let share = LACAM_RUN_BASE + LACAM_RUN_PER_CELL * crate::hash::changeable(scenario, start).len() as u64;
     let lower_bound = bound.unwrap_or_else(|| {
         crate::heuristic::start_bound_within(scenario, start, params.weights, params.memory / 2).unwrap_or(0)
     });

@@ -3,6 +3,10 @@
 //! Each robot gets its own candidate actions, pruned by the rules that need
 //! only its own pose (an attach only into an assembly cell, a detach only of
 //! a disassembly voxel, tangent directions in the plane, inside the bounds).
+//! Where a failed robot that must be dealt with has no pose beside it, a
+//! carrier may also attach into a cell that gives it one (a scaffold,
+//! [`trellis_core::foothold`]), and a voxel of neither shape may be
+//! detached once it is no failed robot's last foothold.
 //! The joint steps are then enumerated depth-first, robot by robot, with the
 //! pairwise rules (distinct body cells, no swaps, one action per voxel)
 //! checked as each robot is added, so the full product is never built; the
@@ -16,6 +20,7 @@ use crate::dead_end::DeadEnds;
 use crate::reach::{self, Goal, Reach};
 use smallvec::SmallVec;
 use std::rc::Rc;
+use trellis_core::foothold::{must_be_dealt_with, scaffolds_needed, serves};
 use trellis_core::{Action, Cell, Configuration, RobotAction, Rules, Scenario, Stepper};
 
 /// Above this many joint combinations, bounded mode prunes per robot.
@@ -138,6 +143,23 @@ impl<'a> Expander<'a> {
         self.scenario.target.contains(c) && !self.scenario.initial.contains(c)
     }
 
+    /// Whether a voxel at `c` would be a scaffold: in neither shape. Such a
+    /// voxel stands only where a failed robot needed a foothold (an attach
+    /// goes into a cell of neither shape only then).
+    fn is_scaffold(&self, c: Cell) -> bool {
+        !self.scenario.target.contains(c) && !self.scenario.initial.contains(c)
+    }
+
+    /// Whether voxel `c` is the last foothold beside a failed robot of
+    /// `cfg` that must be dealt with ([`trellis_core::foothold::serves`]):
+    /// it is not taken away before that robot is.
+    fn serves(&self, cfg: &Configuration, c: Cell) -> bool {
+        let l = &cfg.lattice;
+        let known = |x: Cell| Some(l.contains(x));
+        let dealt_with = |o: &&trellis_core::Robot| must_be_dealt_with(self.scenario, |x| l.contains(x), o);
+        cfg.robots().iter().filter(dealt_with).any(|o| serves(&known, self.rules.plane, o.pose, c))
+    }
+
     /// The candidate actions of robot number `i`, pruned by its own rules,
     /// into `out` (cleared first).
     pub fn candidates(&self, cfg: &Configuration, i: usize, out: &mut Vec<Action>) {
@@ -151,6 +173,10 @@ impl<'a> Expander<'a> {
         let l = &cfg.lattice;
         let n = r.pose.normal;
         let bounds = l.bounds();
+        // Scaffolds only where a failed robot is in the way and out of
+        // reach: with none failed, nothing is computed.
+        let any_failed = robots.iter().any(|o| o.failed);
+        let scaffolds = if r.carrying && any_failed { scaffolds_needed(self.scenario, cfg) } else { Vec::new() };
         for d in n.tangents() {
             if self.rules.plane.is_some_and(|p| !p.contains(d)) {
                 continue;
@@ -162,10 +188,11 @@ impl<'a> Expander<'a> {
             let lift_free = !l.contains(c.step(n));
             let ok_d = self.allowed.as_ref().is_none_or(|a| a.0.contains(&c));
             let ok_a = self.allowed.as_ref().is_none_or(|a| a.1.contains(&c));
-            if !r.carrying && lift_free && l.contains(c) && self.is_disassembly(c) && ok_d {
+            let scaffold = |c| self.is_scaffold(c) && !self.serves(cfg, c);
+            if !r.carrying && lift_free && l.contains(c) && (self.is_disassembly(c) && ok_d || scaffold(c)) {
                 out.push(Action::Detach(d));
             }
-            if r.carrying && lift_free && !l.contains(c) && self.is_assembly(c) && ok_a {
+            if r.carrying && lift_free && !l.contains(c) && (self.is_assembly(c) && ok_a || scaffolds.contains(&c)) {
                 out.push(Action::Attach(d));
             }
         }

@@ -128,7 +128,7 @@ fn matching_heuristic_is_zero_exactly_at_the_goal_and_hash_is_stable_under_repla
     let s = bundled("test2-rotation-2robots-3dof.toml");
     let steps = bounded_plan(&s);
     let zob = Zobrist::new(&s.initial);
-    let table = DistTable::new(&s);
+    let table = DistTable::new(&s, &s.configuration());
     let changeable: Vec<Cell> = table.d_cells.iter().chain(&table.a_cells).copied().collect();
     let mut h =
         Heuristic::new(HeuristicKind::Matching, table, Default::default(), Reach::new(s.rules().plane, 1 << 24));
@@ -218,7 +218,7 @@ fn exact_mode_out_of_memory_says_how_far_it_proved() {
     let s = bundled("test2-rotation-2robots-3dof.toml");
     let params = SearchParams { mode: Mode::Exact, memory: 12 << 20, ..Default::default() };
     let start = {
-        let table = DistTable::new(&s);
+        let table = DistTable::new(&s, &s.configuration());
         let zob = Zobrist::new(&s.initial);
         let changeable: Vec<Cell> = table.d_cells.iter().chain(&table.a_cells).copied().collect();
         let lh = zob.lattice_hash(&s.initial, &changeable);
@@ -357,7 +357,7 @@ fn with_a_failed_robot_on_the_work_the_exact_search_clears_it_and_its_bound_stay
         assert!(stats.proven_optimal, "{what}");
         assert!(stats.lower_bound <= optimum, "{what}: bound {} above the optimum {optimum}", stats.lower_bound);
         // Every state on the optimal plan: the bound never exceeds what is left.
-        let table = DistTable::new(&s);
+        let table = DistTable::new(&s, &start);
         let mut lb =
             Heuristic::new(HeuristicKind::LowerBound, table, Default::default(), Reach::new(s.rules().plane, 0));
         let changeable: Vec<Cell> = s
@@ -379,6 +379,56 @@ fn with_a_failed_robot_on_the_work_the_exact_search_clears_it_and_its_bound_stay
         let cleared = plan.steps.iter().flatten().any(|a| a.action == trellis_core::Action::Clear(0));
         assert!(cleared && cfg.robot(0).is_none(), "{what}: the failed robot was cleared");
     }
+}
+
+/// The bound's check along a plan from `start`: at each state it is at
+/// most the steps left.
+fn bound_holds_along(s: &Scenario, start: &Configuration, plan: &Plan, what: &str) {
+    let table = DistTable::new(s, start);
+    let mut lb = Heuristic::new(HeuristicKind::LowerBound, table, Default::default(), Reach::new(s.rules().plane, 0));
+    let changeable = trellis_planner::hash::changeable(s, start);
+    let zob = Zobrist::new(&start.lattice);
+    let mut cfg = start.clone();
+    let mut stepper = Stepper::new();
+    for (k, step) in plan.steps.iter().enumerate() {
+        let left = (plan.steps.len() - k) as i64;
+        let lh = zob.lattice_hash(&cfg.lattice, &changeable);
+        assert!(lb.lower_bound(&cfg, lh) <= left, "{what}: at step {k} the bound exceeds the {left} steps left");
+        stepper.apply(&mut cfg, &s.rules(), step, &[]).unwrap();
+    }
+    assert!(cfg.is_complete(&s.target), "{what}");
+}
+
+#[test]
+fn a_failed_robot_on_the_tip_of_a_row_is_cleared_from_a_scaffold_in_an_optimal_plan() {
+    // A row x = 0..=3 to become x = 1..=5; robot 0 fails on the tip of the
+    // row, x = 0 (to remove), facing -x: no pose has its body beside robot
+    // 0's. Robot 1 carries the voxel for x = 5.
+    let src = "name = \"tip\"\nbounds = { min = [-2, -2, -1], max = [6, 2, 1] }\n\
+               [initial]\nbox = { min = [0, 0, 0], max = [3, 0, 0] }\n\
+               [target]\nbox = { min = [1, 0, 0], max = [5, 0, 0] }\n\
+               [[robots]]\nid = 0\nfoot = [0, 0, 0]\nnormal = \"-x\"\n\
+               [[robots]]\nid = 1\nfoot = [2, 0, 0]\nnormal = \"+z\"\ncarrying = true\n";
+    let s = Scenario::from_toml(src, "tip").unwrap();
+    let mut start = s.configuration();
+    start.robots_mut()[0].failed = true;
+    assert!(!trellis_core::foothold::scaffolds_needed(&s, &start).is_empty(), "robot 0 is out of reach");
+    let optimum =
+        brute_force_from(&s, &start, 2_000_000).expect("brute force in reach").expect("a plan with a scaffold exists");
+    let params = SearchParams { mode: Mode::Exact, ..Default::default() };
+    let (plan, stats) = search(&s, &start, &params, &mut |_| {}).unwrap();
+    assert_eq!(plan.steps.len() as u64, optimum);
+    assert!(stats.proven_optimal && stats.lower_bound <= optimum, "bound {} optimum {optimum}", stats.lower_bound);
+    bound_holds_along(&s, &start, &plan, "tip");
+    let mut cfg = start.clone();
+    let mut stepper = Stepper::new();
+    let mut scaffold_up = false;
+    for step in &plan.steps {
+        stepper.apply(&mut cfg, &s.rules(), step, &[]).unwrap();
+        scaffold_up |= cfg.lattice.iter().any(|c| !s.initial.contains(c) && !s.target.contains(c));
+    }
+    assert!(scaffold_up, "the plan stands a voxel in neither shape for a while");
+    assert!(plan.steps.iter().flatten().any(|a| a.action == trellis_core::Action::Clear(0)));
 }
 
 #[test]

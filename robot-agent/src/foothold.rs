@@ -20,23 +20,9 @@
 
 use crate::front::Front;
 use trellis_compiler::GradientMap;
-use trellis_core::exposure::blocks_work;
-use trellis_core::{Bounds, Cell, Dir, Lattice, Plane, Pose, Robot};
-
-/// Whether no robot could have its body next to the body of a robot in
-/// pose `p`: every cell beside the body is a voxel, or beside no voxel a
-/// robot could stand on, in the plane's directions, as far as `filled`
-/// knows (`None`: unknown, which counts as a foothold).
-pub fn beyond_reach(filled: &dyn Fn(Cell) -> Option<bool>, plane: Option<Plane>, p: Pose) -> bool {
-    let b = p.body();
-    !b.neighbours().filter(|&c| filled(c) != Some(true)).any(|c| {
-        Dir::ALL
-            .into_iter()
-            .filter(|m| plane.is_none_or(|pl| pl.contains(*m)))
-            .map(|m| c.step(m.opposite()))
-            .any(|foot| foot != p.foot && filled(foot) != Some(false))
-    })
-}
+pub use trellis_core::foothold::beyond_reach;
+use trellis_core::foothold::{scaffold_cells, serves};
+use trellis_core::{Bounds, Cell, Lattice, Plane, Pose, Robot};
 
 /// [`beyond_reach`] over a view: the lattice `l` as far as `seen` shows it.
 pub fn out_of_reach(l: &Lattice, seen: Bounds, plane: Option<Plane>, p: Pose) -> bool {
@@ -46,7 +32,7 @@ pub fn out_of_reach(l: &Lattice, seen: Bounds, plane: Option<Plane>, p: Pose) ->
 /// Whether failed robot `o` must be dealt with before the work is done: it
 /// holds a voxel, or it blocks work ([`blocks_work`]).
 pub fn must_be_dealt_with(map: &GradientMap, l: &Lattice, o: &Robot) -> bool {
-    o.failed && (o.carrying || blocks_work(map, |c| l.contains(c), o.pose))
+    trellis_core::foothold::must_be_dealt_with(map, |c| l.contains(c), o)
 }
 
 /// The work failed robots beyond reach keep from being done (the voxel one
@@ -163,19 +149,9 @@ impl Scene<'_> {
     /// connected), in no robot's body. Sorted.
     pub fn scaffolds_for(&self, o: &Robot) -> Vec<Cell> {
         let map = self.map;
-        let in_plane = |d: &Dir| map.plane.is_none_or(|p| p.contains(*d));
         let free =
             |c: Cell| self.seen.contains(c) && map.bounds.contains(c) && !self.l.contains(c) && !self.occupied(c);
-        let mut cells: Vec<Cell> = o
-            .body()
-            .neighbours()
-            .filter(|&b| free(b))
-            .flat_map(|b| Dir::ALL.into_iter().filter(in_plane).map(move |m| b.step(m.opposite())))
-            .filter(|&s| s != o.body() && free(s) && s.neighbours().any(|x| self.l.contains(x)))
-            .collect();
-        cells.sort_unstable();
-        cells.dedup();
-        cells
+        scaffold_cells(o.body(), map.plane, &free, &|x| self.l.contains(x))
     }
 
     /// The scaffold a carrying robot at `from` makes for: of the cells of
@@ -231,11 +207,9 @@ impl Scene<'_> {
     /// view that must be dealt with: without it, that robot would be out
     /// of reach. Such a voxel stays until the robot is dealt with.
     pub fn serves(&self, c: Cell) -> bool {
-        let near = |o: &&Robot| (o.body() - c).manhattan() <= 2;
-        self.robots.iter().filter(near).filter(|o| must_be_dealt_with(self.map, self.l, o)).any(|o| {
-            let without = |x: Cell| if x == c { Some(false) } else { self.known(x) };
-            !self.beyond_reach(o.pose) && beyond_reach(&without, self.map.plane, o.pose)
-        })
+        let known = |x: Cell| self.known(x);
+        let dealt_with = |o: &&Robot| must_be_dealt_with(self.map, self.l, o);
+        self.robots.iter().filter(dealt_with).any(|o| serves(&known, self.map.plane, o.pose, c))
     }
 
     /// The work failed robots in view that are out of reach keep
@@ -248,6 +222,7 @@ impl Scene<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use trellis_core::Dir;
 
     #[test]
     fn the_outer_face_of_a_lone_protrusion_is_out_of_reach_and_the_faces_beside_it_are_not() {

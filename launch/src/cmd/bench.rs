@@ -246,7 +246,14 @@ fn bench_planner(a: &BenchPlanner) -> anyhow::Result<ExitCode> {
             time_limit: Some(Duration::from_secs_f64(a.time_limit)),
             ..SearchParams::default()
         };
-        let params = ExecParams { search, failures: Default::default(), seed: 0, window: None, max_steps: 100_000 };
+        let params = ExecParams {
+            search,
+            failures: Default::default(),
+            kills: Vec::new(),
+            seed: 0,
+            window: None,
+            max_steps: 100_000,
+        };
         let t0 = Instant::now();
         let r = execute(s, &params, &mut |_| {});
         let wall = t0.elapsed().as_secs_f64();

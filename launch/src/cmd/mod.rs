@@ -15,6 +15,16 @@ pub mod view;
 use crate::cli::ScenarioArgs;
 use trellis_core::Scenario;
 
+/// The `--kill ID@STEP` list as (robot, step) pairs, each robot one of `s`'s.
+pub fn kills(s: &Scenario, kill: &[run::KillAt]) -> anyhow::Result<Vec<(u32, u64)>> {
+    kill.iter()
+        .map(|k| match s.robots.iter().any(|r| r.id == k.robot) {
+            true => Ok((k.robot, k.step)),
+            false => anyhow::bail!("--kill {}@{}: the scenario has no robot {}", k.robot, k.step, k.robot),
+        })
+        .collect()
+}
+
 /// Loads the scenario of `a`, applying `--robots` and `--placement-seed`.
 pub fn load_scenario(a: &ScenarioArgs) -> anyhow::Result<Scenario> {
     Ok(a.load()?)

@@ -30,7 +30,9 @@ pub fn run(a: &PlanCmd) -> anyhow::Result<ExitCode> {
         refine: !a.no_refine,
         refine_runs: a.refine_runs,
     };
-    let params = ExecParams { search, failures: a.failures, seed: a.seed, window: a.window, max_steps: a.max_steps };
+    let kills = super::kills(&s, &a.kill)?;
+    let params =
+        ExecParams { search, failures: a.failures, kills, seed: a.seed, window: a.window, max_steps: a.max_steps };
     let t0 = Instant::now();
     let pb = super::spinner(a.quiet);
     let quiet = a.quiet;
@@ -53,9 +55,12 @@ pub fn run(a: &PlanCmd) -> anyhow::Result<ExitCode> {
     summary.wall_ms = t0.elapsed().as_millis() as u64;
     let output = super::trace_path(a.output.as_deref(), &s, "plan");
     trellis_core::trace::create_parent(&output)?;
-    let header_params = serde_json::json!({
+    let mut header_params = serde_json::json!({
         "search": params.search, "failures": params.failures, "window": params.window,
     });
+    if !params.kills.is_empty() {
+        header_params["kills"] = serde_json::json!(params.kills);
+    }
     let header = Header::new(s.to_file(), "astar", header_params, a.seed);
     let mut trace = TraceFile::create(&output, &header).with_context(|| output.display().to_string())?;
     for r in &exec.records {

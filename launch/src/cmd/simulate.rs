@@ -15,12 +15,7 @@ pub fn run(a: &SimulateCmd) -> anyhow::Result<ExitCode> {
     let compile_ms = t0.elapsed().as_millis();
     let mut p = a.sim.params();
     p.check().map_err(|e| anyhow::anyhow!(e))?;
-    for k in &a.kill {
-        if s.robots.iter().all(|r| r.id != k.robot) {
-            anyhow::bail!("--kill {}@{}: the scenario has no robot {}", k.robot, k.step, k.robot);
-        }
-        p.kills.push((k.robot, k.step));
-    }
+    p.kills = super::kills(&s, &a.kill)?;
     let p = &p;
     let output = super::trace_path(a.output.as_deref(), &s, "simulate");
     trellis_core::trace::create_parent(&output)?;

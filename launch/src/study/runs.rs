@@ -184,7 +184,8 @@ pub fn execute_run(spec: &RunSpec, root: &Path, budget: &Budget) -> Row {
                 time_limit: Some(Duration::from_secs_f64(budget.plan_time_limit)),
                 ..SearchParams::default()
             };
-            let params = ExecParams { search, failures, seed: spec.seed, window: None, max_steps: 100_000 };
+            let params =
+                ExecParams { search, failures, kills: Vec::new(), seed: spec.seed, window: None, max_steps: 100_000 };
             match execute(&s, &params, &mut |_| {}) {
                 Ok(x) => row.record(&x.summary, x.stopped),
                 Err(e) => row.note = format!("no plan: {e}"),
