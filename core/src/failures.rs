@@ -120,6 +120,14 @@ pub fn infeasibility(s: &Scenario, cfg: &Configuration) -> Option<String> {
     if live.is_empty() {
         return Some("infeasible: no live robot is left".into());
     }
+    if live.iter().all(|r| walled_in(s, cfg, r)) {
+        let ids: Vec<String> = live.iter().map(|r| r.id.to_string()).collect();
+        return Some(format!(
+            "infeasible: no live robot can ever act again: robot(s) {} walled in by failed robots and the bounds, \
+             with no voxel to lift, no cell to fill and no failed robot to clear",
+            ids.join(", ")
+        ));
+    }
     let filled = |c| cfg.lattice.contains(c);
     cfg.robots().iter().filter(|r| r.failed && (r.carrying || blocks_work(s, filled, r.pose))).find_map(|r| {
         let needs = match (r.carrying, hazard(s, &cfg.lattice, r.pose)) {
@@ -142,6 +150,33 @@ pub fn infeasibility(s: &Scenario, cfg: &Configuration) -> Option<String> {
             })
         }
     })
+}
+
+/// Whether live robot `r` has no action whose precondition holds
+/// (docs/model.md): every move ends with its body outside the bounds or in
+/// a failed robot's body cell, and it can neither lift, fill, hand over,
+/// take nor clear. A move into a live robot's body counts as possible
+/// (that robot may leave in the same step). When every live robot is so,
+/// no step can change anything again: failed robots never move, and only
+/// live ones act.
+fn walled_in(s: &Scenario, cfg: &Configuration, r: &crate::Robot) -> bool {
+    let l = &cfg.lattice;
+    let bodies = |c: crate::Cell, failed: bool| cfg.robots().iter().any(|o| o.failed == failed && o.body() == c);
+    let any_body = |c: crate::Cell| cfg.robots().iter().any(|o| o.body() == c);
+    let beside = |pred: &dyn Fn(&crate::Robot) -> bool| {
+        cfg.robots().iter().any(|o| o.id != r.id && pred(o) && o.body().is_adjacent(r.body()))
+    };
+    let n = r.pose.normal;
+    let acts = n.tangents().into_iter().filter(|&d| s.plane.is_none_or(|p| p.contains(d))).any(|d| {
+        let body = r.pose.moved(d, l).0.body();
+        let moves = s.bounds.contains(body) && !bodies(body, true);
+        let (c, lift) = (r.pose.foot.step(d), r.pose.foot.step(d).step(n));
+        let lifts = !r.carrying && l.contains(c) && !l.contains(lift);
+        let fills = r.carrying && s.bounds.contains(c) && !l.contains(c) && !l.contains(lift) && !any_body(c);
+        moves || lifts || fills
+    });
+    let hands = if r.carrying { beside(&|o| !o.failed && !o.carrying) } else { beside(&|o| o.failed) };
+    !acts && !hands
 }
 
 /// The most free cells a pocket around a failed robot may have for
@@ -243,6 +278,35 @@ mod infeasibility_tests {
         open.target.remove(crate::Cell::new(1, 1, 2));
         open.target.insert(crate::Cell::new(1, 1, 3));
         assert_eq!(infeasibility(&open, &cfg), None);
+    }
+
+    #[test]
+    fn a_carrier_walled_in_by_failed_robots_with_nowhere_to_put_its_voxel_ends_a_run() {
+        // A row x = 0..=6 shifted by one; robot 1 carries on its middle,
+        // between failed robots on the row (bodies beside its own) and on
+        // both sides of it (in the cells its convex moves and attaches need).
+        let robots = [(0, "[2, 0, 0]", "+z"), (1, "[3, 0, 0]", "+z"), (2, "[4, 0, 0]", "+z"), (3, "[3, 0, 0]", "+y")];
+        let mut src = "name = \"walled\"\n[initial]\nbox = { min = [0, 0, 0], max = [6, 0, 0] }\n\
+                       [target]\nbox = { min = [1, 0, 0], max = [8, 0, 0] }\n"
+            .to_string();
+        for (id, foot, normal) in robots.into_iter().chain([(4, "[3, 0, 0]", "-y")]) {
+            let carrying = if id == 1 { "carrying = true\n" } else { "" };
+            src += &format!("[[robots]]\nid = {id}\nfoot = {foot}\nnormal = \"{normal}\"\n{carrying}");
+        }
+        let s = Scenario::from_toml(&src, "walled").expect("a valid scenario");
+        let mut cfg = s.configuration();
+        for i in [0, 2, 3, 4] {
+            cfg.robots_mut()[i].failed = true;
+        }
+        let why = infeasibility(&s, &cfg).expect("robot 1 can do nothing, ever");
+        assert!(why.contains("no live robot can ever act again: robot(s) 1 walled in"), "{why}");
+        // Empty-handed, it clears robot 0 or 2 (their bodies are beside its own).
+        cfg.robots_mut()[1].carrying = false;
+        assert_eq!(infeasibility(&s, &cfg), None);
+        // Carrying, with robot 3 gone, it can put its voxel down beside the row.
+        cfg.robots_mut()[1].carrying = true;
+        cfg.retain_robots(|r| r.id != 3);
+        assert_eq!(infeasibility(&s, &cfg), None);
     }
 
     #[test]
