@@ -35,7 +35,7 @@ pub struct SimArgs {
 }
 
 impl SimArgs {
-    /// The run's parameters (no kills: those are options of their own).
+    /// The run's parameters (no kills or liars: those are options of their own).
     pub fn params(&self) -> SimParams {
         SimParams {
             seed: self.seed,
@@ -46,6 +46,7 @@ impl SimArgs {
             information: self.information,
             comm_radius: self.comm_radius,
             kills: Vec::new(),
+            liars: Vec::new(),
         }
     }
 

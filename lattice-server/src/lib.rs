@@ -33,4 +33,4 @@ pub mod roster;
 pub mod sim;
 
 pub use authority::Authority;
-pub use sim::{simulate, GossipStats, SimOutcome, SimParams};
+pub use sim::{simulate, GossipStats, SimOutcome, SimParams, Suspicion};

@@ -4,6 +4,7 @@
 use crate::authority::Authority;
 use trellis_compiler::GradientMap;
 use trellis_core::{Action, FailureRates, RobotAction, RobotId, Scenario, StepRecord, Summary};
+use trellis_robot_agent::liar::{self, Liar};
 use trellis_robot_agent::{policy, Information, Mind, Proposal, WorkList};
 use trellis_wire::{Digest, ViewMsg};
 
@@ -45,6 +46,9 @@ pub struct SimParams {
     /// processes (`trellis simulate --kill`; a process run kills for real):
     /// the robot says nothing in that step's round 1, and fails in it.
     pub kills: Vec<(RobotId, u64)>,
+    /// Robots whose digests lie ([`trellis_robot_agent::liar`]); their
+    /// moves stay honest.
+    pub liars: Vec<Liar>,
 }
 
 impl Default for SimParams {
@@ -58,6 +62,7 @@ impl Default for SimParams {
             information: Information::Gossip,
             comm_radius: DEFAULT_COMM_RADIUS,
             kills: Vec::new(),
+            liars: Vec::new(),
         }
     }
 }
@@ -92,6 +97,39 @@ pub struct SimOutcome {
     pub failed: usize,
     /// What the robots said to each other.
     pub gossip: GossipStats,
+    /// Who was caught lying, by the robots on the structure at the end.
+    pub suspicion: Suspicion,
+}
+
+/// What the robots found of each other's word.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Suspicion {
+    /// Per robot: its facts that others' sensing found false, and digests
+    /// of it refused, summed over the robots.
+    pub contradicted: std::collections::BTreeMap<RobotId, u64>,
+    /// Per robot: how many robots suspect it.
+    pub suspected_by: std::collections::BTreeMap<RobotId, u32>,
+}
+
+impl Suspicion {
+    /// What `minds` found.
+    fn of(minds: &[Mind]) -> Self {
+        let mut s = Suspicion::default();
+        for b in minds.iter().map(|m| m.belief()) {
+            for (&o, &n) in b.contradicted() {
+                *s.contradicted.entry(o).or_default() += n as u64;
+            }
+            for &o in b.suspects() {
+                *s.suspected_by.entry(o).or_default() += 1;
+            }
+        }
+        s
+    }
+
+    /// The suspects: robots that at least two robots caught lying.
+    pub fn suspects(&self) -> Vec<RobotId> {
+        self.suspected_by.iter().filter(|(_, &n)| n >= 2).map(|(&o, _)| o).collect()
+    }
 }
 
 /// The digests of a run and the searches of the robots' own guides.
@@ -151,8 +189,15 @@ pub fn simulate(
             break;
         }
         let msgs = auth.views();
-        let said: Vec<(Proposal, Digest)> =
+        let mut said: Vec<(Proposal, Digest)> =
             crate::parallel::zip_map(&msgs, &mut minds, |m, mind| mind.propose(m, map, &work));
+        // A liar lies whenever it may speak (as `Mind::propose` decides).
+        let speaks = |m: &ViewMsg| m.comm_radius > 0 && !m.hears.is_empty() && !m.view.me.failed;
+        for (m, s) in msgs.iter().zip(&mut said).filter(|(m, _)| speaks(m)) {
+            if let Some(l) = p.liars.iter().find(|l| l.robot == m.view.me.id) {
+                s.1 = liar::lie(l.lie, &m.view, map, &work);
+            }
+        }
         // A robot killed at this step is an agent gone when its view came:
         // it says nothing in round 1, so no neighbour hears its intent or
         // its digest (as in a process run).
@@ -213,7 +258,8 @@ pub fn simulate(
     }
     gossip.searches = searches + minds.iter().map(|m| m.search_work().0).sum::<u64>();
     gossip.faces = faces + minds.iter().map(|m| m.search_work().1).sum::<u64>();
-    SimOutcome { records, summary: auth.metrics().summary(0), stopped, failed: auth.failed(), gossip }
+    let suspicion = Suspicion::of(&minds);
+    SimOutcome { records, summary: auth.metrics().summary(0), stopped, failed: auth.failed(), gossip, suspicion }
 }
 
 /// Round 1's digests to the robots that hear them, as an agent hears them:

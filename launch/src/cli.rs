@@ -191,6 +191,11 @@ pub struct SimulateCmd {
     /// `trellis run --kill` kills their agents).
     #[arg(long, value_name = "ID@STEP", value_delimiter = ',')]
     pub kill: Vec<crate::cmd::run::KillAt>,
+    /// Robots whose digests lie, ID:MODE, comma-separated; MODE is done
+    /// (work claimed done), phantom (failed robots of no run), neighbours
+    /// (live neighbours claimed failed) or all. Their moves stay honest.
+    #[arg(long, value_name = "ID:MODE", value_delimiter = ',')]
+    pub liars: Vec<trellis_robot_agent::liar::Liar>,
     /// The compiler's ordering: frontier, skeleton, frep, safe or auto.
     #[arg(long, default_value = "auto")]
     pub ordering: trellis_compiler::Ordering,

@@ -8,13 +8,22 @@
 //! relayed hop by hop. The front of the order ([`Belief::front`]) is the
 //! oracle's rule applied to the belief: the lowest ranks believed left,
 //! and a window of the first `window` items believed still to do.
+//!
+//! What it is told is weighed by who said it (docs/security.md, "Robots
+//! that lie"). Each fact keeps its originator. When the robot's own
+//! sensing finds a fact false, its originator's word is counted against
+//! it; after [`SUSPECT_AFTER`] such, the robot suspects it: everything it
+//! believes on that robot's word alone is undone, it takes in nothing more
+//! from it or with its name, and it accuses it in its digests. A robot
+//! that [`BLOCK_AFTER`] distinct neighbours accuse is taken as suspect too
+//! (each accusation comes from its sender, whose seal the message bears).
 
 use crate::worklist::WorkList;
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use trellis_compiler::map::NO_RANK;
 use trellis_compiler::GradientMap;
 use trellis_core::{Cell, Lattice, RobotId};
-use trellis_wire::gossip::{Digest, FailedFact, Stranded, MAX_DONE, MAX_FAILED};
+use trellis_wire::gossip::{Claim, Digest, FailedFact, Stranded, MAX_ACCUSED, MAX_DONE, MAX_FAILED};
 use trellis_wire::view::View;
 use trellis_wire::Front;
 
@@ -29,6 +38,24 @@ pub const OUTBOX: usize = 512;
 /// robot knows: work done out of order can leave work in the window that
 /// only work past it frees).
 pub const WIDEN_AFTER: u64 = 500;
+
+/// Facts of one originator that the robot's own sensing must find false
+/// before it suspects that originator. More than one: an honest robot's
+/// claim can be overtaken (a voxel taken away is put back as a scaffold,
+/// a cell filled is borrowed), and so can the work an honest claim
+/// implies when failures made robots work out of order.
+pub const SUSPECT_AFTER: u32 = 2;
+
+/// Distinct neighbours whose accusations make a robot a suspect: two, so
+/// that one liar cannot silence an honest robot by accusing it.
+pub const BLOCK_AFTER: usize = 2;
+
+/// The most claims of one originator a digest carries while claims of
+/// others wait: one robot cannot crowd the rest out of the digests.
+pub const QUOTA: usize = MAX_DONE / 2;
+
+/// Stands for "no one" as an originator (work not believed done).
+const NOBODY: RobotId = RobotId::MAX;
 
 /// A fact waiting in the outbox: failed robots first, then cells by rank.
 #[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Debug)]
@@ -63,11 +90,22 @@ pub struct Belief {
     rebuilt: bool,
     /// The step of the last new fact.
     last_news: u64,
+    /// The robot whose belief this is.
+    me: RobotId,
+    /// Per kind, per item: on whose word it is believed done ([`NOBODY`]
+    /// when it is not; `me` when sensed).
+    origin: [Vec<RobotId>; 2],
+    /// Per originator: its facts that this robot's sensing found false.
+    contradicted: BTreeMap<RobotId, u32>,
+    /// The robots this robot caught lying ([`SUSPECT_AFTER`]).
+    suspects: BTreeSet<RobotId>,
+    /// Per accused robot: the neighbours that accused it.
+    accusers: BTreeMap<RobotId, BTreeSet<RobotId>>,
 }
 
 impl Belief {
-    /// The belief of a robot that knows only `map`.
-    pub fn new(map: &GradientMap, work: &WorkList) -> Self {
+    /// The belief of robot `me` that knows only `map`.
+    pub fn new(me: RobotId, map: &GradientMap, work: &WorkList) -> Self {
         let (adds, removes) = work.len();
         let mut b = Belief {
             lattice: work.start().clone(),
@@ -81,6 +119,11 @@ impl Belief {
             changed: Vec::new(),
             rebuilt: false,
             last_news: 0,
+            me,
+            origin: [vec![NOBODY; adds], vec![NOBODY; removes]],
+            contradicted: BTreeMap::new(),
+            suspects: BTreeSet::new(),
+            accusers: BTreeMap::new(),
         };
         b.rebuild(work);
         b
@@ -124,22 +167,33 @@ impl Belief {
             .map(|(_, i)| i.1)
     }
 
-    /// Marks what `view` shows: work found done (or, against every rule of
-    /// the policy, found undone: sensing wins), failed robots and the ones
-    /// cleared. Returns whether anything was new.
+    /// Marks what `view` shows: work found done (or found undone: sensing
+    /// wins, and the fact's originator is counted against), failed robots
+    /// and the ones cleared, and robots believed failed seen alive. What it
+    /// sees it knows on its own word. Returns whether anything was new.
     pub fn sense(&mut self, view: &View, work: &WorkList) -> bool {
         let l = view.lattice();
         let mut news = false;
         for c in view.window().cells() {
-            let Some((removal, _)) = work.place(c) else { continue };
+            let Some((removal, i)) = work.place(c) else { continue };
             let filled = l.contains(c);
+            let (k, i) = (removal as usize, i as usize);
             if self.lattice.contains(c) != filled {
-                news |= if filled != removal { self.learn_done(work, c) } else { self.undo(work, c) };
+                news |= if filled != removal { self.learn_done(work, c, self.me) } else { self.undo(work, c) };
+            } else if self.done[k][i] {
+                self.origin[k][i] = self.me;
             }
         }
         for r in view.robots.iter().filter(|r| r.failed) {
             let state = if r.carrying { Stranded::Holding } else { Stranded::Empty };
-            news |= self.learn_failed(FailedFact { id: r.id, pose: r.pose, state });
+            news |= self.learn_failed(FailedFact { id: r.id, pose: r.pose, state, origin: self.me });
+        }
+        let alive: Vec<RobotId> = view.robots.iter().chain([&view.me]).filter(|r| !r.failed).map(|r| r.id).collect();
+        for f in self.failed.iter().filter(|f| alive.contains(&f.id)).copied().collect::<Vec<_>>() {
+            self.failed.retain(|k| k.id != f.id);
+            self.changed.push(f.pose.body());
+            self.contradict(work, f.origin);
+            news = true;
         }
         let seen = view.window();
         let gone: Vec<FailedFact> = self
@@ -158,14 +212,30 @@ impl Belief {
         news
     }
 
-    /// Takes in a neighbour's digest (checked with [`Digest::check`]) at
-    /// step `t`. Returns whether anything was new.
-    pub fn absorb(&mut self, d: &Digest, work: &WorkList, t: u64) -> bool {
-        let mut news = false;
-        for &c in &d.done {
-            news |= self.learn_done(work, c);
+    /// Takes in the digest of neighbour `from` (checked with
+    /// [`Digest::check`]) at step `t`: its accusations, and its facts but
+    /// those of suspects (and all of a suspect's). Returns whether anything
+    /// was new.
+    pub fn absorb(&mut self, d: &Digest, from: RobotId, work: &WorkList, t: u64) -> bool {
+        let me = self.me;
+        for &a in d.accused.iter().filter(|&&a| a != me && a != from) {
+            let before = self.is_suspect(a);
+            self.accusers.entry(a).or_default().insert(from);
+            if !before && self.is_suspect(a) {
+                self.drop_word_of(work, a);
+            }
         }
-        for &f in &d.failed {
+        if self.is_suspect(from) {
+            return false;
+        }
+        let mut news = false;
+        // What others say the robot saw, it knows better.
+        let claims: Vec<Claim> = d.done.iter().filter(|c| self.takes_word_of(c.origin)).copied().collect();
+        let failed: Vec<FailedFact> = d.failed.iter().filter(|f| self.takes_word_of(f.origin)).copied().collect();
+        for c in claims {
+            news |= self.learn_done(work, c.cell, c.origin);
+        }
+        for f in failed {
             news |= self.learn_failed(f);
         }
         if news {
@@ -175,21 +245,65 @@ impl Belief {
     }
 
     /// The next digest: the lowest-ranked news in the outbox, failed robots
-    /// first, within the caps; what is sent leaves the outbox.
+    /// first, within the caps and at most [`QUOTA`] claims of one
+    /// originator while others wait; what is sent leaves the outbox, and
+    /// what waits stays. It accuses this robot's suspects.
     pub fn digest(&mut self, work: &WorkList) -> Digest {
-        let mut d = Digest::default();
+        let mut d = Digest { accused: self.accused().take(MAX_ACCUSED).collect(), ..Default::default() };
+        let mut waiting = Vec::new();
         while d.done.len() < MAX_DONE && d.failed.len() < MAX_FAILED {
             let Some(n) = self.outbox.pop_first() else { break };
             match n {
                 News::Failed(id) => d.failed.extend(self.failed.iter().find(|f| f.id == id)),
                 News::Done(_, c) => {
-                    if work.place(c).is_some() {
-                        d.done.push(c)
+                    let Some((removal, i)) = work.place(c) else { continue };
+                    let origin = self.origin[removal as usize][i as usize];
+                    if origin == NOBODY {
+                        continue;
+                    }
+                    if d.done.iter().filter(|x| x.origin == origin).count() >= QUOTA {
+                        waiting.push(n);
+                    } else {
+                        d.done.push(Claim { cell: c, origin });
                     }
                 }
             }
         }
+        self.outbox.extend(waiting);
         d
+    }
+
+    /// Facts of each originator that this robot's sensing found false.
+    pub fn contradicted(&self) -> &BTreeMap<RobotId, u32> {
+        &self.contradicted
+    }
+
+    /// Whether robot `o` is a suspect: caught lying by this robot, or
+    /// accused by [`BLOCK_AFTER`] neighbours.
+    pub fn is_suspect(&self, o: RobotId) -> bool {
+        self.suspects.contains(&o) || self.accusers.get(&o).is_some_and(|a| a.len() >= BLOCK_AFTER)
+    }
+
+    /// Whether a fact said to be seen by `o` is taken in: not one said to
+    /// be this robot's (it knows what it saw), nor a suspect's.
+    fn takes_word_of(&self, o: RobotId) -> bool {
+        o != self.me && !self.is_suspect(o)
+    }
+
+    /// Every robot this robot takes for a suspect ([`Belief::is_suspect`]),
+    /// in id order: those it caught, and those its neighbours did. So an
+    /// accusation travels hop by hop, each hop from a sender whose seal the
+    /// message bears, and each needing [`BLOCK_AFTER`] accusers: one liar
+    /// cannot start one against an honest robot.
+    fn accused(&self) -> impl Iterator<Item = RobotId> + '_ {
+        let blocked = self.accusers.iter().filter(|(_, a)| a.len() >= BLOCK_AFTER).map(|(&o, _)| o);
+        let all: BTreeSet<RobotId> = self.suspects.iter().copied().chain(blocked).collect();
+        all.into_iter()
+    }
+
+    /// The robots this robot caught lying.
+    pub fn suspects(&self) -> &BTreeSet<RobotId> {
+        &self.suspects
     }
 
     /// Doubles the window after [`WIDEN_AFTER`] steps without news (at step `t`).
@@ -212,32 +326,33 @@ impl Belief {
         self.outbox.len()
     }
 
-    /// Marks work `c` done, and the work it implies
-    /// ([`WorkList::implied_by`]); only `c` is relayed: a robot that hears
-    /// of it infers the rest itself.
-    fn learn_done(&mut self, work: &WorkList, c: Cell) -> bool {
+    /// Marks work `c` done on the word of `origin`, and the work it
+    /// implies ([`WorkList::implied_by`]) on the same word; only `c` is
+    /// relayed: a robot that hears of it infers the rest itself.
+    fn learn_done(&mut self, work: &WorkList, c: Cell, origin: RobotId) -> bool {
         let Some((removal, i)) = work.place(c) else { return false };
-        if !self.mark_done(work, c) {
+        if !self.mark_done(work, c, origin) {
             return false;
         }
         self.relay(News::Done(work.items(removal)[i as usize].0, c));
         let mut stack: Vec<Cell> = work.implied_by(c).to_vec();
         while let Some(x) = stack.pop() {
-            if self.mark_done(work, x) {
+            if self.mark_done(work, x, origin) {
                 stack.extend_from_slice(work.implied_by(x));
             }
         }
         true
     }
 
-    /// Marks work `c` done; whether that was news.
-    fn mark_done(&mut self, work: &WorkList, c: Cell) -> bool {
+    /// Marks work `c` done on the word of `origin`; whether that was news.
+    fn mark_done(&mut self, work: &WorkList, c: Cell, origin: RobotId) -> bool {
         let Some((removal, i)) = work.place(c) else { return false };
         let (k, i) = (removal as usize, i as usize);
         if self.done[k][i] {
             return false;
         }
         self.done[k][i] = true;
+        self.origin[k][i] = origin;
         if removal {
             self.lattice.remove(c);
         } else {
@@ -255,18 +370,75 @@ impl Belief {
         true
     }
 
-    /// Sensing found work done that the belief had done: taken back, not relayed.
+    /// Sensing found undone work that the belief had done: taken back, not
+    /// relayed, and counted against the word it was believed on.
     fn undo(&mut self, work: &WorkList, c: Cell) -> bool {
         let Some((removal, i)) = work.place(c) else { return false };
+        let origin = self.origin[removal as usize][i as usize];
+        self.unmark(work, c);
+        self.rebuild(work);
+        self.contradict(work, origin);
+        true
+    }
+
+    /// Work `c` believed not done after all.
+    fn unmark(&mut self, work: &WorkList, c: Cell) {
+        let Some((removal, i)) = work.place(c) else { return };
         self.done[removal as usize][i as usize] = false;
+        self.origin[removal as usize][i as usize] = NOBODY;
         if removal {
             self.lattice.insert(c);
         } else {
             self.lattice.remove(c);
         }
         self.changed.push(c);
+    }
+
+    /// Robot `o` sent what no honest robot sends (a digest the check
+    /// refuses): a suspect at once.
+    pub fn caught(&mut self, work: &WorkList, o: RobotId) {
+        let known = self.is_suspect(o);
+        *self.contradicted.entry(o).or_default() += 1;
+        self.suspects.insert(o);
+        if !known {
+            self.drop_word_of(work, o);
+        }
+    }
+
+    /// Sensing found a fact of `origin` false: counted, and past
+    /// [`SUSPECT_AFTER`] its originator is a suspect.
+    fn contradict(&mut self, work: &WorkList, origin: RobotId) {
+        if origin == self.me || origin == NOBODY {
+            return;
+        }
+        let n = self.contradicted.entry(origin).or_default();
+        *n += 1;
+        if *n < SUSPECT_AFTER {
+            return;
+        }
+        let known = self.is_suspect(origin);
+        self.suspects.insert(origin);
+        if !known {
+            self.drop_word_of(work, origin);
+        }
+    }
+
+    /// Everything believed on the word of suspect `o` alone is undone (what
+    /// the robot saw itself it keeps), and nothing of it is relayed.
+    fn drop_word_of(&mut self, work: &WorkList, o: RobotId) {
+        for removal in [false, true] {
+            let k = removal as usize;
+            let theirs: Vec<Cell> =
+                (0..self.done[k].len()).filter(|&i| self.origin[k][i] == o).map(|i| work.items(removal)[i].1).collect();
+            for c in theirs {
+                self.unmark(work, c);
+            }
+        }
+        let dropped: Vec<FailedFact> = self.failed.iter().filter(|f| f.origin == o).copied().collect();
+        self.failed.retain(|f| f.origin != o);
+        self.changed.extend(dropped.iter().map(|f| f.pose.body()));
+        self.outbox.retain(|n| !matches!(n, News::Failed(id) if dropped.iter().any(|f| f.id == *id)));
         self.rebuild(work);
-        true
     }
 
     fn learn_failed(&mut self, f: FailedFact) -> bool {
@@ -274,6 +446,7 @@ impl Belief {
             Some(k) if k.state >= f.state => false,
             Some(k) => {
                 k.state = f.state;
+                k.origin = f.origin;
                 true
             }
             None => {

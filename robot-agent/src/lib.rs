@@ -24,6 +24,7 @@ pub mod escape;
 pub mod foothold;
 pub mod front;
 pub mod information;
+pub mod liar;
 pub mod lossy;
 pub mod memory;
 pub mod mind;

@@ -20,8 +20,9 @@ pub struct Mind {
     rng: ChaCha8Rng,
     belief: Belief,
     guide: OwnGuide,
-    /// The digests heard in the last step, taken in at the next.
-    heard: Vec<Digest>,
+    /// The digests heard in the last step, with their senders, taken in at
+    /// the next.
+    heard: Vec<(RobotId, Digest)>,
 }
 
 impl Mind {
@@ -30,7 +31,7 @@ impl Mind {
         Mind {
             memory: Memory::default(),
             rng: robot_rng(seed, id),
-            belief: Belief::new(map, work),
+            belief: Belief::new(id, map, work),
             guide: OwnGuide::default(),
             heard: Vec::new(),
         }
@@ -56,8 +57,8 @@ impl Mind {
 
     fn own_guidance(&mut self, msg: &ViewMsg, map: &GradientMap, work: &WorkList) -> Guidance {
         let view = &msg.view;
-        for d in std::mem::take(&mut self.heard) {
-            self.belief.absorb(&d, work, view.t);
+        for (from, d) in std::mem::take(&mut self.heard) {
+            self.belief.absorb(&d, from, work, view.t);
         }
         self.belief.sense(view, work);
         self.belief.tick(work, view.t);
@@ -69,8 +70,9 @@ impl Mind {
 
     /// Round 1, heard: the digest of robot `from`, kept for the next step
     /// if `msg` (the robot's message of this step) says it is in range. A
-    /// digest that breaks the caps, names no work of the map or a failed
-    /// robot that is none of the run's is refused, with the reason.
+    /// digest that breaks the caps, names no work of the map or a robot
+    /// that is none of the run's is refused, with the reason, and its
+    /// sender suspected.
     pub fn hear(
         &mut self,
         msg: &ViewMsg,
@@ -83,8 +85,12 @@ impl Mind {
             return Ok(());
         }
         let is_robot = |id| map.robot_ids.binary_search(&id).is_ok();
-        d.check(|c| work.place(c).is_some(), is_robot, &map.bounds).map_err(|e| format!("robot {from}: {e}"))?;
-        self.heard.push(d);
+        if let Err(e) = d.check(|c| work.place(c).is_some(), is_robot, &map.bounds) {
+            // No honest robot sends one: its sender is caught lying.
+            self.belief.caught(work, from);
+            return Err(format!("robot {from}: {e}"));
+        }
+        self.heard.push((from, d));
         Ok(())
     }
 

@@ -146,10 +146,17 @@ mod tests {
             id: u32::MAX - i,
             pose,
             state: trellis_wire::gossip::Stranded::Holding,
+            origin: u32::MAX - i,
         };
         let news = Digest {
-            done: (0..32).map(|i| trellis_core::Cell::new(i, -i, 1 << 20)).collect(),
+            done: (0..32)
+                .map(|i| trellis_wire::gossip::Claim {
+                    cell: trellis_core::Cell::new(i, -i, 1 << 20),
+                    origin: u32::MAX,
+                })
+                .collect(),
             failed: (0..8).map(failed).collect(),
+            accused: vec![u32::MAX; trellis_wire::gossip::MAX_ACCUSED],
         };
         let m =
             trellis_wire::encode(&Round1Msg { t: u64::MAX, robot: u32::MAX, action: trellis_core::Action::Wait, news });

@@ -5,7 +5,7 @@ use rustc_hash::FxHashMap;
 use trellis_compiler::{compile, GradientMap, Ordering};
 use trellis_core::{Cell, Configuration, Scenario};
 use trellis_robot_agent::{Mind, WorkList};
-use trellis_wire::gossip::{Digest, MAX_DIGEST_BYTES, MAX_DONE, MAX_FAILED};
+use trellis_wire::gossip::{Claim, Digest, MAX_ACCUSED, MAX_DIGEST_BYTES, MAX_DONE, MAX_FAILED};
 use trellis_wire::{View, ViewMsg};
 
 /// A row x = 0..12 whose last voxel goes to x = -1; robots 0, 1 and 2 on
@@ -71,12 +71,18 @@ fn a_robot_learns_of_work_done_out_of_its_sight_only_through_a_chain_of_neighbou
     assert!(alone.belief().lattice().contains(far));
 }
 
+/// Claims that `cells` are done, as robot 1 saw them.
+fn claims(cells: &[Cell]) -> Vec<Claim> {
+    cells.iter().map(|&cell| Claim { cell, origin: 1 }).collect()
+}
+
 #[test]
 fn a_flood_of_news_keeps_every_digest_within_its_caps() {
     // A 30 x 30 plate moved 15 along x: 450 voxels to go, news at once.
     let src = "name = \"plate\"\n[initial]\nbox = { min = [0, 0, 0], max = [29, 29, 0] }\n\
                [target]\nbox = { min = [15, 0, 0], max = [44, 29, 0] }\n\
-               [[robots]]\nid = 0\nfoot = [0, 0, 0]\nnormal = \"-z\"\n";
+               [[robots]]\nid = 0\nfoot = [0, 0, 0]\nnormal = \"-z\"\n\
+               [[robots]]\nid = 1\nfoot = [29, 29, 0]\nnormal = \"-z\"\n";
     let s = Scenario::from_toml(src, "plate").expect("the plate");
     let map = compile(&s, Ordering::Safe);
     let work = WorkList::new(&map);
@@ -86,14 +92,14 @@ fn a_flood_of_news_keeps_every_digest_within_its_caps() {
     let mut flood =
         ViewMsg { view: msg(&s.configuration(), 0, 1, &[1]).view, hears: vec![1], comm_radius: 4, oracle: None };
     for (t, chunk) in everything.chunks(MAX_DONE).enumerate() {
-        let d = Digest { done: chunk.to_vec(), failed: Vec::new() };
+        let d = Digest { done: claims(chunk), ..Default::default() };
         flood.view.t = t as u64 + 1;
         mind.hear(&flood, 1, d, &map, &work).expect("a full digest is within the caps");
     }
     // Over the cap, or naming a cell that is no work: refused.
-    let over = Digest { done: everything[..MAX_DONE + 1].to_vec(), failed: Vec::new() };
+    let over = Digest { done: claims(&everything[..MAX_DONE + 1]), ..Default::default() };
     assert!(mind.hear(&flood, 1, over, &map, &work).unwrap_err().contains("exceeds the caps"));
-    let bogus = Digest { done: vec![Cell::new(0, 0, 5)], failed: Vec::new() };
+    let bogus = Digest { done: claims(&[Cell::new(0, 0, 5)]), ..Default::default() };
     assert!(mind.hear(&flood, 1, bogus, &map, &work).unwrap_err().contains("not work"));
     let mut sent = 0;
     for t in 2..200 {
@@ -119,11 +125,17 @@ fn the_largest_digest_encodes_within_the_stated_bound() {
     use trellis_wire::gossip::{FailedFact, Stranded};
     let big = Cell::new(i32::MIN, i32::MAX, i32::MIN);
     let d = Digest {
-        done: vec![big; MAX_DONE],
+        done: vec![Claim { cell: big, origin: u32::MAX }; MAX_DONE],
         failed: vec![
-            FailedFact { id: u32::MAX, pose: Pose::new(big, Dir::NegZ), state: Stranded::Cleared };
+            FailedFact {
+                id: u32::MAX,
+                pose: Pose::new(big, Dir::NegZ),
+                state: Stranded::Cleared,
+                origin: u32::MAX
+            };
             MAX_FAILED
         ],
+        accused: vec![u32::MAX; MAX_ACCUSED],
     };
     let bytes = bincode::serde::encode_to_vec(&d, bincode::config::standard()).unwrap();
     assert!(bytes.len() <= MAX_DIGEST_BYTES, "{} > {MAX_DIGEST_BYTES}", bytes.len());
@@ -140,11 +152,12 @@ fn a_digest_naming_a_failed_robot_of_no_run_is_refused() {
         id,
         pose: cfg.robots()[2].pose,
         state: trellis_wire::gossip::Stranded::Empty,
+        origin: 1,
     };
-    let phantom = Digest { done: vec![], failed: vec![fact(99)] };
+    let phantom = Digest { failed: vec![fact(99)], ..Default::default() };
     let e = mind.hear(&m, 1, phantom, &map, &work).unwrap_err();
     assert!(e.contains("failed robot 99 is no robot of this run"), "{e}");
     // A claim about a robot of the run passes the check (what it is worth
     // is the belief's to weigh).
-    mind.hear(&m, 1, Digest { done: vec![], failed: vec![fact(2)] }, &map, &work).unwrap();
+    mind.hear(&m, 1, Digest { failed: vec![fact(2)], ..Default::default() }, &map, &work).unwrap();
 }

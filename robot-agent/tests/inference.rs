@@ -56,8 +56,9 @@ fn news_of_one_cell_marks_the_work_it_implies_done_transitively() {
     let expect = work.items(false).iter().map(|&(_, c)| closure(c)).max_by_key(Vec::len).expect("cells to fill");
     let last = expect[0];
     assert!(expect.len() > 2, "a chain of more than one step");
-    let mut belief = Belief::new(&map, &work);
-    assert!(belief.absorb(&Digest { done: vec![last], failed: vec![] }, &work, 1), "news");
+    let mut belief = Belief::new(0, &map, &work);
+    let claim = trellis_wire::gossip::Claim { cell: last, origin: 1 };
+    assert!(belief.absorb(&Digest { done: vec![claim], ..Default::default() }, 1, &work, 1), "news");
     let l = belief.lattice();
     for x in expect {
         let (removal, _) = work.place(x).expect("work");

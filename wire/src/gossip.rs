@@ -1,12 +1,15 @@
 //! The news robots tell each other: a digest of what each learned, relayed
 //! hop by hop among robots within the communication range.
 //!
-//! Everything a digest says is monotone under the swarm's policy: a voxel
-//! to remove is detached once and a cell to fill filled once (the policy
-//! acts on nothing else), and a failed robot only goes from holding a
-//! voxel to empty to cleared. So news never conflicts, a belief is the
-//! union of what was seen and heard, and the order in which digests arrive
-//! does not matter.
+//! Everything an honest digest says is monotone under the swarm's policy:
+//! a voxel to remove is detached once and a cell to fill filled once (the
+//! policy acts on nothing else), and a failed robot only goes from holding
+//! a voxel to empty to cleared. So honest news never conflicts, and the
+//! order in which digests arrive does not matter. A digest is still a
+//! claim, not a truth: each fact names the robot that saw it (its
+//! originator), which relays keep, so that a belief can weigh it by who
+//! said it, and each digest names the robots its sender caught lying
+//! (docs/security.md, "Robots that lie").
 
 use serde::{Deserialize, Serialize};
 use trellis_core::{Bounds, Cell, Pose, RobotId};
@@ -17,11 +20,15 @@ pub const MAX_DONE: usize = 32;
 /// The most failed robots one digest reports.
 pub const MAX_FAILED: usize = 8;
 
+/// The most robots one digest accuses.
+pub const MAX_ACCUSED: usize = 8;
+
 /// The bound on a digest's encoded size (bincode, standard config), which
-/// holds whatever the structure: [`MAX_DONE`] cells of at most 15 bytes
-/// (three varints), [`MAX_FAILED`] robot facts of at most 24 bytes and two
+/// holds whatever the structure: [`MAX_DONE`] claims of at most 20 bytes
+/// (a cell's three varints and an originator's), [`MAX_FAILED`] robot
+/// facts of at most 29 bytes, [`MAX_ACCUSED`] ids of at most 5 and three
 /// lengths (a test checks the largest digest against it).
-pub const MAX_DIGEST_BYTES: usize = 2 + MAX_DONE * 15 + MAX_FAILED * 24;
+pub const MAX_DIGEST_BYTES: usize = 3 + MAX_DONE * 20 + MAX_FAILED * 29 + MAX_ACCUSED * 5;
 
 /// How far a failed robot has been dealt with.
 #[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Debug, Serialize, Deserialize)]
@@ -43,44 +50,64 @@ pub struct FailedFact {
     pub pose: Pose,
     /// How far it has been dealt with.
     pub state: Stranded,
+    /// The robot that saw it so.
+    pub origin: RobotId,
+}
+
+/// A claim that a work item is done: its cell, and the robot that saw it.
+#[derive(Clone, Copy, PartialEq, Eq, Debug, Serialize, Deserialize)]
+pub struct Claim {
+    /// The work item's cell.
+    pub cell: Cell,
+    /// The robot that saw it done.
+    pub origin: RobotId,
 }
 
 /// One robot's news of one step, sent with its round-1 intent.
 #[derive(Clone, PartialEq, Eq, Debug, Default, Serialize, Deserialize)]
 pub struct Digest {
     /// Work found done: voxels found removed, cells found filled.
-    pub done: Vec<Cell>,
+    pub done: Vec<Claim>,
     /// Failed robots, as far as they have been dealt with.
     pub failed: Vec<FailedFact>,
+    /// Robots whose claims the sender's own sensing found false.
+    pub accused: Vec<RobotId>,
 }
 
 impl Digest {
     /// Whether there is no news.
     pub fn is_empty(&self) -> bool {
-        self.done.is_empty() && self.failed.is_empty()
+        self.done.is_empty() && self.failed.is_empty() && self.accused.is_empty()
     }
 
     /// Checks a digest from the network: within the caps, every cell one of
-    /// the map's work items (`is_work`), every failed robot one of the
-    /// run's (`is_robot`) and its pose within `bounds`.
+    /// the map's work items (`is_work`), every robot it names (failed,
+    /// originators, accused) one of the run's (`is_robot`) and every pose
+    /// within `bounds`.
     pub fn check(
         &self,
         is_work: impl Fn(Cell) -> bool,
         is_robot: impl Fn(RobotId) -> bool,
         bounds: &Bounds,
     ) -> Result<(), String> {
-        if self.done.len() > MAX_DONE || self.failed.len() > MAX_FAILED {
+        if self.done.len() > MAX_DONE || self.failed.len() > MAX_FAILED || self.accused.len() > MAX_ACCUSED {
             return Err(format!(
-                "digest of {} cells and {} robots exceeds the caps of {MAX_DONE} and {MAX_FAILED}",
+                "digest of {} cells, {} robots and {} accused exceeds the caps of {MAX_DONE}, {MAX_FAILED} and \
+                 {MAX_ACCUSED}",
                 self.done.len(),
-                self.failed.len()
+                self.failed.len(),
+                self.accused.len()
             ));
         }
-        if let Some(c) = self.done.iter().find(|c| !is_work(**c)) {
-            return Err(format!("digest: cell {c} is not work of this map"));
+        if let Some(c) = self.done.iter().find(|c| !is_work(c.cell)) {
+            return Err(format!("digest: cell {} is not work of this map", c.cell));
         }
         if let Some(f) = self.failed.iter().find(|f| !is_robot(f.id)) {
             return Err(format!("digest: failed robot {} is no robot of this run", f.id));
+        }
+        let origins = self.done.iter().map(|c| c.origin).chain(self.failed.iter().map(|f| f.origin));
+        if let Some(o) = origins.chain(self.accused.iter().copied()).find(|&o| !is_robot(o)) {
+            return Err(format!("digest: robot {o} is no robot of this run"));
         }
         if let Some(f) = self.failed.iter().find(|f| !bounds.contains(f.pose.foot) || !bounds.contains(f.pose.body())) {
             return Err(format!("digest: failed robot {} stands outside the map's bounds", f.id));

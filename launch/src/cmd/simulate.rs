@@ -16,6 +16,10 @@ pub fn run(a: &SimulateCmd) -> anyhow::Result<ExitCode> {
     let mut p = a.sim.params();
     p.check().map_err(|e| anyhow::anyhow!(e))?;
     p.kills = super::kills(&s, &a.kill)?;
+    if let Some(l) = a.liars.iter().find(|l| s.robots.iter().all(|r| r.id != l.robot)) {
+        anyhow::bail!("--liars {}: the scenario has no robot {}", l.robot, l.robot);
+    }
+    p.liars.clone_from(&a.liars);
     let p = &p;
     let output = super::trace_path(a.output.as_deref(), &s, "simulate");
     trellis_core::trace::create_parent(&output)?;
@@ -26,6 +30,9 @@ pub fn run(a: &SimulateCmd) -> anyhow::Result<ExitCode> {
     });
     if !p.kills.is_empty() {
         params["kills"] = serde_json::json!(p.kills);
+    }
+    if !p.liars.is_empty() {
+        params["liars"] = p.liars.iter().map(|l| serde_json::json!({"robot": l.robot, "lie": l.lie})).collect();
     }
     let header = Header::new(s.to_file(), "gradient", params, p.seed);
     let mut trace = TraceFile::create(&output, &header).with_context(|| output.display().to_string())?;
@@ -60,9 +67,27 @@ pub fn run(a: &SimulateCmd) -> anyhow::Result<ExitCode> {
         summary.wall_ms,
         output.display()
     );
+    if !out.suspicion.contradicted.is_empty() {
+        println!("{}", suspicion_line(&out.suspicion));
+    }
     if let Some(why) = out.stopped {
         eprintln!("error: {}: {why}", s.name);
         return Ok(ExitCode::FAILURE);
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The robots whose word others found false, and the suspects among them.
+fn suspicion_line(s: &trellis_lattice_server::Suspicion) -> String {
+    let each: Vec<String> = s
+        .contradicted
+        .iter()
+        .map(|(o, n)| format!("robot {o}: {n} (suspected by {})", s.suspected_by.get(o).copied().unwrap_or(0)))
+        .collect();
+    let suspects: Vec<String> = s.suspects().iter().map(|o| o.to_string()).collect();
+    format!(
+        "facts found false or digests refused, per sender: {}; suspects (caught by two robots or more): {}",
+        each.join(", "),
+        if suspects.is_empty() { "none".into() } else { suspects.join(", ") }
+    )
 }
