@@ -64,7 +64,13 @@ pub fn lie(lie: Lie, view: &View, map: &GradientMap, work: &WorkList) -> Digest 
     if matches!(lie, Lie::Done | Lie::All) {
         let all: Vec<_> = work.items(true).iter().chain(work.items(false)).map(|i| i.1).collect();
         let start = (view.t as usize).wrapping_mul(MAX_DONE) % all.len().max(1);
-        d.done = all.iter().cycle().skip(start).take(MAX_DONE.min(all.len())).map(|&cell| Claim { cell, origin: me }).collect();
+        d.done = all
+            .iter()
+            .cycle()
+            .skip(start)
+            .take(MAX_DONE.min(all.len()))
+            .map(|&cell| Claim { cell, origin: me })
+            .collect();
     }
     let fact = |id, pose| FailedFact { id, pose, state: Stranded::Empty, origin: me };
     if matches!(lie, Lie::Neighbours | Lie::All) {

@@ -81,26 +81,27 @@ fn a_flood_of_news_keeps_every_digest_within_its_caps() {
     // A 30 x 30 plate moved 15 along x: 450 voxels to go, news at once.
     let src = "name = \"plate\"\n[initial]\nbox = { min = [0, 0, 0], max = [29, 29, 0] }\n\
                [target]\nbox = { min = [15, 0, 0], max = [44, 29, 0] }\n\
-               [[robots]]\nid = 0\nfoot = [0, 0, 0]\nnormal = \"-z\"\n\
+               [[robots]]\nid = 0\nfoot = [20, 0, 0]\nnormal = \"-z\"\n\
                [[robots]]\nid = 1\nfoot = [29, 29, 0]\nnormal = \"-z\"\n";
     let s = Scenario::from_toml(src, "plate").expect("the plate");
     let map = compile(&s, Ordering::Safe);
     let work = WorkList::new(&map);
     let mut mind = Mind::new(0, 0, &map, &work);
+    // True news: the voxels are gone (robot 0, on the intersection, sees
+    // the nearest go; had it seen them still there, it would take robot 1
+    // for a liar).
     let everything: Vec<Cell> = s.initial.iter().filter(|&c| map.is_disassembly(c)).collect();
     assert_eq!(everything.len(), 450);
-    let mut flood =
-        ViewMsg { view: msg(&s.configuration(), 0, 1, &[1]).view, hears: vec![1], comm_radius: 4, oracle: None };
+    let mut cfg = s.configuration();
+    for &c in &everything {
+        cfg.lattice.remove(c);
+    }
+    let mut flood = ViewMsg { view: msg(&cfg, 0, 1, &[1]).view, hears: vec![1], comm_radius: 4, oracle: None };
     for (t, chunk) in everything.chunks(MAX_DONE).enumerate() {
         let d = Digest { done: claims(chunk), ..Default::default() };
         flood.view.t = t as u64 + 1;
         mind.hear(&flood, 1, d, &map, &work).expect("a full digest is within the caps");
     }
-    // Over the cap, or naming a cell that is no work: refused.
-    let over = Digest { done: claims(&everything[..MAX_DONE + 1]), ..Default::default() };
-    assert!(mind.hear(&flood, 1, over, &map, &work).unwrap_err().contains("exceeds the caps"));
-    let bogus = Digest { done: claims(&[Cell::new(0, 0, 5)]), ..Default::default() };
-    assert!(mind.hear(&flood, 1, bogus, &map, &work).unwrap_err().contains("not work"));
     let mut sent = 0;
     for t in 2..200 {
         flood.view.t = t;
@@ -111,12 +112,17 @@ fn a_flood_of_news_keeps_every_digest_within_its_caps() {
         assert!(mind.belief().outbox_len() <= trellis_robot_agent::belief::OUTBOX);
         sent += d.done.len();
     }
-    // Everything heard was taken in (but where the robot's own view shows
-    // the voxels still there: sensing wins); what is relayed is bounded by
-    // the outbox.
-    let seen = flood.view.window();
-    assert!(everything.iter().filter(|&&c| !seen.contains(c)).all(|&c| !mind.belief().lattice().contains(c)));
+    // Everything heard was taken in; what is relayed is bounded by the
+    // outbox.
+    assert!(everything.iter().all(|&c| !mind.belief().lattice().contains(c)));
     assert!(sent > 0 && sent <= trellis_robot_agent::belief::OUTBOX, "{sent} relayed");
+    // Over the cap, or naming a cell that is no work: refused, and its
+    // sender caught lying.
+    let over = Digest { done: claims(&everything[..MAX_DONE + 1]), ..Default::default() };
+    assert!(mind.hear(&flood, 1, over, &map, &work).unwrap_err().contains("exceeds the caps"));
+    let bogus = Digest { done: claims(&[Cell::new(0, 0, 5)]), ..Default::default() };
+    assert!(mind.hear(&flood, 1, bogus, &map, &work).unwrap_err().contains("not work"));
+    assert!(mind.belief().is_suspect(1));
 }
 
 #[test]
@@ -160,4 +166,56 @@ fn a_digest_naming_a_failed_robot_of_no_run_is_refused() {
     // A claim about a robot of the run passes the check (what it is worth
     // is the belief's to weigh).
     mind.hear(&m, 1, Digest { failed: vec![fact(2)], ..Default::default() }, &map, &work).unwrap();
+}
+
+#[test]
+fn a_robot_that_sees_two_claims_of_one_originator_false_drops_its_word() {
+    use trellis_robot_agent::belief::{Belief, SUSPECT_AFTER};
+    let (s, map) = row();
+    let work = WorkList::new(&map);
+    // Robot 1 claims all the work done: x = 12 lifted and x = -1 filled.
+    let all: Vec<Cell> = work.items(true).iter().chain(work.items(false)).map(|i| i.1).collect();
+    let lie = Digest { done: claims(&all), ..Default::default() };
+    let (tip, far) = (Cell::new(12, 0, 0), Cell::new(-1, 0, 0));
+    // Robot 0 stands on x = 11, where it sees x = 12 (still there) but not x = -1.
+    let mut cfg = s.configuration();
+    cfg.robots_mut()[0].pose = trellis_core::Pose::new(Cell::new(11, 0, 0), trellis_core::Dir::PosZ);
+    let bodies: FxHashMap<Cell, usize> = cfg.robots().iter().enumerate().map(|(k, r)| (r.body(), k)).collect();
+    let seeing = View::of(&cfg, 0, 2, 2, &bodies);
+    let mut b = Belief::new(0, &map, &work);
+    for k in 1..=SUSPECT_AFTER {
+        assert!(b.absorb(&lie, 1, &work, k as u64), "taken in while robot 1 is no suspect");
+        assert!(!b.lattice().contains(tip) && b.lattice().contains(far));
+        assert!(!b.is_suspect(1));
+        b.sense(&seeing, &work);
+        assert!(b.lattice().contains(tip), "sensing wins");
+        assert_eq!(b.contradicted().get(&1), Some(&k));
+    }
+    // Caught: what robot 0 believed on robot 1's word alone is undone, and
+    // nothing more of it is taken in.
+    assert!(b.is_suspect(1));
+    assert!(!b.lattice().contains(far), "the fill it never saw is undone too");
+    assert!(!b.absorb(&lie, 1, &work, 9));
+    assert!(b.lattice().contains(tip) && !b.lattice().contains(far));
+    // The same claims relayed by robot 2 under robot 1's name are refused.
+    assert!(!b.absorb(&lie, 2, &work, 10));
+}
+
+#[test]
+fn one_accuser_makes_no_suspect_and_two_do() {
+    use trellis_robot_agent::belief::Belief;
+    let (_, map) = row();
+    let work = WorkList::new(&map);
+    let accuse = Digest { accused: vec![2], ..Default::default() };
+    let mut b = Belief::new(0, &map, &work);
+    b.absorb(&accuse, 1, &work, 1);
+    b.absorb(&accuse, 1, &work, 2);
+    assert!(!b.is_suspect(2), "one accuser, twice");
+    // (The belief takes digests already checked; robot 3 stands for a
+    // second neighbour.)
+    b.absorb(&accuse, 3, &work, 3);
+    assert!(b.is_suspect(2), "two accusers");
+    // Its claims are no longer taken in, nor what others relay in its name.
+    let claim = Digest { done: vec![Claim { cell: Cell::new(12, 0, 0), origin: 2 }], ..Default::default() };
+    assert!(!b.absorb(&claim, 1, &work, 4));
 }
