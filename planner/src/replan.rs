@@ -135,9 +135,13 @@ pub fn execute(
 /// the work can leave the joint search with no plan within its budget: a
 /// live robot then walks to a failed robot and clears it (or takes its
 /// voxel) first ([`crate::clear_way`]), and the search plans the rest when
-/// that is done. Where no robot can, bounded mode searches once more
-/// without the compiler's order, whose next voxels may all wait behind the
-/// failed robot.
+/// that is done. Where no robot can, or no failed robot is left, LaCAM
+/// plans (its wider windows of the order free what A*'s window of one
+/// voxel per live robot cannot), and failing that bounded mode searches
+/// once more without the compiler's order: its next voxels
+/// may all wait behind a failed robot, and after failures the structure
+/// has left the order's dry run (work taken over from failed robots, a
+/// scaffold), where the order's way rules can leave no step.
 fn replan(
     scenario: &Scenario,
     cfg: &Configuration,
@@ -151,9 +155,10 @@ fn replan(
         | SearchError::Budget { .. }
         | SearchError::Time { .. } => match crate::clear_way::clear_way(scenario, cfg) {
             Some(steps) => Ok((Plan { steps }, SearchStats::default())),
-            None if quick.ordered && cfg.robots().iter().any(|r| r.failed) => {
-                search(scenario, cfg, &SearchParams { ordered: false, ..quick.clone() }, progress)
-            }
+            None if quick.ordered => match crate::search::lacam_only(scenario, cfg, &quick, progress) {
+                (plan, st) if st.stopped.is_none() => Ok((plan, st)),
+                _ => search(scenario, cfg, &SearchParams { ordered: false, ..quick.clone() }, progress),
+            },
             None => Err(e),
         },
         e => Err(e),

@@ -383,6 +383,18 @@ pub fn search(
     Ok((plan, stats))
 }
 
+/// LaCAM alone from `start` (its runs and restarts, as `search` runs it
+/// for many robots), whatever the number of robots: the replan's way out
+/// where bounded A* finds no plan (`crate::replan`).
+pub fn lacam_only(
+    scenario: &Scenario,
+    start: &Configuration,
+    params: &SearchParams,
+    progress: &mut dyn FnMut(&Progress),
+) -> (Plan, SearchStats) {
+    lacam(scenario, start, params, None, progress)
+}
+
 /// LaCAM's first runs, as (window, queue) of [`crate::pibt::Generator`],
 /// in the order they run. A wider window gives more robots work at once
 /// and plans the cubes of the tests shorter; the plain one is best on
