@@ -191,9 +191,8 @@ pub fn simulate(
         let msgs = auth.views();
         let mut said: Vec<(Proposal, Digest)> =
             crate::parallel::zip_map(&msgs, &mut minds, |m, mind| mind.propose(m, map, &work));
-        // A liar lies whenever it may speak (as `Mind::propose` decides).
-        let speaks = |m: &ViewMsg| m.comm_radius > 0 && !m.hears.is_empty() && !m.view.me.failed;
-        for (m, s) in msgs.iter().zip(&mut said).filter(|(m, _)| speaks(m)) {
+        // A liar lies whenever it speaks.
+        for (m, s) in msgs.iter().zip(&mut said).filter(|(m, _)| trellis_robot_agent::mind::speaks(m)) {
             if let Some(l) = p.liars.iter().find(|l| l.robot == m.view.me.id) {
                 s.1 = liar::lie(l.lie, &m.view, map, &work);
             }

@@ -24,6 +24,18 @@ pub enum Lie {
     All,
 }
 
+impl Lie {
+    /// The mode as the command line spells it.
+    pub fn as_arg(self) -> &'static str {
+        match self {
+            Lie::Done => "done",
+            Lie::Phantom => "phantom",
+            Lie::Neighbours => "neighbours",
+            Lie::All => "all",
+        }
+    }
+}
+
 impl std::str::FromStr for Lie {
     type Err = String;
 

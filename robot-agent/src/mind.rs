@@ -13,6 +13,12 @@ use trellis_core::{Action, Robot, RobotId};
 use trellis_wire::gossip::Digest;
 use trellis_wire::view::{Guidance, ViewMsg};
 
+/// Whether the robot of `msg` sends a digest this step: the run has
+/// messages, someone is in range, and the robot has not failed.
+pub fn speaks(msg: &ViewMsg) -> bool {
+    msg.comm_radius > 0 && !msg.hears.is_empty() && !msg.view.me.failed
+}
+
 /// One robot's state across steps.
 #[derive(Clone, Debug)]
 pub struct Mind {
@@ -46,11 +52,7 @@ impl Mind {
             Some(g) => g.clone(),
             None => self.own_guidance(msg, map, work),
         };
-        let digest = if msg.comm_radius > 0 && !msg.hears.is_empty() && !view.me.failed {
-            self.belief.digest(work)
-        } else {
-            Digest::default()
-        };
+        let digest = if speaks(msg) { self.belief.digest(work) } else { Digest::default() };
         let p = policy::propose(view, &guidance, map, &self.memory, &mut self.rng);
         (p, digest)
     }

@@ -59,6 +59,10 @@ pub struct AgentArgs {
     /// (of those not dropped) by MS milliseconds.
     #[arg(long, value_name = "P:MS", value_parser = crate::lossy::parse_delay)]
     pub delay: Option<(f64, u64)>,
+    /// Fault injection: the robot's digests lie ([`crate::liar::Lie`]:
+    /// done, phantom, neighbours or all); its moves stay honest.
+    #[arg(long, value_name = "MODE")]
+    pub lie: Option<crate::liar::Lie>,
 }
 
 /// How an agent's run ended.
@@ -133,6 +137,8 @@ struct Agent {
     /// The step of the last view.
     now: u64,
     crash_at: Option<u64>,
+    /// What its digests say instead of the truth (`--lie`).
+    lie: Option<crate::liar::Lie>,
     /// What becomes of the messages it sends (`--drop`, `--delay`).
     lossy: crate::lossy::Lossy,
     /// Its seal and checks.
@@ -224,6 +230,7 @@ impl Agent {
             gone: Vec::new(),
             now: 0,
             crash_at: a.crash_at,
+            lie: a.lie,
             lossy: crate::lossy::Lossy::new(
                 a.drop,
                 a.delay.map_or((0.0, Duration::ZERO), |(p, ms)| (p, Duration::from_millis(ms))),
@@ -371,6 +378,10 @@ impl Agent {
             self.mind.observe(&prev, &view.me, chose, &self.map, pt);
         }
         let (proposal, news) = self.mind.propose(&msg, &self.map, &self.work);
+        let news = match self.lie {
+            Some(l) if crate::mind::speaks(&msg) => crate::liar::lie(l, view, &self.map, &self.work),
+            _ => news,
+        };
         let t = view.t;
         self.heard.retain(|&(ht, _), _| ht >= t);
         // A failed robot only waits: no live robot waits for its word, nor

@@ -439,6 +439,26 @@ fn gossiping_agents_on_test5_give_the_simulators_trace_which_news_changed() {
 }
 
 #[test]
+fn a_lying_agent_gives_the_simulators_trace_with_the_same_liar() {
+    let dir = scratch("liar");
+    let (run, sim, clean) = (dir.join("run.jsonl"), dir.join("sim.jsonl"), dir.join("clean.jsonl"));
+    let out =
+        trellis().args(["run", TEST5, "--seed", "1", "--chaos", "liar=1:all", "-q", "-o"]).arg(&run).output().unwrap();
+    assert!(out.status.success(), "trellis run: {}", String::from_utf8_lossy(&out.stderr));
+    let out = trellis().args(["simulate", TEST5, "--seed", "1", "--liars", "1:all", "-o"]).arg(&sim).output().unwrap();
+    assert!(out.status.success(), "trellis simulate: {}", String::from_utf8_lossy(&out.stderr));
+    let said = String::from_utf8_lossy(&out.stdout);
+    assert!(said.contains("suspects (caught by two robots or more): 1\n"), "{said}");
+    validate(&run);
+    assert_eq!(summary(&run)["complete"], true);
+    assert_eq!(steps(&run), steps(&sim), "the same steps in both runtimes");
+    // The lie changed what the robots did.
+    let out = trellis().args(["simulate", TEST5, "--seed", "1", "-o"]).arg(&clean).output().unwrap();
+    assert!(out.status.success());
+    assert_ne!(steps(&clean), steps(&sim), "the liar made no difference");
+}
+
+#[test]
 fn with_failures_drawn_by_the_server_the_process_run_matches_the_simulator_step_for_step() {
     let dir = scratch("match-failures");
     let run = dir.join("run.jsonl");

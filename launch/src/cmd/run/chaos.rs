@@ -12,6 +12,7 @@ use rand::{Rng, SeedableRng};
 use std::str::FromStr;
 use std::time::Duration;
 use trellis_core::RobotId;
+use trellis_robot_agent::liar::Liar;
 use trellis_robot_agent::lossy::{parse_delay, parse_fraction};
 
 /// What to inject, as `--chaos` reads it.
@@ -32,18 +33,21 @@ pub struct ChaosSpec {
     pub delay: (f64, u64),
     /// The steps drawn faults fall in (inclusive).
     pub window: (u64, u64),
+    /// Robots whose digests lie, from the start.
+    pub liars: Vec<Liar>,
 }
 
 /// The steps drawn faults fall in when the spec does not say.
 pub const DEFAULT_WINDOW: (u64, u64) = (10, 200);
 
-const FORM: &str = "kill=F, server=K, server-at=T+T, stall=K:SECS, drop=P, delay=P:MS or window=A..B";
+const FORM: &str =
+    "kill=F, server=K, server-at=T+T, stall=K:SECS, drop=P, delay=P:MS, liar=ID:MODE+ID:MODE or window=A..B";
 
 impl FromStr for ChaosSpec {
     type Err = String;
     /// E.g. `kill=0.1,server=2,stall=1:3,drop=0.01,window=10..200`.
     fn from_str(s: &str) -> Result<Self, String> {
-        let keys = ["kill", "server", "server-at", "stall", "drop", "delay", "window"];
+        let keys = ["kill", "server", "server-at", "stall", "drop", "delay", "liar", "window"];
         let mut c = ChaosSpec { window: DEFAULT_WINDOW, ..ChaosSpec::default() };
         for (k, v) in trellis_core::key_values::split(s, FORM, "fault", &keys)? {
             let bad = |what: &str| format!("`{k}={v}`: {what}");
@@ -56,6 +60,12 @@ impl FromStr for ChaosSpec {
                 "server" => c.server = count(v)?,
                 "server-at" => c.server_at = v.split('+').map(step).collect::<Result<_, _>>()?,
                 "delay" => c.delay = parse_delay(v).map_err(|e| format!("`{k}={v}`: {e}"))?,
+                "liar" => {
+                    c.liars = v
+                        .split('+')
+                        .map(|l| l.parse::<Liar>().map_err(|e: String| bad(&e)))
+                        .collect::<Result<_, _>>()?
+                }
                 "stall" => {
                     let (n, secs) = v.split_once(':').ok_or_else(|| bad("expected K:SECS"))?;
                     let secs: f64 = secs.parse().map_err(|_| bad("expected seconds after `:`"))?;
@@ -91,6 +101,8 @@ pub struct ChaosPlan {
     pub drop: f64,
     /// The fraction of its messages each agent delays, and by how long (ms).
     pub delay: (f64, u64),
+    /// Robots whose digests lie.
+    pub liars: Vec<Liar>,
 }
 
 impl ChaosSpec {
@@ -113,7 +125,7 @@ impl ChaosSpec {
         let mut server_kills: Vec<u64> =
             (0..self.server).map(|_| step(&mut rng)).chain(self.server_at.clone()).collect();
         server_kills.sort_unstable();
-        ChaosPlan { kills, server_kills, stalls, drop: self.drop, delay: self.delay }
+        ChaosPlan { kills, server_kills, stalls, drop: self.drop, delay: self.delay, liars: self.liars.clone() }
     }
 }
 
@@ -153,6 +165,10 @@ impl ChaosPlan {
         }
         if self.delay.0 > 0.0 {
             parts.push(format!("{:.1}% of the agents' messages delayed {} ms", self.delay.0 * 100.0, self.delay.1));
+        }
+        if !self.liars.is_empty() {
+            let l: Vec<String> = self.liars.iter().map(|l| format!("{} ({:?})", l.robot, l.lie)).collect();
+            parts.push(format!("lying robots {}", l.join(", ")));
         }
         if let (Some(e), false) = (end, later.is_empty()) {
             parts.push(format!("not reached, the run ended at step {e}: {}", later.join(", ")));

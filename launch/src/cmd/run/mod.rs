@@ -55,8 +55,9 @@ pub struct RunCmd {
     /// those steps), stall=K:SECS (K agents stopped that long), drop=P (each
     /// agent drops that fraction of the messages it sends), window=A..B
     /// (the steps drawn faults fall in; default 10..200), delay=P:MS (each
-    /// agent delays that fraction of its messages by MS). E.g.
-    /// `kill=0.1,server=2`.
+    /// agent delays that fraction of its messages by MS), liar=ID:MODE
+    /// (that robot's digests lie, as `trellis simulate --liars`; several as
+    /// ID:MODE+ID:MODE). E.g. `kill=0.1,server=2`.
     #[arg(long, value_name = "SPEC")]
     pub chaos: Option<chaos::ChaosSpec>,
     /// The run's name (the key prefix trellis/RUN/); default: one per launcher.
@@ -186,6 +187,9 @@ async fn launch(a: &RunCmd) -> anyhow::Result<ExitCode> {
         return Err(anyhow!("--kill {}@{}: the scenario has no robot {}", k.robot, k.step, k.robot));
     }
     let plan = a.chaos.as_ref().map(|c| c.plan(&ids, a.sim.seed)).unwrap_or_default();
+    if let Some(l) = plan.liars.iter().find(|l| !ids.contains(&l.robot)) {
+        return Err(anyhow!("--chaos liar={}: the scenario has no robot {}", l.robot, l.robot));
+    }
     if a.chaos.is_some() {
         eprintln!("chaos: {}", plan.describe());
     }
@@ -355,6 +359,9 @@ fn start(
         }
         if plan.delay.0 > 0.0 {
             args.extend(["--delay".to_string(), format!("{}:{}", plan.delay.0, plan.delay.1)]);
+        }
+        if let Some(l) = plan.liars.iter().find(|l| l.robot == id) {
+            args.extend(["--lie".to_string(), l.lie.as_arg().to_string()]);
         }
         let inputs = credentials.inputs(Identity::Robot(id), false);
         let c = spawn(&exe, &args, &logs.join(format!("agent-{id}.log")), false, inputs)?;
