@@ -39,7 +39,8 @@ pub struct ExperimentsCmd {
     /// Instead of the study's comparison, the campaign of faults: tests 4,
     /// 5 and 7 as 32 agent processes, per seed (--seeds, say 5) without
     /// faults, with agents killed, the server killed twice, messages
-    /// dropped and agents stalled; into campaign.csv and campaign.md.
+    /// dropped, agents stalled and robots lying; into campaign.csv and
+    /// campaign.md.
     #[arg(long)]
     pub campaign: bool,
 }

@@ -44,7 +44,7 @@ pub const MAX_STEPS: u64 = 3_000;
 pub const RUN_LIMIT: Duration = Duration::from_secs(900);
 
 /// The faults: a name, and the `--chaos` spec (the window is added).
-pub const CONDITIONS: [(&str, Option<&str>); 8] = [
+pub const CONDITIONS: [(&str, Option<&str>); 10] = [
     ("no faults", None),
     ("10% of agents killed", Some("kill=0.1")),
     ("25% of agents killed", Some("kill=0.25")),
@@ -53,6 +53,8 @@ pub const CONDITIONS: [(&str, Option<&str>); 8] = [
     ("1% of messages dropped", Some("drop=0.01")),
     ("5% of messages dropped", Some("drop=0.05")),
     ("3 agents stalled 3 s", Some("stall=3:3")),
+    ("1 robot lying (work done)", Some("liar=1:done")),
+    ("2 robots lying (work done, neighbours failed)", Some("liar=1:done+2:neighbours")),
 ];
 
 /// One run's outcome, a row of `campaign.csv`.
