@@ -130,6 +130,12 @@ pub fn execute(
     Ok(Execution { records, summary: metrics.summary(0), searches, stopped })
 }
 
+/// The expansions one search of a replan may take. A replan waits on the
+/// run; where A* has no plan within this, the ways out below have theirs
+/// (test7 with a failed robot spent minutes filling the memory budget
+/// first, twice per replan).
+pub const REPLAN_EXPANSIONS: u64 = 500_000;
+
 /// A plan from `cfg` after a failure or at the end of a window. A replan
 /// takes the first plan it finds: the run is waiting. A failed robot on
 /// the work can leave the joint search with no plan within its budget: a
@@ -148,7 +154,8 @@ fn replan(
     search_params: &SearchParams,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<(Plan, SearchStats), SearchError> {
-    let quick = SearchParams { refine: false, ..search_params.clone() };
+    let expansions = Some(search_params.expansions.map_or(REPLAN_EXPANSIONS, |b| b.min(REPLAN_EXPANSIONS)));
+    let quick = SearchParams { refine: false, expansions, ..search_params.clone() };
     search(scenario, cfg, &quick, progress).or_else(|e| match e {
         SearchError::NotFound { .. }
         | SearchError::Memory { .. }
