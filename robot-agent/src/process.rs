@@ -550,6 +550,30 @@ impl Agent {
     }
 }
 
+/// What an agent's log says at the end about the facts it found false, per
+/// originator, and the robots it suspects: `suspicion: 1=6,4=1; suspects: 1`.
+pub const SUSPICION: &str = "suspicion:";
+
+/// What one agent found of others' word: facts found false per
+/// originator, and its suspects.
+pub type Found = (Vec<(RobotId, u64)>, Vec<RobotId>);
+
+/// Reads the [`SUSPICION`] line of an agent's log; `None` if it has none
+/// (or garbles it).
+pub fn read_suspicion(log: &str) -> Option<Found> {
+    let line = log.lines().rev().find(|l| l.contains(SUSPICION))?;
+    let rest = &line[line.find(SUSPICION)? + SUSPICION.len()..];
+    let (found, suspects) = rest.split_once("; suspects:")?;
+    let found = found
+        .trim()
+        .split(',')
+        .map(|p| p.split_once('=').and_then(|(o, n)| Some((o.parse().ok()?, n.parse().ok()?))))
+        .collect::<Option<Vec<_>>>()?;
+    let suspects =
+        suspects.trim().split(',').filter(|x| !x.is_empty()).map(|o| o.parse().ok()).collect::<Option<_>>()?;
+    Some((found, suspects))
+}
+
 /// Runs the agent until the run ends, the server goes, or a signal comes.
 pub async fn run(a: &AgentArgs) -> anyhow::Result<Exit> {
     let mut agent = Agent::connect(a).await?;
@@ -571,6 +595,14 @@ pub async fn run(a: &AgentArgs) -> anyhow::Result<Exit> {
         ),
         Exit::ServerGone => tracing::warn!("robot {}: the server did not come back: leaving", agent.me),
         Exit::Ended | Exit::Signalled => {}
+    }
+    // What it found of others' word, for the launcher's summary
+    // (`trellis run` reads this line from the agent's log).
+    let b = agent.mind.belief();
+    if !b.contradicted().is_empty() {
+        let found: Vec<String> = b.contradicted().iter().map(|(o, n)| format!("{o}={n}")).collect();
+        let suspects: Vec<String> = b.suspects().iter().map(|o| o.to_string()).collect();
+        tracing::warn!("robot {}: {SUSPICION} {}; suspects: {}", agent.me, found.join(","), suspects.join(","));
     }
     if agent.intents.oversized() > 0 {
         let (n, max) = (agent.intents.oversized(), crate::zones::MAX_ROUND1_BYTES);

@@ -452,6 +452,9 @@ fn a_lying_agent_gives_the_simulators_trace_with_the_same_liar() {
     validate(&run);
     assert_eq!(summary(&run)["complete"], true);
     assert_eq!(steps(&run), steps(&sim), "the same steps in both runtimes");
+    let rep: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("run.summary.json")).unwrap()).unwrap();
+    assert_eq!(rep["suspects"], serde_json::json!([1]), "the launcher's summary names the liar");
     // The lie changed what the robots did.
     let out = trellis().args(["simulate", TEST5, "--seed", "1", "-o"]).arg(&clean).output().unwrap();
     assert!(out.status.success());

@@ -118,3 +118,18 @@ mod tests {
         assert_eq!(super::counted(1u64, "search", "searches"), "1 search");
     }
 }
+
+/// The robots whose word others found false, and the suspects among them.
+pub fn suspicion_line(s: &trellis_lattice_server::Suspicion) -> String {
+    let each: Vec<String> = s
+        .contradicted
+        .iter()
+        .map(|(o, n)| format!("robot {o}: {n} (suspected by {})", s.suspected_by.get(o).copied().unwrap_or(0)))
+        .collect();
+    let suspects: Vec<String> = s.suspects().iter().map(|o| o.to_string()).collect();
+    format!(
+        "facts found false or digests refused, per sender: {}; suspects (caught by two robots or more): {}",
+        each.join(", "),
+        if suspects.is_empty() { "none".into() } else { suspects.join(", ") }
+    )
+}

@@ -68,26 +68,11 @@ pub fn run(a: &SimulateCmd) -> anyhow::Result<ExitCode> {
         output.display()
     );
     if !out.suspicion.contradicted.is_empty() {
-        println!("{}", suspicion_line(&out.suspicion));
+        println!("{}", super::suspicion_line(&out.suspicion));
     }
     if let Some(why) = out.stopped {
         eprintln!("error: {}: {why}", s.name);
         return Ok(ExitCode::FAILURE);
     }
     Ok(ExitCode::SUCCESS)
-}
-
-/// The robots whose word others found false, and the suspects among them.
-fn suspicion_line(s: &trellis_lattice_server::Suspicion) -> String {
-    let each: Vec<String> = s
-        .contradicted
-        .iter()
-        .map(|(o, n)| format!("robot {o}: {n} (suspected by {})", s.suspected_by.get(o).copied().unwrap_or(0)))
-        .collect();
-    let suspects: Vec<String> = s.suspects().iter().map(|o| o.to_string()).collect();
-    format!(
-        "facts found false or digests refused, per sender: {}; suspects (caught by two robots or more): {}",
-        each.join(", "),
-        if suspects.is_empty() { "none".into() } else { suspects.join(", ") }
-    )
 }

@@ -161,6 +161,11 @@ pub struct LaunchReport {
     /// process it started when the first step began: the start-up, which
     /// `trellis bench run` reports apart from the steps.
     pub at_start: Option<(f64, u64)>,
+    /// Per robot: its facts that the agents found false, and how many
+    /// agents suspect it, as their logs say at the end (robots' lies).
+    pub contradicted: std::collections::BTreeMap<RobotId, (u64, u32)>,
+    /// The robots that two agents or more caught lying.
+    pub suspects: Vec<RobotId>,
 }
 
 struct Proc {
@@ -411,7 +416,14 @@ async fn finish(
         .filter(|p| p.robot.is_some() && p.rss_max_kib > 0)
         .map(|p| p.rss_max_kib as f64 / 1024.0)
         .collect();
+    let suspicion = suspicion(&started.procs, logs);
     LaunchReport {
+        contradicted: suspicion
+            .contradicted
+            .iter()
+            .map(|(&o, &n)| (o, (n, suspicion.suspected_by.get(&o).copied().unwrap_or(0))))
+            .collect(),
+        suspects: suspicion.suspects(),
         server,
         local_agents: started.local,
         kills: followed.kills.clone(),
@@ -424,6 +436,22 @@ async fn finish(
         logs: logs.display().to_string(),
         at_start: followed.at_start,
     }
+}
+
+/// What the agents' logs say they found of each other's word.
+fn suspicion(procs: &[Proc], logs: &Path) -> trellis_lattice_server::Suspicion {
+    let mut s = trellis_lattice_server::Suspicion::default();
+    for id in procs.iter().filter_map(|p| p.robot) {
+        let Ok(log) = std::fs::read_to_string(logs.join(format!("agent-{id}.log"))) else { continue };
+        let Some((found, suspects)) = trellis_robot_agent::process::read_suspicion(&log) else { continue };
+        for (o, n) in found {
+            *s.contradicted.entry(o).or_default() += n;
+        }
+        for o in suspects {
+            *s.suspected_by.entry(o).or_default() += 1;
+        }
+    }
+    s
 }
 
 /// Writes the summary file and the replay page beside the trace, prints
@@ -565,6 +593,13 @@ fn print_report(name: &str, r: &LaunchReport, summary_path: &Path) {
         s["trace"].as_str().unwrap_or("?"),
         summary_path.display(),
     ));
+    if !r.contradicted.is_empty() {
+        let s = trellis_lattice_server::Suspicion {
+            contradicted: r.contradicted.iter().map(|(&o, &(n, _))| (o, n)).collect(),
+            suspected_by: r.contradicted.iter().map(|(&o, &(_, by))| (o, by)).collect(),
+        };
+        say(format_args!("{}", crate::cmd::suspicion_line(&s)));
+    }
     for (id, t, ms) in &r.kills {
         match ms {
             Some(ms) => {
