@@ -108,17 +108,6 @@ pub(crate) fn status_kib(who: &str, key: &str) -> u64 {
         .unwrap_or(0)
 }
 
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn control_characters_are_escaped_and_the_rest_kept() {
-        assert_eq!(super::printable("a\u{1b}]0;title\u{7}b\nc é"), "a\\u{1b}]0;title\\u{7}b\\u{a}c é");
-        assert_eq!(super::count(1u64, "robot"), "1 robot");
-        assert_eq!(super::count(2u64, "robot"), "2 robots");
-        assert_eq!(super::counted(1u64, "search", "searches"), "1 search");
-    }
-}
-
 /// The robots whose word others found false, and the suspects among them.
 pub fn suspicion_line(s: &trellis_lattice_server::Suspicion) -> String {
     let each: Vec<String> = s
@@ -132,4 +121,15 @@ pub fn suspicion_line(s: &trellis_lattice_server::Suspicion) -> String {
         each.join(", "),
         if suspects.is_empty() { "none".into() } else { suspects.join(", ") }
     )
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn control_characters_are_escaped_and_the_rest_kept() {
+        assert_eq!(super::printable("a\u{1b}]0;title\u{7}b\nc é"), "a\\u{1b}]0;title\\u{7}b\\u{a}c é");
+        assert_eq!(super::count(1u64, "robot"), "1 robot");
+        assert_eq!(super::count(2u64, "robot"), "2 robots");
+        assert_eq!(super::counted(1u64, "search", "searches"), "1 search");
+    }
 }
