@@ -357,22 +357,10 @@ fn with_a_failed_robot_on_the_work_the_exact_search_clears_it_and_its_bound_stay
         assert!(stats.proven_optimal, "{what}");
         assert!(stats.lower_bound <= optimum, "{what}: bound {} above the optimum {optimum}", stats.lower_bound);
         // Every state on the optimal plan: the bound never exceeds what is left.
-        let table = DistTable::new(&s, &start);
-        let mut lb =
-            Heuristic::new(HeuristicKind::LowerBound, table, Default::default(), Reach::new(s.rules().plane, 0));
-        let changeable: Vec<Cell> = s
-            .initial
-            .iter()
-            .filter(|c| !s.target.contains(*c))
-            .chain(s.target.iter().filter(|c| !s.initial.contains(*c)))
-            .collect();
-        let zob = Zobrist::new(&start.lattice);
+        bound_holds_along(&s, &start, &plan, &what);
         let mut cfg = start.clone();
         let mut stepper = Stepper::new();
-        for (k, step) in plan.steps.iter().enumerate() {
-            let left = (plan.steps.len() - k) as i64;
-            let lh = zob.lattice_hash(&cfg.lattice, &changeable);
-            assert!(lb.lower_bound(&cfg, lh) <= left, "{what}: at step {k} the bound exceeds the {left} steps left");
+        for step in &plan.steps {
             stepper.apply(&mut cfg, &s.rules(), step, &[]).unwrap();
         }
         assert!(cfg.is_complete(&s.target), "{what}");
