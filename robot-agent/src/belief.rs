@@ -50,18 +50,24 @@ pub const SUSPECT_AFTER: u32 = 2;
 /// that one liar cannot silence an honest robot by accusing it.
 pub const BLOCK_AFTER: usize = 2;
 
-/// The most claims of one originator a digest carries while claims of
-/// others wait: one robot cannot crowd the rest out of the digests.
+/// The most claims of one originator a digest carries: one robot cannot
+/// crowd the rest out of the digests.
 pub const QUOTA: usize = MAX_DONE / 2;
 
 /// Stands for "no one" as an originator (work not believed done).
 const NOBODY: RobotId = RobotId::MAX;
 
-/// A fact waiting in the outbox: failed robots first, then cells by rank.
+/// The most facts of one other originator the outbox keeps: past it its
+/// highest-ranked go, so that one robot's flood cannot crowd the others'
+/// news out of the outbox (a robot's own facts are not capped).
+pub const OUTBOX_QUOTA: usize = OUTBOX / 4;
+
+/// A fact waiting in the outbox: failed robots first, then cells by rank
+/// (with the originator they were relayed for, which the quota counts).
 #[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Debug)]
 enum News {
     Failed(RobotId),
-    Done(u32, Cell),
+    Done(u32, Cell, RobotId),
 }
 
 /// One robot's belief.
@@ -83,6 +89,8 @@ pub struct Belief {
     failed: Vec<FailedFact>,
     /// Facts to relay.
     outbox: BTreeSet<News>,
+    /// Per originator: its facts in the outbox ([`OUTBOX_QUOTA`]).
+    held: BTreeMap<RobotId, usize>,
     /// Cells whose belief changed (work done, items entering the window,
     /// failed robots' bodies) since [`Belief::take_changes`].
     changed: Vec<Cell>,
@@ -116,6 +124,7 @@ impl Belief {
             window: map.robots.max(1),
             failed: Vec::new(),
             outbox: BTreeSet::new(),
+            held: BTreeMap::new(),
             changed: Vec::new(),
             rebuilt: false,
             last_news: 0,
@@ -246,16 +255,18 @@ impl Belief {
 
     /// The next digest: the lowest-ranked news in the outbox, failed robots
     /// first, within the caps and at most [`QUOTA`] claims of one
-    /// originator while others wait; what is sent leaves the outbox, and
-    /// what waits stays. It accuses this robot's suspects.
+    /// originator (even with no other news: a liar's flood relayed fills
+    /// half a digest at most); what is sent leaves the outbox, and what
+    /// waits stays for the next. It accuses this robot's suspects.
     pub fn digest(&mut self, work: &WorkList) -> Digest {
         let mut d = Digest { accused: self.accused().take(MAX_ACCUSED).collect(), ..Default::default() };
         let mut waiting = Vec::new();
         while d.done.len() < MAX_DONE && d.failed.len() < MAX_FAILED {
             let Some(n) = self.outbox.pop_first() else { break };
+            self.forget(n);
             match n {
                 News::Failed(id) => d.failed.extend(self.failed.iter().find(|f| f.id == id)),
-                News::Done(_, c) => {
+                News::Done(_, c, _) => {
                     let Some((removal, i)) = work.place(c) else { continue };
                     let origin = self.origin[removal as usize][i as usize];
                     if origin == NOBODY {
@@ -269,7 +280,9 @@ impl Belief {
                 }
             }
         }
-        self.outbox.extend(waiting);
+        for n in waiting {
+            self.hold(n);
+        }
         d
     }
 
@@ -334,7 +347,7 @@ impl Belief {
         if !self.mark_done(work, c, origin) {
             return false;
         }
-        self.relay(News::Done(work.items(removal)[i as usize].0, c));
+        self.relay(News::Done(work.items(removal)[i as usize].0, c, origin));
         let mut stack: Vec<Cell> = work.implied_by(c).to_vec();
         while let Some(x) = stack.pop() {
             if self.mark_done(work, x, origin) {
@@ -462,10 +475,45 @@ impl Belief {
         new
     }
 
+    /// Puts `n` in the outbox to relay: past [`OUTBOX`] the highest-ranked
+    /// fact goes, and past [`OUTBOX_QUOTA`] of one other originator its
+    /// highest-ranked.
     fn relay(&mut self, n: News) {
-        self.outbox.insert(n);
+        self.hold(n);
+        if let News::Done(_, _, o) = n {
+            if o != self.me && self.held.get(&o).is_some_and(|&k| k > OUTBOX_QUOTA) {
+                let last = self.outbox.iter().rev().find(|x| matches!(x, News::Done(_, _, p) if *p == o)).copied();
+                if let Some(x) = last {
+                    self.outbox.remove(&x);
+                    self.forget(x);
+                }
+            }
+        }
         if self.outbox.len() > OUTBOX {
-            self.outbox.pop_last();
+            if let Some(x) = self.outbox.pop_last() {
+                self.forget(x);
+            }
+        }
+    }
+
+    /// `n` enters the outbox.
+    fn hold(&mut self, n: News) {
+        if self.outbox.insert(n) {
+            if let News::Done(_, _, o) = n {
+                *self.held.entry(o).or_default() += 1;
+            }
+        }
+    }
+
+    /// `n` has left the outbox.
+    fn forget(&mut self, n: News) {
+        if let News::Done(_, _, o) = n {
+            if let Some(k) = self.held.get_mut(&o) {
+                *k -= 1;
+                if *k == 0 {
+                    self.held.remove(&o);
+                }
+            }
         }
     }
 

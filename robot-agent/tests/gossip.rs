@@ -109,13 +109,14 @@ fn a_flood_of_news_keeps_every_digest_within_its_caps() {
         assert!(d.done.len() <= MAX_DONE && d.failed.len() <= MAX_FAILED);
         let bytes = bincode::serde::encode_to_vec(&d, bincode::config::standard()).unwrap();
         assert!(bytes.len() <= MAX_DIGEST_BYTES, "{} bytes", bytes.len());
-        assert!(mind.belief().outbox_len() <= trellis_robot_agent::belief::OUTBOX);
+        // All of it is robot 1's word: the outbox keeps its quota of it.
+        assert!(mind.belief().outbox_len() <= trellis_robot_agent::belief::OUTBOX_QUOTA);
         sent += d.done.len();
     }
     // Everything heard was taken in; what is relayed is bounded by the
-    // outbox.
+    // outbox's quota of one originator.
     assert!(everything.iter().all(|&c| !mind.belief().lattice().contains(c)));
-    assert!(sent > 0 && sent <= trellis_robot_agent::belief::OUTBOX, "{sent} relayed");
+    assert!(sent > 0 && sent <= trellis_robot_agent::belief::OUTBOX_QUOTA, "{sent} relayed");
     // Over the cap, or naming a cell that is no work: refused, and its
     // sender caught lying.
     let over = Digest { done: claims(&everything[..MAX_DONE + 1]), ..Default::default() };
