@@ -97,7 +97,8 @@ pub struct SimOutcome {
     pub failed: usize,
     /// What the robots said to each other.
     pub gossip: GossipStats,
-    /// Who was caught lying, by the robots on the structure at the end.
+    /// Who was caught lying, by every robot of the run (those cleared off
+    /// the structure as they left).
     pub suspicion: Suspicion,
 }
 
@@ -112,18 +113,15 @@ pub struct Suspicion {
 }
 
 impl Suspicion {
-    /// What `minds` found.
-    fn of(minds: &[Mind]) -> Self {
-        let mut s = Suspicion::default();
-        for b in minds.iter().map(|m| m.belief()) {
-            for (&o, &n) in b.contradicted() {
-                *s.contradicted.entry(o).or_default() += n as u64;
-            }
-            for &o in b.suspects() {
-                *s.suspected_by.entry(o).or_default() += 1;
-            }
+    /// Adds what `mind` found.
+    fn add(&mut self, mind: &Mind) {
+        let b = mind.belief();
+        for (&o, &n) in b.contradicted() {
+            *self.contradicted.entry(o).or_default() += n as u64;
         }
-        s
+        for &o in b.suspects() {
+            *self.suspected_by.entry(o).or_default() += 1;
+        }
     }
 
     /// The suspects: robots that at least two robots caught lying.
@@ -181,8 +179,10 @@ pub fn simulate(
     let mut records = Vec::new();
     let mut stopped = None;
     let mut gossip = GossipStats::default();
-    // The searches of the minds cleared off the structure.
+    // The searches of the minds cleared off the structure, and what they
+    // found of others' word.
     let (mut searches, mut faces) = (0, 0);
+    let mut suspicion = Suspicion::default();
     while !auth.is_complete() {
         if let Some(why) = auth.stop_reason(p.max_steps, p.stall_steps) {
             stopped = Some(why);
@@ -244,6 +244,7 @@ pub fn simulate(
             for (m, _) in minds.iter().zip(&kept).filter(|(_, k)| !**k) {
                 searches += m.search_work().0;
                 faces += m.search_work().1;
+                suspicion.add(m);
             }
             let mut k = 0;
             minds.retain(|_| {
@@ -257,7 +258,9 @@ pub fn simulate(
     }
     gossip.searches = searches + minds.iter().map(|m| m.search_work().0).sum::<u64>();
     gossip.faces = faces + minds.iter().map(|m| m.search_work().1).sum::<u64>();
-    let suspicion = Suspicion::of(&minds);
+    for m in &minds {
+        suspicion.add(m);
+    }
     SimOutcome { records, summary: auth.metrics().summary(0), stopped, failed: auth.failed(), gossip, suspicion }
 }
 
