@@ -167,7 +167,7 @@ fn walled_in(s: &Scenario, cfg: &Configuration, r: &crate::Robot) -> bool {
         cfg.robots().iter().any(|o| o.id != r.id && pred(o) && o.body().is_adjacent(r.body()))
     };
     let n = r.pose.normal;
-    let acts = n.tangents().into_iter().filter(|&d| s.plane.is_none_or(|p| p.contains(d))).any(|d| {
+    let acts = r.pose.directions(s.plane).any(|d| {
         let body = r.pose.moved(d, l).0.body();
         let moves = s.bounds.contains(body) && !bodies(body, true);
         let (c, lift) = (r.pose.foot.step(d), r.pose.foot.step(d).step(n));

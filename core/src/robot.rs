@@ -35,6 +35,13 @@ impl Pose {
         })
     }
 
+    /// The directions a robot in this pose moves, lifts and fills toward
+    /// (docs/model.md): the tangents of its normal, those in `plane` when
+    /// the run has one (rule 10).
+    pub fn directions(&self, plane: Option<crate::Plane>) -> impl Iterator<Item = Dir> {
+        self.normal.tangents().into_iter().filter(move |&d| plane.is_none_or(|p| p.contains(d)))
+    }
+
     /// The cell the robot's body occupies, `foot + normal`.
     #[inline]
     pub fn body(&self) -> Cell {

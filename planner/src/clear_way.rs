@@ -107,7 +107,7 @@ fn finish(cfg: &Configuration, targets: &[u32], p: Pose) -> Option<Action> {
 /// An attach from pose `p` into a free cell that `into` allows.
 fn attach_where(s: &Scenario, cfg: &Configuration, p: Pose, into: &dyn Fn(Cell) -> bool) -> Option<Action> {
     let l = &cfg.lattice;
-    p.normal.tangents().into_iter().filter(|&d| s.plane.is_none_or(|pl| pl.contains(d))).find_map(|d| {
+    p.directions(s.plane).find_map(|d| {
         let c = p.foot.step(d);
         let free = !l.contains(c) && !l.contains(c.step(p.normal)) && !cfg.robots().iter().any(|r| r.body() == c);
         (free && into(c) && s.bounds.contains(c)).then_some(Action::Attach(d))
@@ -121,7 +121,7 @@ fn borrow_at(s: &Scenario, cfg: &Configuration, p: Pose) -> Option<Action> {
     let l = &cfg.lattice;
     let known = |x: Cell| Some(l.contains(x));
     let plane = s.rules().plane;
-    p.normal.tangents().into_iter().filter(|&d| plane.is_none_or(|pl| pl.contains(d))).find_map(|d| {
+    p.directions(plane).find_map(|d| {
         let c = p.foot.step(d);
         let movable =
             l.contains(c) && !(s.initial.contains(c) && s.target.contains(c)) && !l.contains(c.step(p.normal));
@@ -146,7 +146,6 @@ fn path(
     let l = &cfg.lattice;
     let robot = cfg.robot(me)?;
     let others: Vec<_> = cfg.robots().iter().filter(|r| r.id != me).map(|r| r.body()).collect();
-    let in_plane = |d: Dir| s.plane.is_none_or(|p| p.contains(d));
     let mut seen: rustc_hash::FxHashMap<Pose, (Pose, Dir)> = Default::default();
     let mut queue = VecDeque::from([robot.pose]);
     let start = robot.pose;
@@ -165,7 +164,7 @@ fn path(
         if seen.len() >= MAX_POSES {
             return None;
         }
-        for d in p.normal.tangents().into_iter().filter(|&d| in_plane(d)) {
+        for d in p.directions(s.plane) {
             let (q, _) = p.moved(d, l);
             if q == start || seen.contains_key(&q) || !s.bounds.contains(q.body()) || others.contains(&q.body()) {
                 continue;
