@@ -7,7 +7,7 @@
 
 use crate::action::{Action, Event, RobotAction};
 use crate::config::Configuration;
-use crate::exposure::{blocks_work, hazard, Hazard};
+use crate::exposure::{hazard, Hazard};
 use crate::scenario::Scenario;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -129,7 +129,7 @@ pub fn infeasibility(s: &Scenario, cfg: &Configuration) -> Option<String> {
         ));
     }
     let filled = |c| cfg.lattice.contains(c);
-    cfg.robots().iter().filter(|r| r.failed && (r.carrying || blocks_work(s, filled, r.pose))).find_map(|r| {
+    cfg.robots().iter().filter(|r| crate::foothold::must_be_dealt_with(s, filled, r)).find_map(|r| {
         let needs = match (r.carrying, hazard(s, &cfg.lattice, r.pose)) {
             (true, _) => "carries a voxel",
             (false, Some(Hazard::OnVoxelToRemove(_))) => "stands on a voxel still to remove",

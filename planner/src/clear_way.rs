@@ -12,8 +12,7 @@
 
 use std::collections::VecDeque;
 use trellis_core::dead_end::Regions;
-use trellis_core::exposure::blocks_work;
-use trellis_core::foothold::{scaffolds_needed, serves};
+use trellis_core::foothold::{must_be_dealt_with, scaffolds_needed, serves};
 use trellis_core::{Action, Cell, Configuration, Dir, Pose, RobotAction, Scenario};
 
 /// The poses a walk explores at most (a bound on the work of one call).
@@ -26,9 +25,8 @@ const MAX_POSES: usize = 1 << 20;
 /// obstacle); `None` when no failed robot is left or none can be reached on
 /// the lattice as it is.
 pub fn clear_way(s: &Scenario, cfg: &Configuration) -> Option<Vec<Vec<RobotAction>>> {
-    let blocks = |p: Pose| blocks_work(s, |c| cfg.lattice.contains(c), p);
-    let urgent: Vec<u32> =
-        cfg.robots().iter().filter(|r| r.failed && (r.carrying || blocks(r.pose))).map(|r| r.id).collect();
+    let filled = |c| cfg.lattice.contains(c);
+    let urgent: Vec<u32> = cfg.robots().iter().filter(|r| must_be_dealt_with(s, filled, r)).map(|r| r.id).collect();
     let any: Vec<u32> = cfg.robots().iter().filter(|r| r.failed).map(|r| r.id).collect();
     [urgent, any].into_iter().filter(|t| !t.is_empty()).find_map(|targets| {
         cfg.robots().iter().filter(|r| !r.failed).filter_map(|r| way_of(s, cfg, r.id, &targets)).min_by_key(Vec::len)
