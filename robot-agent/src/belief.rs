@@ -23,7 +23,8 @@ use std::collections::{BTreeMap, BTreeSet};
 use trellis_compiler::map::NO_RANK;
 use trellis_compiler::GradientMap;
 use trellis_core::{Cell, Lattice, RobotId};
-use trellis_wire::gossip::{Claim, Digest, FailedFact, Stranded, MAX_ACCUSED, MAX_DONE, MAX_FAILED};
+use trellis_wire::gossip::{Claim, Digest, FailedFact, Stranded, MAX_ACCUSED, MAX_DIGEST_BYTES, MAX_DONE, MAX_FAILED};
+use trellis_wire::msg::encoded_len;
 use trellis_wire::view::View;
 use trellis_wire::Front;
 
@@ -254,18 +255,19 @@ impl Belief {
     }
 
     /// The next digest: the lowest-ranked news in the outbox, failed robots
-    /// first, within the caps and at most [`QUOTA`] claims of one
-    /// originator (even with no other news: a liar's flood relayed fills
-    /// half a digest at most); what is sent leaves the outbox, and what
-    /// waits stays for the next. It accuses this robot's suspects.
+    /// first, within the caps and [`MAX_DIGEST_BYTES`] and at most [`QUOTA`]
+    /// claims of one originator (even with no other news: a liar's flood
+    /// relayed fills half a digest at most); what is sent leaves the outbox,
+    /// and what waits stays for the next. It accuses this robot's suspects.
     pub fn digest(&mut self, work: &WorkList) -> Digest {
         let mut d = Digest { accused: self.accused().take(MAX_ACCUSED).collect(), ..Default::default() };
+        let mut bytes = encoded_len(&d);
         let mut waiting = Vec::new();
         while d.done.len() < MAX_DONE && d.failed.len() < MAX_FAILED {
             let Some(n) = self.outbox.pop_first() else { break };
             self.forget(n);
-            match n {
-                News::Failed(id) => d.failed.extend(self.failed.iter().find(|f| f.id == id)),
+            let (claim, fact) = match n {
+                News::Failed(id) => (None, self.failed.iter().find(|f| f.id == id).copied()),
                 News::Done(_, c, _) => {
                     let Some((removal, i)) = work.place(c) else { continue };
                     let origin = self.origin[removal as usize][i as usize];
@@ -274,11 +276,19 @@ impl Belief {
                     }
                     if d.done.iter().filter(|x| x.origin == origin).count() >= QUOTA {
                         waiting.push(n);
-                    } else {
-                        d.done.push(Claim { cell: c, origin });
+                        continue;
                     }
+                    (Some(Claim { cell: c, origin }), None)
                 }
+            };
+            let size = claim.map_or(0, |c| encoded_len(&c)) + fact.map_or(0, |f| encoded_len(&f));
+            if bytes + size > MAX_DIGEST_BYTES {
+                waiting.push(n);
+                break;
             }
+            bytes += size;
+            d.done.extend(claim);
+            d.failed.extend(fact);
         }
         for n in waiting {
             self.hold(n);

@@ -5,7 +5,7 @@ use rustc_hash::FxHashMap;
 use trellis_compiler::{compile, GradientMap, Ordering};
 use trellis_core::{Cell, Configuration, Scenario};
 use trellis_robot_agent::{Mind, WorkList};
-use trellis_wire::gossip::{Claim, Digest, MAX_ACCUSED, MAX_DIGEST_BYTES, MAX_DONE, MAX_FAILED};
+use trellis_wire::gossip::{Claim, Digest, MAX_DIGEST_BYTES, MAX_DONE, MAX_FAILED};
 use trellis_wire::{View, ViewMsg};
 
 /// A row x = 0..12 whose last voxel goes to x = -1; robots 0, 1 and 2 on
@@ -127,25 +127,63 @@ fn a_flood_of_news_keeps_every_digest_within_its_caps() {
 }
 
 #[test]
-fn the_largest_digest_encodes_within_the_stated_bound() {
+fn digests_keep_their_byte_bound_at_the_largest_coordinates_and_ids() {
     use trellis_core::{Dir, Pose};
+    use trellis_robot_agent::belief::Belief;
     use trellis_wire::gossip::{FailedFact, Stranded};
-    let big = Cell::new(i32::MIN, i32::MAX, i32::MIN);
-    let d = Digest {
-        done: vec![Claim { cell: big, origin: u32::MAX }; MAX_DONE],
-        failed: vec![
-            FailedFact {
-                id: u32::MAX,
-                pose: Pose::new(big, Dir::NegZ),
-                state: Stranded::Cleared,
-                origin: u32::MAX
-            };
-            MAX_FAILED
-        ],
-        accused: vec![u32::MAX; MAX_ACCUSED],
-    };
-    let bytes = bincode::serde::encode_to_vec(&d, bincode::config::standard()).unwrap();
-    assert!(bytes.len() <= MAX_DIGEST_BYTES, "{} > {MAX_DIGEST_BYTES}", bytes.len());
+    // A plate moved along x as far from the origin as a scenario may lie,
+    // and robots whose ids take the most bytes: a claim takes 20 bytes, a
+    // failed robot's fact 29, so full caps would take more than the bound.
+    let (o, id) = (trellis_core::scenario::MAX_COORD - 40, u32::MAX - 20);
+    let mut src = format!(
+        "name = \"far\"\n[initial]\nbox = {{ min = [{o}, {o}, {o}], max = [{}, {}, {o}] }}\n\
+         [target]\nbox = {{ min = [{}, {o}, {o}], max = [{}, {}, {o}] }}\n",
+        o + 9,
+        o + 9,
+        o + 5,
+        o + 14,
+        o + 9
+    );
+    for k in 0..10 {
+        src += &format!("[[robots]]\nid = {}\nfoot = [{}, {o}, {o}]\nnormal = \"-z\"\n", id + k, o + k as i32);
+    }
+    let s = Scenario::from_toml(&src, "far").expect("the far plate");
+    let map = compile(&s, Ordering::Safe);
+    let work = WorkList::new(&map);
+    // Robot 1 tells robot 0 of 32 voxels gone (its own and robot 2's
+    // sightings) and of 8 failed robots.
+    let gone: Vec<Cell> = s.initial.iter().filter(|&c| map.is_disassembly(c)).take(MAX_DONE).collect();
+    assert_eq!(gone.len(), MAX_DONE);
+    let done = gone.iter().enumerate().map(|(k, &cell)| Claim { cell, origin: id + 1 + (k % 2) as u32 }).collect();
+    let failed = (2..10)
+        .map(|k| FailedFact {
+            id: id + k,
+            pose: Pose::new(Cell::new(o + k as i32, o, o), Dir::NegZ),
+            state: Stranded::Holding,
+            origin: id + 1,
+        })
+        .collect();
+    let told = Digest { done, failed, accused: vec![] };
+    let is_robot = |r| map.robot_ids.binary_search(&r).is_ok();
+    let all = trellis_wire::msg::encoded_len(&told);
+    assert!(all > MAX_DIGEST_BYTES, "{all} bytes: the test must outgrow the bound");
+    assert!(told.check(|c| work.place(c).is_some(), is_robot, &map.bounds).unwrap_err().contains("exceeds the bound"));
+    let mut b = Belief::new(id, &map, &work);
+    let half = Digest { done: told.done[..MAX_DONE / 2].to_vec(), failed: told.failed.clone(), accused: vec![] };
+    let rest = Digest { done: told.done[MAX_DONE / 2..].to_vec(), ..Default::default() };
+    assert!(b.absorb(&half, id + 1, &work, 1) && b.absorb(&rest, id + 1, &work, 1));
+    // Robot 0 relays it all within the bound: what does not fit waits.
+    let (mut claims_sent, mut facts_sent, mut digests) = (0, 0, 0);
+    while claims_sent + facts_sent < MAX_DONE + MAX_FAILED && digests < 4 {
+        let d = b.digest(&work);
+        let bytes = trellis_wire::msg::encoded_len(&d);
+        assert!(bytes <= MAX_DIGEST_BYTES, "{bytes} > {MAX_DIGEST_BYTES}");
+        d.check(|c| work.place(c).is_some(), is_robot, &map.bounds).expect("its own digest passes the check");
+        claims_sent += d.done.len();
+        facts_sent += d.failed.len();
+        digests += 1;
+    }
+    assert_eq!((claims_sent, facts_sent, digests), (MAX_DONE, MAX_FAILED, 2), "all of it, in two digests");
 }
 
 #[test]

@@ -23,12 +23,15 @@ pub const MAX_FAILED: usize = 8;
 /// The most robots one digest accuses.
 pub const MAX_ACCUSED: usize = 8;
 
-/// The bound on a digest's encoded size (bincode, standard config), which
-/// holds whatever the structure: [`MAX_DONE`] claims of at most 20 bytes
-/// (a cell's three varints and an originator's), [`MAX_FAILED`] robot
-/// facts of at most 29 bytes, [`MAX_ACCUSED`] ids of at most 5 and three
-/// lengths (a test checks the largest digest against it).
-pub const MAX_DIGEST_BYTES: usize = 3 + MAX_DONE * 20 + MAX_FAILED * 29 + MAX_ACCUSED * 5;
+/// The most bytes a digest encodes to (bincode, standard config). A
+/// sender fills its digest up to it, what does not fit waiting for the
+/// next, and a receiver refuses a digest past it, so it holds whatever the
+/// structure. It is what [`MAX_DONE`] bare cells of the largest coordinates
+/// (15 bytes each) and [`MAX_FAILED`] robot facts without originators (24)
+/// take with two lengths: with the coordinates and ids of a structure of
+/// up to 125 cells a side and 250 robots (a claim of 4 bytes), the caps on
+/// counts bind long before it does.
+pub const MAX_DIGEST_BYTES: usize = 2 + MAX_DONE * 15 + MAX_FAILED * 24;
 
 /// How far a failed robot has been dealt with.
 #[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Debug, Serialize, Deserialize)]
@@ -80,7 +83,8 @@ impl Digest {
         self.done.is_empty() && self.failed.is_empty() && self.accused.is_empty()
     }
 
-    /// Checks a digest from the network: within the caps, every cell one of
+    /// Checks a digest from the network: within the caps and
+    /// [`MAX_DIGEST_BYTES`], every cell one of
     /// the map's work items (`is_work`), every robot it names (failed,
     /// originators, accused) one of the run's (`is_robot`) and every pose
     /// within `bounds`.
@@ -98,6 +102,10 @@ impl Digest {
                 self.failed.len(),
                 self.accused.len()
             ));
+        }
+        let bytes = crate::msg::encoded_len(self);
+        if bytes > MAX_DIGEST_BYTES {
+            return Err(format!("digest of {bytes} bytes exceeds the bound of {MAX_DIGEST_BYTES}"));
         }
         if let Some(c) = self.done.iter().find(|c| !is_work(c.cell)) {
             return Err(format!("digest: cell {} is not work of this map", c.cell));

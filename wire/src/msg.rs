@@ -34,6 +34,13 @@ pub fn encode<T: Serialize>(m: &T) -> Vec<u8> {
     bincode::serde::encode_to_vec(m, bincode::config::standard()).expect("wire messages always encode")
 }
 
+/// The bytes [`encode`] writes for `m`, counted without writing them.
+pub fn encoded_len<T: Serialize>(m: &T) -> usize {
+    let mut size = bincode::enc::write::SizeWriter::default();
+    bincode::serde::encode_into_writer(m, &mut size, bincode::config::standard()).expect("wire messages always encode");
+    size.bytes_written
+}
+
 /// Decodes a message of kind `what`: the whole payload, nothing left over
 /// (a prefix that happens to decode is not a message).
 pub fn decode<T: DeserializeOwned>(bytes: &[u8], what: &'static str) -> Result<T, WireError> {
