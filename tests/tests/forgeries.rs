@@ -380,3 +380,109 @@ fn a_watcher_of_another_secret_is_told_that_the_router_refused_it() {
     assert!(err.contains("the router refused the login") && !err.contains(".cargo"), "{err}");
     assert_eq!(err.trim().lines().count(), 1, "{err}");
 }
+
+/// Robot 1's host poisons the gossip: ahead of each step, a round-1
+/// message for robot 1 sealed with its credential, which arrives before the
+/// honest agent's (receivers keep the first of each robot and step). Its
+/// digest claims 32 work items done that are not, cycling through all the
+/// work, and the live robots failed; its intent says robot 1 waits. The
+/// run completes within 1.15 times the clean run's makespan (the
+/// simulator's, same seed), and its summary names robot 1.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_robot_host_that_poisons_the_gossip_stalls_no_one_and_is_named() {
+    let (poisoned, clean) = poisoned_run("scenarios/test5-sand-timer-4robots-3dof.toml", 3).await;
+    assert!(poisoned as f64 <= 1.15 * clean as f64, "{poisoned} steps poisoned, {clean} clean");
+}
+
+/// A run of `scenario` with `seed` poisoned as above: its makespan and the
+/// clean one's.
+async fn poisoned_run(scenario: &str, seed: u64) -> (u64, u64) {
+    use trellis_core::Scenario;
+    use trellis_wire::gossip::{Claim, Digest, FailedFact, Stranded, MAX_DONE};
+    let dir = scratch(&format!("poison-{seed}"));
+    let creds = credentials(&dir, scenario, RUN);
+    let endpoint = format!("tcp/127.0.0.1:{}", trellis_wire::free_port().unwrap());
+    // The run's own router, with its access control: a robot host may put
+    // on the zones, as the honest agent does.
+    let mut procs = Reaper(vec![router(&endpoint, &creds, true)]);
+    let join = Endpoints::Connect(vec![endpoint.clone()]);
+    let cred = Credential::load(&creds.join("robot-1.toml")).unwrap();
+    let login = Login { user: Some(cred.zenoh_login()), ..Login::default() };
+    let session = trellis_wire::open(&join, &login, Duration::from_secs(10)).await.expect("robot 1's login");
+    let keys = Keys::new(RUN).unwrap();
+    let attacker = Attacker { session, keys: keys.clone(), guard: Guard::new(cred) };
+    let events_seen = attacker.session.declare_subscriber(keys.events()).await.unwrap();
+    let s = Scenario::load(std::path::Path::new(&format!("{}/../{scenario}", env!("CARGO_MANIFEST_DIR")))).unwrap();
+    let work: Vec<_> = s
+        .initial
+        .iter()
+        .filter(|&c| !s.target.contains(c))
+        .chain(s.target.iter().filter(|&c| !s.initial.contains(c)))
+        .collect();
+    let failed: Vec<FailedFact> = s
+        .robots
+        .iter()
+        .filter(|r| r.id != 1)
+        .map(|r| FailedFact { id: r.id, pose: r.pose, state: Stranded::Holding, origin: 1 })
+        .collect();
+    let everyone: Vec<Identity> = s.robots.iter().map(|r| Identity::Robot(r.id)).collect();
+    let (lo, hi) = (trellis_wire::keys::zone_of(s.bounds.min), trellis_wire::keys::zone_of(s.bounds.max));
+    let zones: Vec<[i32; 3]> = (lo[0]..=hi[0])
+        .flat_map(|x| (lo[1]..=hi[1]).flat_map(move |y| (lo[2]..=hi[2]).map(move |z| [x, y, z])))
+        .collect();
+
+    let run = dir.join("run.jsonl");
+    let launcher = trellis()
+        .args(["run", scenario, "--seed", &seed.to_string(), "--connect", &endpoint, "--run", RUN, "-q", "--secret"])
+        .arg(dir.join("secret"))
+        .arg("-o")
+        .arg(&run)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    procs.0.push(launcher);
+    let (mut t, mut sent) = (0u64, 0u64);
+    let until = std::time::Instant::now() + Duration::from_secs(180);
+    while procs.0[1].try_wait().unwrap().is_none() {
+        assert!(std::time::Instant::now() < until, "the run did not end");
+        let mut next = t;
+        while let Ok(Some(m)) = events_seen.try_recv() {
+            let (payload, seal) = trellis_wire::opened(&m);
+            let ok = attacker.guard.check(&keys.events(), &payload, seal.as_deref(), Identity::Server).is_ok();
+            if let (true, Ok(ev)) = (ok, trellis_wire::decode::<EventsMsg>(&payload, "events")) {
+                // Step ev.t + 1 is under way: the next one's message goes now.
+                next = next.max(ev.t + 2);
+            }
+        }
+        if next > t {
+            t = next;
+            let start = (t as usize * MAX_DONE) % work.len();
+            let done = (0..MAX_DONE).map(|k| Claim { cell: work[(start + k) % work.len()], origin: 1 }).collect();
+            let news = Digest { done, failed: failed.clone(), accused: vec![] };
+            let r1 = encode(&Round1Msg { t, robot: 1, action: Action::Wait, news });
+            for &zone in &zones {
+                let seal = attacker.guard.seal_for(&everyone, &keys.zone_intent(zone), &r1);
+                attacker.put(keys.zone_intent(zone), r1.clone(), seal).await;
+            }
+            sent += 1;
+        }
+        tokio::time::sleep(Duration::from_millis(1)).await;
+    }
+    let st = procs.0[1].wait().unwrap();
+    assert!(st.success(), "the launcher exits 0: {st}");
+    assert!(sent > 20, "the poison went out ahead of {sent} steps only");
+    assert_eq!(summary(&run)["complete"], true);
+    let rep: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.with_extension("summary.json")).unwrap()).unwrap();
+    assert_eq!(rep["suspects"], serde_json::json!([1]), "the summary names robot 1: {rep}");
+    drop(procs);
+    let sim = dir.join("sim.jsonl");
+    let st = trellis()
+        .args(["simulate", scenario, "--seed", &seed.to_string(), "-o"])
+        .arg(&sim)
+        .stdout(Stdio::null())
+        .status();
+    assert!(st.unwrap().success());
+    (summary(&run)["makespan"].as_u64().unwrap(), summary(&sim)["makespan"].as_u64().unwrap())
+}
