@@ -45,6 +45,9 @@ pub async fn serve(a: &CompilerArgs) -> anyhow::Result<u64> {
         map.scenario_hash
     );
     let seal = guard.seal(&keys.map(), &bytes);
+    // One buffer that every reply shares (a clone counts a reference): the
+    // map is megabytes at swarm size, and every agent asks for it.
+    let bytes = zenoh::bytes::ZBytes::from(bytes);
     let session = trellis_wire::open(&a.net.joining(), &a.net.login(&guard), Duration::from_secs(a.start_timeout))
         .await
         .map_err(|e| anyhow!("opening the zenoh session: {e}"))?;

@@ -456,7 +456,11 @@ impl Agent {
         to.extend(msg.hears.iter().map(|&id| Identity::Robot(id)));
         to.sort_unstable();
         to.dedup();
-        let seal = self.guard.seal_for(&to, &key, &bytes);
+        let seal = if to.len() > crate::zones::MAX_ROUND1_TAGS {
+            self.guard.seal(&key, &bytes)
+        } else {
+            self.guard.seal_for(&to, &key, &bytes)
+        };
         self.sent.round1 = Some((key, bytes, seal));
         self.put_round1().await
     }

@@ -27,10 +27,15 @@ use zenoh::sample::Sample;
 /// neighbour's intent only makes the agent treat it as waiting.
 pub const QUEUE: usize = 8192;
 
+/// The most recipients a round-1 message has paired tags for: past it (a
+/// robot with more robots in view and radio range, which only a crowd
+/// gives) it is signed, so that it stays within [`MAX_ROUND1_BYTES`].
+pub const MAX_ROUND1_TAGS: usize = 150;
+
 /// The most bytes a round-1 message may take, payload and seal: a digest
-/// is at most 674 bytes and a paired seal at most 1,351 (64 tags; past
-/// that it is a 70-byte signature), so an honest one is under half of it.
-/// A larger one is refused before it is queued, so the queue holds at most
+/// is at most 674 bytes and a paired seal at most 3,158 ([`MAX_ROUND1_TAGS`]
+/// tags; past that it is a 70-byte signature), so an honest one fits. A
+/// larger one is refused before it is queued, so the queue holds at most
 /// [`QUEUE`] times this (32 MiB) whatever a flood sends.
 pub const MAX_ROUND1_BYTES: usize = 4096;
 
@@ -140,7 +145,7 @@ mod tests {
 
     #[test]
     fn the_largest_honest_round_1_message_fits_and_a_flood_s_does_not() {
-        // A full digest, sealed for as many robots as a paired seal holds.
+        // A full digest, sealed for as many robots as a round-1 seal holds.
         let pose = trellis_core::Pose::new(trellis_core::Cell::new(1 << 20, 1 << 20, 1 << 20), trellis_core::Dir::NegZ);
         let failed = |i| trellis_wire::gossip::FailedFact {
             id: u32::MAX - i,
@@ -161,7 +166,7 @@ mod tests {
         let m =
             trellis_wire::encode(&Round1Msg { t: u64::MAX, robot: u32::MAX, action: trellis_core::Action::Wait, news });
         let s = RunSecret::from_bytes([9; 32]);
-        let robots: Vec<u32> = (0..trellis_wire::seal::MAX_PAIRED as u32 + 1).collect();
+        let robots: Vec<u32> = (0..MAX_ROUND1_TAGS as u32 + 1).collect();
         let c: Credential = s.credential(Identity::Robot(0), s.publics(robots.iter().copied()));
         let to: Vec<Identity> = robots[1..].iter().map(|&r| Identity::Robot(r)).collect();
         let seal = trellis_wire::seal::paired(&c, &to, "trellis/r/zone/0/0/0/intent", &m);

@@ -16,7 +16,8 @@
 
 use curve25519_dalek::montgomery::MontgomeryPoint;
 use ed25519_dalek::{Signer, SigningKey, VerifyingKey};
-use sha2::{Digest, Sha512};
+use hmac::{Hmac, Mac};
+use sha2::{Digest, Sha256, Sha512};
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::Mutex;
@@ -240,9 +241,14 @@ pub struct Credential {
     /// the secret's in any run, but the router's access control names the
     /// run's keys, so a watcher must listen to that run's.
     run: Option<String>,
-    /// Pair keys by peer: one X25519 agreement per peer, the first time.
-    pairs: Mutex<BTreeMap<Identity, [u8; 32]>>,
+    /// Pair keys by peer: one X25519 agreement per peer, the first time,
+    /// and the HMAC keyed with it (keying hashes two blocks, which a clone
+    /// of the keyed state saves on every tag).
+    pairs: Mutex<BTreeMap<Identity, Pair>>,
 }
+
+/// A pair key and the HMAC keyed with it.
+type Pair = ([u8; 32], Hmac<Sha256>);
 
 impl Credential {
     /// Who this credential speaks for.
@@ -279,9 +285,20 @@ impl Credential {
     /// agreement key and the peer's public one, hashed with both
     /// identities. `None` when `peer` is not one of the run's.
     pub fn pair_key(&self, peer: Identity) -> Option<[u8; 32]> {
+        self.pair(peer).map(|p| p.0)
+    }
+
+    /// The HMAC-SHA256 keyed with [`Credential::pair_key`], ready to take
+    /// a message.
+    pub(crate) fn pair_mac(&self, peer: Identity) -> Option<Hmac<Sha256>> {
+        self.pair(peer).map(|p| p.1)
+    }
+
+    /// The pair key with `peer` and its keyed HMAC, agreed the first time.
+    fn pair(&self, peer: Identity) -> Option<Pair> {
         let mut pairs = self.pairs.lock().unwrap_or_else(|e| e.into_inner());
-        if let Some(k) = pairs.get(&peer) {
-            return Some(*k);
+        if let Some(p) = pairs.get(&peer) {
+            return Some(p.clone());
         }
         let theirs = MontgomeryPoint(self.publics.keys.get(&peer)?.agree);
         let shared = theirs.mul_clamped(self.agree).to_bytes();
@@ -293,8 +310,9 @@ impl Credential {
         h.update(b.to_bytes());
         let mut k = [0u8; 32];
         k.copy_from_slice(&h.finalize()[..32]);
-        pairs.insert(peer, k);
-        Some(k)
+        let mac = <Hmac<Sha256> as Mac>::new_from_slice(&k).expect("HMAC takes any key length");
+        pairs.insert(peer, (k, mac.clone()));
+        Some((k, mac))
     }
 
     /// Agrees the pair keys with every process of the run now (an X25519

@@ -14,7 +14,7 @@ use trellis_core::{Action, Bounds, Cell, Robot, RobotId, Summary};
 /// send what no one decodes. The compiler's map carries it, so that every
 /// process, which fetches the map first, refuses a run of another version
 /// with a message that says so.
-pub const PROTOCOL: u32 = 3;
+pub const PROTOCOL: u32 = 4;
 
 /// The largest message a process decodes (a guard against garbage).
 pub const MAX_MESSAGE: usize = 64 << 20;

@@ -2,17 +2,21 @@
 //! run's processes sent it, in one of two forms.
 //!
 //! - **Signed**: the sender's identity and its Ed25519 signature, which
-//!   every process can check against the run's public keys. For what many
-//!   read: the step announcements, the events, the map, the state.
+//!   every process can check against the run's public keys. For what
+//!   anyone may ask for later (the map, the state) and for what more than
+//!   [`MAX_PAIRED`] processes read.
 //! - **Paired**: the sender's identity and, per recipient, a 16-byte
 //!   HMAC-SHA256 tag under the key the sender shares with that recipient
-//!   alone ([`Credential::pair_key`]). For what few read: a view (server to
-//!   robot), a round-2 intent (robot to server), a round-1 intent (robot to
-//!   the robots in its view and radio range: the only ones that use it).
-//!   A tag costs about a microsecond to make or check, a signature tens of
-//!   microseconds to check; with 32 agents, signed round-1 intents cut the
-//!   steps per second by three quarters. A recipient can check its tag but
-//!   cannot make another's, so no robot can speak for another.
+//!   alone ([`Credential::pair_key`]), over the SHA-256 of what the seal
+//!   covers, hashed once for all the tags. For everything else: a view
+//!   (server to robot), a round-2 intent (robot to server), a round-1
+//!   intent (robot to the robots in its view and radio range: the only ones
+//!   that use it), the step announcements and events (server to every
+//!   process). A tag costs under a microsecond to make or check, a
+//!   signature tens of microseconds to check: signed step announcements
+//!   past 64 processes made a run of 128 agents six times slower. A
+//!   recipient can check its tag but cannot make another's, so no robot
+//!   can speak for another.
 //!
 //! Both cover a domain tag, the key the message goes on (so a message
 //! cannot be replayed on another key; the run's name is in it) and the
@@ -20,12 +24,16 @@
 
 use crate::credential::{Credential, Identity};
 use hmac::{Hmac, Mac};
-use sha2::Sha256;
+use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
 
 /// The most recipients a paired seal has tags for; more are sent a
 /// signed seal instead, so that a seal stays bounded whatever the swarm.
-pub const MAX_PAIRED: usize = 64;
+/// A tag takes 21 bytes of every copy of the message, so past about a
+/// thousand recipients the copies' bytes cost every reader more than one
+/// signature check (tens of microseconds); below, a step announcement to
+/// every agent of a run checks in a microsecond each.
+pub const MAX_PAIRED: usize = 1024;
 
 /// The bytes of a tag.
 const TAG: usize = 16;
@@ -33,25 +41,25 @@ const TAG: usize = 16;
 /// What a seal covers.
 fn sealed_bytes(key: &str, payload: &[u8]) -> Vec<u8> {
     let mut m = Vec::with_capacity(24 + key.len() + payload.len());
-    m.extend_from_slice(b"trellis-seal-v1\0");
+    m.extend_from_slice(b"trellis-seal-v2\0");
     m.extend_from_slice(&(key.len() as u64).to_le_bytes());
     m.extend_from_slice(key.as_bytes());
     m.extend_from_slice(payload);
     m
 }
 
-/// The HMAC-SHA256 of `m` under a pair key.
-fn mac_of(pair_key: &[u8; 32], m: &[u8]) -> Hmac<Sha256> {
-    let mut mac = <Hmac<Sha256> as Mac>::new_from_slice(pair_key).expect("HMAC takes any key length");
-    mac.update(m);
-    mac
+/// What a paired seal's tags cover: the SHA-256 of [`sealed_bytes`],
+/// hashed once however many recipients the tags are for.
+fn tagged(key: &str, payload: &[u8]) -> [u8; 32] {
+    Sha256::digest(sealed_bytes(key, payload)).into()
 }
 
-/// A tag: the HMAC's first [`TAG`] bytes.
-fn tag(pair_key: &[u8; 32], m: &[u8]) -> [u8; TAG] {
-    let mut t = [0u8; TAG];
-    t.copy_from_slice(&mac_of(pair_key, m).finalize().into_bytes()[..TAG]);
-    t
+/// The HMAC of `digest` under the key shared with `peer`, if it is one of
+/// the run's.
+fn mac_of(c: &Credential, peer: Identity, digest: &[u8; 32]) -> Option<Hmac<Sha256>> {
+    let mut mac = c.pair_mac(peer)?;
+    mac.update(digest);
+    Some(mac)
 }
 
 /// A signed seal of `payload` on `key`.
@@ -69,16 +77,20 @@ pub fn paired(c: &Credential, to: &[Identity], key: &str, payload: &[u8]) -> Vec
     if to.len() > MAX_PAIRED {
         return signed(c, key, payload);
     }
-    let m = sealed_bytes(key, payload);
-    let tags: Vec<(Identity, [u8; TAG])> = to.iter().filter_map(|&r| c.pair_key(r).map(|k| (r, tag(&k, &m)))).collect();
-    let mut s = Vec::with_capacity(7 + tags.len() * (5 + TAG));
+    let digest = tagged(key, payload);
+    let mut s = Vec::with_capacity(8 + to.len() * (5 + TAG));
     s.push(b'P');
     s.extend_from_slice(&c.who().to_bytes());
-    s.push(tags.len() as u8);
-    for (r, t) in tags {
-        s.extend_from_slice(&r.to_bytes());
-        s.extend_from_slice(&t);
+    s.extend_from_slice(&0u16.to_le_bytes());
+    let mut n: u16 = 0;
+    for &r in to {
+        if let Some(mac) = mac_of(c, r, &digest) {
+            s.extend_from_slice(&r.to_bytes());
+            s.extend_from_slice(&mac.finalize().into_bytes()[..TAG]);
+            n += 1;
+        }
     }
+    s[6..8].copy_from_slice(&n.to_le_bytes());
     s
 }
 
@@ -100,16 +112,15 @@ pub fn open(c: &Credential, key: &str, payload: &[u8], seal: Option<&[u8]>) -> R
             Ok(who)
         }
         b'P' => {
-            let (&n, tags) = body.split_first().ok_or(Reject::Unsealed)?;
-            if tags.len() != n as usize * (5 + TAG) {
+            let (n, tags) = body.split_first_chunk::<2>().ok_or(Reject::Unsealed)?;
+            if tags.len() != u16::from_le_bytes(*n) as usize * (5 + TAG) {
                 return Err(Reject::Unsealed);
             }
             let me = c.who().to_bytes();
             let mine = tags.chunks_exact(5 + TAG).find(|t| t[..5] == me).ok_or(Reject::NotAddressed)?;
-            let k = c.pair_key(who).ok_or(Reject::UnknownSender)?;
             // Compared in constant time (the hmac crate's own check): a tag
             // must not be guessable byte by byte from how fast it is refused.
-            let mac = mac_of(&k, &sealed_bytes(key, payload));
+            let mac = mac_of(c, who, &tagged(key, payload)).ok_or(Reject::UnknownSender)?;
             mac.verify_truncated_left(&mine[5..]).map(|()| who).map_err(|_| Reject::BadSignature)
         }
         _ => Err(Reject::Unsealed),
@@ -282,6 +293,29 @@ mod tests {
         let big = paired(&r0, &many, k, b"move");
         assert_eq!(big[0], b'S');
         assert_eq!(open(&r2, k, b"move", Some(&big)), Ok(Identity::Robot(0)));
+    }
+
+    #[test]
+    fn a_step_announcement_to_every_agent_of_a_swarm_is_paired() {
+        // 300 robots: past a byte of tag count, within MAX_PAIRED.
+        let s = RunSecret::from_bytes([5; 32]);
+        let p = s.publics(0..300);
+        let server = s.credential(Identity::Server, p.clone());
+        let all: Vec<Identity> = (0..300).map(Identity::Robot).collect();
+        let k = "trellis/x/step";
+        let seal = paired(&server, &all, k, b"begin");
+        assert_eq!(seal[0], b'P');
+        assert_eq!(seal.len(), 8 + 300 * (5 + TAG));
+        for r in [0, 255, 256, 299] {
+            let robot = s.credential(Identity::Robot(r), p.clone());
+            assert_eq!(open(&robot, k, b"begin", Some(&seal)), Ok(Identity::Server));
+            assert_eq!(open(&robot, k, b"end", Some(&seal)), Err(Reject::BadSignature));
+        }
+        // A count that does not match the tags is no seal.
+        let mut lie = seal.clone();
+        lie[6] ^= 1;
+        let robot = s.credential(Identity::Robot(7), p);
+        assert_eq!(open(&robot, k, b"begin", Some(&lie)), Err(Reject::Unsealed));
     }
 
     #[test]

@@ -151,9 +151,16 @@ pub fn take<T: serde::de::DeserializeOwned>(
     m
 }
 
+/// How long one ask of [`fetch`] waits for its replies. A query that no
+/// queryable matches ends at once, so this bounds only a reply under way:
+/// 200 agents fetching a 1.8 MB map at once wait tens of seconds for it
+/// behind the others, and a shorter wait threw away replies half sent and
+/// asked again, which only added to the queue.
+pub const FETCH_TIMEOUT: Duration = Duration::from_secs(30);
+
 /// The first reply to a get on `key` that `take` accepts (given the
-/// payload and its seal), if one comes within a second: a reply from a
-/// process not entitled to answer does not hide the right one.
+/// payload and its seal), if one comes within [`FETCH_TIMEOUT`]: a reply
+/// from a process not entitled to answer does not hide the right one.
 pub async fn fetch(
     session: &zenoh::Session,
     key: &str,
@@ -169,7 +176,7 @@ pub async fn fetch(
         .get(key)
         .target(zenoh::query::QueryTarget::All)
         .consolidation(zenoh::query::ConsolidationMode::None)
-        .timeout(Duration::from_secs(1))
+        .timeout(FETCH_TIMEOUT)
         .await
         .ok()?;
     while let Ok(reply) = replies.recv_async().await {
