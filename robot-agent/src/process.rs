@@ -695,5 +695,6 @@ async fn refuse_a_second_agent(session: &zenoh::Session, keys: &Keys, me: RobotI
 /// The agent process, from its parsed options to its exit status (the
 /// `robot-agent` binary and `trellis agent`).
 pub fn main(a: &AgentArgs) -> std::process::ExitCode {
+    trellis_wire::without_huge_pages();
     trellis_wire::run_process(1, run(a), |_| std::process::ExitCode::SUCCESS)
 }

@@ -43,8 +43,8 @@ pub use msg::{decode, encode, EndMsg, EventsMsg, IntentMsg, StateMsg, StepMsg, W
 pub use seal::{Reject, Rejections};
 #[cfg(feature = "process")]
 pub use session::{
-    choose_zenoh_threads, fetch, free_port, open, opened, run_process, runtime, sleep_until_some, take, Endpoints,
-    Login, DEFAULT_LEASE_MS,
+    choose_zenoh_threads, fetch, free_port, open, opened, run_process, runtime, sleep_until_some, take,
+    without_huge_pages, Endpoints, Login, DEFAULT_LEASE_MS,
 };
 #[cfg(feature = "process")]
 pub use shutdown::Shutdown;

@@ -212,6 +212,20 @@ pub unsafe fn choose_zenoh_threads() {
     }
 }
 
+/// Keeps this process off transparent huge pages (Linux; elsewhere
+/// nothing). For the agents, of which a run starts hundreds: their heap
+/// is a few MiB, and with huge pages the allocator's arena took 2 MiB at a
+/// time (an agent's private memory 17 MiB, against 6 without).
+pub fn without_huge_pages() {
+    #[cfg(target_os = "linux")]
+    // SAFETY: PR_SET_THP_DISABLE takes plain integers and touches no
+    // memory of the caller's; a refusal (an old kernel) leaves things as
+    // they were, which is harmless.
+    unsafe {
+        libc::prctl(libc::PR_SET_THP_DISABLE, 1, 0, 0, 0);
+    }
+}
+
 /// A tokio runtime as zenoh needs it (multi-threaded; it refuses the
 /// current-thread flavour), with `workers` threads.
 pub fn runtime(workers: usize) -> std::io::Result<tokio::runtime::Runtime> {

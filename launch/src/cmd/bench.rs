@@ -120,10 +120,10 @@ fn bench_run(a: &BenchRun) -> anyhow::Result<ExitCode> {
     println!(
         "| agents | steps | steps/s | step p50 ms | step p99 ms | CPU ms per step | switches per agent-step | \
          start-up CPU ms per agent | steps' CPU ms per agent-step | steps' switches per agent-step | \
-         agent RSS mean MiB | agent RSS max MiB | steps/s insecure | with / insecure | steps/s no fsync | \
+         agent RSS mean MiB | agent RSS max MiB | agent own MiB mean | agent own MiB max | steps/s insecure | with / insecure | steps/s no fsync | \
          with / no fsync |"
     );
-    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for &n in &a.agents {
         let (mut secure, mut open, mut unsynced) = (Vec::new(), Vec::new(), Vec::new());
         for _ in 0..a.repeat.max(1) {
@@ -141,8 +141,8 @@ fn bench_run(a: &BenchRun) -> anyhow::Result<ExitCode> {
         let sps = "/server/steps_per_s";
         let (with, insecure, no_fsync) = (median(&secure, sps), median(&open, sps), median(&unsynced, sps));
         println!(
-            "| {n} | {} | {with:.0} | {:.2} | {:.2} | {:.1} | {:.1} | {:.1} | {:.2} | {:.1} | {:.1} | {:.1} | \
-             {insecure:.0} | {:.2} | {no_fsync:.0} | {:.2} |",
+            "| {n} | {} | {with:.0} | {:.2} | {:.2} | {:.1} | {:.1} | {:.1} | {:.2} | {:.1} | {:.1} | {:.1} | {:.1} | \
+             {:.1} | {insecure:.0} | {:.2} | {no_fsync:.0} | {:.2} |",
             secure[0]["server"]["summary"]["makespan"],
             median(&secure, "/server/step_ms_p50"),
             median(&secure, "/server/step_ms_p99"),
@@ -153,6 +153,8 @@ fn bench_run(a: &BenchRun) -> anyhow::Result<ExitCode> {
             median(&secure, "/bench/steps_switches_per_agent_step"),
             median(&secure, "/agent_rss_mib_mean"),
             median(&secure, "/agent_rss_mib_max"),
+            median(&secure, "/agent_pss_mib_mean"),
+            median(&secure, "/agent_pss_mib_max"),
             with / insecure,
             with / no_fsync,
         );

@@ -83,6 +83,17 @@ pub(crate) fn rss_kib(pid: u32) -> u64 {
     status_kib(&pid.to_string(), "VmRSS:")
 }
 
+/// A process's own share of memory, in KiB: its proportional set size,
+/// which splits each page it shares among the processes that map it (the
+/// code of the `trellis` binary, which every agent maps, counts once over
+/// all of them). From /proc's `smaps_rollup`; 0 where there is none.
+pub(crate) fn pss_kib(pid: u32) -> u64 {
+    std::fs::read_to_string(format!("/proc/{pid}/smaps_rollup"))
+        .ok()
+        .and_then(|s| s.lines().find(|l| l.starts_with("Pss:")).and_then(|l| l.split_whitespace().nth(1)?.parse().ok()))
+        .unwrap_or(0)
+}
+
 /// The CPU time (user and system, in milliseconds) and the context
 /// switches (voluntary and not) of a process so far, from /proc (zeros
 /// where there is none): `who` a pid or `self`.

@@ -4,7 +4,7 @@
 //! server recorded a kill, and a server that dies before the end is started
 //! again, resumed from the trace.
 
-use super::super::rss_kib;
+use super::super::{pss_kib, rss_kib};
 use super::chaos::ChaosPlan;
 use super::server::{Ended, Server};
 use super::{signal, Proc, RunCmd};
@@ -185,6 +185,7 @@ impl Faults<'_> {
         if t % 10 == 1 {
             for p in procs.iter_mut().filter(|p| p.robot.is_some()) {
                 p.rss_max_kib = p.rss_max_kib.max(rss_kib(p.pid));
+                p.pss_max_kib = p.pss_max_kib.max(pss_kib(p.pid));
             }
         }
         for &id in ids {

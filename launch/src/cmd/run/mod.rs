@@ -146,6 +146,11 @@ pub struct LaunchReport {
     pub agent_rss_mib_max: f64,
     /// Mean of the agents' largest resident memory, in MiB.
     pub agent_rss_mib_mean: f64,
+    /// Largest own memory of an agent process seen (its proportional set
+    /// size: shared pages split among the processes that map them), in MiB.
+    pub agent_pss_mib_max: f64,
+    /// Mean of the agents' largest own memory, in MiB.
+    pub agent_pss_mib_mean: f64,
     /// What `--chaos` injected, in words.
     pub chaos: Option<String>,
     /// Agents stopped: robot, step, seconds.
@@ -174,6 +179,7 @@ struct Proc {
     child: Child,
     pid: u32,
     rss_max_kib: u64,
+    pss_max_kib: u64,
 }
 
 /// Runs the subcommand.
@@ -347,6 +353,7 @@ fn start(
         pid: compiler.id().unwrap_or(0),
         child: compiler,
         rss_max_kib: 0,
+        pss_max_kib: 0,
     }];
     let local = a.local_agents.unwrap_or(ids.len()).min(ids.len());
     for &id in &ids[..local] {
@@ -376,6 +383,7 @@ fn start(
             pid: c.id().unwrap_or(0),
             child: c,
             rss_max_kib: 0,
+            pss_max_kib: 0,
         });
     }
     let mut pids = vec![("server".to_string(), server.pid)];
@@ -410,12 +418,11 @@ async fn finish(
     logs: &Path,
 ) -> LaunchReport {
     reap(&mut started.procs, Duration::from_secs(5)).await;
-    let rss: Vec<f64> = started
-        .procs
-        .iter()
-        .filter(|p| p.robot.is_some() && p.rss_max_kib > 0)
-        .map(|p| p.rss_max_kib as f64 / 1024.0)
-        .collect();
+    let mib = |of: fn(&Proc) -> u64| -> Vec<f64> {
+        started.procs.iter().filter(|p| p.robot.is_some() && of(p) > 0).map(|p| of(p) as f64 / 1024.0).collect()
+    };
+    let (rss, pss) = (mib(|p| p.rss_max_kib), mib(|p| p.pss_max_kib));
+    let mean = |v: &[f64]| if v.is_empty() { 0.0 } else { v.iter().sum::<f64>() / v.len() as f64 };
     let suspicion = suspicion(&started.procs, logs);
     LaunchReport {
         contradicted: suspicion
@@ -428,7 +435,9 @@ async fn finish(
         local_agents: started.local,
         kills: followed.kills.clone(),
         agent_rss_mib_max: rss.iter().copied().fold(0.0, f64::max),
-        agent_rss_mib_mean: if rss.is_empty() { 0.0 } else { rss.iter().sum::<f64>() / rss.len() as f64 },
+        agent_rss_mib_mean: mean(&rss),
+        agent_pss_mib_max: pss.iter().copied().fold(0.0, f64::max),
+        agent_pss_mib_mean: mean(&pss),
         chaos: None,
         stalls: followed.stalls.clone(),
         server_restarts: started.server.restarts.clone(),
@@ -520,8 +529,15 @@ fn spawn(exe: &Path, args: &[String], log: &Path, piped: bool, inputs: Inputs) -
                     }
                 }
                 #[cfg(target_os = "linux")]
-                // The child dies with the launcher, even when the launcher is SIGKILLed.
-                libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL);
+                {
+                    // The child dies with the launcher, even when the launcher is SIGKILLed.
+                    libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL);
+                    // No transparent huge pages from its first allocation on
+                    // (kept across exec; trellis_wire::without_huge_pages
+                    // says why): set in the process itself, it comes after
+                    // the allocator has taken its first ones.
+                    libc::prctl(libc::PR_SET_THP_DISABLE, 1, 0, 0, 0);
+                }
                 Ok(())
             });
         }
@@ -576,7 +592,7 @@ fn print_report(name: &str, r: &LaunchReport, summary_path: &Path) {
     say(format_args!(
         "{name}: {} in {} steps with {} as {} (distance {}, {}; \
          {} killed, {} failed, {} cleared); \
-         {:.0} steps/s, step p50 {:.2} ms, p99 {:.2} ms; agent memory up to {:.1} MiB; trace {}, summary {}",
+         {:.0} steps/s, step p50 {:.2} ms, p99 {:.2} ms; agent memory up to {:.1} MiB resident, {:.1} MiB its own; trace {}, summary {}",
         if complete { "complete" } else { "NOT complete" },
         sm["makespan"],
         count(n(&s["robots"]), "robot"),
@@ -590,6 +606,7 @@ fn print_report(name: &str, r: &LaunchReport, summary_path: &Path) {
         s["step_ms_p50"].as_f64().unwrap_or(0.0),
         s["step_ms_p99"].as_f64().unwrap_or(0.0),
         r.agent_rss_mib_max,
+        r.agent_pss_mib_max,
         s["trace"].as_str().unwrap_or("?"),
         summary_path.display(),
     ));
