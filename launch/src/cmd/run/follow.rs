@@ -185,7 +185,12 @@ impl Faults<'_> {
         if t % 10 == 1 {
             for p in procs.iter_mut().filter(|p| p.robot.is_some()) {
                 p.rss_max_kib = p.rss_max_kib.max(rss_kib(p.pid));
-                p.pss_max_kib = p.pss_max_kib.max(pss_kib(p.pid));
+                // Less often: the kernel walks the process's page tables
+                // for it, about 2% of the machine's time at 200 agents if
+                // every tenth step.
+                if t % 100 == 1 {
+                    p.pss_max_kib = p.pss_max_kib.max(pss_kib(p.pid));
+                }
             }
         }
         for &id in ids {
