@@ -9,7 +9,7 @@ use std::collections::VecDeque;
 use trellis_core::{Cell, Dir, Lattice, Pose, Scenario};
 
 /// "Unreachable" in a distance field.
-pub use trellis_wire::front::FAR;
+pub use trellis_core::front::FAR;
 
 /// Face index: dense cell index of the bounds × 6 + normal.
 #[inline]

@@ -7,22 +7,19 @@ use crate::way::Way;
 use serde::{Deserialize, Serialize};
 use trellis_core::{Bounds, Cell, Lattice, Pose, Scenario};
 
-/// The map format version (7: the robots' ids; 6: the protocol version;
-/// 5: the number of robots, the size of the order's first window; 4: the
-/// dry run's ways, `crate::way`).
-pub const MAP_VERSION: u32 = 7;
+/// The map format version (8: the protocol version left to the reply that
+/// serves the map; 7: the robots' ids; 5: the number of robots, the size
+/// of the order's first window; 4: the dry run's ways, `crate::way`).
+pub const MAP_VERSION: u32 = 8;
 
 /// "No rank": the cell neither is removed nor added.
-pub use trellis_wire::front::NO_RANK;
+pub use trellis_core::front::NO_RANK;
 
 /// What the compiler hands every robot.
 #[derive(Clone, PartialEq, Debug, Serialize, Deserialize)]
 pub struct GradientMap {
     /// [`MAP_VERSION`].
     pub version: u32,
-    /// The compiler's [`trellis_wire::PROTOCOL`]: the version of the keys
-    /// and messages of the run the map is for.
-    pub protocol: u32,
     /// Hash of the resolved scenario the map was compiled from.
     pub scenario_hash: u64,
     /// The scenario's name.
@@ -142,7 +139,6 @@ impl GradientMap {
         }
         GradientMap {
             version: MAP_VERSION,
-            protocol: trellis_wire::PROTOCOL,
             scenario_hash: scenario_hash(s),
             name: s.name.clone(),
             bounds: s.bounds,
@@ -232,25 +228,14 @@ impl GradientMap {
         bincode::serde::encode_to_vec(self, bincode::config::standard()).expect("maps encode")
     }
 
-    /// Decodes the wire form (at most 1 GiB). The versions, its first two
-    /// fields, are checked before the rest is decoded, which another
-    /// version may lay out otherwise.
+    /// Decodes the wire form (at most 1 GiB). The version, its first
+    /// field, is checked before the rest is decoded, which another version
+    /// may lay out otherwise.
     pub fn from_bytes(b: &[u8]) -> Result<Self, String> {
         let cfg = bincode::config::standard().with_limit::<{ 1 << 30 }>();
-        let field = |b: &[u8]| -> Result<(u32, usize), String> {
-            bincode::serde::decode_from_slice(b, cfg).map_err(|e| e.to_string())
-        };
-        let (version, read) = field(b)?;
+        let (version, _): (u32, usize) = bincode::serde::decode_from_slice(b, cfg).map_err(|e| e.to_string())?;
         if version != MAP_VERSION {
             return Err(format!("map version {version} is not supported (expected {MAP_VERSION})"));
-        }
-        let (protocol, _) = field(&b[read..])?;
-        if protocol != trellis_wire::PROTOCOL {
-            return Err(format!(
-                "the run's compiler speaks protocol {protocol}, this build {}: run processes built from the same \
-                 source",
-                trellis_wire::PROTOCOL
-            ));
         }
         let (m, used): (GradientMap, usize) = bincode::serde::decode_from_slice(b, cfg).map_err(|e| e.to_string())?;
         if used != b.len() {

@@ -344,7 +344,7 @@ fn dry_run_by(s: &Scenario, r: &Ranks, tie: fn(Cell) -> (i32, i32, i32)) -> Resu
 }
 
 /// The stride of the dry run's tie-break (see [`interleaved`]): cells of
-/// one pass are this far apart, just past [`crate::front::ORDER_REACH`],
+/// one pass are this far apart, just past the robots' `ORDER_REACH` (`trellis_robot_agent::front`),
 /// so none waits for another; farther apart, fewer cells of a region are
 /// in one pass, and fewer robots can work at once.
 pub const INTERLEAVE: i32 = 3;
@@ -352,7 +352,7 @@ pub const INTERLEAVE: i32 = 3;
 /// The dry run's preference among cells of one base rank: by their place
 /// in a block of [`INTERLEAVE`]³ cells first, so that the sequence visits
 /// one cell of every block, then the next, and so on. Robots keep the order
-/// only among cells within [`crate::front::ORDER_REACH`] of each other, so
+/// only among cells within `ORDER_REACH` of each other, so
 /// consecutive ranks far apart are work that many robots can do at once;
 /// in plain cell order the sequence runs along rows, and every voxel waits
 /// for its neighbour.

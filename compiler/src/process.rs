@@ -44,10 +44,11 @@ pub async fn serve(a: &CompilerArgs) -> anyhow::Result<u64> {
         bytes.len(),
         map.scenario_hash
     );
-    let seal = guard.seal(&keys.map(), &bytes);
+    let reply = map_reply(&bytes);
+    let seal = guard.seal(&keys.map(), &reply);
     // One buffer that every reply shares (a clone counts a reference): the
     // map is megabytes at swarm size, and every agent asks for it.
-    let bytes = zenoh::bytes::ZBytes::from(bytes);
+    let bytes = zenoh::bytes::ZBytes::from(reply);
     let session = trellis_wire::open(&a.net.joining(), &a.net.login(&guard), Duration::from_secs(a.start_timeout))
         .await
         .map_err(|e| anyhow!("opening the zenoh session: {e}"))?;
@@ -99,6 +100,30 @@ pub async fn serve(a: &CompilerArgs) -> anyhow::Result<u64> {
     Ok(served)
 }
 
+/// The map as the compiler serves it: the run's protocol
+/// ([`trellis_wire::PROTOCOL`], the version of its keys and messages),
+/// then the map's bytes. Every process fetches the map first, so one of
+/// another build learns it from the first thing it is told.
+pub fn map_reply(map: &[u8]) -> Vec<u8> {
+    let mut b = trellis_wire::encode(&trellis_wire::PROTOCOL);
+    b.extend_from_slice(map);
+    b
+}
+
+/// The map of a reply [`map_reply`] made, refused by name when the run
+/// speaks another protocol, before the rest is decoded.
+pub fn open_map_reply(b: &[u8]) -> Result<crate::GradientMap, String> {
+    let (protocol, read): (u32, usize) =
+        bincode::serde::decode_from_slice(b, bincode::config::standard()).map_err(|e| e.to_string())?;
+    if protocol != trellis_wire::PROTOCOL {
+        return Err(format!(
+            "the run's compiler speaks protocol {protocol}, this build {}: run processes built from the same source",
+            trellis_wire::PROTOCOL
+        ));
+    }
+    crate::GradientMap::from_bytes(&b[read..])
+}
+
 /// Whether a step message is the server's End (one from anyone else is
 /// counted and ignored).
 fn is_end(s: &zenoh::sample::Sample, keys: &Keys, guard: &mut Guard) -> bool {
@@ -119,7 +144,7 @@ pub async fn fetch_map(
     loop {
         let take = |p: &[u8], seal: Option<&[u8]>| guard.admits(&key, p, seal, Identity::Compiler);
         if let Some(bytes) = trellis_wire::fetch(session, &key, take).await {
-            return crate::GradientMap::from_bytes(&bytes).map_err(|e| anyhow!("map: {e}"));
+            return open_map_reply(&bytes).map_err(|e| anyhow!("map: {e}"));
         }
         if start.elapsed() > patience {
             return Err(anyhow!("no map on {} after {} s: is the compiler running?", keys.map(), patience.as_secs()));

@@ -1,5 +1,5 @@
-//! A map of another version, or for a run of another protocol, is refused
-//! by name, before the rest of it is decoded.
+//! A map of another version is refused by name, before the rest of it is
+//! decoded (a run of another protocol: `compiler_process.rs`).
 
 use trellis_compiler::{compile, GradientMap, Ordering, MAP_VERSION};
 use trellis_core::Scenario;
@@ -10,12 +10,9 @@ fn map() -> GradientMap {
 }
 
 #[test]
-fn a_map_of_another_protocol_is_refused_by_name() {
-    let mut m = map();
+fn a_map_round_trips() {
+    let m = map();
     assert_eq!(GradientMap::from_bytes(&m.to_bytes()).as_ref(), Ok(&m));
-    m.protocol = trellis_wire::PROTOCOL + 1;
-    let e = GradientMap::from_bytes(&m.to_bytes()).unwrap_err();
-    assert!(e.contains(&format!("protocol {}, this build {}", m.protocol, trellis_wire::PROTOCOL)), "{e}");
 }
 
 #[test]

@@ -20,6 +20,7 @@ pub mod dead_end;
 pub mod exposure;
 pub mod failures;
 pub mod foothold;
+pub mod front;
 pub mod isometry;
 pub mod key_values;
 pub mod lattice;

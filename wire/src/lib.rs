@@ -18,7 +18,8 @@ pub mod acl;
 #[cfg(feature = "process")]
 pub mod args;
 pub mod credential;
-pub mod front;
+/// The order's front, defined in core (the map and the views share it).
+pub use trellis_core::front;
 pub mod gossip;
 pub mod guard;
 pub mod keys;

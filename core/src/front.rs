@@ -1,5 +1,6 @@
-//! Where the compiler's order stands, as it crosses the wire in the
-//! oracle's guidance, and the sentinels of ranks and distances.
+//! Where the compiler's order stands (the oracle's guidance carries it, a
+//! robot's belief keeps its own), and the sentinels of ranks and
+//! distances that the compiler's map and the wire share.
 
 use serde::{Deserialize, Serialize};
 
