@@ -133,3 +133,19 @@ pub fn router(endpoint: &str, creds: &Path, acl: bool) -> Child {
     }
     c.stderr(std::process::Stdio::null()).spawn().expect("trellis router starts")
 }
+
+/// `trellis run` of `scenario` joining the router at `endpoint` as run
+/// `run`, with the secret in `dir` and the trace at `trace`, quiet, with
+/// `extra` options.
+pub fn run_joining(scenario: &str, endpoint: &str, run: &str, dir: &Path, trace: &Path, extra: &[&str]) -> Child {
+    trellis()
+        .args(["run", scenario, "--connect", endpoint, "--run", run, "-q", "--secret"])
+        .arg(dir.join("secret"))
+        .arg("-o")
+        .arg(trace)
+        .args(extra)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("trellis run starts")
+}

@@ -133,16 +133,7 @@ async fn forgeries_from_a_robot_host_change_nothing_and_are_counted() {
     let views_seen = attacker.session.declare_subscriber(keys.view(0)).await.unwrap();
 
     let run = dir.join("run.jsonl");
-    let launcher = trellis()
-        .args(["run", TEST4, "--seed", "3", "--connect", &endpoint, "--run", RUN, "-q", "--secret"])
-        .arg(dir.join("secret"))
-        .arg("-o")
-        .arg(&run)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    procs.0.push(launcher);
+    procs.0.push(run_joining(TEST4, &endpoint, RUN, &dir, &run, &["--seed", "3"]));
     let mut t = 0;
     let mut view0: Option<(ViewMsg, Option<Vec<u8>>)> = None;
     let mut second_agent = None;
@@ -432,16 +423,7 @@ async fn poisoned_run(scenario: &str, seed: u64) -> (u64, u64) {
         .collect();
 
     let run = dir.join("run.jsonl");
-    let launcher = trellis()
-        .args(["run", scenario, "--seed", &seed.to_string(), "--connect", &endpoint, "--run", RUN, "-q", "--secret"])
-        .arg(dir.join("secret"))
-        .arg("-o")
-        .arg(&run)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    procs.0.push(launcher);
+    procs.0.push(run_joining(scenario, &endpoint, RUN, &dir, &run, &["--seed", &seed.to_string()]));
     let (mut t, mut sent) = (0u64, 0u64);
     let until = std::time::Instant::now() + Duration::from_secs(180);
     while procs.0[1].try_wait().unwrap().is_none() {

@@ -304,16 +304,7 @@ fn a_run_joins_an_outside_router_with_connect() {
     let creds = credentials(&dir, TEST4, "hosts");
     let mut guard = Reaper(vec![router(&endpoint, &creds, true)]);
     // Two agents here, two started by hand as if on another host.
-    let mut launcher = trellis()
-        .args(["run", TEST4, "--connect", &endpoint, "--run", "hosts", "--local-agents", "2", "-q"])
-        .arg("--secret")
-        .arg(dir.join("secret"))
-        .arg("-o")
-        .arg(&run)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut launcher = run_joining(TEST4, &endpoint, "hosts", &dir, &run, &["--local-agents", "2"]);
     let mut remote = Vec::new();
     for id in ["2", "3"] {
         remote.push(
