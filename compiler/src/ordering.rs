@@ -344,9 +344,10 @@ fn dry_run_by(s: &Scenario, r: &Ranks, tie: fn(Cell) -> (i32, i32, i32)) -> Resu
 }
 
 /// The stride of the dry run's tie-break (see [`interleaved`]): cells of
-/// one pass are this far apart, just past the robots' `ORDER_REACH` (`trellis_robot_agent::front`),
-/// so none waits for another; farther apart, fewer cells of a region are
-/// in one pass, and fewer robots can work at once.
+/// one pass are this far apart, just past the robots' `ORDER_REACH`
+/// (`trellis_robot_agent::front`), so none waits for another; farther
+/// apart, fewer cells of a region are in one pass, and fewer robots can
+/// work at once.
 pub const INTERLEAVE: i32 = 3;
 
 /// The dry run's preference among cells of one base rank: by their place
