@@ -103,7 +103,7 @@ pub struct PlanCmd {
     /// plans again with another tie-break of the robots' priorities, and
     /// the shortest plan wins (each is reported with the bound and ratio).
     /// At most 64: each costs about a whole run.
-    #[arg(long, value_name = "N", default_value_t = trellis_planner::search::LACAM_REFINE_RUNS,
+    #[arg(long, value_name = "N", default_value_t = trellis_planner::params::LACAM_REFINE_RUNS,
           value_parser = clap::value_parser!(u64).range(0..=64))]
     pub refine_runs: u64,
     /// The memory budget of the search (e.g. 2GiB, 512MiB).

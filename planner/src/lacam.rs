@@ -21,9 +21,10 @@
 
 use crate::hash::Zobrist;
 use crate::order::Order;
+use crate::outcome::{Plan, Progress, SearchStats};
+use crate::params::SearchParams;
 use crate::pibt::{Fixed, Generator};
 use crate::reach::Reach;
-use crate::search::{Plan, Progress, SearchParams, SearchStats};
 use crate::successors::Expander;
 use rustc_hash::FxHashMap;
 use std::collections::VecDeque;

@@ -27,6 +27,8 @@ pub mod hash;
 pub mod heuristic;
 pub mod lacam;
 pub mod order;
+pub mod outcome;
+pub mod params;
 pub mod pibt;
 pub mod post_processing;
 pub mod reach;
@@ -39,4 +41,6 @@ pub mod symmetry;
 
 pub use cost::Weights;
 pub use heuristic::HeuristicKind;
-pub use search::{search, Engine, Mode, Plan, Progress, SearchError, SearchParams, SearchStats, SuboptimalityBound};
+pub use outcome::{Engine, Plan, Progress, SearchError, SearchStats, SuboptimalityBound};
+pub use params::{Mode, SearchParams};
+pub use search::search;

@@ -10,7 +10,7 @@
 //! stays valid unchanged; the plan is then cut where the target is first
 //! reached. Exact plans are already of minimum cost and are left alone.
 
-use crate::search::Plan;
+use crate::outcome::Plan;
 use trellis_core::{Configuration, RobotAction, Scenario, Stepper};
 
 /// At most this many passes over the plan (each moves actions one step);

@@ -7,7 +7,9 @@
 //! from the configuration reached; with a window of K steps it also plans
 //! again every K steps. Each new plan is marked by a `replan` event.
 
-use crate::search::{search, Plan, Progress, SearchError, SearchParams, SearchStats};
+use crate::outcome::{Plan, Progress, SearchError, SearchStats};
+use crate::params::SearchParams;
+use crate::search::search;
 use trellis_core::{Configuration, Event, FailureDraw, FailureRates, Metrics, Scenario, StepRecord, Stepper, Summary};
 
 /// How to execute.

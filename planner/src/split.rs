@@ -16,7 +16,7 @@
 //! that is the image of another also tries that one's plans, carried over
 //! ([`by_parts`]).
 
-use crate::search::Plan;
+use crate::outcome::Plan;
 use pathfinding::kuhn_munkres::kuhn_munkres_min;
 use pathfinding::matrix::Matrix;
 use std::collections::VecDeque;
@@ -226,7 +226,8 @@ fn groups(cells: &[Cell]) -> Vec<Vec<Cell>> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::search::{search, Mode, SearchParams};
+    use crate::params::{Mode, SearchParams};
+    use crate::search::search;
     use trellis_core::{Action, Dir, RobotAction};
 
     fn test2() -> Scenario {
