@@ -11,6 +11,19 @@
 use crate::cell::{Cell, Dir};
 use crate::robot::Pose;
 use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// A coordinate axis (a scenario's `rotate` names one).
+#[derive(Clone, Copy, PartialEq, Eq, Debug, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Axis {
+    /// The x axis.
+    X,
+    /// The y axis.
+    Y,
+    /// The z axis.
+    Z,
+}
 
 /// A map `c -> m c + shift` of the lattice, `m` a signed permutation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -43,8 +56,7 @@ impl Iso {
     }
 
     /// `turns` quarter turns about `axis` (right-hand rule), fixing the origin.
-    pub fn quarter_turns(axis: crate::shape::Axis, turns: i32) -> Iso {
-        use crate::shape::Axis;
+    pub fn quarter_turns(axis: Axis, turns: i32) -> Iso {
         let one: Matrix3<i32> = match axis {
             Axis::X => Matrix3::new(1, 0, 0, 0, 0, -1, 0, 1, 0),
             Axis::Y => Matrix3::new(0, 0, 1, 0, 1, 0, -1, 0, 0),
@@ -84,8 +96,8 @@ impl Iso {
 
 #[cfg(test)]
 mod tests {
+    use super::Axis;
     use super::*;
-    use crate::shape::Axis;
 
     #[test]
     fn there_are_48_and_each_keeps_unit_steps_and_opposites() {

@@ -1,6 +1,7 @@
 //! Shapes: the functional description of a voxel set used by scenario files.
 
 use crate::cell::Cell;
+use crate::isometry::{Axis, Iso};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeSet;
 
@@ -16,18 +17,6 @@ pub const MAX_SHAPE_WORK: u64 = 1 << 21;
 
 /// The largest number of cells one shape may produce.
 pub const MAX_SHAPE_CELLS: usize = MAX_SHAPE_WORK as usize;
-
-/// A coordinate axis.
-#[derive(Clone, Copy, PartialEq, Eq, Debug, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Axis {
-    /// The x axis.
-    X,
-    /// The y axis.
-    Y,
-    /// The z axis.
-    Z,
-}
 
 /// A set of cells, described functionally.
 #[derive(Clone, PartialEq, Debug, Serialize, Deserialize)]
@@ -254,7 +243,7 @@ fn rotate(cells: BTreeSet<Cell>, axis: Axis, turns: i32, about: [f64; 3]) -> Res
         if along == 1 { 0 } else { a2.y },
         if along == 2 { 0 } else { a2.z },
     );
-    let turn = crate::isometry::Iso::quarter_turns(axis, turns);
+    let turn = Iso::quarter_turns(axis, turns);
     let mut out = BTreeSet::new();
     for c in cells {
         let w = turn.turn(c + c - a2) + a2;
