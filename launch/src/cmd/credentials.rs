@@ -4,13 +4,13 @@
 //! processes it starts ([`RunCredentials`]). For a run across hosts, each
 //! host gets only the files of its own processes.
 
-use crate::cli::ScenarioArgs;
 use anyhow::{anyhow, Context};
 use rand::RngCore;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use trellis_core::RobotId;
+use trellis_wire::ScenarioArgs;
 use trellis_wire::{Guard, Identity, NetArgs, RunSecret};
 
 /// `trellis credentials`.

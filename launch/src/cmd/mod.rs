@@ -12,8 +12,8 @@ pub mod topics;
 pub mod validate;
 pub mod view;
 
-use crate::cli::ScenarioArgs;
 use trellis_core::Scenario;
+use trellis_wire::ScenarioArgs;
 
 /// The `--kill ID@STEP` list as (robot, step) pairs, each robot one of `s`'s.
 pub fn kills(s: &Scenario, kill: &[run::KillAt]) -> anyhow::Result<Vec<(u32, u64)>> {

@@ -1,12 +1,122 @@
 //! `trellis plan`: the centralized planner, executed in the simulator.
 
-use crate::cli::PlanCmd;
 use anyhow::Context;
+use clap::Args;
+use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 use trellis_core::{Header, TraceFile};
 use trellis_planner::replan::{execute, ExecParams};
 use trellis_planner::{Mode, SearchParams};
+use trellis_wire::ScenarioArgs;
+
+/// `trellis plan`.
+#[derive(Args, Debug)]
+pub struct PlanCmd {
+    /// The scenario.
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// Where to write the trace (default: out/<scenario>.plan.jsonl).
+    #[arg(short, long, value_name = "TRACE")]
+    pub output: Option<PathBuf>,
+    /// A* with an admissible heuristic: a plan of minimum makespan, or an error.
+    #[arg(long)]
+    pub exact: bool,
+    /// Bounded mode: states explored beyond the greedy frontier before moving on.
+    #[arg(long, value_name = "N", default_value_t = 2000)]
+    pub expand_limit: usize,
+    /// Exact mode: a plan at most W times the minimum cost (weighted A*,
+    /// to a sixteenth), which proves every plan costs at least its cost / W.
+    #[arg(long, value_name = "W", default_value_t = 1.0, value_parser = parse_suboptimality)]
+    pub suboptimality: f64,
+    /// Bounded mode: candidate actions kept per robot.
+    #[arg(long, value_name = "K", default_value_t = 3)]
+    pub branch: usize,
+    /// Bounded mode: order states by g + W * h (1 is A* order; larger is greedier).
+    #[arg(long, value_name = "W", default_value_t = 3.0)]
+    pub greedy_weight: f64,
+    /// Bounded mode: no second search with half the greedy weight (by default
+    /// it runs within twice the first one's time, and the shorter plan wins),
+    /// no planning by one-robot parts where the work falls apart, and no
+    /// exact search (10 s, 256 MiB at most) where there is one robot; and
+    /// no LaCAM refinement runs (`--refine-runs`).
+    #[arg(long)]
+    pub no_refine: bool,
+    /// LaCAM's refinement runs after its first four (from 3 robots): each
+    /// plans again with another tie-break of the robots' priorities, and
+    /// the shortest plan wins (each is reported with the bound and ratio).
+    /// At most 64: each costs about a whole run.
+    #[arg(long, value_name = "N", default_value_t = trellis_planner::params::LACAM_REFINE_RUNS,
+          value_parser = clap::value_parser!(u64).range(0..=64))]
+    pub refine_runs: u64,
+    /// The memory budget of the search (e.g. 2GiB, 512MiB).
+    #[arg(long, value_name = "SIZE", default_value = "2GiB", value_parser = parse_size)]
+    pub memory: usize,
+    /// The heuristic: matching, com, gradient or lower-bound (exact mode uses lower-bound).
+    #[arg(long, default_value = "matching")]
+    pub heuristic: trellis_planner::HeuristicKind,
+    /// Action weights, e.g. move=1,detach=2,attach=2 (default all 1: cost = makespan).
+    #[arg(long, default_value = "")]
+    pub weights: trellis_planner::Weights,
+    /// Give up a search after this many expansions (the deterministic
+    /// budget: the same plan on any machine).
+    #[arg(long, value_name = "N")]
+    pub expansions: Option<u64>,
+    /// Give up a search after this many seconds: a safety stop; when it
+    /// fires the plan depends on the machine's speed, and the summary says so.
+    #[arg(long, value_name = "SECS")]
+    pub time_limit: Option<f64>,
+    /// Bounded mode: do not restrict detaches and attaches to the next voxels
+    /// and cells of the compiler's safe order.
+    #[arg(long)]
+    pub no_order: bool,
+    /// Failure rates while executing the plan, e.g. robot=0.001,connection=0.01.
+    #[arg(long, default_value = "")]
+    pub failures: trellis_core::FailureRates,
+    /// The seed of the failure draws.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Fail robots at the start of a step, ID@STEP, comma-separated (as
+    /// `trellis simulate --kill` does).
+    #[arg(long, value_name = "ID@STEP", value_delimiter = ',')]
+    pub kill: Vec<crate::cmd::run::KillAt>,
+    /// Replan every K steps even without failures.
+    #[arg(long, value_name = "K")]
+    pub window: Option<usize>,
+    /// Stop executing after this many steps.
+    #[arg(long, value_name = "K", default_value_t = 100_000)]
+    pub max_steps: u64,
+    /// No progress display.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// Parses a suboptimality factor: a finite number of at least 1.
+pub fn parse_suboptimality(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(w) if w.is_finite() && w >= 1.0 => Ok(w),
+        _ => Err(format!("`{s}`: expected a factor of at least 1, such as 1.25")),
+    }
+}
+
+/// Parses `2GiB`, `512MiB`, `100MB`, `1000000`.
+pub fn parse_size(s: &str) -> Result<usize, String> {
+    let s = s.trim();
+    let split = s.find(|c: char| !(c.is_ascii_digit() || c == '.')).unwrap_or(s.len());
+    let (num, unit) = s.split_at(split);
+    let n: f64 = num.parse().map_err(|_| format!("`{s}`: expected a size such as 2GiB"))?;
+    let mult = match unit.trim().to_ascii_lowercase().as_str() {
+        "" | "b" => 1.0,
+        "k" | "kb" => 1e3,
+        "kib" => 1024.0,
+        "m" | "mb" => 1e6,
+        "mib" => 1024.0 * 1024.0,
+        "g" | "gb" => 1e9,
+        "gib" => 1024.0 * 1024.0 * 1024.0,
+        other => return Err(format!("`{s}`: unknown unit `{other}`")),
+    };
+    Ok((n * mult) as usize)
+}
 
 /// Runs the subcommand.
 pub fn run(a: &PlanCmd) -> anyhow::Result<ExitCode> {

@@ -1,8 +1,20 @@
 //! `trellis scenario`: load, check and show a scenario.
 
-use crate::cli::ScenarioCmd;
+use clap::Args;
 use std::process::ExitCode;
 use trellis_core::{exposure, render};
+use trellis_wire::ScenarioArgs;
+
+/// `trellis scenario`.
+#[derive(Args, Debug)]
+pub struct ScenarioCmd {
+    /// The scenario.
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// Leave out the layer drawings.
+    #[arg(long)]
+    pub no_layers: bool,
+}
 
 /// Runs the subcommand.
 pub fn run(a: &ScenarioCmd) -> anyhow::Result<ExitCode> {

@@ -1,11 +1,39 @@
 //! `trellis simulate`: the distributed swarm in one process.
 
-use crate::cli::SimulateCmd;
 use anyhow::Context;
+use clap::Args;
+use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 use trellis_core::{Header, TraceFile};
 use trellis_lattice_server::simulate;
+use trellis_wire::ScenarioArgs;
+
+/// `trellis simulate`.
+#[derive(Args, Debug)]
+pub struct SimulateCmd {
+    /// The scenario.
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// Where to write the trace (default: out/<scenario>.simulate.jsonl).
+    #[arg(short, long, value_name = "TRACE")]
+    pub output: Option<PathBuf>,
+    /// Seed, failures, limits and view radius.
+    #[command(flatten)]
+    pub sim: trellis_lattice_server::args::SimArgs,
+    /// Fail robots at the start of a step, ID@STEP, comma-separated (as
+    /// `trellis run --kill` kills their agents).
+    #[arg(long, value_name = "ID@STEP", value_delimiter = ',')]
+    pub kill: Vec<crate::cmd::run::KillAt>,
+    /// Robots whose digests lie, ID:MODE, comma-separated; MODE is done
+    /// (work claimed done), phantom (failed robots of no run), neighbours
+    /// (live neighbours claimed failed) or all. Their moves stay honest.
+    #[arg(long, value_name = "ID:MODE", value_delimiter = ',')]
+    pub liars: Vec<trellis_robot_agent::liar::Liar>,
+    /// The compiler's ordering: frontier, skeleton, frep, safe or auto.
+    #[arg(long, default_value = "auto")]
+    pub ordering: trellis_compiler::Ordering,
+}
 
 /// Runs the subcommand.
 pub fn run(a: &SimulateCmd) -> anyhow::Result<ExitCode> {

@@ -1,10 +1,18 @@
 //! `trellis validate`: replay a trace and check its summary.
 
-use crate::cli::ValidateCmd;
+use clap::Args;
+use std::path::PathBuf;
 use std::process::ExitCode;
 use trellis_core::exposure;
 use trellis_core::trace::TraceReader;
 use trellis_core::validate::validate;
+
+/// `trellis validate`.
+#[derive(Args, Debug)]
+pub struct ValidateCmd {
+    /// The trace file (JSON Lines).
+    pub trace: PathBuf,
+}
 
 /// The exit status of a trace whose every step is legal but that has no
 /// summary line: its writer stopped before the end.

@@ -15,7 +15,6 @@ mod follow;
 mod server;
 
 use super::credentials::{Inputs, RunCredentials};
-use crate::cli::ScenarioArgs;
 use anyhow::{anyhow, Context};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -24,6 +23,7 @@ use std::str::FromStr;
 use std::time::Duration;
 use tokio::process::{Child, Command};
 use trellis_core::RobotId;
+use trellis_wire::ScenarioArgs;
 use trellis_wire::{Identity, Keys, NetArgs};
 
 /// `trellis run`.
