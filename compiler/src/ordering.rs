@@ -376,7 +376,7 @@ fn undo(l: &mut Lattice, removal: bool, c: Cell) {
 /// The cells within two steps (L1) of `c`: the only ones whose `sealed` or
 /// `stranded` can change when `c` does (both look at most two cells away),
 /// so a choice is checked there instead of over every cell still to move,
-/// which made the dry run cubic (100 s for 3,200 moved cells).
+/// which would make the dry run cubic in the cells moved.
 fn near(c: Cell) -> impl Iterator<Item = Cell> {
     (-2..=2i32).flat_map(move |dx| {
         (-2..=2i32).flat_map(move |dy| {

@@ -1,9 +1,9 @@
 //! Dead ends: states from which some voxel can never be removed or some
 //! cell never filled, whatever the robots do. Pruning them is sound (no
-//! plan passes through them) and is what let the planner's bounded search
-//! finish tests 3, 6 and 7, whose searches had spent their whole time under
-//! such states; the swarm's robots check the same over their views before
-//! they remove or fill out of the compiler's order.
+//! plan passes through them), and a bounded search that keeps them can
+//! spend its whole budget under states that cannot finish; the swarm's
+//! robots check the same over their views before they remove or fill out
+//! of the compiler's order.
 
 use crate::{Cell, Dir, Lattice, Plane, Scenario};
 use rustc_hash::FxHashSet;

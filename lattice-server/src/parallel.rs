@@ -5,9 +5,8 @@
 //!
 //! The threads are rayon's pool, started once and kept: a robot's search
 //! keeps a dense scratch array per thread (see the robot agent's
-//! `own_guide`), and threads spawned for every step made each one
-//! allocate and zero that array again, megabytes a step on a large
-//! structure.
+//! `own_guide`), which a thread made afresh each step would allocate and
+//! zero again, megabytes a step on a large structure.
 
 use rayon::prelude::*;
 

@@ -41,7 +41,8 @@ fn a_search_past_its_memory_budget_stops_within_it_and_writes_a_valid_partial_tr
     assert!(stderr.contains("ran out of the memory budget"), "{stderr}");
     assert!(stderr.contains("partial plan"), "{stderr}");
     assert!(stdout.contains("NOT complete") && stdout.contains("by LaCAM"), "{stdout}");
-    // The allowance: the budget and a tenth.
+    // The budget holds to within a tenth (docs/testing.md): the search
+    // counts its own structures, not the allocator's slack or the process.
     assert!(peak <= budget + budget / 10, "peak resident memory {} KiB over the budget of 64 MiB", peak >> 10);
     let v = Command::new(env!("CARGO_BIN_EXE_trellis")).arg("validate").arg(&trace).output().unwrap();
     let vout = String::from_utf8_lossy(&v.stdout);

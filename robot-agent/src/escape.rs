@@ -4,11 +4,11 @@
 //! A robot in a pose to act on work sees the cells that must stay clear for
 //! it: the lifting cell, and the voxel itself (a robot on it keeps it from
 //! being lifted, docs/model.md rule 6) or the cell (a body there keeps it from
-//! being filled, rule 5). The deadlocks of the large boxes were of this
-//! kind: empty robots stood on the last voxel to remove, and parked robots
-//! sat in a pit still to fill, where every single move keeps the body in
-//! the pit (they are all concave), so a one-move lookahead never saw the
-//! way out.
+//! being filled, rule 5). A robot can block such work for good: an empty
+//! robot on the last voxel to remove, or a parked robot in a pit still to
+//! fill, where every single move keeps the body in the pit (they are all
+//! concave), so that a one-move lookahead never sees the way out; hence a
+//! short walk, not a step.
 
 use crate::foothold::removal_rank;
 use std::collections::VecDeque;

@@ -2,8 +2,8 @@
 //!
 //! Listening starts when the [`Shutdown`] is made and lasts as long as it
 //! lives, so a signal that arrives between two turns of a process's loop
-//! is kept for the next `recv`: a fresh `tokio::signal::ctrl_c()` per turn
-//! missed those, and the process went on.
+//! is kept for the next `recv` (a listener made afresh each turn is not
+//! listening between turns, and its signal is lost).
 
 use tokio::signal::unix::{signal, Signal, SignalKind};
 

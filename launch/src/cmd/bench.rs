@@ -1,5 +1,5 @@
-//! `trellis bench`: the numbers the issues ask for, measured by real runs
-//! (never by timed tests).
+//! `trellis bench`: performance measured by real runs (never by timed
+//! tests), in the figures that move least with the machine's load.
 
 use anyhow::{anyhow, Context};
 use std::path::PathBuf;
