@@ -11,9 +11,10 @@ use trellis_core::{Action, Bounds, Cell, Robot, RobotId, Summary};
 /// The version of what the processes of a run say to each other: the keys
 /// and the messages. Raised whenever a key or a message's form changes, as
 /// a process of another build would otherwise put where no one listens or
-/// send what no one decodes. The compiler's map carries it, so that every
-/// process, which fetches the map first, refuses a run of another version
-/// with a message that says so.
+/// send what no one decodes. The compiler's reply with the map carries it
+/// ahead of the map (`trellis_compiler::process::map_reply`), so that
+/// every process, which fetches the map first, refuses a run of another
+/// version with a message that says so.
 pub const PROTOCOL: u32 = 4;
 
 /// The largest message a process decodes (a guard against garbage).

@@ -13,8 +13,8 @@
 //!   intent (robot to the robots in its view and radio range: the only ones
 //!   that use it), the step announcements and events (server to every
 //!   process). A tag costs under a microsecond to make or check, a
-//!   signature tens of microseconds to check: signed step announcements
-//!   past 64 processes made a run of 128 agents six times slower. A
+//!   signature tens of microseconds to check, which every reader of a
+//!   message broadcast to a swarm would pay each step. A
 //!   recipient can check its tag but cannot make another's, so no robot
 //!   can speak for another.
 //!

@@ -214,8 +214,9 @@ pub unsafe fn choose_zenoh_threads() {
 
 /// Keeps this process off transparent huge pages (Linux; elsewhere
 /// nothing). For the agents, of which a run starts hundreds: their heap
-/// is a few MiB, and with huge pages the allocator's arena took 2 MiB at a
-/// time (an agent's private memory 17 MiB, against 6 without).
+/// is a few MiB, and with huge pages the allocator's arena takes 2 MiB at
+/// a time, several times an agent's heap (and zeroing them is
+/// most of its start-up).
 pub fn without_huge_pages() {
     #[cfg(target_os = "linux")]
     // SAFETY: PR_SET_THP_DISABLE takes plain integers and touches no

@@ -23,8 +23,7 @@ use std::str::FromStr;
 use std::time::Duration;
 use tokio::process::{Child, Command};
 use trellis_core::RobotId;
-use trellis_wire::ScenarioArgs;
-use trellis_wire::{Identity, Keys, NetArgs};
+use trellis_wire::{Identity, Keys, NetArgs, ScenarioArgs};
 
 /// `trellis run`.
 #[derive(clap::Args, Debug, Clone)]
@@ -423,6 +422,7 @@ async fn finish(
     };
     let (rss, pss) = (mib(|p| p.rss_max_kib), mib(|p| p.pss_max_kib));
     let mean = |v: &[f64]| if v.is_empty() { 0.0 } else { v.iter().sum::<f64>() / v.len() as f64 };
+    let max = |v: &[f64]| v.iter().copied().fold(0.0, f64::max);
     let suspicion = suspicion(&started.procs, logs);
     LaunchReport {
         contradicted: suspicion
@@ -434,9 +434,9 @@ async fn finish(
         server,
         local_agents: started.local,
         kills: followed.kills.clone(),
-        agent_rss_mib_max: rss.iter().copied().fold(0.0, f64::max),
+        agent_rss_mib_max: max(&rss),
         agent_rss_mib_mean: mean(&rss),
-        agent_pss_mib_max: pss.iter().copied().fold(0.0, f64::max),
+        agent_pss_mib_max: max(&pss),
         agent_pss_mib_mean: mean(&pss),
         chaos: None,
         stalls: followed.stalls.clone(),
