@@ -5,17 +5,11 @@
 //! during the run has a value; faces over cells that are not there yet are
 //! simply never reached by a real move.
 
-use std::collections::VecDeque;
+use trellis_core::bfs::Bfs;
 use trellis_core::{Cell, Dir, Lattice, Pose, Scenario};
 
 /// "Unreachable" in a distance field.
 pub use trellis_core::front::FAR;
-
-/// Face index: dense cell index of the bounds × 6 + normal.
-#[inline]
-pub fn face_index(l: &Lattice, p: Pose) -> Option<usize> {
-    l.index(p.foot).map(|i| i * 6 + p.normal.index())
-}
 
 /// The union lattice of a scenario.
 pub fn union(s: &Scenario) -> Lattice {
@@ -100,12 +94,7 @@ pub fn face_bfs_relaxed(
             && plane.is_none_or(|pl| pl.contains(p.normal))
     };
     let sources = every_face(u).filter(|&p| source(p));
-    bfs(u, plane, &valid, &valid, sources, |p, d, out| {
-        let up_d = p.foot.step(p.normal).step(d);
-        out(Pose::new(up_d, d.opposite()));
-        out(Pose::new(p.foot.step(d), p.normal));
-        out(Pose::new(p.foot, d));
-    })
+    bfs(u, plane, &valid, &valid, sources, |p, d, out| p.landings(d).into_iter().for_each(&mut *out))
 }
 
 /// The BFS both fields share: from the `sources` that are `valid` faces of
@@ -120,35 +109,21 @@ fn bfs(
     sources: impl Iterator<Item = Pose>,
     next: impl Fn(Pose, Dir, &mut dyn FnMut(Pose)),
 ) -> Vec<u16> {
-    let mut dist = vec![FAR; u.capacity() * 6];
-    let mut q = VecDeque::new();
-    for p in sources {
-        if valid(p) {
-            let i = face_index(u, p).expect("in bounds");
-            if dist[i] == FAR {
-                dist[i] = 0;
-                q.push_back(p);
-            }
-        }
+    let mut search = Bfs::new();
+    search.begin(u.pose_capacity());
+    for p in sources.filter(|&p| valid(p)) {
+        search.source(u.pose_index(p).expect("in bounds"), p, 0);
     }
-    while let Some(p) = q.pop_front() {
-        let k = dist[face_index(u, p).expect("in bounds")];
-        for d in p.normal.tangents() {
-            if plane.is_some_and(|pl| !pl.contains(d)) {
-                continue;
-            }
+    search.run_all(|p, _, f| {
+        for d in p.directions(plane) {
             next(p, d, &mut |np| {
                 if next_valid(np) {
-                    let j = face_index(u, np).expect("in bounds");
-                    if dist[j] == FAR {
-                        dist[j] = k.saturating_add(1);
-                        q.push_back(np);
-                    }
+                    f.push(u.pose_index(np).expect("in bounds"), np);
                 }
             });
         }
-    }
-    dist
+    });
+    search.into_distances()
 }
 
 #[cfg(test)]
@@ -162,7 +137,7 @@ mod tests {
             l.insert(Cell::new(x, 0, 0));
         }
         let top = |x: i32| Pose::new(Cell::new(x, 0, 0), Dir::PosZ);
-        let at = |d: &[u16], p: Pose| d[face_index(&l, p).expect("in bounds")];
+        let at = |d: &[u16], p: Pose| d[l.pose_index(p).expect("in bounds")];
         let open = face_bfs_from(&l, None, std::iter::once(top(0)), &[]);
         assert_eq!(at(&open, top(4)), 4);
         // A failed robot on top of the middle voxel: the way along the top

@@ -13,6 +13,7 @@
 #![warn(missing_docs)]
 
 pub mod action;
+pub mod bfs;
 pub mod cell;
 pub mod config;
 pub mod connectivity;
@@ -25,6 +26,7 @@ pub mod isometry;
 pub mod key_values;
 pub mod lattice;
 pub mod metrics;
+pub mod moves;
 pub mod region;
 pub mod render;
 pub mod robot;
@@ -40,6 +42,7 @@ pub use config::Configuration;
 pub use failures::{infeasibility, FailureDraw, FailureRates};
 pub use lattice::{Bounds, Lattice};
 pub use metrics::Metrics;
+pub use moves::{Move, MoveGraph};
 pub use region::{Region, RegionCounts};
 pub use robot::{Pose, Robot, RobotId};
 pub use scenario::{Scenario, ScenarioError, ScenarioFile};

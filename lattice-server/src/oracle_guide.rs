@@ -11,7 +11,7 @@
 //! robots' own guide (`trellis_robot_agent::own_guide`) applies the same
 //! rule to what each robot believes.
 
-use trellis_compiler::fields::{face_bfs_from, face_index, FAR};
+use trellis_compiler::fields::{face_bfs_from, FAR};
 use trellis_compiler::GradientMap;
 use trellis_core::{Cell, Dir, Lattice, Pose};
 use trellis_robot_agent::front::{next_in_order, Front};
@@ -81,7 +81,7 @@ impl Guide {
 
     /// The (removal, addition) distances at face `p` (`FAR` where unknown).
     pub fn at(&self, p: Pose) -> (u16, u16) {
-        match face_index(&self.lattice, p) {
+        match self.lattice.pose_index(p) {
             Some(i) => (self.to_d[i], self.to_a[i]),
             None => (FAR, FAR),
         }

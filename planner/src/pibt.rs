@@ -207,7 +207,7 @@ impl<'a> Generator<'a> {
                 let p = Pose::new(c, n);
                 let in_plane = plane.is_none_or(|pl| pl.contains(n));
                 if in_plane && p.is_valid_in(l) && l.bounds().contains(p.body()) && !self.on_work(l, p) {
-                    if let Some(i) = reach::pose_index(l, p) {
+                    if let Some(i) = l.pose_index(p) {
                         dist[i] = 0;
                         queue.push_back(p);
                     }
@@ -215,9 +215,9 @@ impl<'a> Generator<'a> {
             }
         }
         while let Some(p) = queue.pop_front() {
-            let k = dist[reach::pose_index(l, p).expect("queued poses are inside")] + 1;
+            let k = dist[l.pose_index(p).expect("queued poses are inside")] + 1;
             for q in reach::neighbours(l, plane, p) {
-                if let Some(j) = reach::pose_index(l, q) {
+                if let Some(j) = l.pose_index(q) {
                     if dist[j] == reach::UNREACHABLE {
                         dist[j] = k;
                         queue.push_back(q);

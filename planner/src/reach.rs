@@ -55,12 +55,6 @@ pub struct Reach {
     cap_bytes: usize,
 }
 
-/// The index of pose `p` in a field over `l`.
-#[inline]
-pub fn pose_index(l: &Lattice, p: Pose) -> Option<usize> {
-    l.index(p.foot).map(|i| i * 6 + p.normal.index())
-}
-
 /// The poses of `l` (inside its bounds and `plane`) from which `goal` on `c` is possible.
 pub fn acting_poses(l: &Lattice, plane: Option<Plane>, c: Cell, goal: Goal) -> Vec<Pose> {
     if l.contains(c) != (goal == Goal::Detach) {
@@ -109,9 +103,9 @@ impl Reach {
                     if !p.is_valid_in(l) || !l.bounds().contains(p.body()) {
                         continue;
                     }
-                    let Some(i) = pose_index(l, p) else { continue };
+                    let Some(i) = l.pose_index(p) else { continue };
                     for (k, q) in neighbours(l, self.plane, p).enumerate() {
-                        g[i][k] = pose_index(l, q).map_or(NONE, |j| j as u32);
+                        g[i][k] = l.pose_index(q).map_or(NONE, |j| j as u32);
                     }
                 }
             }
@@ -128,7 +122,7 @@ impl Reach {
         let mut dist = vec![UNREACHABLE; l.capacity() * 6];
         self.queue.clear();
         for p in acting_poses(l, self.plane, c, goal) {
-            if let Some(i) = pose_index(l, p) {
+            if let Some(i) = l.pose_index(p) {
                 if dist[i] == UNREACHABLE {
                     dist[i] = 0;
                     self.queue.push_back(i as u32);
@@ -168,7 +162,7 @@ impl Reach {
 /// The value of field `f` (over `l`) at pose `p`.
 #[inline]
 pub fn at(f: &[u16], l: &Lattice, p: Pose) -> u16 {
-    pose_index(l, p).map_or(UNREACHABLE, |i| f[i])
+    l.pose_index(p).map_or(UNREACHABLE, |i| f[i])
 }
 
 #[cfg(test)]

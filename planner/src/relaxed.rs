@@ -13,7 +13,7 @@
 //! [`crate::reach`]), so one search from the poses that can act on a cell
 //! gives the distance of every pose to them.
 
-use trellis_compiler::fields::{face_bfs_relaxed, face_index, intersection, union, FAR};
+use trellis_compiler::fields::{face_bfs_relaxed, intersection, union, FAR};
 use trellis_core::{Cell, Dir, Lattice, Pose, Scenario};
 
 /// Stands for "no way at all" in the bound (far above any real distance,
@@ -69,7 +69,7 @@ impl Relaxed {
     /// once per pose, then read for many cells.
     #[inline]
     pub fn face(&self, p: Pose) -> Option<usize> {
-        face_index(&self.union, p)
+        self.union.pose_index(p)
     }
 
     /// Moves from the pose at `face` ([`Relaxed::face`]) to one that can
@@ -94,7 +94,7 @@ impl Relaxed {
 }
 
 fn at(u: &Lattice, field: &[u16], p: Pose) -> i64 {
-    far(face_index(u, p).map(|i| field[i]))
+    far(u.pose_index(p).map(|i| field[i]))
 }
 
 #[inline]

@@ -28,10 +28,12 @@ use crate::front::{next_in_order, Front};
 use crate::worklist::WorkList;
 use rustc_hash::FxHashMap;
 use std::cmp::Reverse;
-use std::collections::{BinaryHeap, VecDeque};
-use trellis_compiler::fields::{face_index, FAR};
+use std::collections::BinaryHeap;
+use trellis_compiler::fields::FAR;
 use trellis_compiler::GradientMap;
+use trellis_core::bfs::{Bfs, Visit};
 use trellis_core::exposure::blocks_work;
+use trellis_core::robot::MoveKind;
 use trellis_core::{Bounds, Cell, Dir, Lattice, Pose, Robot};
 use trellis_wire::gossip::Stranded;
 use trellis_wire::view::{Guidance, View};
@@ -176,11 +178,7 @@ impl OwnGuide {
         let me = view.me.pose;
         let l = belief.lattice();
         let mut queries: Vec<Pose> = vec![me];
-        for d in me.normal.tangents() {
-            if map.plane.is_none_or(|pl| pl.contains(d)) {
-                queries.push(me.moved(d, l).0);
-            }
-        }
+        queries.extend(me.all_moves(l, map.plane).map(|m| m.to));
         queries.extend(view.robots.iter().filter(|o| !o.failed).map(|o| o.pose));
         let body = me.body();
         for removal in [true, false] {
@@ -311,36 +309,47 @@ fn scaffold_cells(belief: &Belief, map: &GradientMap, front: Front, near: &dyn F
     cells
 }
 
-/// The dense array one thread's searches share: per face of the map's
-/// bounds, the search's stamp in the high half and the face's distance in
-/// the low, so that one load tells whether and how far a face is settled.
-/// Written here rather than kept per robot: a dense field per robot is 12
-/// bytes per cell of the bounds (megabytes each on a large structure), and
-/// a hash map per search would cost more than the search. A query's stamp (`QUERY` set) marks the faces whose
-/// settling the search waits for.
+/// What one thread's searches share: the search's scratch, dense over the
+/// faces of the map's bounds, and the marks of the faces a search waits
+/// for (a face is awaited by the search whose stamp it holds). Kept per
+/// thread rather than per robot: a dense field per robot is bytes per face
+/// of the bounds (megabytes each on a large structure), and a hash map per
+/// search would cost more than the search.
 #[derive(Default)]
 struct Scratch {
-    faces: Vec<u32>,
-    epoch: u16,
+    search: Bfs<Pose>,
+    awaited: Vec<u16>,
+    stamp: u16,
 }
-
-/// The mark of a face the search waits for, in a settled face's low half.
-const QUERY: u32 = 1 << 15;
 
 thread_local! {
     static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::new(Scratch::default());
 }
 
 impl Scratch {
-    /// Marks the faces of `queries` as awaited by the search of `epoch`;
-    /// returns how many it awaits, or `usize::MAX` when one can never be
-    /// settled (out of bounds or blocked: the search then runs to its end).
-    fn mark_queries(&mut self, l: &Lattice, queries: &[Pose], epoch: u32, clear: impl Fn(Pose) -> bool) -> usize {
+    /// Begins a search over `faces` faces: a new stamp, the search reset.
+    fn begin(&mut self, faces: usize) {
+        self.search.begin(faces);
+        if self.awaited.len() != faces {
+            self.awaited = vec![0; faces];
+            self.stamp = 0;
+        }
+        self.stamp = self.stamp.wrapping_add(1);
+        if self.stamp == 0 {
+            self.awaited.fill(0);
+            self.stamp = 1;
+        }
+    }
+
+    /// Marks the faces of `queries` as awaited by this search; returns how
+    /// many it awaits, or `usize::MAX` when one can never be settled (out
+    /// of bounds or blocked: the search then runs to its end).
+    fn await_queries(&mut self, l: &Lattice, queries: &[Pose], clear: impl Fn(Pose) -> bool) -> usize {
         let mut pending = 0usize;
         for &p in queries {
-            match face_index(l, p).filter(|_| clear(p)) {
-                Some(i) if self.faces[i] != epoch | QUERY => {
-                    self.faces[i] = epoch | QUERY;
+            match l.pose_index(p).filter(|_| clear(p)) {
+                Some(i) if self.awaited[i] != self.stamp => {
+                    self.awaited[i] = self.stamp;
                     pending += 1;
                 }
                 Some(_) => {}
@@ -349,39 +358,14 @@ impl Scratch {
         }
         pending
     }
-
-    /// A new stamp for a search over `faces` faces.
-    fn next_epoch(&mut self, faces: usize) -> u32 {
-        if self.faces.len() < faces {
-            self.faces = vec![0; faces];
-            self.epoch = 0;
-        }
-        self.epoch = self.epoch.wrapping_add(1);
-        if self.epoch == 0 {
-            self.faces.fill(0);
-            self.epoch = 1;
-        }
-        u32::from(self.epoch) << 16
-    }
 }
 
-/// The face `move d` leads to from the settled face `p` (`Pose::moved`'s
-/// three cases, in its order) and its index, if it is `clear`. The
-/// search's inner loop: each lattice cell is looked up once, and a concave
-/// move, which keeps the body where it is (clear, as `p`'s), is not
-/// checked again.
-#[inline]
+/// The face `move d` leads to from the settled face `p` and its index, if
+/// it is `clear`. A concave move keeps the body where it is (clear, as
+/// `p`'s), so it is not checked again.
 fn next_face(l: &Lattice, p: Pose, d: Dir, clear: &impl Fn(Pose) -> bool) -> Option<(Pose, usize)> {
-    let up_d = p.foot.step(p.normal).step(d);
-    if let Some(u) = l.index(up_d).filter(|&u| l.contains_index(u)) {
-        return Some((Pose::new(up_d, d.opposite()), u * 6 + d.opposite().index()));
-    }
-    let ahead = p.foot.step(d);
-    let np = match l.index(ahead).filter(|&a| l.contains_index(a)) {
-        Some(a) => (Pose::new(ahead, p.normal), a * 6 + p.normal.index()),
-        None => (Pose::new(p.foot, d), face_index(l, Pose::new(p.foot, d))?),
-    };
-    clear(np.0).then_some(np)
+    let (np, i, kind) = l.moved_indexed(p, d)?;
+    (kind == MoveKind::Concave || clear(np)).then_some((np, i))
 }
 
 /// Breadth-first search over the faces of `l` from `sources` (see
@@ -398,7 +382,7 @@ fn bfs(
 ) -> Field {
     SCRATCH.with(|cell| {
         let s = &mut *cell.borrow_mut();
-        let epoch = s.next_epoch(l.capacity() * 6);
+        s.begin(l.pose_capacity());
         let bounds = *l.bounds();
         let clear = |p: Pose| {
             bounds.contains(p.body()) && (obstacles.is_empty() || obstacles.binary_search(&p.body()).is_err())
@@ -409,19 +393,13 @@ fn bfs(
         // The faces kept, gathered first and put in the map at once, sized
         // once: inserting them as they settle grew the map several times.
         let mut keep: Vec<(Pose, u16)> = Vec::new();
-        let mut q = VecDeque::new();
-        let mut pending = s.mark_queries(l, queries, epoch, clear);
-        let mut stop_after = FAR;
+        let mut pending = s.await_queries(l, queries, clear);
+        let stop_after = std::cell::Cell::new(FAR);
         let mut lo = [i32::MAX; 3];
         let mut hi = [i32::MIN; 3];
-        // Settles `p` at `k` if it is not yet; whether it was, and whether
-        // it was the last query left.
-        let mut settle = |s: &mut Scratch, i: usize, p: Pose, k: u16| -> (bool, bool) {
-            let was = s.faces[i];
-            if was & 0xffff_0000 == epoch && was != epoch | QUERY {
-                return (false, false);
-            }
-            s.faces[i] = epoch | u32::from(k);
+        let (awaited, stamp) = (&s.awaited, s.stamp);
+        // Notes `p`, just settled at `k`; whether it was the last query left.
+        let mut settled = |i: usize, p: Pose, k: u16| -> bool {
             for (a, v) in [p.foot.x, p.foot.y, p.foot.z].into_iter().enumerate() {
                 lo[a] = lo[a].min(v);
                 hi[a] = hi[a].max(v);
@@ -429,55 +407,34 @@ fn bfs(
             if kept(p) {
                 keep.push((p, k));
             }
-            let last = was == epoch | QUERY && {
+            awaited[i] == stamp && {
                 pending -= 1;
                 pending == 0
-            };
-            (true, last)
+            }
         };
-        for &p in sources {
-            if !valid(p) {
-                continue;
-            }
-            let i = face_index(l, p).expect("a valid face is in bounds");
-            let (new, last) = settle(s, i, p, 0);
-            if new {
-                q.push_back((p, 0));
-            }
-            if last {
-                stop_after = MARGIN;
+        let search = &mut s.search;
+        for &p in sources.iter().filter(|&&p| valid(p)) {
+            let i = l.pose_index(p).expect("a valid face is in bounds");
+            if search.source(i, p, 0) && settled(i, p, 0) {
+                stop_after.set(MARGIN);
             }
         }
-        let mut expanded = 0;
-        while let Some((p, k)) = q.pop_front() {
-            if k >= stop_after {
-                break;
-            }
-            expanded += 1;
-            if expanded > BUDGET {
-                f.cut = true;
-                break;
-            }
-            for d in p.normal.tangents() {
-                if plane.is_some_and(|pl| !pl.contains(d)) {
-                    continue;
-                }
+        let visit = |_, k| if k >= stop_after.get() { Visit::Stop } else { Visit::Expand };
+        let ended = search.run(BUDGET, visit, |p, _, front| {
+            for d in p.directions(plane) {
                 let Some((np, i)) = next_face(l, p, d, &clear) else { continue };
-                let (new, last) = settle(s, i, np, k + 1);
-                if new {
-                    q.push_back((np, k + 1));
-                }
-                if last {
-                    stop_after = k + 1 + MARGIN;
+                if front.push(i, np) && settled(i, np, front.depth()) {
+                    stop_after.set(front.depth() + MARGIN);
                 }
             }
-        }
-        f.exhausted = q.is_empty() && !f.cut;
+        });
+        f.cut = ended.cut;
+        f.exhausted = ended.exhausted;
         f.dist = keep.into_iter().collect();
         if lo[0] <= hi[0] {
             f.covered = Some(Bounds::new(Cell::new(lo[0], lo[1], lo[2]), Cell::new(hi[0], hi[1], hi[2])));
         }
-        f.settled = expanded.min(BUDGET) as u64;
+        f.settled = ended.expanded as u64;
         f
     })
 }

@@ -1,0 +1,229 @@
+//! The one breadth-first search: over any graph whose nodes have dense
+//! indices (the poses of a lattice's bounds, its cells, a pose graph's
+//! slots), with distances in a dense array and a budget in expansions.
+//!
+//! Not `pathfinding`'s `bfs`/`dijkstra_all`: they keep what they saw in a
+//! hash map and allocate per search, where every field here is over a
+//! dense index a search fills again and again (a robot's own guide, a
+//! step); and they have no budget, which a robot's search needs so that a
+//! step costs a bounded amount whatever the structure. The scratch here is
+//! kept between searches and reset in the time of what the last one set.
+
+use std::collections::VecDeque;
+
+/// The distance of a node not reached.
+pub const UNSEEN: u16 = u16::MAX;
+
+/// What to do with a node just taken from the queue.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Visit {
+    /// Expand it: its neighbours are pushed at one more.
+    Expand,
+    /// Keep its distance but do not expand it (a horizon).
+    Skip,
+    /// End the search here, before it is expanded.
+    Stop,
+}
+
+/// How a search ended.
+#[derive(Clone, Copy, PartialEq, Eq, Debug, Default)]
+pub struct Ended {
+    /// The nodes expanded.
+    pub expanded: usize,
+    /// Whether the budget ended it (the node past it was not expanded).
+    pub cut: bool,
+    /// Whether no node was left in the queue when it ended, and no budget
+    /// cut it: with no [`Visit::Stop`], every node reachable through
+    /// expanded ones has its distance.
+    pub exhausted: bool,
+}
+
+/// A breadth-first search's scratch, kept between searches so that a warm
+/// one allocates nothing.
+#[derive(Clone, Debug)]
+pub struct Bfs<N> {
+    dist: Vec<u16>,
+    /// The indices whose distance is set, to forget them again.
+    set: Vec<usize>,
+    queue: VecDeque<(N, u16)>,
+}
+
+impl<N> Default for Bfs<N> {
+    fn default() -> Self {
+        Bfs { dist: Vec::new(), set: Vec::new(), queue: VecDeque::new() }
+    }
+}
+
+/// Where an expansion pushes the neighbours of the node it expands.
+pub struct Frontier<'a, N> {
+    dist: &'a mut [u16],
+    set: &'a mut Vec<usize>,
+    queue: &'a mut VecDeque<(N, u16)>,
+    next: u16,
+}
+
+impl<N: Copy> Frontier<'_, N> {
+    /// Reaches node `n` at index `i` one move past the node expanded, if
+    /// it was not reached yet; whether it is new.
+    #[inline]
+    pub fn push(&mut self, i: usize, n: N) -> bool {
+        if self.dist[i] != UNSEEN {
+            return false;
+        }
+        self.dist[i] = self.next;
+        self.set.push(i);
+        self.queue.push_back((n, self.next));
+        true
+    }
+
+    /// The distance of the nodes pushed now.
+    #[inline]
+    pub fn depth(&self) -> u16 {
+        self.next
+    }
+}
+
+impl<N: Copy> Bfs<N> {
+    /// An empty scratch.
+    pub fn new() -> Self {
+        Bfs::default()
+    }
+
+    /// Begins a search over the indices `0..size`, forgetting the last.
+    pub fn begin(&mut self, size: usize) {
+        if self.dist.len() != size {
+            self.dist.clear();
+            self.dist.resize(size, UNSEEN);
+        } else {
+            for &i in &self.set {
+                self.dist[i] = UNSEEN;
+            }
+        }
+        self.set.clear();
+        self.queue.clear();
+    }
+
+    /// A source: node `n` at index `i`, at distance `d`, unless `i` is
+    /// reached already; whether it is new.
+    #[inline]
+    pub fn source(&mut self, i: usize, n: N, d: u16) -> bool {
+        if self.dist[i] != UNSEEN {
+            return false;
+        }
+        self.dist[i] = d;
+        self.set.push(i);
+        self.queue.push_back((n, d));
+        true
+    }
+
+    /// Takes nodes in order of distance: `visit` says what to do with each,
+    /// and `expand` pushes the neighbours of those to expand. At most
+    /// `budget` are expanded: the one past it ends the search, cut.
+    pub fn run(
+        &mut self,
+        budget: usize,
+        mut visit: impl FnMut(N, u16) -> Visit,
+        mut expand: impl FnMut(N, u16, &mut Frontier<'_, N>),
+    ) -> Ended {
+        let mut ended = Ended::default();
+        while let Some((n, d)) = self.queue.pop_front() {
+            match visit(n, d) {
+                Visit::Skip => continue,
+                Visit::Stop => break,
+                Visit::Expand if ended.expanded == budget => {
+                    ended.cut = true;
+                    break;
+                }
+                Visit::Expand => {}
+            }
+            ended.expanded += 1;
+            let mut f = Frontier {
+                dist: &mut self.dist,
+                set: &mut self.set,
+                queue: &mut self.queue,
+                next: d.saturating_add(1),
+            };
+            expand(n, d, &mut f);
+        }
+        ended.exhausted = self.queue.is_empty() && !ended.cut;
+        ended
+    }
+
+    /// Every node reached (with `visit` always [`Visit::Expand`]) and no
+    /// budget.
+    pub fn run_all(&mut self, expand: impl FnMut(N, u16, &mut Frontier<'_, N>)) -> Ended {
+        self.run(usize::MAX, |_, _| Visit::Expand, expand)
+    }
+
+    /// The distance at index `i` ([`UNSEEN`] if not reached).
+    #[inline]
+    pub fn dist(&self, i: usize) -> u16 {
+        self.dist[i]
+    }
+
+    /// The distances by index.
+    pub fn distances(&self) -> &[u16] {
+        &self.dist
+    }
+
+    /// The distances by index, the scratch given up.
+    pub fn into_distances(self) -> Vec<u16> {
+        self.dist
+    }
+
+    /// The indices reached, in the order they were.
+    pub fn reached(&self) -> &[usize] {
+        &self.set
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A path graph 0 - 1 - ... - 9.
+    fn line(n: usize, i: usize, f: &mut Frontier<'_, usize>) {
+        for j in [i.wrapping_sub(1), i + 1] {
+            if j < n {
+                f.push(j, j);
+            }
+        }
+    }
+
+    #[test]
+    fn distances_are_hops_and_a_second_search_forgets_the_first() {
+        let mut b = Bfs::new();
+        b.begin(10);
+        b.source(0, 0, 0);
+        let e = b.run_all(|i, _, f| line(10, i, f));
+        assert_eq!(e, Ended { expanded: 10, cut: false, exhausted: true });
+        assert_eq!(b.distances(), &[0, 1, 2, 3, 4, 5, 6, 7, 8, 9]);
+        b.begin(10);
+        b.source(9, 9, 0);
+        b.source(0, 0, 0);
+        b.run_all(|i, _, f| line(10, i, f));
+        assert_eq!(b.distances(), &[0, 1, 2, 3, 4, 4, 3, 2, 1, 0]);
+    }
+
+    #[test]
+    fn the_budget_cuts_before_the_node_past_it_and_a_horizon_is_not_expanded() {
+        let mut b = Bfs::new();
+        b.begin(10);
+        b.source(0, 0, 0);
+        let e = b.run(3, |_, _| Visit::Expand, |i, _, f| line(10, i, f));
+        assert_eq!(e, Ended { expanded: 3, cut: true, exhausted: false });
+        assert_eq!(b.dist(3), 3);
+        assert_eq!(b.dist(4), UNSEEN);
+        b.begin(10);
+        b.source(0, 0, 0);
+        let e = b.run(usize::MAX, |_, d| if d >= 2 { Visit::Skip } else { Visit::Expand }, |i, _, f| line(10, i, f));
+        assert_eq!(e, Ended { expanded: 2, cut: false, exhausted: true });
+        assert_eq!((b.dist(2), b.dist(3)), (2, UNSEEN));
+        b.begin(10);
+        b.source(0, 0, 0);
+        b.source(9, 9, 0);
+        let e = b.run(usize::MAX, |i, _| if i == 2 { Visit::Stop } else { Visit::Expand }, |i, _, f| line(10, i, f));
+        assert_eq!(e, Ended { expanded: 4, cut: false, exhausted: false });
+        assert_eq!(b.dist(7), 2);
+    }
+}

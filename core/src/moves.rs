@@ -1,0 +1,194 @@
+//! The move graph: the moves a robot could make from a pose, as every
+//! policy, search, field and planner enumerates them.
+//!
+//! A move toward `d` resolves by docs/model.md's geometry (concave, flat,
+//! convex, in that order: [`Pose::moved`]). What is enumerated here is
+//! what *looks* legal from the pose alone: the direction in the run's
+//! plane (rule 10), the body kept inside the bounds, the foot on a voxel.
+//! Whether a move is legal in a step (other robots, swaps, handoffs) is the
+//! step rules' alone to judge (`crate::step`).
+
+use crate::cell::{Dir, Plane};
+use crate::lattice::{Bounds, Lattice};
+use crate::robot::{MoveKind, Pose};
+
+/// Index slots per voxel in a pose index: one per face normal.
+pub const FACES_PER_CELL: usize = 6;
+
+/// One move from a pose.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub struct Move {
+    /// Its direction, a tangent of the pose's normal.
+    pub dir: Dir,
+    /// The direction's place among the normal's four tangents
+    /// ([`Dir::tangents`]): a tie-break that does not depend on the plane.
+    pub slot: usize,
+    /// The pose it leads to.
+    pub to: Pose,
+    /// How it resolved.
+    pub kind: MoveKind,
+}
+
+/// The moves of one run: its plane and the bounds a body stays in.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub struct MoveGraph {
+    /// The plane of a run with two degrees of freedom (rule 10), or none.
+    pub plane: Option<Plane>,
+    /// The cells a robot's body may occupy.
+    pub bounds: Bounds,
+}
+
+impl MoveGraph {
+    /// The moves within `bounds` and `plane`.
+    pub fn new(plane: Option<Plane>, bounds: Bounds) -> Self {
+        MoveGraph { plane, bounds }
+    }
+
+    /// The moves within the bounds of `l` and `plane`.
+    pub fn of(l: &Lattice, plane: Option<Plane>) -> Self {
+        MoveGraph::new(plane, *l.bounds())
+    }
+
+    /// The moves from `p` in `l` that look legal: toward a direction in the
+    /// plane, onto a foot that is a voxel of `l`, the body inside the
+    /// bounds; in the order of the normal's tangents.
+    #[inline]
+    pub fn moves<'a>(&self, l: &'a Lattice, p: Pose) -> impl Iterator<Item = Move> + 'a {
+        let bounds = self.bounds;
+        p.all_moves(l, self.plane).filter(move |m| bounds.contains(m.to.body()) && l.contains(m.to.foot))
+    }
+
+    /// The poses one move away from `p` in `l` ([`MoveGraph::moves`]).
+    #[inline]
+    pub fn next<'a>(&self, l: &'a Lattice, p: Pose) -> impl Iterator<Item = Pose> + 'a {
+        self.moves(l, p).map(|m| m.to)
+    }
+}
+
+impl Pose {
+    /// Every move from this pose in `l` toward a direction in `plane`,
+    /// resolved against `l` whatever the bounds and the foot: the moves
+    /// of [`MoveGraph::moves`] before its filters.
+    #[inline]
+    pub fn all_moves(self, l: &Lattice, plane: Option<Plane>) -> impl Iterator<Item = Move> + '_ {
+        self.normal.tangents().into_iter().enumerate().filter(move |(_, d)| plane.is_none_or(|pl| pl.contains(*d))).map(
+            move |(slot, dir)| {
+                let (to, kind) = self.moved(dir, l);
+                Move { dir, slot, to, kind }
+            },
+        )
+    }
+
+    /// The three poses a move toward `d` may end on, whatever the lattice
+    /// holds: concave, flat and convex ([`Pose::moved`] picks one of them).
+    /// What a search over lattices not known yet walks.
+    #[inline]
+    pub fn landings(self, d: Dir) -> [Pose; 3] {
+        [
+            Pose::new(self.body().step(d), d.opposite()),
+            Pose::new(self.foot.step(d), self.normal),
+            Pose::new(self.foot, d),
+        ]
+    }
+}
+
+impl Lattice {
+    /// The index of pose `p` among the faces of this lattice's bounds
+    /// (`foot index × 6 + normal`), or `None` when its foot is outside.
+    #[inline]
+    pub fn pose_index(&self, p: Pose) -> Option<usize> {
+        self.index(p.foot).map(|i| i * FACES_PER_CELL + p.normal.index())
+    }
+
+    /// How many pose indices there are: [`Lattice::pose_index`] is below it.
+    #[inline]
+    pub fn pose_capacity(&self) -> usize {
+        self.capacity() * FACES_PER_CELL
+    }
+
+    /// [`Pose::moved`] from `p` toward `d`, with the index of the pose it
+    /// leads to, or `None` when that pose's foot is outside the bounds.
+    /// Each cell is looked up once: the inner loop of the searches over
+    /// faces, where computing a cell's index again per test showed.
+    #[inline]
+    pub fn moved_indexed(&self, p: Pose, d: Dir) -> Option<(Pose, usize, MoveKind)> {
+        let up_d = p.body().step(d);
+        if let Some(u) = self.index(up_d).filter(|&u| self.contains_index(u)) {
+            let n = d.opposite();
+            return Some((Pose::new(up_d, n), u * FACES_PER_CELL + n.index(), MoveKind::Concave));
+        }
+        let ahead = p.foot.step(d);
+        match self.index(ahead).filter(|&a| self.contains_index(a)) {
+            Some(a) => Some((Pose::new(ahead, p.normal), a * FACES_PER_CELL + p.normal.index(), MoveKind::Flat)),
+            None => {
+                let q = Pose::new(p.foot, d);
+                Some((q, self.pose_index(q)?, MoveKind::Convex))
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cell::Cell;
+
+    #[test]
+    fn a_move_resolves_to_one_of_its_landings_and_stays_in_bounds_and_plane() {
+        let b = Bounds::new(Cell::new(-2, -2, -2), Cell::new(2, 2, 2));
+        let mut l = Lattice::new(b);
+        for x in -2..=1 {
+            l.insert(Cell::new(x, 0, 0));
+        }
+        l.insert(Cell::new(1, 0, 1));
+        let p = Pose::new(Cell::new(0, 0, 0), Dir::PosZ);
+        let g = MoveGraph::of(&l, None);
+        let moves: Vec<Move> = g.moves(&l, p).collect();
+        assert_eq!(moves.len(), 4);
+        for m in &moves {
+            assert!(p.landings(m.dir).contains(&m.to));
+            assert!(m.to.is_valid_in(&l));
+            assert_eq!(p.normal.tangents()[m.slot], m.dir);
+        }
+        let toward = |d: Dir| moves.iter().find(|m| m.dir == d).map(|m| (m.to, m.kind));
+        assert_eq!(toward(Dir::PosX), Some((Pose::new(Cell::new(1, 0, 1), Dir::NegX), MoveKind::Concave)));
+        assert_eq!(toward(Dir::NegX), Some((Pose::new(Cell::new(-1, 0, 0), Dir::PosZ), MoveKind::Flat)));
+        assert_eq!(toward(Dir::PosY), Some((Pose::new(Cell::new(0, 0, 0), Dir::PosY), MoveKind::Convex)));
+        let xz = MoveGraph::of(&l, Some(Plane::Xz));
+        assert!(xz.moves(&l, p).all(|m| m.dir.axis() == 0));
+        // At the edge of the bounds the move whose body would leave is not one.
+        let edge = Pose::new(Cell::new(-2, 0, 0), Dir::PosZ);
+        assert!(g.moves(&l, edge).all(|m| m.dir != Dir::NegX));
+    }
+
+    #[test]
+    fn pose_indices_are_distinct_and_below_the_capacity() {
+        let l = Lattice::new(Bounds::new(Cell::new(0, 0, 0), Cell::new(1, 1, 1)));
+        let mut seen = std::collections::BTreeSet::new();
+        for c in l.bounds().cells() {
+            for n in Dir::ALL {
+                let i = l.pose_index(Pose::new(c, n)).expect("inside");
+                assert!(i < l.pose_capacity() && seen.insert(i));
+            }
+        }
+        assert_eq!(l.pose_index(Pose::new(Cell::new(5, 0, 0), Dir::PosX)), None);
+    }
+
+    #[test]
+    fn an_indexed_move_is_the_move_with_its_index() {
+        let b = Bounds::new(Cell::new(-2, -2, -2), Cell::new(2, 2, 2));
+        let mut l = Lattice::new(b);
+        for c in [Cell::new(0, 0, 0), Cell::new(1, 0, 0), Cell::new(0, 1, 1), Cell::new(-1, -1, 0)] {
+            l.insert(c);
+        }
+        for c in l.iter().collect::<Vec<_>>() {
+            for n in Dir::ALL {
+                let p = Pose::new(c, n);
+                for d in n.tangents() {
+                    let (q, kind) = p.moved(d, &l);
+                    assert_eq!(l.moved_indexed(p, d), l.pose_index(q).map(|i| (q, i, kind)));
+                }
+            }
+        }
+    }
+}
