@@ -79,7 +79,7 @@ impl GradientMap {
         let u = union(s);
         let is_d = |c: Cell| s.initial.contains(c) && !s.target.contains(c);
         let is_a = |c: Cell| s.target.contains(c) && !s.initial.contains(c);
-        let near = |p: Pose, f: &dyn Fn(Cell) -> bool| p.normal.tangents().into_iter().any(|d| f(p.foot.step(d)));
+        let near = |p: Pose, f: &dyn Fn(Cell) -> bool| p.directions(None).any(|d| f(p.foot.step(d)));
         // Fields over the start, the end and the union, whichever is shorter:
         // a robot may stand on faces that exist in only one of them.
         let fixed = intersection(s);

@@ -22,9 +22,9 @@
 
 use crate::way::Way;
 use rustc_hash::FxHashMap;
-use std::collections::VecDeque;
+use trellis_core::bfs::{cell_hops, Bfs, UNSEEN};
 use trellis_core::connectivity::connected_after_change;
-use trellis_core::{Cell, Dir, Lattice, Pose, Scenario};
+use trellis_core::{Cell, Lattice, Pose, Scenario};
 
 /// How ranks are computed.
 #[derive(Clone, Copy, PartialEq, Eq, Debug, serde::Serialize, serde::Deserialize)]
@@ -67,23 +67,25 @@ pub struct Sequence {
     pub via: FxHashMap<Cell, Way>,
 }
 
-fn bfs_from(seeds: impl Iterator<Item = Cell>, inside: impl Fn(Cell) -> bool) -> FxHashMap<Cell, u32> {
-    let mut d = FxHashMap::default();
-    let mut q = VecDeque::new();
-    for s in seeds {
-        d.insert(s, 0);
-        q.push_back(s);
+/// Hop distances over the cells of `s`'s bounds that are `inside`, from
+/// `seeds`.
+struct Hops {
+    space: Lattice,
+    search: Bfs<Cell>,
+}
+
+impl Hops {
+    fn get(&self, c: Cell) -> Option<u32> {
+        let k = self.search.dist(self.space.index(c)?);
+        (k != UNSEEN).then_some(u32::from(k))
     }
-    while let Some(c) = q.pop_front() {
-        let k = d[&c];
-        for n in c.neighbours() {
-            if inside(n) && !d.contains_key(&n) {
-                d.insert(n, k + 1);
-                q.push_back(n);
-            }
-        }
-    }
-    d
+}
+
+fn bfs_from(s: &Scenario, seeds: impl Iterator<Item = Cell>, inside: impl Fn(Cell) -> bool) -> Hops {
+    let space = Lattice::new(s.bounds);
+    let mut search = Bfs::new();
+    cell_hops(&mut search, &space, seeds, inside);
+    Hops { space, search }
 }
 
 fn disassembly(s: &Scenario) -> Vec<Cell> {
@@ -96,25 +98,26 @@ fn assembly(s: &Scenario) -> Vec<Cell> {
 
 fn frontier(s: &Scenario) -> Ranks {
     let inter = || s.initial.iter().filter(|c| s.target.contains(*c));
-    let d0 = bfs_from(inter(), |c| s.initial.contains(c));
-    let df = bfs_from(inter(), |c| s.target.contains(c));
-    let max = disassembly(s).iter().map(|c| d0.get(c).copied().unwrap_or(0)).max().unwrap_or(0);
+    let d0 = bfs_from(s, inter(), |c| s.initial.contains(c));
+    let df = bfs_from(s, inter(), |c| s.target.contains(c));
+    let max = disassembly(s).iter().map(|&c| d0.get(c).unwrap_or(0)).max().unwrap_or(0);
     Ranks {
-        remove: disassembly(s).into_iter().map(|c| (c, max - d0.get(&c).copied().unwrap_or(max))).collect(),
-        add: assembly(s).into_iter().map(|c| (c, df.get(&c).copied().unwrap_or(0))).collect(),
+        remove: disassembly(s).into_iter().map(|c| (c, max - d0.get(c).unwrap_or(max))).collect(),
+        add: assembly(s).into_iter().map(|c| (c, df.get(c).unwrap_or(0))).collect(),
         via: FxHashMap::default(),
     }
 }
 
 fn skeleton(s: &Scenario) -> Ranks {
     // Depth: distance from the outside (cells next to a void cell have depth 0).
-    let depth = |l: &Lattice| bfs_from(l.iter().filter(|c| c.neighbours().any(|n| !l.contains(n))), |c| l.contains(c));
+    let depth =
+        |l: &Lattice| bfs_from(s, l.iter().filter(|c| c.neighbours().any(|n| !l.contains(n))), |c| l.contains(c));
     let d0 = depth(&s.initial);
     let df = depth(&s.target);
-    let max = assembly(s).iter().map(|c| df[c]).max().unwrap_or(0);
+    let max = assembly(s).iter().map(|&c| df.get(c).expect("in the target")).max().unwrap_or(0);
     Ranks {
-        remove: disassembly(s).into_iter().map(|c| (c, d0[&c])).collect(),
-        add: assembly(s).into_iter().map(|c| (c, max - df[&c])).collect(),
+        remove: disassembly(s).into_iter().map(|c| (c, d0.get(c).expect("in the start"))).collect(),
+        add: assembly(s).into_iter().map(|c| (c, max - df.get(c).expect("in the target"))).collect(),
         via: FxHashMap::default(),
     }
 }
@@ -140,15 +143,8 @@ fn frep(s: &Scenario) -> Ranks {
 /// Whether some robot pose could lift `d` out of `l` (a neighbour voxel to
 /// stand on, with its body cell and `d`'s lifting cell free).
 fn liftable(l: &Lattice, d: Cell, plane: Option<trellis_core::Plane>) -> bool {
-    Dir::ALL.into_iter().any(|toward| {
-        let foot = d.step(toward.opposite());
-        l.contains(foot)
-            && toward.tangents().into_iter().any(|n| {
-                plane.is_none_or(|p| p.contains(n) && p.contains(toward))
-                    && !l.contains(foot.step(n))
-                    && !l.contains(d.step(n))
-                    && l.bounds().contains(foot.step(n))
-            })
+    Pose::acting_on(d, plane).any(|(_, p)| {
+        l.contains(p.foot) && !l.contains(p.body()) && !l.contains(d.step(p.normal)) && l.bounds().contains(p.body())
     })
 }
 
@@ -191,30 +187,16 @@ fn fillable(l: &mut Lattice, a: Cell, plane: Option<trellis_core::Plane>) -> boo
 /// and part of the target).
 fn sealed(s: &Scenario, l: &Lattice, b: Cell) -> bool {
     let permanent = |c: Cell| l.contains(c) && s.target.contains(c);
-    !Dir::ALL.into_iter().any(|toward| {
-        let foot = b.step(toward.opposite());
-        s.target.contains(foot)
-            && toward.tangents().into_iter().any(|n| {
-                s.plane.is_none_or(|p| p.contains(n) && p.contains(toward))
-                    && !permanent(foot.step(n))
-                    && !permanent(b.step(n))
-            })
-    })
+    !Pose::acting_on(b, s.plane)
+        .any(|(_, p)| s.target.contains(p.foot) && !permanent(p.body()) && !permanent(b.step(p.normal)))
 }
 
 /// Whether the voxel `e` can never be lifted out any more: every foot next
 /// to it is gone, or every lifting path needs a cell filled for good.
 fn stranded(s: &Scenario, l: &Lattice, e: Cell) -> bool {
     let permanent = |c: Cell| l.contains(c) && s.target.contains(c);
-    !Dir::ALL.into_iter().any(|toward| {
-        let foot = e.step(toward.opposite());
-        l.contains(foot)
-            && toward.tangents().into_iter().any(|n| {
-                s.plane.is_none_or(|p| p.contains(n) && p.contains(toward))
-                    && !permanent(foot.step(n))
-                    && !permanent(e.step(n))
-            })
-    })
+    !Pose::acting_on(e, s.plane)
+        .any(|(_, p)| l.contains(p.foot) && !permanent(p.body()) && !permanent(e.step(p.normal)))
 }
 
 /// Above this many moved cells (removed plus added), `auto` takes the

@@ -9,6 +9,8 @@
 //! step costs a bounded amount whatever the structure. The scratch here is
 //! kept between searches and reset in the time of what the last one set.
 
+use crate::cell::Cell;
+use crate::lattice::Lattice;
 use std::collections::VecDeque;
 
 /// The distance of a node not reached.
@@ -141,7 +143,9 @@ impl<N: Copy> Bfs<N> {
                 dist: &mut self.dist,
                 set: &mut self.set,
                 queue: &mut self.queue,
-                next: d.saturating_add(1),
+                // Past the bound a distance stays at it, never at
+                // `UNSEEN`: a node reached is not reached again.
+                next: d.saturating_add(1).min(UNSEEN - 1),
             };
             expand(n, d, &mut f);
         }
@@ -175,6 +179,30 @@ impl<N: Copy> Bfs<N> {
     pub fn reached(&self) -> &[usize] {
         &self.set
     }
+}
+
+/// Hop distances over the cells of `space`'s bounds for which `inside`
+/// holds, joined by shared faces, from `sources` (those inside): left in
+/// `search`, by `space`'s cell index.
+pub fn cell_hops(
+    search: &mut Bfs<Cell>,
+    space: &Lattice,
+    sources: impl IntoIterator<Item = Cell>,
+    inside: impl Fn(Cell) -> bool,
+) {
+    search.begin(space.capacity());
+    for c in sources.into_iter().filter(|&c| inside(c)) {
+        if let Some(i) = space.index(c) {
+            search.source(i, c, 0);
+        }
+    }
+    search.run_all(|c, _, f| {
+        for n in c.neighbours().filter(|&n| inside(n)) {
+            if let Some(j) = space.index(n) {
+                f.push(j, n);
+            }
+        }
+    });
 }
 
 #[cfg(test)]

@@ -156,6 +156,11 @@ fn window_connects(e: &Lattice, window: &Bounds, seeds: &[Cell]) -> bool {
 
 /// The bounded search: floods from every seed in turn until all floods merge
 /// (true) or one runs dry while others remain (false).
+///
+/// Written out rather than with [`crate::bfs::Bfs`]: it runs one queue per
+/// seed, in turn, merging queues as floods meet, so that it ends as soon
+/// as the smallest part is cut off or all have met; a single breadth-first
+/// order would flood the whole structure before telling either.
 fn global_check(e: &Lattice, removed: &[Cell], added: &[Cell]) -> bool {
     let mut seeds: Vec<usize> = removed
         .iter()

@@ -30,12 +30,12 @@
 //! stay among the voxels to remove can share, so it is far from tight (a
 //! swarm's runs spend several times the bound).
 
+use crate::bfs::{Bfs, UNSEEN};
 use crate::cell::Cell;
 use crate::config::Configuration;
 use crate::lattice::{Bounds, Lattice};
 use crate::robot::{Pose, Robot};
 use crate::scenario::Scenario;
-use std::collections::VecDeque;
 
 /// A pose in which a failure makes the target unreachable.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
@@ -184,46 +184,46 @@ fn binomial(n: u32, k: u32) -> f64 {
 /// the breadth-first distance over its 26-neighbourhood is the L∞ one).
 struct Chebyshev {
     area: Bounds,
-    dist: Vec<u64>,
+    search: Bfs<Cell>,
 }
 
 impl Chebyshev {
     fn from<'a>(area: Bounds, sources: impl IntoIterator<Item = &'a Cell>) -> Chebyshev {
-        let [sx, sy, _] = area.dims();
-        let index = |c: Cell| {
-            let d = c - area.min;
-            d.x as usize + sx * (d.y as usize + sy * d.z as usize)
-        };
-        let mut dist = vec![u64::MAX; area.volume()];
-        let mut queue = VecDeque::new();
+        let mut search = Bfs::new();
+        search.begin(area.volume());
         for &c in sources {
-            if area.contains(c) && dist[index(c)] != 0 {
-                dist[index(c)] = 0;
-                queue.push_back(c);
+            if area.contains(c) {
+                search.source(Self::index(&area, c), c, 0);
             }
         }
-        while let Some(c) = queue.pop_front() {
-            let next = dist[index(c)] + 1;
+        search.run_all(|c, _, f| {
             for dz in -1..=1 {
                 for dy in -1..=1 {
                     for dx in -1..=1 {
                         let n = c + Cell::new(dx, dy, dz);
-                        if area.contains(n) && dist[index(n)] == u64::MAX {
-                            dist[index(n)] = next;
-                            queue.push_back(n);
+                        if area.contains(n) {
+                            f.push(Self::index(&area, n), n);
                         }
                     }
                 }
             }
-        }
-        Chebyshev { area, dist }
+        });
+        Chebyshev { area, search }
+    }
+
+    /// The index of `c` (inside the box).
+    fn index(area: &Bounds, c: Cell) -> usize {
+        let [sx, sy, _] = area.dims();
+        let d = c - area.min;
+        d.x as usize + sx * (d.y as usize + sy * d.z as usize)
     }
 
     /// The distance at `c` (inside the box).
     fn at(&self, c: Cell) -> u64 {
-        let [sx, sy, _] = self.area.dims();
-        let d = c - self.area.min;
-        self.dist[d.x as usize + sx * (d.y as usize + sy * d.z as usize)]
+        match self.search.dist(Self::index(&self.area, c)) {
+            UNSEEN => u64::MAX,
+            k => u64::from(k),
+        }
     }
 }
 

@@ -157,10 +157,18 @@ pub enum TraceError {
 /// column C" (the line is the file's, named before it): the column only.
 fn without_position(e: &serde_json::Error) -> String {
     let m = e.to_string();
-    match m.rfind(" at line ") {
+    let m = match m.rfind(" at line ") {
         Some(at) => format!("{} (column {})", &m[..at], e.column()),
         None => m,
-    }
+    };
+    one_line(&m)
+}
+
+/// `m` with its control characters escaped: serde_json quotes what the
+/// file held (a field's name, say), and a line break or carriage return
+/// there would break the error's one line.
+fn one_line(m: &str) -> String {
+    m.chars().map(|c| if c.is_control() { c.escape_default().to_string() } else { c.to_string() }).collect()
 }
 
 /// Why a first line is no trace header: a file that is not a Trellis trace

@@ -47,3 +47,16 @@ proptest! {
         read_trace(&b);
     }
 }
+
+/// A line break inside a field's name (JSON's `\n` escape: "actions" with
+/// its `o` changed to a backslash) is quoted in the error, escaped: still
+/// one line.
+#[test]
+fn a_control_character_in_a_field_name_keeps_the_error_on_one_line() {
+    let header = TRACE.lines().next().expect("a header");
+    let text = format!("{header}\n{{\"t\":1,\"acti\\ns\":[]}}\n");
+    let r = TraceReader::new(text.as_bytes(), "fuzz.jsonl").expect("the header reads");
+    let e = validate(r).expect_err("an unknown field");
+    assert!(e.to_string().contains("acti\\ns"), "{e}");
+    assert!(!e.to_string().contains(['\n', '\r']), "{e}");
+}

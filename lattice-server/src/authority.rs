@@ -137,15 +137,8 @@ impl Authority {
                     let (d, a) = g.at(p);
                     (p, d, a)
                 };
-                let mut guide: Vec<(Pose, u16, u16)> = std::iter::once(at(here))
-                    .chain(
-                        here.normal
-                            .tangents()
-                            .into_iter()
-                            .filter(|d| plane.is_none_or(|pl| pl.contains(*d)))
-                            .map(|d| at(here.moved(d, &cfg.lattice).0)),
-                    )
-                    .collect();
+                let mut guide: Vec<(Pose, u16, u16)> =
+                    std::iter::once(at(here)).chain(here.all_moves(&cfg.lattice, plane).map(|m| at(m.to))).collect();
                 guide.extend(view.robots.iter().map(|o| at(o.pose)));
                 Guidance { front, guide }
             });

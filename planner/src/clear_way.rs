@@ -10,10 +10,10 @@
 //! the others standing still; then the joint search plans the rest. The walk
 //! is not optimal for the swarm, only a way out.
 
-use std::collections::VecDeque;
+use trellis_core::bfs::{Bfs, Visit};
 use trellis_core::dead_end::Regions;
 use trellis_core::foothold::{must_be_dealt_with, scaffolds_needed, serves};
-use trellis_core::{Action, Cell, Configuration, Dir, Pose, RobotAction, Scenario};
+use trellis_core::{Action, Cell, Configuration, Dir, MoveGraph, Pose, RobotAction, Scenario};
 
 /// The poses a walk explores at most (a bound on the work of one call).
 const MAX_POSES: usize = 1 << 20;
@@ -144,34 +144,42 @@ fn path(
     let l = &cfg.lattice;
     let robot = cfg.robot(me)?;
     let others: Vec<_> = cfg.robots().iter().filter(|r| r.id != me).map(|r| r.body()).collect();
-    let mut seen: rustc_hash::FxHashMap<Pose, (Pose, Dir)> = Default::default();
-    let mut queue = VecDeque::from([robot.pose]);
+    // The move that reached each pose, to walk back from the end.
+    let mut came_by: rustc_hash::FxHashMap<Pose, (Pose, Dir)> = Default::default();
+    let reached = std::cell::Cell::new(0usize);
     let start = robot.pose;
-    while let Some(p) = queue.pop_front() {
+    let mut search = Bfs::new();
+    search.begin(l.pose_capacity());
+    search.source(l.pose_index(start)?, start, 0);
+    let mut end = None;
+    let visit = |p: Pose, _| {
         if let Some(last) = finish(p) {
-            let mut steps = vec![vec![RobotAction::new(me, last)]];
-            let mut at = p;
-            while at != start {
-                let (from, d) = seen[&at];
-                steps.push(vec![RobotAction::new(me, Action::Move(d))]);
-                at = from;
+            end = Some((p, last));
+            Visit::Stop
+        } else if reached.get() >= MAX_POSES {
+            Visit::Stop
+        } else {
+            Visit::Expand
+        }
+    };
+    let graph = MoveGraph::new(s.plane, s.bounds);
+    search.run(usize::MAX, visit, |p, _, f| {
+        for m in graph.moves(l, p).filter(|m| !others.contains(&m.to.body())) {
+            if f.push(l.pose_index(m.to).expect("a foot of the lattice"), m.to) {
+                came_by.insert(m.to, (p, m.dir));
+                reached.set(reached.get() + 1);
             }
-            steps.reverse();
-            return Some(steps);
         }
-        if seen.len() >= MAX_POSES {
-            return None;
-        }
-        for d in p.directions(s.plane) {
-            let (q, _) = p.moved(d, l);
-            if q == start || seen.contains_key(&q) || !s.bounds.contains(q.body()) || others.contains(&q.body()) {
-                continue;
-            }
-            seen.insert(q, (p, d));
-            queue.push_back(q);
-        }
+    });
+    let (mut at, last) = end?;
+    let mut steps = vec![vec![RobotAction::new(me, last)]];
+    while at != start {
+        let (from, d) = came_by[&at];
+        steps.push(vec![RobotAction::new(me, Action::Move(d))]);
+        at = from;
     }
-    None
+    steps.reverse();
+    Some(steps)
 }
 
 #[cfg(test)]

@@ -7,8 +7,8 @@
 
 use crate::relaxed::Relaxed;
 use rustc_hash::FxHashMap;
-use std::collections::VecDeque;
 use std::rc::Rc;
+use trellis_core::bfs::{cell_hops, Bfs, UNSEEN};
 use trellis_core::{Cell, Configuration, Lattice, Scenario};
 
 /// The distance tables of one scenario.
@@ -54,24 +54,12 @@ impl DistTable {
         let na = a_cells.len();
         let mut transport = vec![u32::MAX; d_cells.len() * na];
         let inside = |c: Cell| s.initial.contains(c) || s.target.contains(c);
-        let mut dist: FxHashMap<Cell, u32> = FxHashMap::default();
-        let mut q = VecDeque::new();
+        let mut search = Bfs::new();
         for (di, &d) in d_cells.iter().enumerate() {
-            dist.clear();
-            q.clear();
-            dist.insert(d, 0);
-            q.push_back(d);
-            while let Some(c) = q.pop_front() {
-                let k = dist[&c];
-                if let Some(&ai) = a_index.get(&c) {
-                    transport[di * na + ai] = k;
-                }
-                for n in c.neighbours() {
-                    if inside(n) && !dist.contains_key(&n) {
-                        dist.insert(n, k + 1);
-                        q.push_back(n);
-                    }
-                }
+            cell_hops(&mut search, &s.initial, [d], inside);
+            for (ai, &a) in a_cells.iter().enumerate() {
+                let k = s.initial.index(a).map_or(UNSEEN, |i| search.dist(i));
+                transport[di * na + ai] = if k == UNSEEN { u32::MAX } else { u32::from(k) };
             }
         }
         let relaxed = Rc::new(Relaxed::new(s, &d_cells, &a_cells, &scaffold_room));

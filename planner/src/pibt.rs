@@ -22,7 +22,8 @@ use crate::reach::{self, Reach};
 use crate::successors::{Expander, Successor, Target};
 use rustc_hash::FxHashMap;
 use std::rc::Rc;
-use trellis_core::{Action, Cell, Configuration, Dir, Pose, Robot};
+use trellis_core::bfs::Bfs;
+use trellis_core::{Action, Cell, Configuration, Dir, MoveGraph, Pose, Robot};
 
 /// One robot's action fixed in advance: LaCAM's constraint.
 pub type Fixed = (usize, Action);
@@ -200,32 +201,28 @@ impl<'a> Generator<'a> {
         }
         let l = &cfg.lattice;
         let plane = self.expander.plane();
-        let mut dist = vec![reach::UNREACHABLE; l.capacity() * 6];
-        let mut queue = std::collections::VecDeque::new();
+        let mut search = Bfs::new();
+        search.begin(l.pose_capacity());
         for c in l.iter() {
             for n in Dir::ALL {
                 let p = Pose::new(c, n);
                 let in_plane = plane.is_none_or(|pl| pl.contains(n));
                 if in_plane && p.is_valid_in(l) && l.bounds().contains(p.body()) && !self.on_work(l, p) {
                     if let Some(i) = l.pose_index(p) {
-                        dist[i] = 0;
-                        queue.push_back(p);
+                        search.source(i, p, 0);
                     }
                 }
             }
         }
-        while let Some(p) = queue.pop_front() {
-            let k = dist[l.pose_index(p).expect("queued poses are inside")] + 1;
-            for q in reach::neighbours(l, plane, p) {
+        let graph = MoveGraph::of(l, plane);
+        search.run_all(|p, _, f| {
+            for q in graph.next(l, p) {
                 if let Some(j) = l.pose_index(q) {
-                    if dist[j] == reach::UNREACHABLE {
-                        dist[j] = k;
-                        queue.push_back(q);
-                    }
+                    f.push(j, q);
                 }
             }
-        }
-        let f = Rc::new(dist);
+        });
+        let f = Rc::new(search.into_distances());
         self.parking = Some((lattice_hash, f.clone()));
         f
     }

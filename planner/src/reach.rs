@@ -18,12 +18,12 @@
 //! every state with that lattice.
 
 use rustc_hash::FxHashMap;
-use std::collections::VecDeque;
 use std::rc::Rc;
-use trellis_core::{Cell, Dir, Lattice, Plane, Pose};
+use trellis_core::bfs::Bfs;
+use trellis_core::{Cell, Dir, Lattice, MoveGraph, Plane, Pose};
 
 /// Distance of a pose from which no acting pose is reachable.
-pub const UNREACHABLE: u16 = u16::MAX;
+pub const UNREACHABLE: u16 = trellis_core::bfs::UNSEEN;
 
 /// What a robot is to do to the cell.
 #[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
@@ -50,7 +50,7 @@ pub struct Reach {
     /// The pose graph of the last lattice, by its hash.
     graph: Option<(u64, Graph)>,
     fields: FxHashMap<(u64, Cell, Goal), Rc<Vec<u16>>>,
-    queue: VecDeque<u32>,
+    search: Bfs<u32>,
     bytes: usize,
     cap_bytes: usize,
 }
@@ -66,21 +66,11 @@ pub fn acting_poses(l: &Lattice, plane: Option<Plane>, c: Cell, goal: Goal) -> V
         .collect()
 }
 
-/// The poses one move away from `p` in `l` (inside the bounds and `plane`).
-pub fn neighbours(l: &Lattice, plane: Option<Plane>, p: Pose) -> impl Iterator<Item = Pose> + '_ {
-    p.normal
-        .tangents()
-        .into_iter()
-        .filter(move |d| plane.is_none_or(|pl| pl.contains(*d)))
-        .map(move |d| p.moved(d, l).0)
-        .filter(|q| l.bounds().contains(q.body()))
-}
-
 impl Reach {
     /// Fields for a scenario with `plane` (2 degrees of freedom) or none,
     /// holding at most about `cap_bytes` before the cache starts over.
     pub fn new(plane: Option<Plane>, cap_bytes: usize) -> Self {
-        Reach { plane, graph: None, fields: FxHashMap::default(), queue: VecDeque::new(), bytes: 0, cap_bytes }
+        Reach { plane, graph: None, fields: FxHashMap::default(), search: Bfs::new(), bytes: 0, cap_bytes }
     }
 
     /// Bytes held by the cache and the pose graph.
@@ -104,7 +94,7 @@ impl Reach {
                         continue;
                     }
                     let Some(i) = l.pose_index(p) else { continue };
-                    for (k, q) in neighbours(l, self.plane, p).enumerate() {
+                    for (k, q) in MoveGraph::of(l, self.plane).next(l, p).enumerate() {
                         g[i][k] = l.pose_index(q).map_or(NONE, |j| j as u32);
                     }
                 }
@@ -119,28 +109,19 @@ impl Reach {
         if let Some(f) = self.fields.get(&(lattice_hash, c, goal)) {
             return f.clone();
         }
-        let mut dist = vec![UNREACHABLE; l.capacity() * 6];
-        self.queue.clear();
-        for p in acting_poses(l, self.plane, c, goal) {
-            if let Some(i) = l.pose_index(p) {
-                if dist[i] == UNREACHABLE {
-                    dist[i] = 0;
-                    self.queue.push_back(i as u32);
-                }
-            }
+        // The distances go into the cache, so the scratch is given up.
+        let mut search = std::mem::take(&mut self.search);
+        search.begin(l.pose_capacity());
+        for i in acting_poses(l, self.plane, c, goal).into_iter().filter_map(|p| l.pose_index(p)) {
+            search.source(i, i as u32, 0);
         }
-        let mut queue = std::mem::take(&mut self.queue);
         let graph = self.graph(l, lattice_hash);
-        while let Some(i) = queue.pop_front() {
-            let k = dist[i as usize] + 1;
-            for &j in &graph[i as usize] {
-                if j != NONE && dist[j as usize] == UNREACHABLE {
-                    dist[j as usize] = k;
-                    queue.push_back(j);
-                }
+        search.run_all(|i, _, f| {
+            for &j in graph[i as usize].iter().filter(|&&j| j != NONE) {
+                f.push(j as usize, j);
             }
-        }
-        self.queue = queue;
+        });
+        let dist = search.into_distances();
         let size = dist.len() * 2 + 64;
         if self.bytes + size > self.cap_bytes {
             self.fields.clear();
@@ -196,9 +177,9 @@ mod tests {
                 if plane.is_some_and(|pl| !pl.contains(p.normal)) {
                     continue;
                 }
-                for q in neighbours(&l, plane, p) {
+                for q in MoveGraph::of(&l, plane).next(&l, p) {
                     prop_assert!(q.is_valid_in(&l));
-                    prop_assert!(neighbours(&l, plane, q).any(|b| b == p), "{:?} -> {:?} has no way back", p, q);
+                    prop_assert!(MoveGraph::of(&l, plane).next(&l, q).any(|b| b == p), "{:?} -> {:?} has no way back", p, q);
                 }
             }
         }

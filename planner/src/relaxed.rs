@@ -14,7 +14,7 @@
 //! gives the distance of every pose to them.
 
 use trellis_compiler::fields::{face_bfs_relaxed, intersection, union, FAR};
-use trellis_core::{Cell, Dir, Lattice, Pose, Scenario};
+use trellis_core::{Cell, Lattice, Pose, Scenario};
 
 /// Stands for "no way at all" in the bound (far above any real distance,
 /// far below an overflow when summed).
@@ -45,13 +45,11 @@ impl Relaxed {
             u.insert(c);
         }
         let plane = s.rules().plane;
-        let in_plane = |d: Dir| plane.is_none_or(|p| p.contains(d));
         // A pose acts on `c` from a foot next to it, lifting through a cell
         // that is not filled for good.
         let field = |c: Cell| {
             face_bfs_relaxed(&u, &fixed, plane, |p: Pose| {
-                !fixed.contains(c.step(p.normal))
-                    && p.normal.tangents().into_iter().any(|t| in_plane(t) && p.foot.step(t) == c)
+                !fixed.contains(c.step(p.normal)) && p.directions(plane).any(|t| p.foot.step(t) == c)
             })
         };
         let to_a: Vec<Vec<u16>> = a_cells.iter().map(|&a| field(a)).collect();
@@ -108,6 +106,7 @@ fn far(k: Option<u16>) -> i64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use trellis_core::Dir;
 
     #[test]
     fn a_carry_along_a_row_costs_at_least_the_moves_between_its_ends() {

@@ -19,9 +19,9 @@
 use crate::outcome::Plan;
 use pathfinding::kuhn_munkres::kuhn_munkres_min;
 use pathfinding::matrix::Matrix;
-use std::collections::VecDeque;
+use trellis_core::bfs::Bfs;
 use trellis_core::scenario::{RobotSpec, RobotsSpec};
-use trellis_core::{Cell, Configuration, Scenario, ScenarioFile, Shape, Stepper};
+use trellis_core::{Bounds, Cell, Configuration, Lattice, Scenario, ScenarioFile, Shape, Stepper};
 
 /// At most this many choices of the parts' plans are run side by side.
 const MAX_CHOICES: usize = 64;
@@ -201,23 +201,26 @@ pub fn by_parts(
 /// The connected groups of `cells` (neighbours share a face), each in the
 /// order found.
 fn groups(cells: &[Cell]) -> Vec<Vec<Cell>> {
-    let set: rustc_hash::FxHashSet<Cell> = cells.iter().copied().collect();
-    let mut seen = rustc_hash::FxHashSet::default();
+    let Some(bounds) = Bounds::around(cells.iter().copied()) else { return Vec::new() };
+    let space = Lattice::from_cells(bounds, cells.iter().copied()).expect("the cells are inside their box");
+    // One search over all groups: what an earlier group reached stays
+    // reached, so each group starts at a cell of no earlier one.
+    let mut search = Bfs::new();
+    search.begin(space.capacity());
     let mut out = Vec::new();
     for &c in cells {
-        if !seen.insert(c) {
+        let i = space.index(c).expect("inside");
+        if !search.source(i, c, 0) {
             continue;
         }
         let mut group = vec![c];
-        let mut queue = VecDeque::from([c]);
-        while let Some(x) = queue.pop_front() {
-            for n in x.neighbours() {
-                if set.contains(&n) && seen.insert(n) {
+        search.run_all(|x, _, f| {
+            for n in x.neighbours().filter(|&n| space.contains(n)) {
+                if f.push(space.index(n).expect("inside"), n) {
                     group.push(n);
-                    queue.push_back(n);
                 }
             }
-        }
+        });
         out.push(group);
     }
     out

@@ -177,11 +177,9 @@ impl<'a> Expander<'a> {
         // reach: with none failed, nothing is computed.
         let any_failed = robots.iter().any(|o| o.failed);
         let scaffolds = if r.carrying && any_failed { scaffolds_needed(self.scenario, cfg) } else { Vec::new() };
-        for d in n.tangents() {
-            if self.rules.plane.is_some_and(|p| !p.contains(d)) {
-                continue;
-            }
-            if bounds.contains(r.pose.moved(d, l).0.body()) {
+        for m in r.pose.all_moves(l, self.rules.plane) {
+            let d = m.dir;
+            if bounds.contains(m.to.body()) {
                 out.push(Action::Move(d));
             }
             let c = r.pose.foot.step(d);

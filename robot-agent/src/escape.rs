@@ -13,7 +13,7 @@
 use crate::foothold::removal_rank;
 use std::collections::VecDeque;
 use trellis_compiler::GradientMap;
-use trellis_core::{Bounds, Cell, Lattice, Pose};
+use trellis_core::{Bounds, Cell, Lattice, MoveGraph, Pose};
 use trellis_wire::view::View;
 
 /// How many moves an escape may take. The search stays within the view
@@ -49,10 +49,7 @@ pub fn claims(view: &View, l: &Lattice, map: &GradientMap, next: &[Cell]) -> Vec
     let mut out = Vec::new();
     for o in view.robots.iter().filter(|o| !o.failed) {
         let n = o.pose.normal;
-        for d in n.tangents() {
-            if map.plane.is_some_and(|p| !p.contains(d)) {
-                continue;
-            }
+        for d in o.pose.directions(map.plane) {
             let work = o.pose.foot.step(d);
             let lift = work.step(n);
             if !next.contains(&work) || l.contains(lift) {
@@ -76,9 +73,10 @@ pub fn claims(view: &View, l: &Lattice, map: &GradientMap, next: &[Cell]) -> Vec
 /// walking only on voxels of `l` within `window` and never into a body cell
 /// that is `occupied`; `None` when none is within [`ESCAPE_DEPTH`].
 ///
-/// Written here rather than with `pathfinding`'s BFS: the search stops at
-/// the first pose that is not bad, and the poses it may enter depend on
-/// the view, so the successor function would carry all of this anyway.
+/// Written out rather than with [`trellis_core::bfs::Bfs`]: within
+/// [`ESCAPE_DEPTH`] moves it sees a few dozen poses, which a list holds for
+/// less than setting up a dense array over every face of the bounds; and
+/// it ends at the first pose that is not bad, as it is found.
 pub fn moves_out(
     start: Pose,
     l: &Lattice,
@@ -90,18 +88,15 @@ pub fn moves_out(
     if !bad(start) {
         return Some(0);
     }
+    let graph = MoveGraph::new(plane, *window);
     let mut seen = vec![start];
     let mut queue = VecDeque::from([(start, 0u16)]);
     while let Some((p, k)) = queue.pop_front() {
         if k == ESCAPE_DEPTH {
             continue;
         }
-        for d in p.normal.tangents() {
-            if plane.is_some_and(|pl| !pl.contains(d)) {
-                continue;
-            }
-            let (q, _) = p.moved(d, l);
-            if !window.contains(q.body()) || !l.contains(q.foot) || occupied(q.body()) || seen.contains(&q) {
+        for q in graph.next(l, p) {
+            if occupied(q.body()) || seen.contains(&q) {
                 continue;
             }
             if !bad(q) {
@@ -138,8 +133,8 @@ mod tests {
         assert_eq!(start.body(), pit);
         let bad = |p: Pose| p.body() == pit;
         let none = |_: Cell| false;
-        for d in start.normal.tangents() {
-            assert_eq!(start.moved(d, &l).0.body(), pit, "every single move keeps the body in the pit");
+        for m in start.all_moves(&l, None) {
+            assert_eq!(m.to.body(), pit, "every single move keeps the body in the pit");
         }
         assert_eq!(moves_out(start, &l, &b, None, &none, &bad), Some(2));
         // With the mouth of the pit taken by robots on every side, there is no way out.

@@ -73,13 +73,7 @@ pub fn next_in_order(
 /// there, or fill it): a foot voxel next to it, with its body cell and
 /// `x`'s lifting cell free, as far as `filled` knows.
 fn can_act_on(map: &GradientMap, filled: &dyn Fn(Cell) -> Option<bool>, x: Cell) -> bool {
-    let in_plane = |d: &trellis_core::Dir| map.plane.is_none_or(|p| p.contains(*d));
-    trellis_core::Dir::ALL.iter().filter(|d| in_plane(d)).any(|&d| {
-        let foot = x.step(d.opposite());
-        filled(foot) == Some(true)
-            && d.tangents()
-                .iter()
-                .filter(|n| in_plane(n))
-                .any(|&n| filled(foot.step(n)) == Some(false) && filled(x.step(n)) == Some(false))
+    trellis_core::Pose::acting_on(x, map.plane).any(|(_, p)| {
+        filled(p.foot) == Some(true) && filled(p.body()) == Some(false) && filled(x.step(p.normal)) == Some(false)
     })
 }

@@ -326,10 +326,6 @@ impl<'a> Reading<'a> {
         }
     }
 
-    fn plane_ok(&self, d: Dir) -> bool {
-        self.map.plane.is_none_or(|p| p.contains(d))
-    }
-
     fn occupied(&self, c: Cell) -> bool {
         self.view.robots.iter().any(|r| r.body() == c)
     }
@@ -381,7 +377,7 @@ fn work_here(r: &Reading, mem: &Memory) -> (Vec<(i64, Action)>, bool) {
     let (front, seen) = (r.guidance.front, r.view.window());
     let mut ranked = Vec::new();
     let mut held_up = false;
-    for d in n.tangents().into_iter().filter(|&d| r.plane_ok(d)) {
+    for d in me.pose.directions(map.plane) {
         let c = foot.step(d);
         let lift = c.step(n);
         if l.contains(lift) || mem.avoids(c, r.view.t) {
@@ -559,11 +555,8 @@ fn moves_and_wait(r: &Reading, v: &Values, noise: &[f32; 4]) -> (Vec<(i64, Actio
     let escaping = bad(me.pose);
     let mut waits_for_robot = v.held_up || r.parking;
     let mut moves: Vec<(usize, Dir, Pose)> = Vec::new();
-    for (k, d) in me.pose.normal.tangents().into_iter().enumerate() {
-        if !r.plane_ok(d) {
-            continue;
-        }
-        let (np, _) = me.pose.moved(d, l);
+    for m in me.pose.all_moves(l, map.plane) {
+        let (k, d, np) = (m.slot, m.dir, m.to);
         if r.view.robots.iter().any(|o| !o.failed && o.body() == np.body()) {
             waits_for_robot = true;
         }
