@@ -45,9 +45,12 @@ pub fn potential(walk: &Lattice, charges: &[(Cell, f32)], on: impl Fn(Cell) -> b
         // `d` is the study's face distance, over every tangent move
         // whatever the run's plane.
         search.run(usize::MAX, visit, |p, _, f| {
-            for m in p.all_moves(walk, None).filter(|m| valid(m.to)) {
-                if let Some(j) = walk.pose_index(m.to) {
-                    f.push(j, m.to);
+            for d in p.directions(None) {
+                match walk.moved_indexed(p, d) {
+                    Some((np, j, _)) if valid(np) => {
+                        f.push(j, np);
+                    }
+                    _ => {}
                 }
             }
         });

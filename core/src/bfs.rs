@@ -40,42 +40,81 @@ pub struct Ended {
     pub exhausted: bool,
 }
 
+/// What a push or a source found at its index.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Pushed {
+    /// Reached before: nothing changed.
+    Already,
+    /// Reached now.
+    New,
+    /// Reached now, and marked awaited ([`Bfs::mark`]) before.
+    Awaited,
+}
+
+impl Pushed {
+    /// Whether the node was reached now.
+    #[inline]
+    pub fn is_new(self) -> bool {
+        self != Pushed::Already
+    }
+}
+
+/// The low half of a word that is marked awaited and not reached.
+const MARK: u32 = 0xffff;
+
 /// A breadth-first search's scratch, kept between searches so that a warm
-/// one allocates nothing.
+/// one allocates nothing and begins in constant time.
+///
+/// Per index one word: the stamp of the search that last touched it in the
+/// high half, its distance (or [`MARK`]) in the low. A word of an older
+/// stamp is unreached, so a search forgets the last one by taking a new
+/// stamp, and one load tells whether and how far a node is reached.
 #[derive(Clone, Debug)]
 pub struct Bfs<N> {
-    dist: Vec<u16>,
-    /// The indices whose distance is set, to forget them again.
-    set: Vec<usize>,
+    words: Vec<u32>,
+    stamp: u32,
     queue: VecDeque<(N, u16)>,
 }
 
 impl<N> Default for Bfs<N> {
     fn default() -> Self {
-        Bfs { dist: Vec::new(), set: Vec::new(), queue: VecDeque::new() }
+        Bfs { words: Vec::new(), stamp: 0, queue: VecDeque::new() }
     }
 }
 
 /// Where an expansion pushes the neighbours of the node it expands.
 pub struct Frontier<'a, N> {
-    dist: &'a mut [u16],
-    set: &'a mut Vec<usize>,
+    words: &'a mut [u32],
+    stamp: u32,
     queue: &'a mut VecDeque<(N, u16)>,
     next: u16,
 }
 
+/// Reaches index `i` at `d` in `words` of search `stamp`, if it is not yet.
+#[inline]
+fn reach(words: &mut [u32], stamp: u32, i: usize, d: u16) -> Pushed {
+    let w = words[i];
+    let found = if w >> 16 != stamp {
+        Pushed::New
+    } else if w & 0xffff == MARK {
+        Pushed::Awaited
+    } else {
+        return Pushed::Already;
+    };
+    words[i] = stamp << 16 | u32::from(d);
+    found
+}
+
 impl<N: Copy> Frontier<'_, N> {
     /// Reaches node `n` at index `i` one move past the node expanded, if
-    /// it was not reached yet; whether it is new.
+    /// it was not reached yet.
     #[inline]
-    pub fn push(&mut self, i: usize, n: N) -> bool {
-        if self.dist[i] != UNSEEN {
-            return false;
+    pub fn push(&mut self, i: usize, n: N) -> Pushed {
+        let found = reach(self.words, self.stamp, i, self.next);
+        if found.is_new() {
+            self.queue.push_back((n, self.next));
         }
-        self.dist[i] = self.next;
-        self.set.push(i);
-        self.queue.push_back((n, self.next));
-        true
+        found
     }
 
     /// The distance of the nodes pushed now.
@@ -93,28 +132,40 @@ impl<N: Copy> Bfs<N> {
 
     /// Begins a search over the indices `0..size`, forgetting the last.
     pub fn begin(&mut self, size: usize) {
-        if self.dist.len() != size {
-            self.dist.clear();
-            self.dist.resize(size, UNSEEN);
-        } else {
-            for &i in &self.set {
-                self.dist[i] = UNSEEN;
-            }
+        if self.words.len() != size {
+            self.words.clear();
+            self.words.resize(size, 0);
+            self.stamp = 0;
         }
-        self.set.clear();
+        // Stamps are 16 bits: when they wrap, every word is cleared once.
+        self.stamp = (self.stamp + 1) & 0xffff;
+        if self.stamp == 0 {
+            self.words.fill(0);
+            self.stamp = 1;
+        }
         self.queue.clear();
     }
 
-    /// A source: node `n` at index `i`, at distance `d`, unless `i` is
-    /// reached already; whether it is new.
+    /// A source: node `n` at index `i`, at distance `d` (below
+    /// [`UNSEEN`]), unless `i` is reached already.
     #[inline]
-    pub fn source(&mut self, i: usize, n: N, d: u16) -> bool {
-        if self.dist[i] != UNSEEN {
+    pub fn source(&mut self, i: usize, n: N, d: u16) -> Pushed {
+        let d = d.min(UNSEEN - 1);
+        let found = reach(&mut self.words, self.stamp, i, d);
+        if found.is_new() {
+            self.queue.push_back((n, d));
+        }
+        found
+    }
+
+    /// Marks index `i` awaited, so that reaching it says so
+    /// ([`Pushed::Awaited`]); whether it was neither marked nor reached.
+    #[inline]
+    pub fn mark(&mut self, i: usize) -> bool {
+        if self.words[i] >> 16 == self.stamp {
             return false;
         }
-        self.dist[i] = d;
-        self.set.push(i);
-        self.queue.push_back((n, d));
+        self.words[i] = self.stamp << 16 | MARK;
         true
     }
 
@@ -140,8 +191,8 @@ impl<N: Copy> Bfs<N> {
             }
             ended.expanded += 1;
             let mut f = Frontier {
-                dist: &mut self.dist,
-                set: &mut self.set,
+                words: &mut self.words,
+                stamp: self.stamp,
                 queue: &mut self.queue,
                 // Past the bound a distance stays at it, never at
                 // `UNSEEN`: a node reached is not reached again.
@@ -162,22 +213,19 @@ impl<N: Copy> Bfs<N> {
     /// The distance at index `i` ([`UNSEEN`] if not reached).
     #[inline]
     pub fn dist(&self, i: usize) -> u16 {
-        self.dist[i]
+        let w = self.words[i];
+        if w >> 16 == self.stamp && w & 0xffff != MARK {
+            w as u16
+        } else {
+            UNSEEN
+        }
     }
 
-    /// The distances by index.
-    pub fn distances(&self) -> &[u16] {
-        &self.dist
-    }
-
-    /// The distances by index, the scratch given up.
+    /// The distances by index ([`UNSEEN`] where not reached), the scratch
+    /// given up.
     pub fn into_distances(self) -> Vec<u16> {
-        self.dist
-    }
-
-    /// The indices reached, in the order they were.
-    pub fn reached(&self) -> &[usize] {
-        &self.set
+        let stamp = self.stamp;
+        self.words.iter().map(|&w| if w >> 16 == stamp && w & 0xffff != MARK { w as u16 } else { UNSEEN }).collect()
     }
 }
 
@@ -225,12 +273,32 @@ mod tests {
         b.source(0, 0, 0);
         let e = b.run_all(|i, _, f| line(10, i, f));
         assert_eq!(e, Ended { expanded: 10, cut: false, exhausted: true });
-        assert_eq!(b.distances(), &[0, 1, 2, 3, 4, 5, 6, 7, 8, 9]);
+        assert_eq!((0..10).map(|i| b.dist(i)).collect::<Vec<_>>(), [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]);
         b.begin(10);
         b.source(9, 9, 0);
         b.source(0, 0, 0);
         b.run_all(|i, _, f| line(10, i, f));
-        assert_eq!(b.distances(), &[0, 1, 2, 3, 4, 4, 3, 2, 1, 0]);
+        assert_eq!(b.clone().into_distances(), [0, 1, 2, 3, 4, 4, 3, 2, 1, 0]);
+    }
+
+    #[test]
+    fn a_marked_node_says_so_when_reached_and_stamps_wrap_cleanly() {
+        let mut b = Bfs::new();
+        for _ in 0..70_000 {
+            b.begin(10);
+            assert!(b.mark(4) && !b.mark(4));
+            b.source(0, 0, 0);
+            let mut awaited = Vec::new();
+            b.run_all(|i: usize, _, f| {
+                for j in [i.wrapping_sub(1), i + 1].into_iter().filter(|&j| j < 10) {
+                    if f.push(j, j) == Pushed::Awaited {
+                        awaited.push(j);
+                    }
+                }
+            });
+            assert_eq!(awaited, [4]);
+            assert_eq!(b.dist(4), 4);
+        }
     }
 
     #[test]

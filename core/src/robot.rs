@@ -28,16 +28,26 @@ impl Pose {
     /// both in `plane`. Whether the foot, the body and the lifting cell
     /// `c + normal` are as the action needs is the caller's to check.
     pub fn acting_on(c: Cell, plane: Option<crate::Plane>) -> impl Iterator<Item = (Dir, Pose)> {
-        let in_plane = move |d: Dir| plane.is_none_or(|p| p.contains(d));
-        Dir::ALL.into_iter().filter(move |&d| in_plane(d)).flat_map(move |d| {
-            let foot = c.step(d.opposite());
-            d.tangents().into_iter().filter(move |&n| in_plane(n)).map(move |n| (d, Pose::new(foot, n)))
-        })
+        Self::feet_acting_on(c, plane)
+            .flat_map(move |(d, foot)| Pose::new(foot, d).directions(plane).map(move |n| (d, Pose::new(foot, n))))
+    }
+
+    /// The feet of [`Pose::acting_on`], each once, with the direction of
+    /// the action: a caller that checks the foot first checks it once for
+    /// its four normals, which are the foot's pose toward `d`'s
+    /// [`directions`](Pose::directions).
+    #[inline]
+    pub fn feet_acting_on(c: Cell, plane: Option<crate::Plane>) -> impl Iterator<Item = (Dir, Cell)> {
+        Dir::ALL
+            .into_iter()
+            .filter(move |&d| plane.is_none_or(|p| p.contains(d)))
+            .map(move |d| (d, c.step(d.opposite())))
     }
 
     /// The directions a robot in this pose moves, lifts and fills toward
     /// (docs/model.md): the tangents of its normal, those in `plane` when
     /// the run has one (rule 10).
+    #[inline]
     pub fn directions(&self, plane: Option<crate::Plane>) -> impl Iterator<Item = Dir> {
         self.normal.tangents().into_iter().filter(move |&d| plane.is_none_or(|p| p.contains(d)))
     }

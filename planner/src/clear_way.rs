@@ -165,7 +165,7 @@ fn path(
     let graph = MoveGraph::new(s.plane, s.bounds);
     search.run(usize::MAX, visit, |p, _, f| {
         for m in graph.moves(l, p).filter(|m| !others.contains(&m.to.body())) {
-            if f.push(l.pose_index(m.to).expect("a foot of the lattice"), m.to) {
+            if f.push(l.pose_index(m.to).expect("a foot of the lattice"), m.to).is_new() {
                 came_by.insert(m.to, (p, m.dir));
                 reached.set(reached.get() + 1);
             }

@@ -210,13 +210,13 @@ fn groups(cells: &[Cell]) -> Vec<Vec<Cell>> {
     let mut out = Vec::new();
     for &c in cells {
         let i = space.index(c).expect("inside");
-        if !search.source(i, c, 0) {
+        if !search.source(i, c, 0).is_new() {
             continue;
         }
         let mut group = vec![c];
         search.run_all(|x, _, f| {
             for n in x.neighbours().filter(|&n| space.contains(n)) {
-                if f.push(space.index(n).expect("inside"), n) {
+                if f.push(space.index(n).expect("inside"), n).is_new() {
                     group.push(n);
                 }
             }

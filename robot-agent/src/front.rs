@@ -73,7 +73,12 @@ pub fn next_in_order(
 /// there, or fill it): a foot voxel next to it, with its body cell and
 /// `x`'s lifting cell free, as far as `filled` knows.
 fn can_act_on(map: &GradientMap, filled: &dyn Fn(Cell) -> Option<bool>, x: Cell) -> bool {
-    trellis_core::Pose::acting_on(x, map.plane).any(|(_, p)| {
-        filled(p.foot) == Some(true) && filled(p.body()) == Some(false) && filled(x.step(p.normal)) == Some(false)
+    // The foot first, once for its four normals: this runs for every cell
+    // near work that the order is asked about.
+    trellis_core::Pose::feet_acting_on(x, map.plane).any(|(d, foot)| {
+        filled(foot) == Some(true)
+            && trellis_core::Pose::new(foot, d)
+                .directions(map.plane)
+                .any(|n| filled(foot.step(n)) == Some(false) && filled(x.step(n)) == Some(false))
     })
 }

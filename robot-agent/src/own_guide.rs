@@ -31,7 +31,7 @@ use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use trellis_compiler::fields::FAR;
 use trellis_compiler::GradientMap;
-use trellis_core::bfs::{Bfs, Visit};
+use trellis_core::bfs::{Bfs, Pushed, Visit};
 use trellis_core::exposure::blocks_work;
 use trellis_core::robot::MoveKind;
 use trellis_core::{Bounds, Cell, Dir, Lattice, Pose, Robot};
@@ -309,63 +309,81 @@ fn scaffold_cells(belief: &Belief, map: &GradientMap, front: Front, near: &dyn F
     cells
 }
 
-/// What one thread's searches share: the search's scratch, dense over the
-/// faces of the map's bounds, and the marks of the faces a search waits
-/// for (a face is awaited by the search whose stamp it holds). Kept per
-/// thread rather than per robot: a dense field per robot is bytes per face
-/// of the bounds (megabytes each on a large structure), and a hash map per
-/// search would cost more than the search.
-#[derive(Default)]
-struct Scratch {
-    search: Bfs<Pose>,
-    awaited: Vec<u16>,
-    stamp: u16,
-}
-
 thread_local! {
-    static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::new(Scratch::default());
+    /// The search's scratch, dense over the faces of the map's bounds, one
+    /// per thread rather than per robot: a dense field per robot is bytes
+    /// per face of the bounds (megabytes each on a large structure), and a
+    /// hash map per search would cost more than the search.
+    static SCRATCH: std::cell::RefCell<Bfs<Pose>> = std::cell::RefCell::new(Bfs::new());
 }
 
-impl Scratch {
-    /// Begins a search over `faces` faces: a new stamp, the search reset.
-    fn begin(&mut self, faces: usize) {
-        self.search.begin(faces);
-        if self.awaited.len() != faces {
-            self.awaited = vec![0; faces];
-            self.stamp = 0;
-        }
-        self.stamp = self.stamp.wrapping_add(1);
-        if self.stamp == 0 {
-            self.awaited.fill(0);
-            self.stamp = 1;
+/// Marks the faces of `queries` awaited by the search `s` begins; returns
+/// how many it awaits, or `usize::MAX` when one can never be settled (out
+/// of bounds or blocked: the search then runs to its end).
+fn await_queries(s: &mut Bfs<Pose>, l: &Lattice, queries: &[Pose], obstacles: &[Cell]) -> usize {
+    let mut pending = 0usize;
+    for &p in queries {
+        match l.pose_index(p).filter(|_| clear(l, obstacles, p)) {
+            Some(i) => pending += s.mark(i) as usize,
+            None => return usize::MAX,
         }
     }
+    pending
+}
 
-    /// Marks the faces of `queries` as awaited by this search; returns how
-    /// many it awaits, or `usize::MAX` when one can never be settled (out
-    /// of bounds or blocked: the search then runs to its end).
-    fn await_queries(&mut self, l: &Lattice, queries: &[Pose], clear: impl Fn(Pose) -> bool) -> usize {
-        let mut pending = 0usize;
-        for &p in queries {
-            match l.pose_index(p).filter(|_| clear(p)) {
-                Some(i) if self.awaited[i] != self.stamp => {
-                    self.awaited[i] = self.stamp;
-                    pending += 1;
-                }
-                Some(_) => {}
-                None => return usize::MAX,
-            }
-        }
-        pending
-    }
+/// Whether a body may be where `p` puts it: in `l`'s bounds, and not
+/// where a failed robot is (`obstacles`, sorted). Always inlined: the
+/// search's inner loop calls it for most faces it reaches.
+#[inline(always)]
+fn clear(l: &Lattice, obstacles: &[Cell], p: Pose) -> bool {
+    let b = p.body();
+    l.bounds().contains(b) && (obstacles.is_empty() || obstacles.binary_search(&b).is_err())
 }
 
 /// The face `move d` leads to from the settled face `p` and its index, if
-/// it is `clear`. A concave move keeps the body where it is (clear, as
-/// `p`'s), so it is not checked again.
-fn next_face(l: &Lattice, p: Pose, d: Dir, clear: &impl Fn(Pose) -> bool) -> Option<(Pose, usize)> {
+/// it is [`clear`]. A concave move keeps the body where it is (clear, as
+/// `p`'s), so it is not checked again. Inlined: the search's inner loop.
+#[inline]
+fn next_face(l: &Lattice, p: Pose, d: Dir, obstacles: &[Cell]) -> Option<(Pose, usize)> {
     let (np, i, kind) = l.moved_indexed(p, d)?;
-    (kind == MoveKind::Concave || clear(np)).then_some((np, i))
+    (kind == MoveKind::Concave || clear(l, obstacles, np)).then_some((np, i))
+}
+
+/// What a search gathers as faces settle: the faces kept, the feet's
+/// extent, and how many queries are still awaited.
+struct Settling {
+    body: Cell,
+    /// The faces kept, gathered first and put in the map at once, sized
+    /// once: inserting them as they settle grew the map several times.
+    keep: Vec<(Pose, u16)>,
+    lo: [i32; 3],
+    hi: [i32; 3],
+    pending: usize,
+}
+
+impl Settling {
+    /// Notes `p`, just settled at `k` as `found` says; whether it was the
+    /// last query left. Inlined: it runs once per face a search reaches.
+    #[inline]
+    fn settled(&mut self, found: Pushed, p: Pose, k: u16) -> bool {
+        for (a, v) in [p.foot.x, p.foot.y, p.foot.z].into_iter().enumerate() {
+            self.lo[a] = self.lo[a].min(v);
+            self.hi[a] = self.hi[a].max(v);
+        }
+        if (p.foot - self.body).chebyshev() <= KEPT {
+            self.keep.push((p, k));
+        }
+        found == Pushed::Awaited && {
+            self.pending -= 1;
+            self.pending == 0
+        }
+    }
+
+    /// The feet's extent, if a face settled.
+    fn covered(&self) -> Option<Bounds> {
+        let (lo, hi) = (self.lo, self.hi);
+        (lo[0] <= hi[0]).then(|| Bounds::new(Cell::new(lo[0], lo[1], lo[2]), Cell::new(hi[0], hi[1], hi[2])))
+    }
 }
 
 /// Breadth-first search over the faces of `l` from `sources` (see
@@ -381,60 +399,38 @@ fn bfs(
     body: Cell,
 ) -> Field {
     SCRATCH.with(|cell| {
-        let s = &mut *cell.borrow_mut();
-        s.begin(l.pose_capacity());
-        let bounds = *l.bounds();
-        let clear = |p: Pose| {
-            bounds.contains(p.body()) && (obstacles.is_empty() || obstacles.binary_search(&p.body()).is_err())
-        };
-        let valid = |p: Pose| p.is_valid_in(l) && plane.is_none_or(|pl| pl.contains(p.normal)) && clear(p);
-        let kept = |p: Pose| (p.foot - body).chebyshev() <= KEPT;
-        let mut f = Field { valid: true, ..Field::default() };
-        // The faces kept, gathered first and put in the map at once, sized
-        // once: inserting them as they settle grew the map several times.
-        let mut keep: Vec<(Pose, u16)> = Vec::new();
-        let mut pending = s.await_queries(l, queries, clear);
-        let stop_after = std::cell::Cell::new(FAR);
-        let mut lo = [i32::MAX; 3];
-        let mut hi = [i32::MIN; 3];
-        let (awaited, stamp) = (&s.awaited, s.stamp);
-        // Notes `p`, just settled at `k`; whether it was the last query left.
-        let mut settled = |i: usize, p: Pose, k: u16| -> bool {
-            for (a, v) in [p.foot.x, p.foot.y, p.foot.z].into_iter().enumerate() {
-                lo[a] = lo[a].min(v);
-                hi[a] = hi[a].max(v);
-            }
-            if kept(p) {
-                keep.push((p, k));
-            }
-            awaited[i] == stamp && {
-                pending -= 1;
-                pending == 0
-            }
-        };
-        let search = &mut s.search;
+        let search = &mut *cell.borrow_mut();
+        search.begin(l.pose_capacity());
+        let valid =
+            |p: Pose| p.is_valid_in(l) && plane.is_none_or(|pl| pl.contains(p.normal)) && clear(l, obstacles, p);
+        let pending = await_queries(search, l, queries, obstacles);
+        let mut s = Settling { body, keep: Vec::new(), lo: [i32::MAX; 3], hi: [i32::MIN; 3], pending };
+        let mut stop_after = FAR;
         for &p in sources.iter().filter(|&&p| valid(p)) {
-            let i = l.pose_index(p).expect("a valid face is in bounds");
-            if search.source(i, p, 0) && settled(i, p, 0) {
-                stop_after.set(MARGIN);
+            let found = search.source(l.pose_index(p).expect("a valid face is in bounds"), p, 0);
+            if found.is_new() && s.settled(found, p, 0) {
+                stop_after = MARGIN;
             }
         }
+        let stop_after = std::cell::Cell::new(stop_after);
         let visit = |_, k| if k >= stop_after.get() { Visit::Stop } else { Visit::Expand };
         let ended = search.run(BUDGET, visit, |p, _, front| {
             for d in p.directions(plane) {
-                let Some((np, i)) = next_face(l, p, d, &clear) else { continue };
-                if front.push(i, np) && settled(i, np, front.depth()) {
+                let Some((np, i)) = next_face(l, p, d, obstacles) else { continue };
+                let found = front.push(i, np);
+                if found.is_new() && s.settled(found, np, front.depth()) {
                     stop_after.set(front.depth() + MARGIN);
                 }
             }
         });
-        f.cut = ended.cut;
-        f.exhausted = ended.exhausted;
-        f.dist = keep.into_iter().collect();
-        if lo[0] <= hi[0] {
-            f.covered = Some(Bounds::new(Cell::new(lo[0], lo[1], lo[2]), Cell::new(hi[0], hi[1], hi[2])));
+        Field {
+            dist: s.keep.iter().copied().collect(),
+            covered: s.covered(),
+            exhausted: ended.exhausted,
+            cut: ended.cut,
+            valid: true,
+            settled: ended.expanded as u64,
+            ..Field::default()
         }
-        f.settled = ended.expanded as u64;
-        f
     })
 }
