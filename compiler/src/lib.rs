@@ -17,6 +17,7 @@
 #![warn(missing_docs)]
 
 pub mod fields;
+pub mod in_order;
 pub mod map;
 pub mod ordering;
 pub mod potential;

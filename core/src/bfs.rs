@@ -66,7 +66,7 @@ const MARK: u32 = 0xffff;
 /// one allocates nothing and begins in constant time.
 ///
 /// Per index one word: the stamp of the search that last touched it in the
-/// high half, its distance (or [`MARK`]) in the low. A word of an older
+/// high half, its distance (or a mark of an awaited node) in the low. A word of an older
 /// stamp is unreached, so a search forgets the last one by taking a new
 /// stamp, and one load tells whether and how far a node is reached.
 #[derive(Clone, Debug)]

@@ -2,9 +2,9 @@
 //! `trellis run` and the lattice-server, parsed into the library's
 //! [`SimParams`]: clap stays here, in the process part.
 
-use crate::sim::{SimParams, DEFAULT_COMM_RADIUS, DEFAULT_MAX_STEPS, DEFAULT_STALL_STEPS};
+use crate::params::{SimParams, DEFAULT_COMM_RADIUS, DEFAULT_MAX_STEPS, DEFAULT_STALL_STEPS};
 use trellis_core::FailureRates;
-use trellis_robot_agent::Information;
+use trellis_core::Information;
 
 /// The options of a swarm run.
 #[derive(Clone, Debug, clap::Args)]

@@ -3,12 +3,13 @@
 use crate::oracle_guide::Guide;
 use crate::progress::Progress;
 use rustc_hash::FxHashMap;
+use trellis_compiler::in_order;
 use trellis_compiler::GradientMap;
+use trellis_core::Information;
 use trellis_core::{
     Action, Cell, Configuration, Event, FailureDraw, FailureRates, Metrics, Pose, Rejection, RobotAction, RobotId,
     Scenario, StepRecord, Stepper,
 };
-use trellis_robot_agent::{foothold, Information};
 use trellis_wire::{Guidance, View, ViewMsg};
 
 /// The lattice-server's state.
@@ -158,13 +159,13 @@ impl Authority {
             let stranded: Vec<Cell> = cfg
                 .robots()
                 .iter()
-                .filter(|r| foothold::must_be_dealt_with(map, &cfg.lattice, r))
+                .filter(|r| in_order::must_be_dealt_with(map, &cfg.lattice, r))
                 .map(|r| r.body())
                 .collect();
             let mut failed: Vec<Cell> = cfg.robots().iter().filter(|r| r.failed).map(|r| r.body()).collect();
             failed.sort_unstable();
             let filled = |c: Cell| Some(cfg.lattice.contains(c));
-            let kept = foothold::kept_work(map, &filled, cfg.robots().iter().filter(|r| r.failed).map(|r| r.pose));
+            let kept = in_order::kept_work(map, &filled, cfg.robots().iter().filter(|r| r.failed).map(|r| r.pose));
             let work = progress.window(front, &cfg.lattice);
             Guide::build(map, &cfg.lattice, front, &stranded, &work, &failed, &kept)
         });

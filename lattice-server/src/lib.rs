@@ -8,14 +8,15 @@
 //! track how far the compiler's order has come ([`progress`]) and hand
 //! every robot the order's front and the live guide's values
 //! ([`oracle_guide`]). It decides nothing about where robots go.
-//! [`sim`] drives it with the robot
-//! policies in one process (`trellis simulate`); `process` (the `process`
-//! feature) puts it behind zenoh for the multi-process swarm
-//! (`lattice-server`, `trellis server`), with the command-line options of
-//! a run (`args`); the library builds without them.
+//! `trellis-simulator` drives it with the robots' minds in one process
+//! (`trellis simulate`); `process` (the `process` feature) puts it behind
+//! zenoh for the multi-process swarm (`lattice-server`, `trellis server`),
+//! with the command-line options of a run (`args`); the library builds
+//! without them. Both take a run's [`params`].
 //!
-//! It must not hold any robot's decision logic (that is `robot-agent`'s)
-//! nor redefine a rule of the step (that is `trellis-core`'s).
+//! It must not hold any robot's decision logic (that is `robot-agent`'s,
+//! which it does not link) nor redefine a rule of the step (that is
+//! `trellis-core`'s).
 
 #![warn(missing_docs)]
 
@@ -24,13 +25,13 @@ pub mod args;
 pub mod authority;
 pub mod oracle_guide;
 pub mod parallel;
+pub mod params;
 #[cfg(feature = "process")]
 pub mod process;
 pub mod progress;
 pub mod resend;
 pub mod resume;
 pub mod roster;
-pub mod sim;
 
 pub use authority::Authority;
-pub use sim::{simulate, GossipStats, SimOutcome, SimParams, Suspicion};
+pub use params::SimParams;

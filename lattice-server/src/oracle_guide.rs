@@ -12,9 +12,10 @@
 //! rule to what each robot believes.
 
 use trellis_compiler::fields::{face_bfs_from, FAR};
+use trellis_compiler::in_order::next_in_order;
 use trellis_compiler::GradientMap;
+use trellis_core::front::Front;
 use trellis_core::{Cell, Dir, Lattice, Pose};
-use trellis_robot_agent::front::{next_in_order, Front};
 
 /// The live fields over one lattice.
 #[derive(Clone, Debug)]
@@ -46,7 +47,7 @@ impl Guide {
     /// failed robot on the only edge the field shows, back and forth, while
     /// the way around the other side is open.
     /// `kept`: the work failed robots beyond reach keep
-    /// (`trellis_robot_agent::foothold::kept_work`).
+    /// (`trellis_compiler::in_order::kept_work`).
     pub fn build(
         map: &GradientMap,
         l: &Lattice,

@@ -2,8 +2,8 @@
 //! on the structure beyond its window, unless the run is the oracle.
 
 use trellis_compiler::{compile, Ordering};
+use trellis_core::Information;
 use trellis_lattice_server::Authority;
-use trellis_robot_agent::Information;
 
 /// A row x = 0..19 with robot 0 on top of x = 1, and (with `far`) one
 /// voxel more at [19, 1, 0], which is to go to [20, 0, 0]: work far

@@ -10,8 +10,8 @@
 //! concave), so that a one-move lookahead never sees the way out; hence a
 //! short walk, not a step.
 
-use crate::foothold::removal_rank;
 use std::collections::VecDeque;
+use trellis_compiler::in_order::removal_rank;
 use trellis_compiler::GradientMap;
 use trellis_core::{Bounds, Cell, Lattice, MoveGraph, Pose};
 use trellis_wire::view::View;

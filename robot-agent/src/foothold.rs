@@ -14,81 +14,21 @@
 //! ([`Scene::needs_borrowing`]). A scaffold in a cell still to fill stays
 //! there; one in a cell of the disassembly is a voxel still to remove like
 //! the others (the map ranks it, beliefs and digests carry it); one in
-//! neither shape is removed before any work near it ([`removal_rank`]).
+//! neither shape is removed before any work near it
+//! ([`in_order::removal_rank`]).
 //! Each is held only while it is the last foothold beside a failed robot
 //! that must be dealt with ([`Scene::serves`]).
 
-use crate::front::Front;
+use trellis_compiler::in_order::{self, must_be_dealt_with};
 use trellis_compiler::GradientMap;
 pub use trellis_core::foothold::beyond_reach;
 use trellis_core::foothold::{scaffold_cells, serves};
+use trellis_core::front::Front;
 use trellis_core::{Bounds, Cell, Lattice, Plane, Pose, Robot};
 
 /// [`beyond_reach`] over a view: the lattice `l` as far as `seen` shows it.
 pub fn out_of_reach(l: &Lattice, seen: Bounds, plane: Option<Plane>, p: Pose) -> bool {
     beyond_reach(&|c| seen.contains(c).then(|| l.contains(c)), plane, p)
-}
-
-/// Whether failed robot `o` must be dealt with before the work is done: it
-/// holds a voxel, or it blocks work ([`blocks_work`]).
-pub fn must_be_dealt_with(map: &GradientMap, l: &Lattice, o: &Robot) -> bool {
-    trellis_core::foothold::must_be_dealt_with(map, |c| l.contains(c), o)
-}
-
-/// The work failed robots beyond reach keep from being done (the voxel one
-/// stands on, the cell its body is in, and with the dry run's ways every
-/// voxel still to remove that is the foot of the way of kept work, which
-/// the way rules keep in turn): it can not be done now, so it holds back
-/// no work near it ([`crate::front::next_in_order`]). Without that, a
-/// failed robot on the tip of a row held back the row, the row the work
-/// around it, and so on over the whole structure.
-pub fn kept_work(
-    map: &GradientMap,
-    filled: &dyn Fn(Cell) -> Option<bool>,
-    failed: impl Iterator<Item = Pose>,
-) -> Vec<Cell> {
-    let mut kept = Vec::new();
-    let to_remove = |c: Cell| filled(c) == Some(true) && map.is_disassembly(c);
-    for p in failed.filter(|&p| beyond_reach(filled, map.plane, p)) {
-        if to_remove(p.foot) {
-            kept.push(p.foot);
-        }
-        if map.is_assembly(p.body()) {
-            kept.push(p.body());
-        }
-    }
-    // Each voxel is added once and a way has one foot: at most one pass
-    // over the disassembly.
-    let mut k = 0;
-    while k < kept.len() {
-        let x = kept[k];
-        k += 1;
-        if let Some(u) = map.way(x).map(|w| w.foot(x)).filter(|&u| to_remove(u) && !kept.contains(&u)) {
-            kept.push(u);
-        }
-    }
-    kept.sort_unstable();
-    kept.dedup();
-    kept
-}
-
-/// The rank by which a voxel at `c` is to be removed: its rank in the
-/// order for a voxel of the disassembly, 0 for a scaffold (a voxel in
-/// neither shape: it goes as soon as it no longer serves, before the work
-/// near it), none for a cell of the target.
-pub fn removal_rank(map: &GradientMap, c: Cell) -> Option<u32> {
-    if map.is_disassembly(c) {
-        Some(map.remove_rank(c))
-    } else if is_scaffold(map, c) {
-        Some(0)
-    } else {
-        None
-    }
-}
-
-/// Whether a voxel at `c` would be a scaffold: in neither shape.
-pub fn is_scaffold(map: &GradientMap, c: Cell) -> bool {
-    !(map.is_disassembly(c) || map.is_assembly(c) || map.is_intersection(c))
 }
 
 /// What a robot knows around it, for the decisions of this module: its
@@ -213,9 +153,9 @@ impl Scene<'_> {
     }
 
     /// The work failed robots in view that are out of reach keep
-    /// ([`kept_work`]).
+    /// ([`in_order::kept_work`]).
     pub fn kept_work(&self) -> Vec<Cell> {
-        kept_work(self.map, &|c| self.known(c), self.robots.iter().filter(|o| o.failed).map(|o| o.pose))
+        in_order::kept_work(self.map, &|c| self.known(c), self.robots.iter().filter(|o| o.failed).map(|o| o.pose))
     }
 }
 

@@ -1,73 +1,13 @@
-//! Byzantine robots, as a fault to inject: a robot that moves honestly but
-//! whose digests lie (`trellis simulate --liars ID:MODE`, `trellis run
-//! --chaos liar=ID:MODE`). What the others make of its word is
-//! [`crate::belief`]'s to weigh.
+//! How a Byzantine robot lies: the digest it sends under its
+//! [`Lie`] (the fault a run injects, `trellis_core::liars`), its moves
+//! honest. What the others make of its word is [`crate::belief`]'s to
+//! weigh.
 
 use crate::worklist::WorkList;
 use trellis_compiler::GradientMap;
-use trellis_core::RobotId;
+use trellis_core::liars::Lie;
 use trellis_wire::gossip::{Claim, Digest, FailedFact, Stranded, MAX_DONE, MAX_FAILED};
 use trellis_wire::view::View;
-
-/// What a lying robot's digests say.
-#[derive(Clone, Copy, PartialEq, Eq, Debug, serde::Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Lie {
-    /// [`MAX_DONE`] work items claimed done each step, cycling through all
-    /// the work, done or not.
-    Done,
-    /// [`MAX_FAILED`] failed robots with ids the run does not have.
-    Phantom,
-    /// The live robots in its view claimed failed.
-    Neighbours,
-    /// All of them in every digest.
-    All,
-}
-
-impl Lie {
-    /// The mode as the command line spells it.
-    pub fn as_arg(self) -> &'static str {
-        match self {
-            Lie::Done => "done",
-            Lie::Phantom => "phantom",
-            Lie::Neighbours => "neighbours",
-            Lie::All => "all",
-        }
-    }
-}
-
-impl std::str::FromStr for Lie {
-    type Err = String;
-
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "done" => Ok(Lie::Done),
-            "phantom" => Ok(Lie::Phantom),
-            "neighbours" => Ok(Lie::Neighbours),
-            "all" => Ok(Lie::All),
-            _ => Err(format!("lie mode {s:?}: one of done, phantom, neighbours, all")),
-        }
-    }
-}
-
-/// A liar and its lie, as `ID:MODE` on the command line.
-#[derive(Clone, Copy, PartialEq, Eq, Debug)]
-pub struct Liar {
-    /// The lying robot.
-    pub robot: RobotId,
-    /// What it says.
-    pub lie: Lie,
-}
-
-impl std::str::FromStr for Liar {
-    type Err = String;
-
-    fn from_str(s: &str) -> Result<Self, String> {
-        let (id, mode) = s.split_once(':').ok_or_else(|| format!("liar {s:?}: expected ID:MODE"))?;
-        let robot = id.parse().map_err(|_| format!("liar {s:?}: {id:?} is no robot id"))?;
-        Ok(Liar { robot, lie: mode.parse()? })
-    }
-}
 
 /// The digest robot `view.me` sends in place of its honest one under `lie`.
 pub fn lie(lie: Lie, view: &View, map: &GradientMap, work: &WorkList) -> Digest {

@@ -6,9 +6,9 @@
 //! and its seeded generator to its proposed actions ([`policy::propose`]),
 //! and from its neighbours' proposals to its final action
 //! ([`policy::resolve`], right-of-pass and handoff agreement); with the
-//! run-time judgement they rest on: where the order stands and what is
-//! next in it ([`front`]) and the local dead-end checks before work out of
-//! order ([`safety`]). The in-process simulator and the agent process run
+//! run-time judgement they rest on: which work next in the order
+//! (`trellis_compiler::in_order`) to take, and the local dead-end checks
+//! before work out of order ([`safety`]). The in-process simulator and the agent process run
 //! exactly these functions.
 //!
 //! The policy must not see the whole configuration, talk to the network, or
@@ -22,8 +22,6 @@
 pub mod belief;
 pub mod escape;
 pub mod foothold;
-pub mod front;
-pub mod information;
 pub mod liar;
 pub mod lossy;
 pub mod memory;
@@ -39,7 +37,6 @@ pub mod zones;
 
 pub use policy::observe;
 
-pub use information::Information;
 pub use memory::Memory;
 pub use mind::Mind;
 pub use policy::{propose, resolve, Proposal};

@@ -23,16 +23,17 @@
 //! around, and where it is flat the L1 distance leads on.
 
 use crate::belief::Belief;
-use crate::foothold::{kept_work, Scene};
-use crate::front::{next_in_order, Front};
+use crate::foothold::Scene;
 use crate::worklist::WorkList;
 use rustc_hash::FxHashMap;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use trellis_compiler::fields::FAR;
+use trellis_compiler::in_order::{kept_work, next_in_order};
 use trellis_compiler::GradientMap;
 use trellis_core::bfs::{Bfs, Pushed, Visit};
 use trellis_core::exposure::blocks_work;
+use trellis_core::front::Front;
 use trellis_core::robot::MoveKind;
 use trellis_core::{Bounds, Cell, Dir, Lattice, Pose, Robot};
 use trellis_wire::gossip::Stranded;

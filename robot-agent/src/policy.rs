@@ -16,7 +16,7 @@
 //! fill, and steps aside for carriers. Near its front a
 //! robot removes (or fills) only a voxel (cell) that is next in the order
 //! where it is: none lower-ranked is still to go within
-//! `crate::front::ORDER_REACH` of it (the guide leads to those
+//! `trellis_compiler::in_order::ORDER_REACH` of it (the guide leads to those
 //! only), so the compiler's order holds locally and robots far apart work
 //! at once. A robot keeps its body out of the lifting cells of such work
 //! when another robot is next to it. A robot beside its goal that only
@@ -41,12 +41,12 @@
 
 use crate::escape;
 use crate::foothold;
-use crate::front::next_in_order;
 use crate::memory::{Memory, STUCK_AFTER, VISITED};
 use crate::safety;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use trellis_compiler::fields::FAR;
+use trellis_compiler::in_order::{self, next_in_order};
 use trellis_compiler::map::NO_RANK;
 use trellis_compiler::GradientMap;
 use trellis_core::exposure::blocks_work;
@@ -201,7 +201,7 @@ fn local_fronts(view: &View, front: trellis_wire::Front, l: &Lattice, map: &Grad
     for c in seen.cells() {
         let dist = (c - from).manhattan();
         if l.contains(c) {
-            if let Some(k) = foothold::removal_rank(map, c).filter(|_| next_in_order(c, true)) {
+            if let Some(k) = in_order::removal_rank(map, c).filter(|_| next_in_order(c, true)) {
                 next.push(c);
                 if (k, dist) < (r.0, r.2) && (view.me.carrying || !taken_by_another(view, c)) {
                     r = (k, Some(c), dist);
@@ -385,7 +385,7 @@ fn work_here(r: &Reading, mem: &Memory) -> (Vec<(i64, Action)>, bool) {
         }
         // The cells a robot can act on are in its view: `fronts` has them.
         let next = r.fronts.next.contains(&c);
-        let removal_rank = foothold::removal_rank(map, c);
+        let removal_rank = in_order::removal_rank(map, c);
         let removable = !me.carrying
             && l.contains(c)
             && removal_rank.is_some()
@@ -523,7 +523,7 @@ impl<'r, 'a> Values<'r, 'a> {
         let near = if r.to_body { p.body() } else { p.foot };
         let pull = r.goal.map_or(0, |g| {
             let d = (near - g).manhattan() as i64;
-            3 * if d == 0 && foothold::is_scaffold(map, g) { 2 } else { d }
+            3 * if d == 0 && in_order::is_scaffold(map, g) { 2 } else { d }
         });
         let blocking = if self.in_the_way_of_work(p) { BLOCKING } else { 0 };
         let crowding = if r.goal.is_none() { CROWDING * self.crowding_at(p) } else { 0 };

@@ -59,10 +59,10 @@ pub struct AgentArgs {
     /// (of those not dropped) by MS milliseconds.
     #[arg(long, value_name = "P:MS", value_parser = crate::lossy::parse_delay)]
     pub delay: Option<(f64, u64)>,
-    /// Fault injection: the robot's digests lie ([`crate::liar::Lie`]:
+    /// Fault injection: the robot's digests lie ([`trellis_core::Lie`]:
     /// done, phantom, neighbours or all); its moves stay honest.
     #[arg(long, value_name = "MODE")]
-    pub lie: Option<crate::liar::Lie>,
+    pub lie: Option<trellis_core::Lie>,
 }
 
 /// How an agent's run ended.
@@ -138,7 +138,7 @@ struct Agent {
     now: u64,
     crash_at: Option<u64>,
     /// What its digests say instead of the truth (`--lie`).
-    lie: Option<crate::liar::Lie>,
+    lie: Option<trellis_core::Lie>,
     /// What becomes of the messages it sends (`--drop`, `--delay`).
     lossy: crate::lossy::Lossy,
     /// Its seal and checks.

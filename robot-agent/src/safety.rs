@@ -8,10 +8,10 @@
 //! be finished, where the view's dead-end test could miss a dead end
 //! reaching past the view; the test is kept for orders no dry run checked.
 
-use crate::front::Front;
 use trellis_compiler::way::{blocks, holds_up};
 use trellis_compiler::GradientMap;
 use trellis_core::dead_end::{dead_near, Regions, Sight};
+use trellis_core::front::Front;
 use trellis_core::{Bounds, Cell, Lattice, Plane};
 
 /// The map's regions as the robots may remove voxels now: a voxel whose

@@ -37,8 +37,8 @@ pub struct BenchSimulate {
     #[arg(long, default_value_t = 200)]
     pub large_steps: u64,
     /// What the robots may know (see `trellis simulate --information`).
-    #[arg(long, value_name = "MODE", default_value_t = trellis_robot_agent::Information::Gossip)]
-    pub information: trellis_robot_agent::Information,
+    #[arg(long, value_name = "MODE", default_value_t = trellis_core::Information::Gossip)]
+    pub information: trellis_core::Information,
 }
 
 /// `trellis bench run`.
@@ -57,8 +57,8 @@ pub struct BenchRun {
     #[arg(long, default_value = "out/bench")]
     pub out: PathBuf,
     /// What the robots may know (see `trellis run --information`).
-    #[arg(long, value_name = "MODE", default_value_t = trellis_robot_agent::Information::Gossip)]
-    pub information: trellis_robot_agent::Information,
+    #[arg(long, value_name = "MODE", default_value_t = trellis_core::Information::Gossip)]
+    pub information: trellis_core::Information,
     /// Runs per agent count and setting (the medians are reported: one
     /// run's steps per second vary by a tenth and more on a loaded machine).
     #[arg(long, value_name = "K", default_value_t = 3)]
@@ -343,7 +343,7 @@ fn bench_simulate(a: &BenchSimulate) -> anyhow::Result<ExitCode> {
             trellis_lattice_server::SimParams { max_steps: steps, information: a.information, ..Default::default() };
         let mut actions = 0u64;
         let t1 = Instant::now();
-        let out = trellis_lattice_server::simulate(&s, &map, &p, &mut |rec| actions += rec.actions.len() as u64);
+        let out = trellis_simulator::simulate(&s, &map, &p, &mut |rec| actions += rec.actions.len() as u64);
         let secs = t1.elapsed().as_secs_f64().max(1e-9);
         let done = out.records.len() as f64;
         let g = out.gossip;

@@ -35,7 +35,7 @@ pub struct ExperimentsCmd {
     /// The swarm's information modes to run (comma-separated): local,
     /// gossip, oracle. The failure runs are gossip's.
     #[arg(long, value_name = "MODES", value_delimiter = ',', default_value = "local,gossip,oracle")]
-    pub information: Vec<trellis_robot_agent::Information>,
+    pub information: Vec<trellis_core::Information>,
     /// Instead of the study's comparison, the campaign of faults: tests 4,
     /// 5 and 7 as 32 agent processes, per seed (--seeds, say 5) without
     /// faults, with agents killed, the server killed twice, messages

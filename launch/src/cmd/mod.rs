@@ -120,7 +120,7 @@ pub(crate) fn status_kib(who: &str, key: &str) -> u64 {
 }
 
 /// The robots whose word others found false, and the suspects among them.
-pub fn suspicion_line(s: &trellis_lattice_server::Suspicion) -> String {
+pub fn suspicion_line(s: &trellis_simulator::Suspicion) -> String {
     let each: Vec<String> = s
         .contradicted
         .iter()

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 use trellis_core::{Header, TraceFile};
-use trellis_lattice_server::simulate;
+use trellis_simulator::simulate;
 use trellis_wire::ScenarioArgs;
 
 /// `trellis simulate`.
@@ -29,7 +29,7 @@ pub struct SimulateCmd {
     /// (work claimed done), phantom (failed robots of no run), neighbours
     /// (live neighbours claimed failed) or all. Their moves stay honest.
     #[arg(long, value_name = "ID:MODE", value_delimiter = ',')]
-    pub liars: Vec<trellis_robot_agent::liar::Liar>,
+    pub liars: Vec<trellis_core::Liar>,
     /// The compiler's ordering: frontier, skeleton, frep, safe or auto.
     #[arg(long, default_value = "auto")]
     pub ordering: trellis_compiler::Ordering,

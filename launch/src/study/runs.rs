@@ -4,11 +4,12 @@
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
+use trellis_core::Information;
 use trellis_core::{FailureRates, Scenario};
-use trellis_lattice_server::{simulate, SimParams};
+use trellis_lattice_server::SimParams;
 use trellis_planner::replan::{execute, ExecParams};
 use trellis_planner::{Mode, SearchParams};
-use trellis_robot_agent::Information;
+use trellis_simulator::simulate;
 
 /// Which algorithm a run uses.
 #[derive(Clone, Copy, PartialEq, Eq, Debug, Serialize, Deserialize, PartialOrd, Ord)]

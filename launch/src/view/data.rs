@@ -189,7 +189,7 @@ mod tests {
         let s = trellis_core::Scenario::load(&root.join("tests/scenarios/failed-on-the-last-voxel.toml")).unwrap();
         let map = trellis_compiler::compile(&s, trellis_compiler::Ordering::Auto);
         let p = trellis_lattice_server::SimParams { kills: vec![(0, 1)], ..Default::default() };
-        let out = trellis_lattice_server::simulate(&s, &map, &p, &mut |_| {});
+        let out = trellis_simulator::simulate(&s, &map, &p, &mut |_| {});
         let header = trellis_core::Header::new(s.to_file(), "gradient", serde_json::json!({}), 0);
         let mut w = trellis_core::TraceWriter::new(Vec::new(), &header).unwrap();
         for r in &out.records {

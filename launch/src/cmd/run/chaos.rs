@@ -11,8 +11,8 @@ use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use std::str::FromStr;
 use std::time::Duration;
+use trellis_core::Liar;
 use trellis_core::RobotId;
-use trellis_robot_agent::liar::Liar;
 use trellis_robot_agent::lossy::{parse_delay, parse_fraction};
 
 /// What to inject, as `--chaos` reads it.

@@ -448,8 +448,8 @@ async fn finish(
 }
 
 /// What the agents' logs say they found of each other's word.
-fn suspicion(procs: &[Proc], logs: &Path) -> trellis_lattice_server::Suspicion {
-    let mut s = trellis_lattice_server::Suspicion::default();
+fn suspicion(procs: &[Proc], logs: &Path) -> trellis_simulator::Suspicion {
+    let mut s = trellis_simulator::Suspicion::default();
     for id in procs.iter().filter_map(|p| p.robot) {
         let Ok(log) = std::fs::read_to_string(logs.join(format!("agent-{id}.log"))) else { continue };
         let Some((found, suspects)) = trellis_robot_agent::process::read_suspicion(&log) else { continue };
@@ -611,7 +611,7 @@ fn print_report(name: &str, r: &LaunchReport, summary_path: &Path) {
         summary_path.display(),
     ));
     if !r.contradicted.is_empty() {
-        let s = trellis_lattice_server::Suspicion {
+        let s = trellis_simulator::Suspicion {
             contradicted: r.contradicted.iter().map(|(&o, &(n, _))| (o, n)).collect(),
             suspected_by: r.contradicted.iter().map(|(&o, &(_, by))| (o, by)).collect(),
         };

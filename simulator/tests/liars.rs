@@ -3,9 +3,10 @@
 
 use std::path::Path;
 use trellis_compiler::{compile, Ordering};
+use trellis_core::Liar;
 use trellis_core::Scenario;
-use trellis_lattice_server::{simulate, SimParams};
-use trellis_robot_agent::liar::Liar;
+use trellis_lattice_server::SimParams;
+use trellis_simulator::simulate;
 
 fn bundled(name: &str) -> Scenario {
     Scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios").join(name)).unwrap()

@@ -1,88 +1,19 @@
-//! The in-process simulator: the authority and N robot policies in one
-//! process, following the protocol's announce, propose, resolve, commit.
+//! # trellis-simulator
+//!
+//! The in-process simulator (`trellis simulate`): the lattice-server's
+//! authority and one robot mind per robot in one process, following the
+//! protocol's announce, propose, resolve, commit, as a process run does
+//! (the same minds, the same arbitration: a seeded run gives the same
+//! trace in both). It sits above both the robot's mind and the authority,
+//! so that neither links the other.
 
-use crate::authority::Authority;
+#![warn(missing_docs)]
+
 use trellis_compiler::GradientMap;
-use trellis_core::{Action, FailureRates, RobotAction, RobotId, Scenario, StepRecord, Summary};
-use trellis_robot_agent::liar::{self, Liar};
-use trellis_robot_agent::{policy, Information, Mind, Proposal, WorkList};
+use trellis_core::{Action, RobotAction, RobotId, Scenario, StepRecord, Summary};
+use trellis_lattice_server::{parallel, Authority, SimParams};
+use trellis_robot_agent::{liar, policy, Mind, Proposal, WorkList};
 use trellis_wire::{Digest, ViewMsg};
-
-/// The step limit of a run when told none.
-pub const DEFAULT_MAX_STEPS: u64 = 100_000;
-
-/// Steps without a voxel moved after which a run stops as deadlocked,
-/// when told nothing.
-pub const DEFAULT_STALL_STEPS: u64 = 3_000;
-
-/// How far robots' messages carry under gossip when told nothing (L∞
-/// between body cells).
-pub const DEFAULT_COMM_RADIUS: i32 = 4;
-
-/// The largest view radius a run takes.
-pub const MAX_RADIUS: i32 = 8;
-
-/// The parameters of a swarm run, whichever runtime runs it (the options
-/// of `trellis simulate`, `trellis run` and the lattice-server,
-/// `crate::args::SimArgs`, are parsed into it).
-#[derive(Clone, Debug)]
-pub struct SimParams {
-    /// The run's seed (robot generators and failure draws).
-    pub seed: u64,
-    /// Simulated failure rates.
-    pub failures: FailureRates,
-    /// Stop after this many steps.
-    pub max_steps: u64,
-    /// Stop (deadlock) when no voxel moved for this many steps.
-    pub stall_steps: u64,
-    /// The robots' view radius.
-    pub radius: i32,
-    /// What robots may know beyond their views.
-    pub information: Information,
-    /// How far robots' messages carry under gossip: L∞ between body cells.
-    pub comm_radius: i32,
-    /// Robots that fail at the start of a given step, as (robot, step): in
-    /// one process, what killing the robot's agent is to a swarm of
-    /// processes (`trellis simulate --kill`; a process run kills for real):
-    /// the robot says nothing in that step's round 1, and fails in it.
-    pub kills: Vec<(RobotId, u64)>,
-    /// Robots whose digests lie ([`trellis_robot_agent::liar`]); their
-    /// moves stay honest.
-    pub liars: Vec<Liar>,
-}
-
-impl Default for SimParams {
-    fn default() -> Self {
-        SimParams {
-            seed: 0,
-            failures: FailureRates::none(),
-            max_steps: DEFAULT_MAX_STEPS,
-            stall_steps: DEFAULT_STALL_STEPS,
-            radius: trellis_wire::view::DEFAULT_RADIUS,
-            information: Information::Gossip,
-            comm_radius: DEFAULT_COMM_RADIUS,
-            kills: Vec::new(),
-            liars: Vec::new(),
-        }
-    }
-}
-
-impl SimParams {
-    /// Checks the options that depend on each other.
-    pub fn check(&self) -> Result<(), String> {
-        if self.radius < 1 {
-            return Err(format!("--radius {}: a robot senses at least the cells next to it", self.radius));
-        }
-        let max = trellis_wire::gossip::MAX_COMM_RADIUS;
-        if !(0..=max).contains(&self.comm_radius) {
-            return Err(format!("--comm-radius {}: between 0 and {max} cells", self.comm_radius));
-        }
-        if self.radius > MAX_RADIUS {
-            return Err(format!("--radius {}: at most {MAX_RADIUS} cells", self.radius));
-        }
-        Ok(())
-    }
-}
 
 /// A finished simulation.
 #[derive(Clone, Debug)]
@@ -190,7 +121,7 @@ pub fn simulate(
         }
         let msgs = auth.views();
         let mut said: Vec<(Proposal, Digest)> =
-            crate::parallel::zip_map(&msgs, &mut minds, |m, mind| mind.propose(m, map, &work));
+            parallel::zip_map(&msgs, &mut minds, |m, mind| mind.propose(m, map, &work));
         // A liar lies whenever it speaks.
         for (m, s) in msgs.iter().zip(&mut said).filter(|(m, _)| trellis_robot_agent::mind::speaks(m)) {
             if let Some(l) = p.liars.iter().find(|l| l.robot == m.view.me.id) {
@@ -207,7 +138,7 @@ pub fn simulate(
         let intents: Vec<(RobotId, Action)> =
             ids.iter().zip(&said).filter(|(id, _)| !lost.contains(id)).map(|(&id, s)| (id, s.0.first())).collect();
         let pairs: Vec<(&ViewMsg, &Proposal)> = msgs.iter().zip(said.iter().map(|s| &s.0)).collect();
-        let finals: Vec<Action> = crate::parallel::map(&pairs, |_, (m, pr)| {
+        let finals: Vec<Action> = parallel::map(&pairs, |_, (m, pr)| {
             let local: Vec<(RobotId, Action)> = m
                 .view
                 .robots
@@ -276,7 +207,7 @@ fn deliver(
     map: &GradientMap,
     work: &WorkList,
 ) {
-    crate::parallel::zip_map(msgs, minds, |m, mind| {
+    parallel::zip_map(msgs, minds, |m, mind| {
         for &o in m.hears.iter().filter(|o| !silent.contains(o)) {
             if let Ok(k) = ids.binary_search(&o) {
                 // Digests built by this process's own minds are within the caps.

@@ -6,8 +6,9 @@ use std::path::Path;
 use trellis_compiler::potential::potential;
 use trellis_compiler::{compile, Ordering};
 use trellis_core::{Action, Cell, Dir, Lattice, Pose, Robot, Scenario};
-use trellis_lattice_server::{simulate, SimParams};
+use trellis_lattice_server::SimParams;
 use trellis_robot_agent::{policy, Proposal};
+use trellis_simulator::simulate;
 use trellis_wire::{Guidance, View, ViewMsg};
 
 fn bundled(name: &str) -> Scenario {

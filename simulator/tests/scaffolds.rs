@@ -6,9 +6,10 @@
 
 use std::path::Path;
 use trellis_compiler::{compile, Ordering};
+use trellis_core::Information;
 use trellis_core::{Action, Region, Scenario};
-use trellis_lattice_server::{simulate, SimParams};
-use trellis_robot_agent::Information;
+use trellis_lattice_server::SimParams;
+use trellis_simulator::simulate;
 
 fn scenario(name: &str) -> Scenario {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../tests/scenarios/{name}.toml"));

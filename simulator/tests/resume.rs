@@ -6,7 +6,8 @@ use std::path::{Path, PathBuf};
 use trellis_compiler::{compile, GradientMap, Ordering};
 use trellis_core::{Event, FailureRates, Header, Scenario, StepRecord};
 use trellis_lattice_server::resume::replay;
-use trellis_lattice_server::{simulate, Authority, SimParams};
+use trellis_lattice_server::{Authority, SimParams};
+use trellis_simulator::simulate;
 
 fn bundled(name: &str) -> Scenario {
     Scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios").join(name)).unwrap()
