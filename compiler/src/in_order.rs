@@ -133,6 +133,7 @@ pub fn kept_work(
 /// order for a voxel of the disassembly, 0 for a scaffold (a voxel in
 /// neither shape: it goes as soon as it no longer serves, before the work
 /// near it), none for a cell of the target.
+#[inline]
 pub fn removal_rank(map: &GradientMap, c: Cell) -> Option<u32> {
     if map.is_disassembly(c) {
         Some(map.remove_rank(c))
@@ -144,6 +145,7 @@ pub fn removal_rank(map: &GradientMap, c: Cell) -> Option<u32> {
 }
 
 /// Whether a voxel at `c` would be a scaffold: in neither shape.
+#[inline]
 pub fn is_scaffold(map: &GradientMap, c: Cell) -> bool {
     !(map.is_disassembly(c) || map.is_assembly(c) || map.is_intersection(c))
 }

@@ -49,7 +49,7 @@ pub struct GradientMap {
     /// has one then; see [`crate::way`]).
     pub ways: bool,
     /// The scenario's robots at the start: the order's window starts at
-    /// one piece of work each (see `trellis_robot_agent::front`).
+    /// one piece of work each (see [`trellis_core::front::Front`]).
     pub robots: u32,
     /// The ids of the run's robots, sorted: a fact about any other robot
     /// (a failed robot a digest names) is about no robot of the run.
@@ -209,16 +209,19 @@ impl GradientMap {
     }
 
     /// Whether `c` is to be removed.
+    #[inline]
     pub fn is_disassembly(&self, c: Cell) -> bool {
         self.cell_index(c).is_some_and(|i| self.region[i] == 2)
     }
 
     /// Whether `c` is in both the initial and the target shape.
+    #[inline]
     pub fn is_intersection(&self, c: Cell) -> bool {
         self.cell_index(c).is_some_and(|i| self.region[i] == 3)
     }
 
     /// Whether `c` is to be filled.
+    #[inline]
     pub fn is_assembly(&self, c: Cell) -> bool {
         self.cell_index(c).is_some_and(|i| self.region[i] == 1)
     }

@@ -215,7 +215,7 @@ pub const DRY_RUN_BUDGET: usize = 20_000;
 /// voxel still to remove or seal a cell still to fill are never taken
 /// (both are dead for good; `trellis_core::dead_end`, the planner's and the
 /// robots' test, decides it together with the one-cell tests here). Among
-/// cells of one base rank it prefers them [`interleaved`] (the swarm's
+/// cells of one base rank it prefers them `interleaved` (the swarm's
 /// order; see [`dry_run_along_rows`] for the planner's). Returns the
 /// removal and addition sequences, or why none was found within
 /// [`DRY_RUN_BUDGET`] states more than cells to move.
@@ -325,9 +325,9 @@ fn dry_run_by(s: &Scenario, r: &Ranks, tie: fn(Cell) -> (i32, i32, i32)) -> Resu
     }
 }
 
-/// The stride of the dry run's tie-break (see [`interleaved`]): cells of
-/// one pass are this far apart, just past the robots' `ORDER_REACH`
-/// (`trellis_robot_agent::front`), so none waits for another; farther
+/// The stride of the dry run's tie-break (see `interleaved`): cells of
+/// one pass are this far apart, just past the robots'
+/// [`ORDER_REACH`](crate::in_order::ORDER_REACH), so none waits for another; farther
 /// apart, fewer cells of a region are in one pass, and fewer robots can
 /// work at once.
 pub const INTERLEAVE: i32 = 3;

@@ -28,6 +28,11 @@ pub fn is_connected(l: &Lattice) -> bool {
 }
 
 /// Number of 6-connected components.
+///
+/// A depth-first flood with a bit per cell rather than
+/// [`crate::bfs::Bfs`]: it asks only whether a cell is reached, never how
+/// far, and a bit per cell is a thirty-second of the search's words over a lattice's
+/// capacity.
 pub fn component_count(l: &Lattice) -> usize {
     let mut seen = vec![0u64; l.capacity().div_ceil(64)];
     let mut stack = Vec::new();
@@ -120,6 +125,9 @@ fn local_check(e: &Lattice, removed: &[Cell], added: &[Cell]) -> bool {
 }
 
 /// Whether every seed is reached from the first by a path of `e` inside `window`.
+/// A flood over the window alone (a few hundred cells), not
+/// [`crate::bfs::Bfs`], whose scratch spans the lattice's bounds: this runs
+/// for every robot's check of a removal over its view.
 fn window_connects(e: &Lattice, window: &Bounds, seeds: &[Cell]) -> bool {
     let d = window.dims();
     let idx = |c: Cell| {

@@ -42,6 +42,7 @@ impl Bounds {
     }
 
     /// Side lengths.
+    #[inline]
     pub fn dims(&self) -> [usize; 3] {
         // In i64: a box spanning the whole i32 range has 2^32 cells a side.
         let side = |lo: i32, hi: i32| (hi as i64 - lo as i64 + 1).max(0) as usize;

@@ -38,9 +38,9 @@ pub const LACAM_FROM: usize = 3;
 /// a higher one finishes where it does not. Where the work falls apart
 /// into one-robot parts, it also plans by parts ([`crate::split`]), and
 /// keeps that plan if it is shorter.
-/// With two, it tries weighted A* with the admissible bound ([`pair`]).
+/// With two, it tries weighted A* with the admissible bound (`pair`).
 /// With one robot, it also searches exactly within a small budget
-/// ([`ALONE_EXACT_EXPANSIONS`], 256 MiB): one robot's optimum is often
+/// (`ALONE_EXACT_EXPANSIONS`, 256 MiB): one robot's optimum is often
 /// within reach of an exact search, and shorter than a bounded plan.
 ///
 /// Every budget is in expansions, within `params.expansions` when given,

@@ -31,7 +31,7 @@ pub const MAX_JOINT: usize = 512;
 /// `branch` choices a robot, the product still grows as `branch` to the
 /// power of the robots (3^60 for 60 robots). Past it, bounded mode builds
 /// [`GREEDY_VARIANTS`] joint steps robot by robot instead
-/// ([`Expander::greedy`]). With up to 10 robots at the default branch of 3
+/// (`Expander::greedy`). With up to 10 robots at the default branch of 3
 /// the product stays below it. Exact mode enumerates everything: it is for
 /// instances small enough.
 pub const MAX_JOINT_ACTIONS: usize = 1 << 20;

@@ -71,10 +71,10 @@ pub fn claims(view: &View, l: &Lattice, map: &GradientMap, next: &[Cell]) -> Vec
 
 /// The least number of moves from `start` to a pose that is not `bad`,
 /// walking only on voxels of `l` within `window` and never into a body cell
-/// that is `occupied`; `None` when none is within [`ESCAPE_DEPTH`].
+/// that is `occupied`; `None` when none is within `ESCAPE_DEPTH`.
 ///
 /// Written out rather than with [`trellis_core::bfs::Bfs`]: within
-/// [`ESCAPE_DEPTH`] moves it sees a few dozen poses, which a list holds for
+/// `ESCAPE_DEPTH` moves it sees a few dozen poses, which a list holds for
 /// less than setting up a dense array over every face of the bounds; and
 /// it ends at the first pose that is not bad, as it is found.
 pub fn moves_out(

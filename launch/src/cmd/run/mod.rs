@@ -7,7 +7,7 @@
 //! on every way out: the end of the run, an error, or Ctrl-C. On Linux the
 //! children also die with the launcher (`PR_SET_PDEATHSIG`) should it be
 //! killed itself. A server that dies before the end is started again,
-//! resumed from the trace ([`server`]); [`follow`] injects the faults of
+//! resumed from the trace (`server`); `follow` injects the faults of
 //! `--kill`, `--kill-rate` and `--chaos` ([`chaos`]).
 
 pub mod chaos;
