@@ -6,7 +6,7 @@
 //! shift and mask, with no hashing. Cells outside the bounds simply hold no
 //! voxel.
 
-use crate::cell::Cell;
+use crate::cell::{Cell, Dir};
 use serde::{Deserialize, Serialize};
 
 /// Inclusive axis-aligned box `min..=max`.
@@ -146,6 +146,23 @@ impl Lattice {
         }
         let m = self.bounds.min;
         Some((c.x - m.x) as usize + (c.y - m.y) as usize * self.sx + (c.z - m.z) as usize * self.sxy)
+    }
+
+    /// The neighbour of in-bounds cell `c` (dense index `i`) toward `d`
+    /// with its index, if it is in bounds: one comparison along `d`'s
+    /// axis instead of [`Lattice::index`]'s six and its products.
+    #[inline]
+    pub fn neighbour_index(&self, c: Cell, i: usize, d: Dir) -> Option<(Cell, usize)> {
+        let n = c.step(d);
+        let (v, lo, hi, stride) = match d.axis() {
+            0 => (n.x, self.bounds.min.x, self.bounds.max.x, 1),
+            1 => (n.y, self.bounds.min.y, self.bounds.max.y, self.sx),
+            _ => (n.z, self.bounds.min.z, self.bounds.max.z, self.sxy),
+        };
+        if v < lo || v > hi {
+            return None;
+        }
+        Some((n, if d.index() & 1 == 0 { i + stride } else { i - stride }))
     }
 
     /// The cell of a dense index.

@@ -128,10 +128,96 @@ impl Lattice {
     }
 }
 
+/// A face with the dense indices of its foot and its body cell, both in
+/// the bounds: what a search over faces carries, so that each move costs
+/// one bounds test along its axis instead of three cells' indices
+/// ([`Lattice::step_indexed`]).
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub struct IndexedPose {
+    /// The face.
+    pub pose: Pose,
+    /// The dense index of its foot.
+    pub foot: usize,
+    /// The dense index of its body cell.
+    pub body: usize,
+}
+
+impl Lattice {
+    /// `p` with its indices, if its foot and body are in the bounds.
+    #[inline]
+    pub fn indexed(&self, p: Pose) -> Option<IndexedPose> {
+        Some(IndexedPose { pose: p, foot: self.index(p.foot)?, body: self.index(p.body())? })
+    }
+
+    /// [`Lattice::moved_indexed`] from `f` toward `d`, when the pose it
+    /// leads to has its body in the bounds too (a concave move keeps the
+    /// body; a flat one takes it to the cell the concave test found empty,
+    /// a convex one to the cell ahead): that pose with its indices, its
+    /// pose index and how the move resolved.
+    #[inline]
+    pub fn step_indexed(&self, f: IndexedPose, d: Dir) -> Option<(IndexedPose, usize, MoveKind)> {
+        let p = f.pose;
+        let up = self.neighbour_index(p.body(), f.body, d);
+        if let Some((c, u)) = up.filter(|&(_, u)| self.contains_index(u)) {
+            let n = d.opposite();
+            return Some((
+                IndexedPose { pose: Pose::new(c, n), foot: u, body: f.body },
+                u * FACES_PER_CELL + n.index(),
+                MoveKind::Concave,
+            ));
+        }
+        match self.neighbour_index(p.foot, f.foot, d) {
+            Some((c, a)) if self.contains_index(a) => {
+                let (_, body) = up?;
+                let to = IndexedPose { pose: Pose::new(c, p.normal), foot: a, body };
+                Some((to, a * FACES_PER_CELL + p.normal.index(), MoveKind::Flat))
+            }
+            ahead => {
+                let (_, body) = ahead?;
+                let to = IndexedPose { pose: Pose::new(p.foot, d), foot: f.foot, body };
+                Some((to, f.foot * FACES_PER_CELL + d.index(), MoveKind::Convex))
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::cell::Cell;
+
+    #[test]
+    fn an_indexed_step_is_the_indexed_move_whose_landing_body_is_in_bounds() {
+        let b = Bounds::new(Cell::new(-2, -1, -2), Cell::new(2, 2, 1));
+        let mut l = Lattice::new(b);
+        // A fixed pseudo-random fill, about half the cells.
+        let mut x = 0x2545_f491_u32;
+        for c in b.cells() {
+            x ^= x << 13;
+            x ^= x >> 17;
+            x ^= x << 5;
+            if x & 1 == 1 {
+                l.insert(c);
+            }
+        }
+        let mut steps = 0;
+        for c in b.cells() {
+            for n in crate::cell::Dir::ALL {
+                let p = Pose::new(c, n);
+                let Some(f) = l.indexed(p) else { continue };
+                for d in n.tangents() {
+                    let expected = l.moved_indexed(p, d).filter(|(q, _, _)| b.contains(q.body()));
+                    let got = l.step_indexed(f, d);
+                    assert_eq!(got.map(|(q, i, k)| (q.pose, i, k)), expected, "{p:?} toward {d:?}");
+                    if let Some((q, _, _)) = got {
+                        assert_eq!(Some(q), l.indexed(q.pose));
+                        steps += 1;
+                    }
+                }
+            }
+        }
+        assert!(steps > 100, "the lattice gives moves of every kind to compare: {steps}");
+    }
 
     #[test]
     fn a_move_resolves_to_one_of_its_landings_and_stays_in_bounds_and_plane() {

@@ -34,6 +34,7 @@ use trellis_compiler::GradientMap;
 use trellis_core::bfs::{Bfs, Pushed, Visit};
 use trellis_core::exposure::blocks_work;
 use trellis_core::front::Front;
+use trellis_core::moves::IndexedPose;
 use trellis_core::robot::MoveKind;
 use trellis_core::{Bounds, Cell, Dir, Lattice, Pose, Robot};
 use trellis_wire::gossip::Stranded;
@@ -315,13 +316,13 @@ thread_local! {
     /// per thread rather than per robot: a dense field per robot is bytes
     /// per face of the bounds (megabytes each on a large structure), and a
     /// hash map per search would cost more than the search.
-    static SCRATCH: std::cell::RefCell<Bfs<Pose>> = std::cell::RefCell::new(Bfs::new());
+    static SCRATCH: std::cell::RefCell<Bfs<IndexedPose>> = std::cell::RefCell::new(Bfs::new());
 }
 
 /// Marks the faces of `queries` awaited by the search `s` begins; returns
 /// how many it awaits, or `usize::MAX` when one can never be settled (out
 /// of bounds or blocked: the search then runs to its end).
-fn await_queries(s: &mut Bfs<Pose>, l: &Lattice, queries: &[Pose], obstacles: &[Cell]) -> usize {
+fn await_queries(s: &mut Bfs<IndexedPose>, l: &Lattice, queries: &[Pose], obstacles: &[Cell]) -> usize {
     let mut pending = 0usize;
     for &p in queries {
         match l.pose_index(p).filter(|_| clear(l, obstacles, p)) {
@@ -338,16 +339,23 @@ fn await_queries(s: &mut Bfs<Pose>, l: &Lattice, queries: &[Pose], obstacles: &[
 #[inline(always)]
 fn clear(l: &Lattice, obstacles: &[Cell], p: Pose) -> bool {
     let b = p.body();
-    l.bounds().contains(b) && (obstacles.is_empty() || obstacles.binary_search(&b).is_err())
+    l.bounds().contains(b) && unblocked(obstacles, b)
 }
 
-/// The face `move d` leads to from the settled face `p` and its index, if
-/// it is [`clear`]. A concave move keeps the body where it is (clear, as
-/// `p`'s), so it is not checked again. Inlined: the search's inner loop.
+/// Whether no failed robot's body (`obstacles`, sorted) is at `b`.
+#[inline(always)]
+fn unblocked(obstacles: &[Cell], b: Cell) -> bool {
+    obstacles.is_empty() || obstacles.binary_search(&b).is_err()
+}
+
+/// The face `move d` leads to from the settled face `f` and its index, if
+/// it is [`clear`] (`step_indexed` keeps the body in the bounds). A concave
+/// move keeps the body where it is (clear, as `f`'s), so it is not checked
+/// again. Inlined: the search's inner loop.
 #[inline]
-fn next_face(l: &Lattice, p: Pose, d: Dir, obstacles: &[Cell]) -> Option<(Pose, usize)> {
-    let (np, i, kind) = l.moved_indexed(p, d)?;
-    (kind == MoveKind::Concave || clear(l, obstacles, np)).then_some((np, i))
+fn next_face(l: &Lattice, f: IndexedPose, d: Dir, obstacles: &[Cell]) -> Option<(IndexedPose, usize)> {
+    let (to, i, kind) = l.step_indexed(f, d)?;
+    (kind == MoveKind::Concave || unblocked(obstacles, to.pose.body())).then_some((to, i))
 }
 
 /// What a search gathers as faces settle: the faces kept, the feet's
@@ -408,18 +416,19 @@ fn bfs(
         let mut s = Settling { body, keep: Vec::new(), lo: [i32::MAX; 3], hi: [i32::MIN; 3], pending };
         let mut stop_after = FAR;
         for &p in sources.iter().filter(|&&p| valid(p)) {
-            let found = search.source(l.pose_index(p).expect("a valid face is in bounds"), p, 0);
+            let f = l.indexed(p).expect("a valid face is in bounds, its body too");
+            let found = search.source(l.pose_index(p).expect("a valid face is in bounds"), f, 0);
             if found.is_new() && s.settled(found, p, 0) {
                 stop_after = MARGIN;
             }
         }
         let stop_after = std::cell::Cell::new(stop_after);
         let visit = |_, k| if k >= stop_after.get() { Visit::Stop } else { Visit::Expand };
-        let ended = search.run(BUDGET, visit, |p, _, front| {
-            for d in p.directions(plane) {
-                let Some((np, i)) = next_face(l, p, d, obstacles) else { continue };
-                let found = front.push(i, np);
-                if found.is_new() && s.settled(found, np, front.depth()) {
+        let ended = search.run(BUDGET, visit, |f, _, front| {
+            for d in f.pose.directions(plane) {
+                let Some((to, i)) = next_face(l, f, d, obstacles) else { continue };
+                let found = front.push(i, to);
+                if found.is_new() && s.settled(found, to.pose, front.depth()) {
                     stop_after.set(front.depth() + MARGIN);
                 }
             }
