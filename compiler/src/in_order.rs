@@ -28,11 +28,12 @@ pub const ORDER_REACH: i32 = 2;
 /// `filled` reads the lattice as far as it is known (`None` past a
 /// robot's view: unknown cells hold nothing back); `kept` is the work that
 /// failed robots beyond reach keep ([`kept_work`], sorted),
-/// which holds nothing back either.
+/// which holds nothing back either. Generic in `filled`, not `dyn`: it
+/// reads some thirty cells a call, for each work item a robot weighs.
 pub fn next_in_order(
     map: &GradientMap,
     front: Front,
-    filled: &dyn Fn(Cell) -> Option<bool>,
+    filled: &impl Fn(Cell) -> Option<bool>,
     kept: &[Cell],
     c: Cell,
     removal: bool,
@@ -75,7 +76,7 @@ pub fn next_in_order(
 /// Whether some robot pose could act on cell `x` now (detach the voxel
 /// there, or fill it): a foot voxel next to it, with its body cell and
 /// `x`'s lifting cell free, as far as `filled` knows.
-fn can_act_on(map: &GradientMap, filled: &dyn Fn(Cell) -> Option<bool>, x: Cell) -> bool {
+fn can_act_on(map: &GradientMap, filled: &impl Fn(Cell) -> Option<bool>, x: Cell) -> bool {
     // The foot first, once for its four normals: this runs for every cell
     // near work that the order is asked about.
     Pose::feet_acting_on(x, map.plane).any(|(d, foot)| {
