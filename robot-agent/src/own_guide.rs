@@ -334,15 +334,17 @@ fn await_queries(s: &mut Bfs<IndexedPose>, l: &Lattice, queries: &[Pose], obstac
 }
 
 /// Whether a body may be where `p` puts it: in `l`'s bounds, and not
-/// where a failed robot is (`obstacles`, sorted). Always inlined: the
-/// search's inner loop calls it for most faces it reaches.
-#[inline(always)]
+/// where a failed robot is (`obstacles`, sorted). For the sources and the
+/// queries; the inner loop asks only [`unblocked`], the move having kept
+/// the body in the bounds.
+#[inline]
 fn clear(l: &Lattice, obstacles: &[Cell], p: Pose) -> bool {
     let b = p.body();
     l.bounds().contains(b) && unblocked(obstacles, b)
 }
 
-/// Whether no failed robot's body (`obstacles`, sorted) is at `b`.
+/// Whether no failed robot's body (`obstacles`, sorted) is at `b`. Always
+/// inlined: the search's inner loop asks it for most faces it reaches.
 #[inline(always)]
 fn unblocked(obstacles: &[Cell], b: Cell) -> bool {
     obstacles.is_empty() || obstacles.binary_search(&b).is_err()
