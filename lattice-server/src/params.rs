@@ -1,7 +1,7 @@
 //! The parameters of a swarm run, whichever runtime runs it: the
 //! in-process simulator (`trellis-simulator`), the lattice-server of a
 //! process run, and the command lines that parse into them
-//! ([`crate::args`]).
+//! (`args`, with the `process` feature).
 
 use trellis_core::{FailureRates, Information, Liar, RobotId};
 
