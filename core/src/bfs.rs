@@ -7,11 +7,10 @@
 //! dense index a search fills again and again (a robot's own guide, a
 //! step); and they have no budget, which a robot's search needs so that a
 //! step costs a bounded amount whatever the structure. The scratch here is
-//! kept between searches and reset in the time of what the last one set.
+//! kept between searches and begins a search in constant time.
 
 use crate::cell::Cell;
 use crate::lattice::Lattice;
-use std::collections::VecDeque;
 
 /// The distance of a node not reached.
 pub const UNSEEN: u16 = u16::MAX;
@@ -69,16 +68,22 @@ const MARK: u32 = 0xffff;
 /// high half, its distance (or a mark of an awaited node) in the low. A word of an older
 /// stamp is unreached, so a search forgets the last one by taking a new
 /// stamp, and one load tells whether and how far a node is reached.
+///
+/// The queue is a list read from its front (`head`), not a ring: a search
+/// keeps every node it reached in it until the next begins, which costs
+/// no more than the words it set, and a push or a take is then a store or
+/// a load with no wrap-around to test.
 #[derive(Clone, Debug)]
 pub struct Bfs<N> {
     words: Vec<u32>,
     stamp: u32,
-    queue: VecDeque<(N, u16)>,
+    queue: Vec<(N, u16)>,
+    head: usize,
 }
 
 impl<N> Default for Bfs<N> {
     fn default() -> Self {
-        Bfs { words: Vec::new(), stamp: 0, queue: VecDeque::new() }
+        Bfs { words: Vec::new(), stamp: 0, queue: Vec::new(), head: 0 }
     }
 }
 
@@ -86,7 +91,7 @@ impl<N> Default for Bfs<N> {
 pub struct Frontier<'a, N> {
     words: &'a mut [u32],
     stamp: u32,
-    queue: &'a mut VecDeque<(N, u16)>,
+    queue: &'a mut Vec<(N, u16)>,
     next: u16,
 }
 
@@ -112,7 +117,7 @@ impl<N: Copy> Frontier<'_, N> {
     pub fn push(&mut self, i: usize, n: N) -> Pushed {
         let found = reach(self.words, self.stamp, i, self.next);
         if found.is_new() {
-            self.queue.push_back((n, self.next));
+            self.queue.push((n, self.next));
         }
         found
     }
@@ -144,6 +149,7 @@ impl<N: Copy> Bfs<N> {
             self.stamp = 1;
         }
         self.queue.clear();
+        self.head = 0;
     }
 
     /// A source: node `n` at index `i`, at distance `d` (below
@@ -153,7 +159,7 @@ impl<N: Copy> Bfs<N> {
         let d = d.min(UNSEEN - 1);
         let found = reach(&mut self.words, self.stamp, i, d);
         if found.is_new() {
-            self.queue.push_back((n, d));
+            self.queue.push((n, d));
         }
         found
     }
@@ -179,7 +185,8 @@ impl<N: Copy> Bfs<N> {
         mut expand: impl FnMut(N, u16, &mut Frontier<'_, N>),
     ) -> Ended {
         let mut ended = Ended::default();
-        while let Some((n, d)) = self.queue.pop_front() {
+        while let Some(&(n, d)) = self.queue.get(self.head) {
+            self.head += 1;
             match visit(n, d) {
                 Visit::Skip => continue,
                 Visit::Stop => break,
@@ -200,7 +207,7 @@ impl<N: Copy> Bfs<N> {
             };
             expand(n, d, &mut f);
         }
-        ended.exhausted = self.queue.is_empty() && !ended.cut;
+        ended.exhausted = self.head == self.queue.len() && !ended.cut;
         ended
     }
 
