@@ -95,6 +95,17 @@ pub struct Frontier<'a, N> {
     next: u16,
 }
 
+/// The distance word `w` holds for search `stamp` ([`UNSEEN`] if it holds
+/// none: an older stamp, or a mark).
+#[inline]
+fn distance(w: u32, stamp: u32) -> u16 {
+    if w >> 16 == stamp && w & 0xffff != MARK {
+        w as u16
+    } else {
+        UNSEEN
+    }
+}
+
 /// Reaches index `i` at `d` in `words` of search `stamp`, if it is not yet.
 #[inline]
 fn reach(words: &mut [u32], stamp: u32, i: usize, d: u16) -> Pushed {
@@ -220,19 +231,13 @@ impl<N: Copy> Bfs<N> {
     /// The distance at index `i` ([`UNSEEN`] if not reached).
     #[inline]
     pub fn dist(&self, i: usize) -> u16 {
-        let w = self.words[i];
-        if w >> 16 == self.stamp && w & 0xffff != MARK {
-            w as u16
-        } else {
-            UNSEEN
-        }
+        distance(self.words[i], self.stamp)
     }
 
     /// The distances by index ([`UNSEEN`] where not reached), the scratch
     /// given up.
     pub fn into_distances(self) -> Vec<u16> {
-        let stamp = self.stamp;
-        self.words.iter().map(|&w| if w >> 16 == stamp && w & 0xffff != MARK { w as u16 } else { UNSEEN }).collect()
+        self.words.iter().map(|&w| distance(w, self.stamp)).collect()
     }
 }
 

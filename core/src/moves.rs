@@ -131,7 +131,7 @@ impl Lattice {
 /// A face with the dense indices of its foot and its body cell, both in
 /// the bounds: what a search over faces carries, so that each move costs
 /// one bounds test along its axis instead of three cells' indices
-/// ([`Lattice::step_indexed`]).
+/// ([`Lattice::step_indexed`]), and its pose index no lookup at all.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 pub struct IndexedPose {
     /// The face.
@@ -142,6 +142,14 @@ pub struct IndexedPose {
     pub body: usize,
 }
 
+impl IndexedPose {
+    /// Its index among the faces of the bounds ([`Lattice::pose_index`]).
+    #[inline]
+    pub fn index(&self) -> usize {
+        self.foot * FACES_PER_CELL + self.pose.normal.index()
+    }
+}
+
 impl Lattice {
     /// `p` with its indices, if its foot and body are in the bounds.
     #[inline]
@@ -149,33 +157,30 @@ impl Lattice {
         Some(IndexedPose { pose: p, foot: self.index(p.foot)?, body: self.index(p.body())? })
     }
 
-    /// [`Lattice::moved_indexed`] from `f` toward `d`, when the pose it
-    /// leads to has its body in the bounds too (a concave move keeps the
-    /// body; a flat one takes it to the cell the concave test found empty,
-    /// a convex one to the cell ahead): that pose with its indices, its
-    /// pose index and how the move resolved.
+    /// [`Pose::moved`] from `f` toward `d`, when the pose it leads to has
+    /// its body in the bounds too (a concave move keeps the body; a flat
+    /// one takes it to the cell the concave test found empty, a convex one
+    /// to the cell ahead): that pose with its indices, and how the move
+    /// resolved. The move's rules over indices once more (see
+    /// [`Lattice::moved_indexed`], which keeps landings whose body is out
+    /// of the bounds, as the potential needs), for the inner loop of the
+    /// robots' searches; a test holds both equal to [`Pose::moved`].
     #[inline]
-    pub fn step_indexed(&self, f: IndexedPose, d: Dir) -> Option<(IndexedPose, usize, MoveKind)> {
+    pub fn step_indexed(&self, f: IndexedPose, d: Dir) -> Option<(IndexedPose, MoveKind)> {
         let p = f.pose;
         let up = self.neighbour_index(p.body(), f.body, d);
         if let Some((c, u)) = up.filter(|&(_, u)| self.contains_index(u)) {
             let n = d.opposite();
-            return Some((
-                IndexedPose { pose: Pose::new(c, n), foot: u, body: f.body },
-                u * FACES_PER_CELL + n.index(),
-                MoveKind::Concave,
-            ));
+            return Some((IndexedPose { pose: Pose::new(c, n), foot: u, body: f.body }, MoveKind::Concave));
         }
         match self.neighbour_index(p.foot, f.foot, d) {
             Some((c, a)) if self.contains_index(a) => {
                 let (_, body) = up?;
-                let to = IndexedPose { pose: Pose::new(c, p.normal), foot: a, body };
-                Some((to, a * FACES_PER_CELL + p.normal.index(), MoveKind::Flat))
+                Some((IndexedPose { pose: Pose::new(c, p.normal), foot: a, body }, MoveKind::Flat))
             }
             ahead => {
                 let (_, body) = ahead?;
-                let to = IndexedPose { pose: Pose::new(p.foot, d), foot: f.foot, body };
-                Some((to, f.foot * FACES_PER_CELL + d.index(), MoveKind::Convex))
+                Some((IndexedPose { pose: Pose::new(p.foot, d), foot: f.foot, body }, MoveKind::Convex))
             }
         }
     }
@@ -187,7 +192,7 @@ mod tests {
     use crate::cell::Cell;
 
     #[test]
-    fn an_indexed_step_is_the_indexed_move_whose_landing_body_is_in_bounds() {
+    fn an_indexed_step_is_the_move_whose_landing_body_is_in_bounds() {
         let b = Bounds::new(Cell::new(-2, -1, -2), Cell::new(2, 2, 1));
         let mut l = Lattice::new(b);
         // A fixed pseudo-random fill, about half the cells.
@@ -206,11 +211,12 @@ mod tests {
                 let p = Pose::new(c, n);
                 let Some(f) = l.indexed(p) else { continue };
                 for d in n.tangents() {
-                    let expected = l.moved_indexed(p, d).filter(|(q, _, _)| b.contains(q.body()));
+                    let expected = Some(p.moved(d, &l)).filter(|(q, _)| b.contains(q.body()));
                     let got = l.step_indexed(f, d);
-                    assert_eq!(got.map(|(q, i, k)| (q.pose, i, k)), expected, "{p:?} toward {d:?}");
-                    if let Some((q, _, _)) = got {
+                    assert_eq!(got.map(|(q, k)| (q.pose, k)), expected, "{p:?} toward {d:?}");
+                    if let Some((q, _)) = got {
                         assert_eq!(Some(q), l.indexed(q.pose));
+                        assert_eq!(Some(q.index()), l.pose_index(q.pose));
                         steps += 1;
                     }
                 }

@@ -350,14 +350,14 @@ fn unblocked(obstacles: &[Cell], b: Cell) -> bool {
     obstacles.is_empty() || obstacles.binary_search(&b).is_err()
 }
 
-/// The face `move d` leads to from the settled face `f` and its index, if
-/// it is [`clear`] (`step_indexed` keeps the body in the bounds). A concave
+/// The face `move d` leads to from the settled face `f`, if it is
+/// [`clear`] (`step_indexed` keeps the body in the bounds). A concave
 /// move keeps the body where it is (clear, as `f`'s), so it is not checked
 /// again. Inlined: the search's inner loop.
 #[inline]
-fn next_face(l: &Lattice, f: IndexedPose, d: Dir, obstacles: &[Cell]) -> Option<(IndexedPose, usize)> {
-    let (to, i, kind) = l.step_indexed(f, d)?;
-    (kind == MoveKind::Concave || unblocked(obstacles, to.pose.body())).then_some((to, i))
+fn next_face(l: &Lattice, f: IndexedPose, d: Dir, obstacles: &[Cell]) -> Option<IndexedPose> {
+    let (to, kind) = l.step_indexed(f, d)?;
+    (kind == MoveKind::Concave || unblocked(obstacles, to.pose.body())).then_some(to)
 }
 
 /// What a search gathers as faces settle: the faces kept, the feet's
@@ -419,7 +419,7 @@ fn bfs(
         let mut stop_after = FAR;
         for &p in sources.iter().filter(|&&p| valid(p)) {
             let f = l.indexed(p).expect("a valid face is in bounds, its body too");
-            let found = search.source(l.pose_index(p).expect("a valid face is in bounds"), f, 0);
+            let found = search.source(f.index(), f, 0);
             if found.is_new() && s.settled(found, p, 0) {
                 stop_after = MARGIN;
             }
@@ -428,8 +428,8 @@ fn bfs(
         let visit = |_, k| if k >= stop_after.get() { Visit::Stop } else { Visit::Expand };
         let ended = search.run(BUDGET, visit, |f, _, front| {
             for d in f.pose.directions(plane) {
-                let Some((to, i)) = next_face(l, f, d, obstacles) else { continue };
-                let found = front.push(i, to);
+                let Some(to) = next_face(l, f, d, obstacles) else { continue };
+                let found = front.push(to.index(), to);
                 if found.is_new() && s.settled(found, to.pose, front.depth()) {
                     stop_after.set(front.depth() + MARGIN);
                 }
