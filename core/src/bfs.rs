@@ -234,6 +234,12 @@ impl<N: Copy> Bfs<N> {
         distance(self.words[i], self.stamp)
     }
 
+    /// Every node the last search reached, with its distance, in the order
+    /// reached (so by distance).
+    pub fn reached(&self) -> &[(N, u16)] {
+        &self.queue
+    }
+
     /// The distances by index ([`UNSEEN`] where not reached), the scratch
     /// given up.
     pub fn into_distances(self) -> Vec<u16> {

@@ -22,6 +22,7 @@ pub mod exposure;
 pub mod failures;
 pub mod foothold;
 pub mod front;
+pub mod incremental;
 pub mod information;
 pub mod isometry;
 pub mod key_values;

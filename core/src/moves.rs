@@ -8,7 +8,8 @@
 //! Whether a move is legal in a step (other robots, swaps, handoffs) is the
 //! step rules' alone to judge (`crate::step`).
 
-use crate::cell::{Dir, Plane};
+use crate::cell::{Cell, Dir, Plane};
+use crate::incremental::Graph;
 use crate::lattice::{Bounds, Lattice};
 use crate::robot::{MoveKind, Pose};
 
@@ -90,6 +91,41 @@ impl Pose {
             Pose::new(self.foot, d),
         ]
     }
+
+    /// Every pose and direction whose move may end on this pose, whatever
+    /// the lattice holds: the inverse of [`Pose::landings`]. With `g` the
+    /// foot, `m` the normal and `n` each tangent of `m`: a concave move
+    /// from `(g + m - n, n)` toward `-m`, a flat one from `(g - n, m)`
+    /// toward `n`, a convex one from `(g, n)` toward `m`.
+    #[inline]
+    pub fn departures(self) -> [(Pose, Dir); 12] {
+        let (g, m, b) = (self.foot, self.normal, self.body());
+        let mut out = [(self, m); 12];
+        for (k, n) in m.tangents().into_iter().enumerate() {
+            out[3 * k] = (Pose::new(b.step(n.opposite()), n), m.opposite());
+            out[3 * k + 1] = (Pose::new(g.step(n.opposite()), m), n);
+            out[3 * k + 2] = (Pose::new(g, n), m);
+        }
+        out
+    }
+
+    /// The poses whose validity or moves read cell `c` (see
+    /// [`Pose::moved`]: a pose `(g, n)` reads `g`, `g + n`, and toward each
+    /// tangent `d`, `g + d` and `g + n + d`): when `c` changes, these are
+    /// the poses whose moves may have changed, and they hold every pose
+    /// such a move led or leads to (a concave landing has its foot at `c`,
+    /// a flat one its foot, a convex one its body), as a repair of a field
+    /// needs ([`crate::incremental::IncrementalBfs::repair`]).
+    pub fn readers(c: Cell) -> impl Iterator<Item = Pose> {
+        Dir::ALL.into_iter().flat_map(move |n| {
+            let g = c.step(n.opposite());
+            [Pose::new(c, n), Pose::new(g, n)].into_iter().chain(
+                n.tangents()
+                    .into_iter()
+                    .flat_map(move |d| [Pose::new(c.step(d.opposite()), n), Pose::new(g.step(d.opposite()), n)]),
+            )
+        })
+    }
 }
 
 impl Lattice {
@@ -165,7 +201,9 @@ impl Lattice {
     /// [`Lattice::moved_indexed`], which keeps landings whose body is out
     /// of the bounds, as the potential needs), for the inner loop of the
     /// robots' searches; a test holds both equal to [`Pose::moved`].
-    #[inline]
+    /// Always inlined: the searches' inner loop, where the compiler left
+    /// it outlined once the loop's callers grew.
+    #[inline(always)]
     pub fn step_indexed(&self, f: IndexedPose, d: Dir) -> Option<(IndexedPose, MoveKind)> {
         let p = f.pose;
         let up = self.neighbour_index(p.body(), f.body, d);
@@ -186,10 +224,101 @@ impl Lattice {
     }
 }
 
+/// The faces of a lattice as the robots' searches walk them: moves in the
+/// run's plane, the body kept in the bounds and off the `blocked` cells
+/// (sorted: failed robots' bodies). A move from a valid face ends on a
+/// valid face (docs/model.md's geometry), so a search from valid faces
+/// meets no other and tests no face's validity.
+#[derive(Clone, Copy, Debug)]
+pub struct FaceMoves<'a> {
+    /// The lattice walked.
+    pub l: &'a Lattice,
+    /// The run's plane (rule 10), if any.
+    pub plane: Option<Plane>,
+    /// Cells no body may enter, sorted.
+    pub blocked: &'a [Cell],
+}
+
+impl FaceMoves<'_> {
+    /// Whether a body may be where `p` puts it: in the bounds, and not on
+    /// a blocked cell. For the sources and the queries; a move's landing
+    /// is tested by [`FaceMoves::step`].
+    #[inline]
+    pub fn clear(&self, p: Pose) -> bool {
+        let b = p.body();
+        self.l.bounds().contains(b) && self.unblocked(b)
+    }
+
+    /// Whether `p` is a face a search may start from: valid, its normal in
+    /// the plane, its body [`clear`](FaceMoves::clear).
+    #[inline]
+    pub fn startable(&self, p: Pose) -> bool {
+        p.is_valid_in(self.l) && self.plane.is_none_or(|pl| pl.contains(p.normal)) && self.clear(p)
+    }
+
+    #[inline(always)]
+    fn unblocked(&self, b: Cell) -> bool {
+        unblocked(self.blocked, b)
+    }
+
+    /// The face the move from `f` toward `d` leads to, if its body is in
+    /// the bounds and not blocked ([`step_clear`]).
+    #[inline]
+    pub fn step(&self, f: IndexedPose, d: Dir) -> Option<IndexedPose> {
+        step_clear(self.l, self.blocked, f, d)
+    }
+}
+
+/// Whether no cell of `blocked` (sorted) is `b`. Always inlined: the
+/// searches' inner loop asks it for most faces.
+#[inline(always)]
+fn unblocked(blocked: &[Cell], b: Cell) -> bool {
+    blocked.is_empty() || blocked.binary_search(&b).is_err()
+}
+
+/// The face the move from `f` toward `d` in `l` leads to, if its body is in
+/// the bounds ([`Lattice::step_indexed`]) and not on a cell of `blocked`
+/// (sorted): [`FaceMoves::step`] for a search's inner loop, which holds
+/// the lattice and the cells itself. A concave move keeps the body where it is, so it
+/// is not tested again. Always inlined: outlined, it cost a search half
+/// as much again.
+#[inline(always)]
+pub fn step_clear(l: &Lattice, blocked: &[Cell], f: IndexedPose, d: Dir) -> Option<IndexedPose> {
+    let (to, kind) = l.step_indexed(f, d)?;
+    (kind == MoveKind::Concave || unblocked(blocked, to.pose.body())).then_some(to)
+}
+
+impl Graph for FaceMoves<'_> {
+    type Node = IndexedPose;
+
+    #[inline]
+    fn index(&self, n: IndexedPose) -> usize {
+        n.index()
+    }
+
+    #[inline]
+    fn successors(&self, n: IndexedPose, mut f: impl FnMut(IndexedPose)) {
+        for d in n.pose.directions(self.plane) {
+            if let Some(to) = self.step(n, d) {
+                f(to);
+            }
+        }
+    }
+
+    fn predecessors(&self, n: IndexedPose, mut f: impl FnMut(IndexedPose)) {
+        for (p, d) in n.pose.departures() {
+            if self.plane.is_none_or(|pl| pl.contains(d)) {
+                if let Some(from) = self.l.indexed(p) {
+                    f(from);
+                }
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cell::Cell;
 
     #[test]
     fn an_indexed_step_is_the_move_whose_landing_body_is_in_bounds() {
@@ -251,6 +380,74 @@ mod tests {
         // At the edge of the bounds the move whose body would leave is not one.
         let edge = Pose::new(Cell::new(-2, 0, 0), Dir::PosZ);
         assert!(g.moves(&l, edge).all(|m| m.dir != Dir::NegX));
+    }
+
+    /// A fixed pseudo-random fill of about half the cells of `b`.
+    fn half_filled(b: Bounds) -> Lattice {
+        let mut l = Lattice::new(b);
+        let mut x = 0x9e37_79b9_u32;
+        for c in b.cells() {
+            x ^= x << 13;
+            x ^= x >> 17;
+            x ^= x << 5;
+            if x & 1 == 1 {
+                l.insert(c);
+            }
+        }
+        l
+    }
+
+    #[test]
+    fn departures_are_the_inverse_of_landings() {
+        let b = Bounds::new(Cell::new(-2, -2, -2), Cell::new(2, 2, 2));
+        let l = half_filled(b);
+        let mut moves = 0;
+        for c in b.cells() {
+            for n in Dir::ALL {
+                let p = Pose::new(c, n);
+                for d in n.tangents() {
+                    for q in p.landings(d) {
+                        assert!(q.departures().contains(&(p, d)), "{p:?} toward {d:?} to {q:?}");
+                    }
+                    let (q, _) = p.moved(d, &l);
+                    assert!(q.departures().contains(&(p, d)));
+                    moves += 1;
+                }
+            }
+        }
+        // And no more: each departure lands where it says.
+        let q = Pose::new(Cell::new(0, 0, 0), Dir::PosZ);
+        assert!(q.departures().iter().all(|&(p, d)| p.landings(d).contains(&q)));
+        assert!(moves > 1000);
+    }
+
+    #[test]
+    fn a_cell_changes_the_moves_and_validity_of_its_readers_alone() {
+        let b = Bounds::new(Cell::new(-3, -3, -3), Cell::new(3, 3, 3));
+        let l = half_filled(b);
+        let inner = Bounds::new(Cell::new(-2, -2, -2), Cell::new(2, 2, 2));
+        let look = |l: &Lattice, p: Pose| {
+            let moves: Vec<(Pose, MoveKind)> = p.normal.tangents().into_iter().map(|d| p.moved(d, l)).collect();
+            (p.is_valid_in(l), moves)
+        };
+        let mut differ = 0;
+        for c in [Cell::new(0, 0, 0), Cell::new(1, -1, 0), Cell::new(0, 1, 1)] {
+            let mut k = l.clone();
+            if !k.remove(c) {
+                k.insert(c);
+            }
+            let readers: Vec<Pose> = Pose::readers(c).collect();
+            for g in inner.cells() {
+                for n in Dir::ALL {
+                    let p = Pose::new(g, n);
+                    if look(&l, p) != look(&k, p) {
+                        assert!(readers.contains(&p), "{p:?} changed with {c:?}");
+                        differ += 1;
+                    }
+                }
+            }
+        }
+        assert!(differ > 20, "toggling changes some poses: {differ}");
     }
 
     #[test]

@@ -35,7 +35,8 @@ pub struct SimArgs {
 }
 
 impl SimArgs {
-    /// The run's parameters (no kills or liars: those are options of their own).
+    /// The run's parameters (no kills or liars: those are options of their
+    /// own; the own fields searched afresh, as a robot agent makes them).
     pub fn params(&self) -> SimParams {
         SimParams {
             seed: self.seed,
@@ -47,6 +48,7 @@ impl SimArgs {
             comm_radius: self.comm_radius,
             kills: Vec::new(),
             liars: Vec::new(),
+            repair_fields: false,
         }
     }
 

@@ -46,6 +46,12 @@ pub struct SimParams {
     /// Robots whose digests lie (`trellis_robot_agent::liar` tells the
     /// lie); their moves stay honest.
     pub liars: Vec<Liar>,
+    /// Whether the robots' own fields are repaired from their last ones
+    /// where they can be rather than searched afresh: the same fields and
+    /// trace either way, at another cost (`trellis bench simulate
+    /// --repair-fields`); the in-process simulator's alone, not in the
+    /// trace.
+    pub repair_fields: bool,
 }
 
 impl Default for SimParams {
@@ -60,6 +66,7 @@ impl Default for SimParams {
             comm_radius: DEFAULT_COMM_RADIUS,
             kills: Vec::new(),
             liars: Vec::new(),
+            repair_fields: false,
         }
     }
 }

@@ -26,6 +26,7 @@ pub mod liar;
 pub mod lossy;
 pub mod memory;
 pub mod mind;
+pub mod own_field;
 pub mod own_guide;
 pub mod policy;
 #[cfg(feature = "process")]

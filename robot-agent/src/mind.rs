@@ -4,7 +4,7 @@
 //! gives one trace in both.
 
 use crate::belief::Belief;
-use crate::own_guide::OwnGuide;
+use crate::own_guide::{OwnGuide, SearchWork};
 use crate::worklist::WorkList;
 use crate::{policy, robot_rng, Memory, Proposal};
 use rand_chacha::ChaCha8Rng;
@@ -41,6 +41,14 @@ impl Mind {
             guide: OwnGuide::default(),
             heard: Vec::new(),
         }
+    }
+
+    /// The mind, its own guide's fields repaired from the last one where
+    /// it can (`on`: the same fields, at another cost; see
+    /// [`crate::own_field`]) or each searched afresh.
+    pub fn with_repair(mut self, on: bool) -> Self {
+        self.guide.repair = on;
+        self
     }
 
     /// Round 1: takes in the digests heard last step and what the view
@@ -106,8 +114,8 @@ impl Mind {
         &self.belief
     }
 
-    /// Searches made by the own guide and faces they expanded.
-    pub fn search_work(&self) -> (u64, u64) {
-        (self.guide.searches, self.guide.expanded)
+    /// The work the own guide spent on its fields.
+    pub fn search_work(&self) -> SearchWork {
+        self.guide.work
     }
 }

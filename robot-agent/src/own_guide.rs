@@ -7,7 +7,8 @@
 //! breadth-first search over faces from the faces that act on work next in
 //! order within [`SOURCE_REACH`] of the robot. It stops once the poses the
 //! policy weighs this step are settled and [`MARGIN`] moves past them, or
-//! after [`BUDGET`] faces. A field is kept until the belief changes within
+//! after [`BUDGET`] faces ([`crate::own_field`] makes it: searched, or
+//! repaired from the last one to the same result). A field is kept until the belief changes within
 //! the part of the lattice it covered, or the robot walks past what it
 //! settled; so a robot away from the work that changes recomputes nothing.
 //! Where a field has no value and the belief still has such work somewhere,
@@ -24,24 +25,20 @@
 
 use crate::belief::Belief;
 use crate::foothold::Scene;
+use crate::own_field::{self, note_changes, Ask, Field, Kept};
+#[cfg(doc)]
+use crate::own_field::{AIM_BASE, BUDGET, MARGIN};
 use crate::worklist::WorkList;
-use rustc_hash::FxHashMap;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
-use trellis_compiler::fields::FAR;
 use trellis_compiler::in_order::{kept_work, next_in_order};
 use trellis_compiler::GradientMap;
-use trellis_core::bfs::{Bfs, Pushed, Visit};
 use trellis_core::exposure::blocks_work;
 use trellis_core::front::Front;
-use trellis_core::moves::IndexedPose;
-use trellis_core::robot::MoveKind;
-use trellis_core::{Bounds, Cell, Dir, Lattice, Pose, Robot};
+use trellis_core::moves::FaceMoves;
+use trellis_core::{Cell, Dir, Pose, Robot};
 use trellis_wire::gossip::Stranded;
 use trellis_wire::view::{Guidance, View};
-
-/// The most faces one search expands.
-pub const BUDGET: usize = 16_384;
 
 /// How far (L∞ from the robot's body) work is for a search to start from it.
 pub const SOURCE_REACH: i32 = 24;
@@ -51,18 +48,6 @@ pub const SOURCE_REACH: i32 = 24;
 /// rarely changes a value it finds, and every source costs the faces
 /// around it.
 pub const SOURCES: usize = 8;
-
-/// How far (L∞) from the robot's body a search keeps what it settled: the
-/// poses the robot weighs until it walks [`RESEARCH_AFTER`] cells.
-const KEPT: i32 = 6;
-
-/// Moves settled past the farthest pose weighed, so that the next step's
-/// poses are mostly settled already.
-pub const MARGIN: u16 = 3;
-
-/// The value of a pose a search did not settle, less its aim (see the
-/// module's doc): above any value a search within [`BUDGET`] finds.
-pub const AIM_BASE: u16 = 500;
 
 /// Steps a field is kept after the belief changed where it searched: what
 /// changed near the robot its view shows it at once, and the rest moves
@@ -78,43 +63,9 @@ pub const CUT_KEEP: u64 = 16;
 /// within [`KEPT`] of where it searched until then.
 const RESEARCH_AFTER: i32 = 3;
 
-/// One field and what it covered.
-#[derive(Clone, Debug, Default)]
-struct Field {
-    dist: FxHashMap<Pose, u16>,
-    /// The feet of the faces settled (the part of the lattice searched).
-    covered: Option<Bounds>,
-    /// Whether the search ran out of faces (an absent face is unreachable).
-    exhausted: bool,
-    /// Whether the search stopped at the budget.
-    cut: bool,
-    /// Whether nothing it covered has changed since.
-    valid: bool,
-    /// The step it was made at.
-    made_at: u64,
-    /// The robot's body when it searched.
-    origin: Cell,
-    /// The nearest work of the window (L1), for the faces it has no value at.
-    aim: Option<Cell>,
-    /// Faces the search expanded.
-    settled: u64,
-}
-
+// The guide's rule of when a field still answers, beside the rule's
+// other steps and bounds.
 impl Field {
-    /// The value at `p`; `fixed` is the map's static field toward this
-    /// field's kind of work.
-    fn value(&self, p: Pose, fixed: u16) -> u16 {
-        match (self.dist.get(&p), self.aim) {
-            (Some(&d), _) => d,
-            (None, Some(a)) => {
-                let l1 = (p.body() - a).manhattan().min(10_000) as u16;
-                let fixed = if fixed == FAR { 0 } else { fixed.min(10_000) };
-                AIM_BASE.saturating_add(fixed.saturating_mul(2)).saturating_add(l1).min(FAR - 1)
-            }
-            (None, None) => FAR,
-        }
-    }
-
     fn answers(&self, queries: &[Pose], body: Cell, t: u64) -> bool {
         if self.cut {
             // The budget ran out before the robot's poses: they read the
@@ -129,15 +80,39 @@ impl Field {
     }
 }
 
+/// The work spent on fields.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SearchWork {
+    /// Fields made.
+    pub searches: u64,
+    /// Those read off a repaired field rather than searched afresh.
+    pub repaired: u64,
+    /// The faces their searches expanded (a repaired field counts those a
+    /// search would have).
+    pub faces: u64,
+}
+
+impl SearchWork {
+    /// Adds `o`'s counts.
+    pub fn add(&mut self, o: SearchWork) {
+        self.searches += o.searches;
+        self.repaired += o.repaired;
+        self.faces += o.faces;
+    }
+}
+
 /// A robot's two fields and the work spent on them.
 #[derive(Clone, Debug, Default)]
 pub struct OwnGuide {
     /// 0: to addition work; 1: to removal work.
     fields: [Field; 2],
-    /// Searches made.
-    pub searches: u64,
-    /// Faces expanded by them.
-    pub expanded: u64,
+    /// The distances each was last made from, to be repaired.
+    kept: [Option<Kept>; 2],
+    /// The work spent on its fields.
+    pub work: SearchWork,
+    /// Whether its fields are repaired where they can be, rather than
+    /// searched afresh (the same fields either way).
+    pub repair: bool,
     /// Work the robot's own searches found out of its reach, by when it
     /// found so: left out of its searches and its aim for [`SHUNNED_FOR`]
     /// steps (see [`shun`]).
@@ -168,6 +143,9 @@ impl OwnGuide {
     /// has already corrected, see [`Belief::sense`]).
     pub fn guidance(&mut self, belief: &mut Belief, view: &View, map: &GradientMap, work: &WorkList) -> Guidance {
         let (changes, rebuilt) = belief.take_changes();
+        for k in &mut self.kept {
+            note_changes(k, &changes);
+        }
         for f in &mut self.fields {
             // A search that covered nothing, or all it could reach, may
             // reach work anywhere once anything changes.
@@ -187,8 +165,10 @@ impl OwnGuide {
             if !self.fields[removal as usize].answers(&queries, body, view.t) {
                 let t = view.t;
                 self.shunned.retain(|s| s.1 + SHUNNED_FOR > t);
-                let (mut f, targets) =
-                    search(belief, map, work, front, removal, (body, view.radius), &queries, &self.shunned);
+                let kept = &mut self.kept[removal as usize];
+                let at = (body, view.radius);
+                let repair = self.repair.then_some(kept);
+                let (mut f, targets) = search(belief, map, work, front, removal, at, &queries, &self.shunned, repair);
                 // A pocket: the search had faces to start from and ran out
                 // of faces without coming to the robot (with none to start
                 // from, the work is only not ready yet). Failed robots wall
@@ -200,8 +180,7 @@ impl OwnGuide {
                     shun(&mut self.shunned, &targets, t);
                 }
                 f.made_at = t;
-                self.searches += 1;
-                self.expanded += f.settled;
+                self.work.add(SearchWork { searches: 1, repaired: f.repaired as u64, faces: f.settled });
                 self.fields[removal as usize] = f;
             }
         }
@@ -226,6 +205,7 @@ fn search(
     at: (Cell, i32),
     queries: &[Pose],
     shunned: &[(Cell, u64)],
+    repair: Option<&mut Option<Kept>>,
 ) -> (Field, Vec<Cell>) {
     let (body, radius) = at;
     let l = belief.lattice();
@@ -283,7 +263,12 @@ fn search(
                 .flat_map(|b| Dir::ALL.into_iter().map(move |n| Pose::new(b.step(n.opposite()), n)))
         }));
     }
-    let mut f = bfs(l, map.plane, &sources, &obstacles, queries, body);
+    let g = FaceMoves { l, plane: map.plane, blocked: &obstacles };
+    let ask = Ask { body, queries };
+    let mut f = match repair {
+        Some(kept) => own_field::make(&g, &sources, &ask, kept, true),
+        None => own_field::make(&g, &sources, &ask, &mut None, false),
+    };
     f.origin = body;
     f.aim = aim.map(|a| a.1);
     (f, targets)
@@ -309,140 +294,4 @@ fn scaffold_cells(belief: &Belief, map: &GradientMap, front: Front, near: &dyn F
     cells.sort_unstable();
     cells.dedup();
     cells
-}
-
-thread_local! {
-    /// The search's scratch, dense over the faces of the map's bounds, one
-    /// per thread rather than per robot: a dense field per robot is bytes
-    /// per face of the bounds (megabytes each on a large structure), and a
-    /// hash map per search would cost more than the search.
-    static SCRATCH: std::cell::RefCell<Bfs<IndexedPose>> = std::cell::RefCell::new(Bfs::new());
-}
-
-/// Marks the faces of `queries` awaited by the search `s` begins; returns
-/// how many it awaits, or `usize::MAX` when one can never be settled (out
-/// of bounds or blocked: the search then runs to its end).
-fn await_queries(s: &mut Bfs<IndexedPose>, l: &Lattice, queries: &[Pose], obstacles: &[Cell]) -> usize {
-    let mut pending = 0usize;
-    for &p in queries {
-        match l.pose_index(p).filter(|_| clear(l, obstacles, p)) {
-            Some(i) => pending += s.mark(i) as usize,
-            None => return usize::MAX,
-        }
-    }
-    pending
-}
-
-/// Whether a body may be where `p` puts it: in `l`'s bounds, and not
-/// where a failed robot is (`obstacles`, sorted). For the sources and the
-/// queries; the inner loop asks only [`unblocked`], the move having kept
-/// the body in the bounds.
-#[inline]
-fn clear(l: &Lattice, obstacles: &[Cell], p: Pose) -> bool {
-    let b = p.body();
-    l.bounds().contains(b) && unblocked(obstacles, b)
-}
-
-/// Whether no failed robot's body (`obstacles`, sorted) is at `b`. Always
-/// inlined: the search's inner loop asks it for most faces it reaches.
-#[inline(always)]
-fn unblocked(obstacles: &[Cell], b: Cell) -> bool {
-    obstacles.is_empty() || obstacles.binary_search(&b).is_err()
-}
-
-/// The face `move d` leads to from the settled face `f`, if it is
-/// [`clear`] (`step_indexed` keeps the body in the bounds). A concave
-/// move keeps the body where it is (clear, as `f`'s), so it is not checked
-/// again. Inlined: the search's inner loop.
-#[inline]
-fn next_face(l: &Lattice, f: IndexedPose, d: Dir, obstacles: &[Cell]) -> Option<IndexedPose> {
-    let (to, kind) = l.step_indexed(f, d)?;
-    (kind == MoveKind::Concave || unblocked(obstacles, to.pose.body())).then_some(to)
-}
-
-/// What a search gathers as faces settle: the faces kept, the feet's
-/// extent, and how many queries are still awaited.
-struct Settling {
-    body: Cell,
-    /// The faces kept, gathered first and put in the map at once, sized
-    /// once: inserting them as they settle grew the map several times.
-    keep: Vec<(Pose, u16)>,
-    lo: [i32; 3],
-    hi: [i32; 3],
-    pending: usize,
-}
-
-impl Settling {
-    /// Notes `p`, just settled at `k` as `found` says; whether it was the
-    /// last query left. Inlined: it runs once per face a search reaches.
-    #[inline]
-    fn settled(&mut self, found: Pushed, p: Pose, k: u16) -> bool {
-        for (a, v) in [p.foot.x, p.foot.y, p.foot.z].into_iter().enumerate() {
-            self.lo[a] = self.lo[a].min(v);
-            self.hi[a] = self.hi[a].max(v);
-        }
-        if (p.foot - self.body).chebyshev() <= KEPT {
-            self.keep.push((p, k));
-        }
-        found == Pushed::Awaited && {
-            self.pending -= 1;
-            self.pending == 0
-        }
-    }
-
-    /// The feet's extent, if a face settled.
-    fn covered(&self) -> Option<Bounds> {
-        let (lo, hi) = (self.lo, self.hi);
-        (lo[0] <= hi[0]).then(|| Bounds::new(Cell::new(lo[0], lo[1], lo[2]), Cell::new(hi[0], hi[1], hi[2])))
-    }
-}
-
-/// Breadth-first search over the faces of `l` from `sources` (see
-/// `trellis_compiler::fields::face_bfs_from`, whose moves and validity it
-/// follows), until every face of `queries` is settled and [`MARGIN`] moves
-/// past, or [`BUDGET`] faces; it keeps the faces within [`KEPT`] of `body`.
-fn bfs(
-    l: &Lattice,
-    plane: Option<trellis_core::Plane>,
-    sources: &[Pose],
-    obstacles: &[Cell],
-    queries: &[Pose],
-    body: Cell,
-) -> Field {
-    SCRATCH.with(|cell| {
-        let search = &mut *cell.borrow_mut();
-        search.begin(l.pose_capacity());
-        let valid =
-            |p: Pose| p.is_valid_in(l) && plane.is_none_or(|pl| pl.contains(p.normal)) && clear(l, obstacles, p);
-        let pending = await_queries(search, l, queries, obstacles);
-        let mut s = Settling { body, keep: Vec::new(), lo: [i32::MAX; 3], hi: [i32::MIN; 3], pending };
-        let mut stop_after = FAR;
-        for &p in sources.iter().filter(|&&p| valid(p)) {
-            let f = l.indexed(p).expect("a valid face is in bounds, its body too");
-            let found = search.source(f.index(), f, 0);
-            if found.is_new() && s.settled(found, p, 0) {
-                stop_after = MARGIN;
-            }
-        }
-        let stop_after = std::cell::Cell::new(stop_after);
-        let visit = |_, k| if k >= stop_after.get() { Visit::Stop } else { Visit::Expand };
-        let ended = search.run(BUDGET, visit, |f, _, front| {
-            for d in f.pose.directions(plane) {
-                let Some(to) = next_face(l, f, d, obstacles) else { continue };
-                let found = front.push(to.index(), to);
-                if found.is_new() && s.settled(found, to.pose, front.depth()) {
-                    stop_after.set(front.depth() + MARGIN);
-                }
-            }
-        });
-        Field {
-            dist: s.keep.iter().copied().collect(),
-            covered: s.covered(),
-            exhausted: ended.exhausted,
-            cut: ended.cut,
-            valid: true,
-            settled: ended.expanded as u64,
-            ..Field::default()
-        }
-    })
 }

@@ -12,6 +12,7 @@
 use trellis_compiler::GradientMap;
 use trellis_core::{Action, RobotAction, RobotId, Scenario, StepRecord, Summary};
 use trellis_lattice_server::{parallel, Authority, SimParams};
+use trellis_robot_agent::own_guide::SearchWork;
 use trellis_robot_agent::{liar, policy, Mind, Proposal, WorkList};
 use trellis_wire::{Digest, ViewMsg};
 
@@ -74,10 +75,8 @@ pub struct GossipStats {
     pub max_bytes: usize,
     /// The facts they carried.
     pub facts: u64,
-    /// Searches of the robots' own guides, and the faces they settled.
-    pub searches: u64,
-    /// Faces settled by those searches.
-    pub faces: u64,
+    /// The work of the robots' own guides on their fields.
+    pub fields: SearchWork,
 }
 
 impl GossipStats {
@@ -106,13 +105,14 @@ pub fn simulate(
     // One mind per robot on the structure, in id order as the robots are: a
     // cleared robot's mind leaves with it.
     let mut ids: Vec<RobotId> = auth.configuration().robots().iter().map(|r| r.id).collect();
-    let mut minds: Vec<Mind> = ids.iter().map(|&id| Mind::new(id, p.seed, map, &work)).collect();
+    let mut minds: Vec<Mind> =
+        ids.iter().map(|&id| Mind::new(id, p.seed, map, &work).with_repair(p.repair_fields)).collect();
     let mut records = Vec::new();
     let mut stopped = None;
     let mut gossip = GossipStats::default();
     // The searches of the minds cleared off the structure, and what they
     // found of others' word.
-    let (mut searches, mut faces) = (0, 0);
+    let mut fields = SearchWork::default();
     let mut suspicion = Suspicion::default();
     while !auth.is_complete() {
         if let Some(why) = auth.stop_reason(p.max_steps, p.stall_steps) {
@@ -173,8 +173,7 @@ pub fn simulate(
         }
         if kept.contains(&false) {
             for (m, _) in minds.iter().zip(&kept).filter(|(_, k)| !**k) {
-                searches += m.search_work().0;
-                faces += m.search_work().1;
+                fields.add(m.search_work());
                 suspicion.add(m);
             }
             let mut k = 0;
@@ -187,8 +186,10 @@ pub fn simulate(
         each(&rec);
         records.push(rec);
     }
-    gossip.searches = searches + minds.iter().map(|m| m.search_work().0).sum::<u64>();
-    gossip.faces = faces + minds.iter().map(|m| m.search_work().1).sum::<u64>();
+    for m in &minds {
+        fields.add(m.search_work());
+    }
+    gossip.fields = fields;
     for m in &minds {
         suspicion.add(m);
     }

@@ -39,6 +39,11 @@ pub struct BenchSimulate {
     /// What the robots may know (see `trellis simulate --information`).
     #[arg(long, value_name = "MODE", default_value_t = trellis_core::Information::Gossip)]
     pub information: trellis_core::Information,
+    /// The robots' own fields repaired from their last ones where they can
+    /// be, not searched afresh (the same runs; see the robot agent's
+    /// `own_field`).
+    #[arg(long)]
+    pub repair_fields: bool,
 }
 
 /// `trellis bench run`.
@@ -328,28 +333,32 @@ fn bench_simulate(a: &BenchSimulate) -> anyhow::Result<ExitCode> {
         (trellis_core::Scenario::load(std::path::Path::new(SLAB))?, a.slab_steps),
         (translation("box-100x100x10-2000robots", [100, 100, 10], 10, 2000)?, a.large_steps),
     ];
-    println!("information: {}", a.information);
+    println!("information: {}; own fields {}", a.information, if a.repair_fields { "repaired" } else { "searched" });
     println!(
         "| scenario | voxels | robots | compile ms | steps | complete | steps/s | robot decisions/s | robot actions/s \
-         | digests per robot-step | bytes per robot-step | largest digest (bytes) | searches per robot-step \
-         | faces per search |"
+         | digests per robot-step | bytes per robot-step | largest digest (bytes) | fields per robot-step \
+         | repaired | faces per field |"
     );
-    println!("|---|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!("|---|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for (s, steps) in cases {
         let t0 = Instant::now();
         let map = trellis_compiler::compile(&s, trellis_compiler::Ordering::Auto);
         let compile_ms = t0.elapsed().as_secs_f64() * 1e3;
-        let p =
-            trellis_lattice_server::SimParams { max_steps: steps, information: a.information, ..Default::default() };
+        let p = trellis_lattice_server::SimParams {
+            max_steps: steps,
+            information: a.information,
+            repair_fields: a.repair_fields,
+            ..Default::default()
+        };
         let mut actions = 0u64;
         let t1 = Instant::now();
         let out = trellis_simulator::simulate(&s, &map, &p, &mut |rec| actions += rec.actions.len() as u64);
         let secs = t1.elapsed().as_secs_f64().max(1e-9);
         let done = out.records.len() as f64;
-        let g = out.gossip;
+        let (g, w) = (out.gossip, out.gossip.fields);
         let per = |x: u64| x as f64 / g.robot_steps.max(1) as f64;
         println!(
-            "| {} | {} | {} | {:.0} | {} | {} | {:.1} | {:.0} | {:.0} | {:.3} | {:.1} | {} | {:.3} | {:.0} |",
+            "| {} | {} | {} | {:.0} | {} | {} | {:.1} | {:.0} | {:.0} | {:.3} | {:.1} | {} | {:.3} | {:.0}% | {:.0} |",
             s.name,
             s.initial.len(),
             s.robots.len(),
@@ -362,8 +371,9 @@ fn bench_simulate(a: &BenchSimulate) -> anyhow::Result<ExitCode> {
             per(g.digests),
             per(g.bytes),
             g.max_bytes,
-            per(g.searches),
-            g.faces as f64 / g.searches.max(1) as f64,
+            per(w.searches),
+            100.0 * w.repaired as f64 / w.searches.max(1) as f64,
+            w.faces as f64 / w.searches.max(1) as f64,
         );
     }
     Ok(ExitCode::SUCCESS)
