@@ -323,17 +323,7 @@ mod tests {
     #[test]
     fn an_indexed_step_is_the_move_whose_landing_body_is_in_bounds() {
         let b = Bounds::new(Cell::new(-2, -1, -2), Cell::new(2, 2, 1));
-        let mut l = Lattice::new(b);
-        // A fixed pseudo-random fill, about half the cells.
-        let mut x = 0x2545_f491_u32;
-        for c in b.cells() {
-            x ^= x << 13;
-            x ^= x >> 17;
-            x ^= x << 5;
-            if x & 1 == 1 {
-                l.insert(c);
-            }
-        }
+        let l = half_filled(b, 0x2545_f491);
         let mut steps = 0;
         for c in b.cells() {
             for n in crate::cell::Dir::ALL {
@@ -382,10 +372,10 @@ mod tests {
         assert!(g.moves(&l, edge).all(|m| m.dir != Dir::NegX));
     }
 
-    /// A fixed pseudo-random fill of about half the cells of `b`.
-    fn half_filled(b: Bounds) -> Lattice {
+    /// A pseudo-random fill of about half the cells of `b`, fixed by `seed`.
+    fn half_filled(b: Bounds, seed: u32) -> Lattice {
         let mut l = Lattice::new(b);
-        let mut x = 0x9e37_79b9_u32;
+        let mut x = seed;
         for c in b.cells() {
             x ^= x << 13;
             x ^= x >> 17;
@@ -400,7 +390,7 @@ mod tests {
     #[test]
     fn departures_are_the_inverse_of_landings() {
         let b = Bounds::new(Cell::new(-2, -2, -2), Cell::new(2, 2, 2));
-        let l = half_filled(b);
+        let l = half_filled(b, 0x9e37_79b9);
         let mut moves = 0;
         for c in b.cells() {
             for n in Dir::ALL {
@@ -424,7 +414,7 @@ mod tests {
     #[test]
     fn a_cell_changes_the_moves_and_validity_of_its_readers_alone() {
         let b = Bounds::new(Cell::new(-3, -3, -3), Cell::new(3, 3, 3));
-        let l = half_filled(b);
+        let l = half_filled(b, 0x9e37_79b9);
         let inner = Bounds::new(Cell::new(-2, -2, -2), Cell::new(2, 2, 2));
         let look = |l: &Lattice, p: Pose| {
             let moves: Vec<(Pose, MoveKind)> = p.normal.tangents().into_iter().map(|d| p.moved(d, l)).collect();

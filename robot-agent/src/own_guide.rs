@@ -8,9 +8,10 @@
 //! order within [`SOURCE_REACH`] of the robot. It stops once the poses the
 //! policy weighs this step are settled and [`MARGIN`] moves past them, or
 //! after [`BUDGET`] faces ([`crate::own_field`] makes it: searched, or
-//! repaired from the last one to the same result). A field is kept until the belief changes within
-//! the part of the lattice it covered, or the robot walks past what it
-//! settled; so a robot away from the work that changes recomputes nothing.
+//! repaired from the last one to the same result). A field is kept until
+//! the belief changes within the part of the lattice it covered, or the
+//! robot walks past what it settled; so a robot away from the work that
+//! changes recomputes nothing.
 //! Where a field has no value and the belief still has such work somewhere,
 //! the robot aims at it: [`AIM_BASE`], plus twice the map's static field
 //! toward work of that kind, plus the L1 distance to the nearest such work.
@@ -27,7 +28,7 @@ use crate::belief::Belief;
 use crate::foothold::Scene;
 use crate::own_field::{self, note_changes, Ask, Field, Kept};
 #[cfg(doc)]
-use crate::own_field::{AIM_BASE, BUDGET, MARGIN};
+use crate::own_field::{AIM_BASE, BUDGET, KEPT, MARGIN};
 use crate::worklist::WorkList;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
