@@ -17,7 +17,6 @@
 //! directed (a concave corner is climbed one way), so a repair needs each
 //! node's predecessors, which the [`Graph`] gives.
 
-use rustc_hash::{FxHashMap, FxHashSet};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
@@ -64,63 +63,118 @@ impl<N> Ord for Queued<N> {
     }
 }
 
-/// The field: every node within `radius` of the sources with its distance.
-#[derive(Clone, Debug)]
+/// The farthest distance a field holds: the low half of a dense word
+/// keeps its top bit for a node raised by a repair.
+pub const MAX_RADIUS: u16 = 0x7ffe;
+
+/// The low half of a word of a node raised (no longer held).
+const RAISED: u32 = 0x8000;
+
+/// The dense scratch a field is opened on ([`IncrementalBfs::open`]): one
+/// word per index, the stamp of the field opened last in the high half
+/// and the distance (or [`RAISED`]) in the low, as `crate::bfs::Bfs`
+/// keeps its own; a word of an older stamp is not held. One per thread,
+/// kept between fields, rather than one per field: a dense array per
+/// field is bytes per node of the whole graph, and a hash map costs as
+/// much per node as the search the repair saves.
+#[derive(Clone, Debug, Default)]
+pub struct Scratch {
+    words: Vec<u32>,
+    stamp: u32,
+}
+
+impl Scratch {
+    /// An empty scratch.
+    pub fn new() -> Self {
+        Scratch::default()
+    }
+
+    /// A new stamp over `size` indices: every word is not held.
+    fn begin(&mut self, size: usize) {
+        if self.words.len() != size {
+            self.words.clear();
+            self.words.resize(size, 0);
+            self.stamp = 0;
+        }
+        // Stamps are 16 bits: when they wrap, every word is cleared once.
+        self.stamp = (self.stamp + 1) & 0xffff;
+        if self.stamp == 0 {
+            self.words.fill(0);
+            self.stamp = 1;
+        }
+    }
+
+    #[inline]
+    fn get(&self, i: usize) -> Option<u16> {
+        let w = self.words[i];
+        (w >> 16 == self.stamp && w & RAISED == 0).then_some(w as u16)
+    }
+
+    #[inline]
+    fn set(&mut self, i: usize, d: u16) {
+        self.words[i] = self.stamp << 16 | u32::from(d);
+    }
+
+    #[inline]
+    fn raise(&mut self, i: usize) {
+        self.words[i] = self.stamp << 16 | RAISED;
+    }
+
+    #[inline]
+    fn raised(&self, i: usize) -> bool {
+        self.words[i] == self.stamp << 16 | RAISED
+    }
+}
+
+/// The field: every node within `radius` of the sources with its
+/// distance, as a list; opened on a [`Scratch`] to be read, grown or
+/// repaired.
+#[derive(Clone, Debug, Default)]
 pub struct IncrementalBfs<N> {
-    /// By index: the node and its distance, for every node at most
-    /// `radius` from the sources, and no other.
-    dist: FxHashMap<usize, (N, u16)>,
+    /// Every node at most `radius` from the sources with its distance,
+    /// each once, and no other.
+    nodes: Vec<(N, u16)>,
     radius: u16,
     /// Whether no node lies beyond `radius`: every node reachable is held.
     complete: bool,
-    /// The nodes at `radius`, while known (a repair forgets them).
-    frontier: Option<Vec<N>>,
-    /// The sources' indices, sorted.
-    sources: Vec<usize>,
+    /// The sources, by index, sorted.
+    sources: Vec<(usize, N)>,
+}
+
+/// A field opened on a scratch: the scratch holds its distances by index,
+/// and its list may hold stale entries (a node raised, or lowered again)
+/// until it is [`tidied`](Open::tidy).
+pub struct Open<'a, N, G> {
+    field: &'a mut IncrementalBfs<N>,
+    dense: &'a mut Scratch,
+    g: &'a G,
+    /// Whether the list holds each node once, at its distance.
+    tidy: bool,
+}
+
+/// The sources' indices, sorted, each once.
+fn sorted_sources<N: Copy, G: Graph<Node = N>>(g: &G, sources: &[N]) -> Vec<(usize, N)> {
+    let mut s: Vec<(usize, N)> = sources.iter().map(|&n| (g.index(n), n)).collect();
+    s.sort_unstable_by_key(|e| e.0);
+    s.dedup_by_key(|e| e.0);
+    s
 }
 
 impl<N: Copy> IncrementalBfs<N> {
     /// The field of `sources` (at distance 0) in `g`, to radius 0.
     pub fn new<G: Graph<Node = N>>(g: &G, sources: &[N]) -> Self {
-        let mut f = IncrementalBfs {
-            dist: FxHashMap::default(),
-            radius: 0,
-            complete: false,
-            frontier: None,
-            sources: Vec::new(),
-        };
-        for &s in sources {
-            f.dist.insert(g.index(s), (s, 0));
-        }
-        f.sources = f.dist.keys().copied().collect();
-        f.sources.sort_unstable();
-        f
+        let sources = sorted_sources(g, sources);
+        IncrementalBfs { nodes: sources.iter().map(|s| (s.1, 0)).collect(), radius: 0, complete: false, sources }
     }
 
     /// A field adopted from a fresh search of `sources` in `g` that reached
-    /// exactly the nodes within `radius` (`reached`, with their distances),
-    /// and no other (`complete`: none is beyond).
-    pub fn adopt<G: Graph<Node = N>>(
-        g: &G,
-        sources: &[N],
-        reached: impl IntoIterator<Item = (N, u16)>,
-        radius: u16,
-        complete: bool,
-    ) -> Self {
-        let mut f = IncrementalBfs::new(g, sources);
-        let reached = reached.into_iter();
-        f.dist.clear();
-        f.dist.reserve(reached.size_hint().0);
-        f.dist.extend(reached.into_iter().map(|(n, d)| (g.index(n), (n, d))));
-        f.radius = radius;
-        f.complete = complete;
-        f
-    }
-
-    /// The distance of the node at index `i`, if it is within the radius.
-    #[inline]
-    pub fn get(&self, i: usize) -> Option<u16> {
-        self.dist.get(&i).map(|e| e.1)
+    /// exactly the nodes within `radius` (`reached`, each once, with its
+    /// distance), and no other (`complete`: none is beyond).
+    pub fn adopt<G: Graph<Node = N>>(g: &G, sources: &[N], reached: &[(N, u16)], radius: u16, complete: bool) -> Self {
+        let radius = radius.min(MAX_RADIUS);
+        let mut nodes = Vec::with_capacity(reached.len());
+        nodes.extend(reached.iter().copied().filter(|e| e.1 <= radius));
+        IncrementalBfs { nodes, radius, complete, sources: sorted_sources(g, sources) }
     }
 
     /// How far every node is held.
@@ -133,57 +187,128 @@ impl<N: Copy> IncrementalBfs<N> {
         self.complete
     }
 
-    /// How many nodes are held.
-    pub fn len(&self) -> usize {
-        self.dist.len()
-    }
-
-    /// Whether none is (no source).
-    pub fn is_empty(&self) -> bool {
-        self.dist.is_empty()
-    }
-
     /// Whether its sources are `sources` (in any order).
     pub fn has_sources<G: Graph<Node = N>>(&self, g: &G, sources: &[N]) -> bool {
-        let mut s: Vec<usize> = sources.iter().map(|&n| g.index(n)).collect();
-        s.sort_unstable();
-        s.dedup();
-        s == self.sources
+        let s = sorted_sources(g, sources);
+        s.len() == self.sources.len() && s.iter().zip(&self.sources).all(|(a, b)| a.0 == b.0)
     }
 
-    /// The nodes held, with their distances, in no order.
-    pub fn iter(&self) -> impl Iterator<Item = (N, u16)> + '_ {
-        self.dist.values().copied()
+    /// Opens the field over `g` on `dense` (which `size`, the graph's
+    /// index count, sizes): its distances are written there.
+    pub fn open<'a, G: Graph<Node = N>>(&'a mut self, dense: &'a mut Scratch, g: &'a G, size: usize) -> Open<'a, N, G> {
+        dense.begin(size);
+        for &(n, d) in &self.nodes {
+            dense.set(g.index(n), d);
+        }
+        Open { field: self, dense, g, tidy: true }
+    }
+}
+
+impl<N: Copy, G: Graph<Node = N>> Open<'_, N, G> {
+    /// The distance of the node at index `i`, if it is within the radius.
+    #[inline]
+    pub fn get(&self, i: usize) -> Option<u16> {
+        self.dense.get(i)
+    }
+
+    /// How far every node is held.
+    pub fn radius(&self) -> u16 {
+        self.field.radius
+    }
+
+    /// Whether every reachable node is held.
+    pub fn complete(&self) -> bool {
+        self.field.complete
+    }
+
+    /// The nodes held, with their distances, each once.
+    pub fn nodes(&mut self) -> &[(N, u16)] {
+        self.tidy();
+        &self.field.nodes
+    }
+
+    /// Leaves each node once in the list, at its distance: a node raised
+    /// and not lowered again is dropped, one lowered keeps its last entry.
+    fn tidy(&mut self) {
+        if self.tidy {
+            return;
+        }
+        let (g, dense) = (self.g, &mut *self.dense);
+        // The entries kept are marked by a new stamp: an entry whose word
+        // has the old one is the first of its node.
+        let old = dense.stamp;
+        let new = (old + 1) & 0xffff;
+        let new = if new == 0 { 1 } else { new };
+        self.field.nodes.retain_mut(|e| {
+            let i = g.index(e.0);
+            let w = dense.words[i];
+            if w >> 16 != old || w & RAISED != 0 {
+                return false;
+            }
+            e.1 = w as u16;
+            dense.words[i] = new << 16 | (w & 0xffff);
+            true
+        });
+        // Words of the old stamp left over are raised nodes: with the new
+        // stamp they read as not held, as they should.
+        if new == 1 {
+            // The stamp wrapped: words of stamp 1 from long ago would read
+            // as held.
+            let keep: Vec<usize> = self.field.nodes.iter().map(|e| g.index(e.0)).collect();
+            dense.words.fill(0);
+            for (k, i) in keep.into_iter().enumerate() {
+                dense.words[i] = 1 << 16 | u32::from(self.field.nodes[k].1);
+            }
+        }
+        dense.stamp = new;
+        self.tidy = true;
+    }
+
+    /// Holds node `n` (index `i`) at `d`.
+    #[inline]
+    fn hold(&mut self, i: usize, n: N, d: u16) {
+        if self.dense.get(i).is_some() || self.dense.raised(i) {
+            self.tidy = false;
+        }
+        self.dense.set(i, d);
+        self.field.nodes.push((n, d));
     }
 
     /// Grows the radius to `to` (or until every reachable node is held),
     /// one depth at a time; stops early, returning false, once more than
     /// `max_len` nodes are held (a budget: the caller then knows that many
     /// lie within the radius reached).
-    pub fn extend<G: Graph<Node = N>>(&mut self, g: &G, to: u16, max_len: usize) -> bool {
-        while self.radius < to && !self.complete {
-            if self.dist.len() > max_len {
+    pub fn extend(&mut self, to: u16, max_len: usize) -> bool {
+        let to = to.min(MAX_RADIUS);
+        self.tidy();
+        let g = self.g;
+        // Where the nodes at the radius may be: anywhere at first (a
+        // repair leaves the list in no order), then the last depth added.
+        let mut from = 0;
+        while self.field.radius < to && !self.field.complete {
+            if self.field.nodes.len() > max_len {
                 return false;
             }
-            let r = self.radius;
-            let frontier = match self.frontier.take() {
-                Some(f) => f,
-                None => self.dist.values().filter(|e| e.1 == r).map(|e| e.0).collect(),
-            };
-            let mut next = Vec::new();
-            for n in frontier {
+            let r = self.field.radius;
+            let first_new = self.field.nodes.len();
+            for k in from..first_new {
+                let (n, d) = self.field.nodes[k];
+                if d != r {
+                    continue;
+                }
                 g.successors(n, |y| {
-                    if let std::collections::hash_map::Entry::Vacant(v) = self.dist.entry(g.index(y)) {
-                        v.insert((y, r + 1));
-                        next.push(y);
+                    let j = g.index(y);
+                    if self.dense.get(j).is_none() {
+                        self.dense.set(j, r + 1);
+                        self.field.nodes.push((y, r + 1));
                     }
                 });
             }
-            if next.is_empty() {
-                self.complete = true;
+            from = first_new;
+            if self.field.nodes.len() == first_new {
+                self.field.complete = true;
             } else {
-                self.radius = r + 1;
-                self.frontier = Some(next);
+                self.field.radius = r + 1;
             }
         }
         true
@@ -191,55 +316,54 @@ impl<N: Copy> IncrementalBfs<N> {
 
     /// Forgets the nodes beyond `radius`, if it held any farther.
     pub fn trim(&mut self, radius: u16) {
-        if radius < self.radius {
-            self.dist.retain(|_, e| e.1 <= radius);
-            self.radius = radius;
-            self.complete = false;
-            self.frontier = None;
+        if radius < self.field.radius {
+            self.tidy();
+            let (g, dense) = (self.g, &mut *self.dense);
+            self.field.nodes.retain(|e| {
+                let keep = e.1 <= radius;
+                if !keep {
+                    dense.words[g.index(e.0)] = 0;
+                }
+                keep
+            });
+            self.field.radius = radius;
+            self.field.complete = false;
         }
     }
 
-    /// Repairs the field for `sources` (replacing the last ones) after `g`
-    /// changed: `changed` holds every node whose successors changed and
-    /// every node that was or is one of theirs (nodes not held may be
+    /// Repairs the field for `sources` (replacing the last ones) after the
+    /// graph changed: `changed` holds every node whose successors changed
+    /// and every node that was or is one of theirs (nodes not held may be
     /// among them, and are passed over). Afterwards it holds what a fresh
-    /// search of the new sources over `g` finds within the same radius.
-    pub fn repair<G: Graph<Node = N>>(&mut self, g: &G, sources: &[N], changed: impl IntoIterator<Item = N>) {
-        let mut new_sources: Vec<(usize, N)> = sources.iter().map(|&s| (g.index(s), s)).collect();
-        new_sources.sort_unstable_by_key(|s| s.0);
-        new_sources.dedup_by_key(|s| s.0);
-        let is_source = |i: usize| new_sources.binary_search_by_key(&i, |s| s.0).is_ok();
-        let changed: Vec<N> = changed.into_iter().filter(|&n| self.dist.contains_key(&g.index(n))).collect();
-        let same_sources =
-            self.sources.len() == new_sources.len() && self.sources.iter().zip(&new_sources).all(|(a, b)| *a == b.0);
-        if changed.is_empty() && same_sources {
+    /// search of the new sources over the graph finds within the same
+    /// radius.
+    pub fn repair(&mut self, sources: &[N], changed: impl IntoIterator<Item = N>) {
+        let g = self.g;
+        let new_sources = sorted_sources(g, sources);
+        let changed: Vec<N> = changed.into_iter().filter(|&n| self.get(g.index(n)).is_some()).collect();
+        let same = new_sources.len() == self.field.sources.len()
+            && new_sources.iter().zip(&self.field.sources).all(|(a, b)| a.0 == b.0);
+        if changed.is_empty() && same {
             return;
         }
-        let affected = self.raise(g, &is_source, &changed);
-        self.lower(g, &new_sources, &affected, &changed);
-        self.sources = new_sources.iter().map(|s| s.0).collect();
-        self.complete = false;
-        self.frontier = None;
+        let is_source = |i: usize| new_sources.binary_search_by_key(&i, |s| s.0).is_ok();
+        let old_sources = std::mem::take(&mut self.field.sources);
+        let raised = self.raise(&is_source, &old_sources, &changed);
+        self.lower(&new_sources, &raised, &changed);
+        self.field.sources = new_sources;
+        self.field.complete = false;
     }
 
     /// Whether `v` (index `i`, held at `d`) keeps distance `d`: a source at
-    /// 0, or one move from a node held at `d - 1` and not `raised`.
-    fn supported<G: Graph<Node = N>>(
-        &self,
-        g: &G,
-        v: N,
-        i: usize,
-        d: u16,
-        is_source: &impl Fn(usize) -> bool,
-        raised: &FxHashSet<usize>,
-    ) -> bool {
+    /// 0, or one move from a node held at `d - 1` (a raised one is not).
+    fn supported(&self, v: N, i: usize, d: u16, is_source: &impl Fn(usize) -> bool) -> bool {
         if d == 0 {
             return is_source(i);
         }
+        let g = self.g;
         let mut found = false;
         g.predecessors(v, |u| {
-            let j = g.index(u);
-            if !found && self.get(j) == Some(d - 1) && !raised.contains(&j) {
+            if !found && self.dense.get(g.index(u)) == Some(d - 1) {
                 g.successors(u, |y| found |= g.index(y) == i);
             }
         });
@@ -248,44 +372,50 @@ impl<N: Copy> IncrementalBfs<N> {
 
     /// The raise: the held nodes whose distance lost its support, taken in
     /// order of their old distance (a node's support is decided before
-    /// any node it supports).
-    fn raise<G: Graph<Node = N>>(&self, g: &G, is_source: &impl Fn(usize) -> bool, changed: &[N]) -> FxHashSet<usize> {
+    /// any node it supports), marked raised; returns them.
+    fn raise(&mut self, is_source: &impl Fn(usize) -> bool, old_sources: &[(usize, N)], changed: &[N]) -> Vec<N> {
+        let g = self.g;
         let mut heap: BinaryHeap<Reverse<Queued<N>>> = BinaryHeap::new();
-        let push = |heap: &mut BinaryHeap<Reverse<Queued<N>>>, i: usize| {
-            if let Some(&(n, d)) = self.dist.get(&i) {
+        let dense = &*self.dense;
+        let push = |heap: &mut BinaryHeap<Reverse<Queued<N>>>, n: N| {
+            let i = g.index(n);
+            if let Some(d) = dense.get(i) {
                 heap.push(Reverse(Queued { d, i, n }));
             }
         };
-        for &i in self.sources.iter().filter(|&&i| !is_source(i)) {
-            push(&mut heap, i);
+        for &(_, s) in old_sources.iter().filter(|s| !is_source(s.0)) {
+            push(&mut heap, s);
         }
         for &x in changed {
-            push(&mut heap, g.index(x));
+            push(&mut heap, x);
         }
-        let mut raised = FxHashSet::default();
+        let mut raised = Vec::new();
         while let Some(Reverse(Queued { d, i, n })) = heap.pop() {
-            if raised.contains(&i) || self.supported(g, n, i, d, is_source, &raised) {
+            if self.dense.get(i) != Some(d) || self.supported(n, i, d, is_source) {
                 continue;
             }
-            raised.insert(i);
+            self.dense.raise(i);
+            self.tidy = false;
+            raised.push(n);
             // The nodes it led to one farther may have lost their support:
             // its moves now (those a changed node had before the change
             // are among the changed nodes, queued above).
+            let dense = &*self.dense;
             g.successors(n, |y| {
                 let j = g.index(y);
-                if self.get(j) == Some(d + 1) {
-                    push(&mut heap, j);
+                if dense.get(j) == Some(d + 1) {
+                    heap.push(Reverse(Queued { d: d + 1, i: j, n: y }));
                 }
             });
         }
         raised
     }
 
-    /// The lowering: the raised nodes are forgotten, then distances spread
-    /// in order from the sources, from the raised nodes' held predecessors
-    /// and along the changed nodes' moves, to the radius.
-    fn lower<G: Graph<Node = N>>(&mut self, g: &G, sources: &[(usize, N)], raised: &FxHashSet<usize>, changed: &[N]) {
-        let raised: Vec<N> = raised.iter().filter_map(|i| self.dist.remove(i)).map(|e| e.0).collect();
+    /// The lowering: distances spread in order from the sources, from the
+    /// raised nodes' held predecessors and along the changed nodes' moves,
+    /// to the radius.
+    fn lower(&mut self, sources: &[(usize, N)], raised: &[N], changed: &[N]) {
+        let g = self.g;
         let mut heap: BinaryHeap<Reverse<Queued<N>>> = BinaryHeap::new();
         let push = |heap: &mut BinaryHeap<Reverse<Queued<N>>>, d: u16, n: N| {
             heap.push(Reverse(Queued { d, i: g.index(n), n }));
@@ -293,11 +423,11 @@ impl<N: Copy> IncrementalBfs<N> {
         for &(_, s) in sources {
             push(&mut heap, 0, s);
         }
-        for &v in &raised {
+        for &v in raised {
             let i = g.index(v);
             let mut best = None::<u16>;
             g.predecessors(v, |u| {
-                if let Some(du) = self.get(g.index(u)) {
+                if let Some(du) = self.dense.get(g.index(u)) {
                     if best.is_none_or(|b| du + 1 < b) {
                         let mut leads = false;
                         g.successors(u, |y| leads |= g.index(y) == i);
@@ -311,21 +441,21 @@ impl<N: Copy> IncrementalBfs<N> {
                 push(&mut heap, b, v);
             }
         }
-        // A changed node raised is forgotten here, and spreads along its
-        // moves once the lowering sets it again.
+        // A changed node raised is not held here, and spreads along its
+        // moves once the lowering holds it again.
         for &x in changed {
-            if let Some(dx) = self.get(g.index(x)) {
+            if let Some(dx) = self.dense.get(g.index(x)) {
                 g.successors(x, |y| push(&mut heap, dx + 1, y));
             }
         }
         while let Some(Reverse(Queued { d, i, n })) = heap.pop() {
-            if d > self.radius {
+            if d > self.field.radius {
                 break;
             }
-            if self.get(i).is_some_and(|held| held <= d) {
+            if self.dense.get(i).is_some_and(|held| held <= d) {
                 continue;
             }
-            self.dist.insert(i, (n, d));
+            self.hold(i, n, d);
             g.successors(n, |y| push(&mut heap, d + 1, y));
         }
     }
@@ -360,7 +490,12 @@ mod tests {
 
     /// Holds `f` equal to the fresh search within its radius, and holding
     /// nothing beyond (and, complete, everything reachable).
-    fn assert_fresh(f: &IncrementalBfs<IndexedPose>, g: &FaceMoves<'_>, sources: &[IndexedPose], what: &str) {
+    fn assert_fresh(
+        f: &mut Open<'_, IndexedPose, FaceMoves<'_>>,
+        g: &FaceMoves<'_>,
+        sources: &[IndexedPose],
+        what: &str,
+    ) {
         let want = fresh(g, sources);
         for (i, &d) in want.iter().enumerate() {
             let expect = (d != UNSEEN && d <= f.radius()).then_some(d);
@@ -369,7 +504,10 @@ mod tests {
         if f.complete() {
             assert!(want.iter().all(|&d| d == UNSEEN || d <= f.radius()), "{what}: complete yet a node lies beyond");
         }
-        assert_eq!(f.len(), want.iter().filter(|&&d| d != UNSEEN && d <= f.radius()).count());
+        let r = f.radius();
+        let listed = f.nodes();
+        assert_eq!(listed.len(), want.iter().filter(|&&d| d != UNSEEN && d <= r).count(), "{what}: each once");
+        assert!(listed.iter().all(|&(n, d)| want[n.index()] == d), "{what}: the list's distances");
     }
 
     fn random_sources(g: &FaceMoves<'_>, rng: &mut ChaCha8Rng, k: usize) -> Vec<IndexedPose> {
@@ -394,6 +532,7 @@ mod tests {
     fn a_repaired_field_is_the_fresh_search_on_random_edit_sequences() {
         let b = Bounds::new(Cell::new(0, 0, 0), Cell::new(6, 5, 3));
         let mut repairs = 0;
+        let mut dense = Scratch::new();
         for seed in 0..40u64 {
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
             let mut l = Lattice::new(b);
@@ -407,8 +546,9 @@ mod tests {
             let mut sources = random_sources(&FaceMoves { l: &l, plane, blocked: &blocked }, &mut rng, 3);
             let g = FaceMoves { l: &l, plane, blocked: &blocked };
             let mut f = IncrementalBfs::new(&g, &sources);
-            f.extend(&g, rng.gen_range(2..12), usize::MAX);
-            assert_fresh(&f, &g, &sources, &format!("seed {seed}, first"));
+            let mut o = f.open(&mut dense, &g, l.pose_capacity());
+            o.extend(rng.gen_range(2..12), usize::MAX);
+            assert_fresh(&mut o, &g, &sources, &format!("seed {seed}, first"));
             for edit in 0..25 {
                 let mut changed = Vec::new();
                 for _ in 0..rng.gen_range(0..4) {
@@ -427,19 +567,51 @@ mod tests {
                     sources.extend(random_sources(&g, &mut rng, k));
                 }
                 let faces = changed.iter().flat_map(|&c| Pose::readers(c)).filter_map(|p| l.indexed(p));
-                f.repair(&g, &sources, faces);
+                // Opened afresh each time, as a robot's field is: another
+                // robot's field may have used the scratch in between.
+                let mut o = f.open(&mut dense, &g, l.pose_capacity());
+                o.repair(&sources, faces);
                 repairs += 1;
                 let what = format!("seed {seed}, edit {edit}, cells {changed:?}");
-                assert_fresh(&f, &g, &sources, &what);
                 match rng.gen_range(0..3) {
-                    0 => f.trim(rng.gen_range(0..8)),
-                    1 => drop(f.extend(&g, f.radius() + rng.gen_range(1..6), usize::MAX)),
+                    0 => o.trim(rng.gen_range(0..8)),
+                    1 => {
+                        let to = o.radius() + rng.gen_range(1..6);
+                        o.extend(to, usize::MAX);
+                    }
                     _ => {}
                 }
-                assert_fresh(&f, &g, &sources, &format!("{what}, resized"));
+                assert_fresh(&mut o, &g, &sources, &format!("{what}, resized"));
+                if rng.gen_bool(0.2) {
+                    // Another field on the same scratch.
+                    let mut other = IncrementalBfs::new(&g, &sources[..sources.len().min(1)]);
+                    other.open(&mut dense, &g, l.pose_capacity()).extend(3, usize::MAX);
+                }
             }
         }
         assert!(repairs >= 1000);
+    }
+
+    #[test]
+    fn a_field_reopened_past_the_stamps_wrap_holds_what_it_held() {
+        let b = Bounds::new(Cell::new(0, 0, 0), Cell::new(4, 3, 1));
+        let l = Lattice::from_cells(b, b.cells().filter(|c| c.z == 0)).expect("in bounds");
+        let g = FaceMoves { l: &l, plane: None, blocked: &[] };
+        let s = l.indexed(Pose::new(Cell::new(0, 0, 0), Dir::PosZ)).expect("in bounds");
+        let t = l.indexed(Pose::new(Cell::new(4, 3, 0), Dir::PosZ)).expect("in bounds");
+        let mut f = IncrementalBfs::new(&g, &[s]);
+        let mut dense = Scratch::new();
+        f.open(&mut dense, &g, l.pose_capacity()).extend(4, usize::MAX);
+        for k in 0..70_000 {
+            // Sources moved back and forth: a repair and a tidy each time.
+            let now = if k % 2 == 0 { t } else { s };
+            let mut o = f.open(&mut dense, &g, l.pose_capacity());
+            o.repair(&[now], std::iter::empty());
+            o.nodes();
+            if k % 9_999 == 0 || k >= 69_998 {
+                assert_fresh(&mut o, &g, &[now], &format!("open {k}"));
+            }
+        }
     }
 
     #[test]
@@ -449,10 +621,12 @@ mod tests {
         let g = FaceMoves { l: &l, plane: Some(crate::Plane::Xz), blocked: &[] };
         let s = l.indexed(Pose::new(Cell::new(0, 0, 0), Dir::PosZ)).expect("in bounds");
         let mut f = IncrementalBfs::new(&g, &[s]);
-        assert!(!f.extend(&g, 100, 3));
-        assert!(f.len() > 3 && f.radius() < 100 && !f.complete());
-        assert!(f.extend(&g, 100, usize::MAX));
-        assert!(f.complete() && f.radius() < 100);
-        assert_fresh(&f, &g, &[s], "a bar");
+        let mut dense = Scratch::new();
+        let mut o = f.open(&mut dense, &g, l.pose_capacity());
+        assert!(!o.extend(100, 3));
+        assert!(o.nodes().len() > 3 && o.radius() < 100 && !o.complete());
+        assert!(o.extend(100, usize::MAX));
+        assert!(o.complete() && o.radius() < 100);
+        assert_fresh(&mut o, &g, &[s], "a bar");
     }
 }

@@ -13,12 +13,14 @@
 //! face is at `H` (the one it stops at is the last). All of that is a
 //! function of the distances alone, which the kept field holds to its
 //! radius. Where the budget cuts, what a search settled depends on the
-//! order of its queue: that field is searched afresh.
+//! order of its queue: that field is searched afresh; so is one whose
+//! sources changed, where a repair's raise spreads over most of the field
+//! and costs more than the search.
 
 use rustc_hash::FxHashMap;
 use trellis_compiler::fields::FAR;
 use trellis_core::bfs::{Bfs, Pushed, Visit};
-use trellis_core::incremental::IncrementalBfs;
+use trellis_core::incremental::{IncrementalBfs, Open, Scratch};
 use trellis_core::moves::{step_clear, FaceMoves, IndexedPose};
 use trellis_core::{Bounds, Cell, Pose};
 
@@ -98,6 +100,9 @@ pub struct Kept {
     field: IncrementalBfs<IndexedPose>,
     blocked: Vec<Cell>,
     changes: Vec<Cell>,
+    /// The feet's extent of the faces it holds (`None`: it holds none): a
+    /// cell changed more than one out of it is read by none of them.
+    extent: Option<Bounds>,
 }
 
 /// Notes that the belief's cells `changed`: a kept field that has seen too
@@ -130,21 +135,35 @@ pub fn make(g: &FaceMoves<'_>, sources: &[Pose], ask: &Ask<'_>, kept: &mut Optio
         .map(|&p| g.l.indexed(p).expect("a startable face is in bounds"))
         .collect();
     if let Some(k) = kept.as_mut().filter(|k| k.blocked == g.blocked && k.field.has_sources(g, &starts)) {
-        let changed = k.changes.drain(..).flat_map(Pose::readers).filter_map(|p| g.l.indexed(p));
-        k.field.repair(g, &starts, changed);
-        if let Some(f) = read_off(&mut k.field, g, ask) {
+        let made = REPAIRS.with(|cell| {
+            let dense = &mut *cell.borrow_mut();
+            let mut open = k.field.open(dense, g, g.l.pose_capacity());
+            let near = k.extent.map(|b| b.grown(1));
+            let changed = k
+                .changes
+                .drain(..)
+                .filter(|&c| near.is_some_and(|b| b.contains(c)))
+                .flat_map(Pose::readers)
+                .filter_map(|p| g.l.indexed(p));
+            open.repair(&starts, changed);
+            let made = read_off(&mut open, g, ask);
+            k.extent = Bounds::around(open.nodes().iter().map(|e| e.0.pose.foot));
+            made
+        });
+        if let Some(f) = made {
             return Field { repaired: true, ..f };
         }
     }
     let (f, adopted) = search(g, &starts, ask, repair);
-    *kept = adopted.map(|field| Kept { field, blocked: g.blocked.to_vec(), changes: Vec::new() });
+    let extent = f.covered;
+    *kept = adopted.map(|field| Kept { field, blocked: g.blocked.to_vec(), changes: Vec::new(), extent });
     f
 }
 
 /// The field a search from `k`'s sources would make for `ask`, read off
 /// its distances (grown as far as it needs), or `None` where the budget
 /// would cut that search.
-fn read_off(k: &mut IncrementalBfs<IndexedPose>, g: &FaceMoves<'_>, ask: &Ask<'_>) -> Option<Field> {
+fn read_off(k: &mut Open<'_, IndexedPose, FaceMoves<'_>>, g: &FaceMoves<'_>, ask: &Ask<'_>) -> Option<Field> {
     let queries: Option<Vec<usize>> = ask.queries.iter().map(|&q| g.l.pose_index(q).filter(|_| g.clear(q))).collect();
     // The depth the search would stop at: `None` runs it to its end.
     let horizon = loop {
@@ -155,19 +174,20 @@ fn read_off(k: &mut IncrementalBfs<IndexedPose>, g: &FaceMoves<'_>, ask: &Ask<'_
         if k.complete() {
             break None;
         }
-        if !k.extend(g, k.radius() + 1, BUDGET) {
+        let next = k.radius() + 1;
+        if !k.extend(next, BUDGET) {
             return None;
         }
     };
     if let Some(h) = horizon {
-        if !k.extend(g, h, BUDGET) {
+        if !k.extend(h, BUDGET) {
             return None;
         }
     }
     let within = |d: u16| horizon.is_none_or(|h| d <= h);
     let mut s = Settling::new(ask.body);
     let (mut nearer, mut at) = (0usize, 0usize);
-    for (n, d) in k.iter().filter(|e| within(e.1)) {
+    for &(n, d) in k.nodes().iter().filter(|e| within(e.1)) {
         s.settled(Pushed::New, n.pose, d);
         if horizon.is_some_and(|h| d == h) {
             at += 1;
@@ -185,6 +205,11 @@ fn read_off(k: &mut IncrementalBfs<IndexedPose>, g: &FaceMoves<'_>, ask: &Ask<'_
 }
 
 thread_local! {
+    /// The repairs' scratch, dense over the faces of the map's bounds, one
+    /// per thread as the search's (a robot's kept field is a list, opened
+    /// here to be repaired).
+    static REPAIRS: std::cell::RefCell<Scratch> = std::cell::RefCell::new(Scratch::new());
+
     /// The search's scratch, dense over the faces of the map's bounds, one
     /// per thread rather than per robot: a dense field per robot is bytes
     /// per face of the bounds (megabytes each on a large structure), and a
@@ -302,7 +327,7 @@ fn search(
             let stopped = stop_after.get();
             let complete = ended.exhausted && deepest < stopped;
             let radius = if complete { deepest } else { stopped };
-            IncrementalBfs::adopt(g, starts, reached.iter().copied(), radius, complete)
+            IncrementalBfs::adopt(g, starts, reached, radius, complete)
         });
         (field, kept)
     })
