@@ -8,6 +8,7 @@ use crate::own_guide::{OwnGuide, SearchWork};
 use crate::worklist::WorkList;
 use crate::{policy, robot_rng, Memory, Proposal};
 use rand_chacha::ChaCha8Rng;
+use std::time::Instant;
 use trellis_compiler::GradientMap;
 use trellis_core::{Action, Robot, RobotId};
 use trellis_wire::gossip::Digest;
@@ -17,6 +18,27 @@ use trellis_wire::view::{Guidance, ViewMsg};
 /// messages, someone is in range, and the robot has not failed.
 pub fn speaks(msg: &ViewMsg) -> bool {
     msg.comm_radius > 0 && !msg.hears.is_empty() && !msg.view.me.failed
+}
+
+/// The time a mind spent on its stages of round 1, for profiles (a
+/// measurement, never an input to a decision).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct MindTimes {
+    /// Taking in digests and the view (`Belief::absorb`, `sense`, `tick`).
+    pub belief: std::time::Duration,
+    /// The own guide's fields.
+    pub guide: std::time::Duration,
+    /// The proposal, and the digest to send.
+    pub policy: std::time::Duration,
+}
+
+impl MindTimes {
+    /// Adds `o`'s times.
+    pub fn add(&mut self, o: MindTimes) {
+        self.belief += o.belief;
+        self.guide += o.guide;
+        self.policy += o.policy;
+    }
 }
 
 /// One robot's state across steps.
@@ -29,6 +51,7 @@ pub struct Mind {
     /// The digests heard in the last step, with their senders, taken in at
     /// the next.
     heard: Vec<(RobotId, Digest)>,
+    times: MindTimes,
 }
 
 impl Mind {
@@ -40,6 +63,7 @@ impl Mind {
             belief: Belief::new(id, map, work),
             guide: OwnGuide::default(),
             heard: Vec::new(),
+            times: MindTimes::default(),
         }
     }
 
@@ -60,22 +84,29 @@ impl Mind {
             Some(g) => g.clone(),
             None => self.own_guidance(msg, map, work),
         };
+        let t = Instant::now();
         let digest = if speaks(msg) { self.belief.digest(work) } else { Digest::default() };
         let p = policy::propose(view, &guidance, map, &self.memory, &mut self.rng);
+        self.times.policy += t.elapsed();
         (p, digest)
     }
 
     fn own_guidance(&mut self, msg: &ViewMsg, map: &GradientMap, work: &WorkList) -> Guidance {
         let view = &msg.view;
+        let t = Instant::now();
         for (from, d) in std::mem::take(&mut self.heard) {
             self.belief.absorb(&d, from, work, view.t);
         }
         self.belief.sense(view, work);
         self.belief.tick(work, view.t);
+        let sensed = Instant::now();
+        self.times.belief += sensed - t;
         if view.me.failed {
             return Guidance { front: self.belief.front(work), guide: Vec::new() };
         }
-        self.guide.guidance(&mut self.belief, view, map, work)
+        let g = self.guide.guidance(&mut self.belief, view, map, work);
+        self.times.guide += sensed.elapsed();
+        g
     }
 
     /// Round 1, heard: the digest of robot `from`, kept for the next step
@@ -112,6 +143,11 @@ impl Mind {
     /// The belief (for tests and the benchmarks' counts).
     pub fn belief(&self) -> &Belief {
         &self.belief
+    }
+
+    /// The time this mind spent on its stages of round 1.
+    pub fn times(&self) -> MindTimes {
+        self.times
     }
 
     /// The work the own guide spent on its fields.

@@ -9,6 +9,9 @@
 
 #![warn(missing_docs)]
 
+pub mod profile;
+
+use profile::{timed, Profile};
 use trellis_compiler::GradientMap;
 use trellis_core::{Action, RobotAction, RobotId, Scenario, StepRecord, Summary};
 use trellis_lattice_server::{parallel, Authority, SimParams};
@@ -32,6 +35,8 @@ pub struct SimOutcome {
     /// Who was caught lying, by every robot of the run (those cleared off
     /// the structure as they left).
     pub suspicion: Suspicion,
+    /// Where the run's time went, by stage.
+    pub profile: Profile,
 }
 
 /// What the robots found of each other's word.
@@ -114,14 +119,15 @@ pub fn simulate(
     // found of others' word.
     let mut fields = SearchWork::default();
     let mut suspicion = Suspicion::default();
+    let mut prof = Profile::default();
     while !auth.is_complete() {
         if let Some(why) = auth.stop_reason(p.max_steps, p.stall_steps) {
             stopped = Some(why);
             break;
         }
-        let msgs = auth.views();
+        let msgs = timed(&mut prof.views, || auth.views());
         let mut said: Vec<(Proposal, Digest)> =
-            parallel::zip_map(&msgs, &mut minds, |m, mind| mind.propose(m, map, &work));
+            timed(&mut prof.propose, || parallel::zip_map(&msgs, &mut minds, |m, mind| mind.propose(m, map, &work)));
         // A liar lies whenever it speaks.
         for (m, s) in msgs.iter().zip(&mut said).filter(|(m, _)| trellis_robot_agent::mind::speaks(m)) {
             if let Some(l) = p.liars.iter().find(|l| l.robot == m.view.me.id) {
@@ -138,18 +144,20 @@ pub fn simulate(
         let intents: Vec<(RobotId, Action)> =
             ids.iter().zip(&said).filter(|(id, _)| !lost.contains(id)).map(|(&id, s)| (id, s.0.first())).collect();
         let pairs: Vec<(&ViewMsg, &Proposal)> = msgs.iter().zip(said.iter().map(|s| &s.0)).collect();
-        let finals: Vec<Action> = parallel::map(&pairs, |_, (m, pr)| {
-            let local: Vec<(RobotId, Action)> = m
-                .view
-                .robots
-                .iter()
-                // A robot not heard is taken to wait, as an agent takes it.
-                .map(|o| intents.binary_search_by_key(&o.id, |x| x.0).map_or((o.id, Action::Wait), |k| intents[k]))
-                .collect();
-            policy::resolve(&m.view, pr, &local)
+        let finals: Vec<Action> = timed(&mut prof.resolve, || {
+            parallel::map(&pairs, |_, (m, pr)| {
+                let local: Vec<(RobotId, Action)> = m
+                    .view
+                    .robots
+                    .iter()
+                    // A robot not heard is taken to wait, as an agent takes it.
+                    .map(|o| intents.binary_search_by_key(&o.id, |x| x.0).map_or((o.id, Action::Wait), |k| intents[k]))
+                    .collect();
+                policy::resolve(&m.view, pr, &local)
+            })
         });
         gossip.count(&said);
-        deliver(&msgs, &said, &ids, &lost, &mut minds, map, &work);
+        timed(&mut prof.deliver, || deliver(&msgs, &said, &ids, &lost, &mut minds, map, &work));
         let requested: Vec<RobotAction> = ids
             .iter()
             .zip(&finals)
@@ -157,7 +165,8 @@ pub fn simulate(
             .map(|(&id, &a)| RobotAction::new(id, a))
             .collect();
         let before: Vec<trellis_core::Robot> = auth.configuration().robots().to_vec();
-        let rec = auth.commit_with(&requested, &lost).0;
+        let rec = timed(&mut prof.commit, || auth.commit_with(&requested, &lost).0);
+        let observed = std::time::Instant::now();
         let t = rec.t;
         let after = auth.configuration().robots();
         let mut k_after = 0;
@@ -174,6 +183,7 @@ pub fn simulate(
         if kept.contains(&false) {
             for (m, _) in minds.iter().zip(&kept).filter(|(_, k)| !**k) {
                 fields.add(m.search_work());
+                prof.minds.add(m.times());
                 suspicion.add(m);
             }
             let mut k = 0;
@@ -183,17 +193,20 @@ pub fn simulate(
             });
             ids = after.iter().map(|r| r.id).collect();
         }
+        prof.observe += observed.elapsed();
         each(&rec);
         records.push(rec);
     }
     for m in &minds {
         fields.add(m.search_work());
+        prof.minds.add(m.times());
     }
     gossip.fields = fields;
     for m in &minds {
         suspicion.add(m);
     }
-    SimOutcome { records, summary: auth.metrics().summary(0), stopped, failed: auth.failed(), gossip, suspicion }
+    let (summary, failed) = (auth.metrics().summary(0), auth.failed());
+    SimOutcome { records, summary, stopped, failed, gossip, suspicion, profile: prof }
 }
 
 /// Round 1's digests to the robots that hear them, as an agent hears them:

@@ -44,6 +44,9 @@ pub struct BenchSimulate {
     /// `own_field`).
     #[arg(long)]
     pub repair_fields: bool,
+    /// Also where a step's time goes, by stage (a table per scenario).
+    #[arg(long)]
+    pub profile: bool,
 }
 
 /// `trellis bench run`.
@@ -340,6 +343,7 @@ fn bench_simulate(a: &BenchSimulate) -> anyhow::Result<ExitCode> {
          | repaired | faces per field |"
     );
     println!("|---|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    let mut profiles = Vec::new();
     for (s, steps) in cases {
         let t0 = Instant::now();
         let map = trellis_compiler::compile(&s, trellis_compiler::Ordering::Auto);
@@ -375,6 +379,39 @@ fn bench_simulate(a: &BenchSimulate) -> anyhow::Result<ExitCode> {
             100.0 * w.repaired as f64 / w.searches.max(1) as f64,
             w.faces as f64 / w.searches.max(1) as f64,
         );
+        profiles.push((s.name.clone(), out.records.len().max(1), out.profile));
+    }
+    if a.profile {
+        for (name, steps, p) in profiles {
+            print_profile(&name, steps, &p);
+        }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The table of `trellis bench simulate --profile` for one scenario: each
+/// stage's wall-clock time per step and its share of the steps' time, and
+/// within round 1 the robots' own time per step summed over robots (CPU
+/// time on whichever threads ran them).
+fn print_profile(name: &str, steps: usize, p: &trellis_simulator::profile::Profile) {
+    let stages = [
+        ("views", p.views),
+        ("round 1: propose", p.propose),
+        ("round 2: resolve", p.resolve),
+        ("digests delivered", p.deliver),
+        ("commit (arbitration, step)", p.commit),
+        ("observe", p.observe),
+    ];
+    let total: f64 = stages.iter().map(|s| s.1.as_secs_f64()).sum::<f64>().max(1e-9);
+    let per_step = |d: Duration| d.as_secs_f64() * 1e3 / steps as f64;
+    println!("\n{name}: where a step's time goes ({steps} steps)\n");
+    println!("| stage | ms per step | share |");
+    println!("|---|---:|---:|");
+    for (stage, d) in stages {
+        println!("| {stage} | {:.3} | {:.0}% |", per_step(d), 100.0 * d.as_secs_f64() / total);
+    }
+    let m = p.minds;
+    for (part, d) in [("beliefs", m.belief), ("own guides", m.guide), ("policy and digests", m.policy)] {
+        println!("| in round 1, robots' {part} (CPU, all robots) | {:.3} | |", per_step(d));
+    }
 }
