@@ -95,6 +95,24 @@ pub struct Frontier<'a, N> {
     next: u16,
 }
 
+/// Takes a new `stamp` for `words`, sized to `size` indices: afterwards
+/// no word holds it, so every index reads as untouched. Stamps are 16
+/// bits (the high half of a word): when they wrap, every word is cleared
+/// once. The stamped scratches' one rule of beginning (this search's, and
+/// `crate::incremental`'s).
+pub(crate) fn next_stamp(words: &mut Vec<u32>, stamp: &mut u32, size: usize) {
+    if words.len() != size {
+        words.clear();
+        words.resize(size, 0);
+        *stamp = 0;
+    }
+    *stamp = (*stamp + 1) & 0xffff;
+    if *stamp == 0 {
+        words.fill(0);
+        *stamp = 1;
+    }
+}
+
 /// The distance word `w` holds for search `stamp` ([`UNSEEN`] if it holds
 /// none: an older stamp, or a mark).
 #[inline]
@@ -148,17 +166,7 @@ impl<N: Copy> Bfs<N> {
 
     /// Begins a search over the indices `0..size`, forgetting the last.
     pub fn begin(&mut self, size: usize) {
-        if self.words.len() != size {
-            self.words.clear();
-            self.words.resize(size, 0);
-            self.stamp = 0;
-        }
-        // Stamps are 16 bits: when they wrap, every word is cleared once.
-        self.stamp = (self.stamp + 1) & 0xffff;
-        if self.stamp == 0 {
-            self.words.fill(0);
-            self.stamp = 1;
-        }
+        next_stamp(&mut self.words, &mut self.stamp, size);
         self.queue.clear();
         self.head = 0;
     }

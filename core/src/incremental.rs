@@ -91,17 +91,7 @@ impl Scratch {
 
     /// A new stamp over `size` indices: every word is not held.
     fn begin(&mut self, size: usize) {
-        if self.words.len() != size {
-            self.words.clear();
-            self.words.resize(size, 0);
-            self.stamp = 0;
-        }
-        // Stamps are 16 bits: when they wrap, every word is cleared once.
-        self.stamp = (self.stamp + 1) & 0xffff;
-        if self.stamp == 0 {
-            self.words.fill(0);
-            self.stamp = 1;
-        }
+        crate::bfs::next_stamp(&mut self.words, &mut self.stamp, size);
     }
 
     #[inline]
