@@ -72,7 +72,7 @@ const RAISED: u32 = 0x8000;
 
 /// The dense scratch a field is opened on ([`IncrementalBfs::open`]): one
 /// word per index, the stamp of the field opened last in the high half
-/// and the distance (or [`RAISED`]) in the low, as `crate::bfs::Bfs`
+/// and the distance (or a mark of a raised node) in the low, as `crate::bfs::Bfs`
 /// keeps its own; a word of an older stamp is not held. One per thread,
 /// kept between fields, rather than one per field: a dense array per
 /// field is bytes per node of the whole graph, and a hash map costs as
@@ -133,13 +133,26 @@ pub struct IncrementalBfs<N> {
 
 /// A field opened on a scratch: the scratch holds its distances by index,
 /// and its list may hold stale entries (a node raised, or lowered again)
-/// until it is [`tidied`](Open::tidy).
+/// until it is tidied (as [`Open::nodes`], `extend` and `trim` do first).
 pub struct Open<'a, N, G> {
     field: &'a mut IncrementalBfs<N>,
     dense: &'a mut Scratch,
     g: &'a G,
     /// Whether the list holds each node once, at its distance.
     tidy: bool,
+}
+
+/// Whether a move from `u` leads to the node at index `i` (a candidate
+/// of [`Graph::predecessors`] tested).
+fn leads_to<G: Graph>(g: &G, u: G::Node, i: usize) -> bool {
+    let mut found = false;
+    g.successors(u, |y| found |= g.index(y) == i);
+    found
+}
+
+/// Whether two sorted source lists name the same nodes.
+fn same_sources<N>(a: &[(usize, N)], b: &[(usize, N)]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.0 == y.0)
 }
 
 /// The sources' indices, sorted, each once.
@@ -179,8 +192,7 @@ impl<N: Copy> IncrementalBfs<N> {
 
     /// Whether its sources are `sources` (in any order).
     pub fn has_sources<G: Graph<Node = N>>(&self, g: &G, sources: &[N]) -> bool {
-        let s = sorted_sources(g, sources);
-        s.len() == self.sources.len() && s.iter().zip(&self.sources).all(|(a, b)| a.0 == b.0)
+        same_sources(&sorted_sources(g, sources), &self.sources)
     }
 
     /// Opens the field over `g` on `dense` (which `size`, the graph's
@@ -331,9 +343,7 @@ impl<N: Copy, G: Graph<Node = N>> Open<'_, N, G> {
         let g = self.g;
         let new_sources = sorted_sources(g, sources);
         let changed: Vec<N> = changed.into_iter().filter(|&n| self.get(g.index(n)).is_some()).collect();
-        let same = new_sources.len() == self.field.sources.len()
-            && new_sources.iter().zip(&self.field.sources).all(|(a, b)| a.0 == b.0);
-        if changed.is_empty() && same {
+        if changed.is_empty() && same_sources(&new_sources, &self.field.sources) {
             return;
         }
         let is_source = |i: usize| new_sources.binary_search_by_key(&i, |s| s.0).is_ok();
@@ -352,11 +362,7 @@ impl<N: Copy, G: Graph<Node = N>> Open<'_, N, G> {
         }
         let g = self.g;
         let mut found = false;
-        g.predecessors(v, |u| {
-            if !found && self.dense.get(g.index(u)) == Some(d - 1) {
-                g.successors(u, |y| found |= g.index(y) == i);
-            }
-        });
+        g.predecessors(v, |u| found = found || (self.dense.get(g.index(u)) == Some(d - 1) && leads_to(g, u, i)));
         found
     }
 
@@ -418,12 +424,8 @@ impl<N: Copy, G: Graph<Node = N>> Open<'_, N, G> {
             let mut best = None::<u16>;
             g.predecessors(v, |u| {
                 if let Some(du) = self.dense.get(g.index(u)) {
-                    if best.is_none_or(|b| du + 1 < b) {
-                        let mut leads = false;
-                        g.successors(u, |y| leads |= g.index(y) == i);
-                        if leads {
-                            best = Some(du + 1);
-                        }
+                    if best.is_none_or(|b| du + 1 < b) && leads_to(g, u, i) {
+                        best = Some(du + 1);
                     }
                 }
             });

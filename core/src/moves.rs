@@ -115,7 +115,7 @@ impl Pose {
     /// the poses whose moves may have changed, and they hold every pose
     /// such a move led or leads to (a concave landing has its foot at `c`,
     /// a flat one its foot, a convex one its body), as a repair of a field
-    /// needs ([`crate::incremental::IncrementalBfs::repair`]).
+    /// needs ([`crate::incremental::Open::repair`]).
     pub fn readers(c: Cell) -> impl Iterator<Item = Pose> {
         Dir::ALL.into_iter().flat_map(move |n| {
             let g = c.step(n.opposite());
@@ -246,7 +246,7 @@ impl FaceMoves<'_> {
     #[inline]
     pub fn clear(&self, p: Pose) -> bool {
         let b = p.body();
-        self.l.bounds().contains(b) && self.unblocked(b)
+        self.l.bounds().contains(b) && unblocked(self.blocked, b)
     }
 
     /// Whether `p` is a face a search may start from: valid, its normal in
@@ -254,11 +254,6 @@ impl FaceMoves<'_> {
     #[inline]
     pub fn startable(&self, p: Pose) -> bool {
         p.is_valid_in(self.l) && self.plane.is_none_or(|pl| pl.contains(p.normal)) && self.clear(p)
-    }
-
-    #[inline(always)]
-    fn unblocked(&self, b: Cell) -> bool {
-        unblocked(self.blocked, b)
     }
 
     /// The face the move from `f` toward `d` leads to, if its body is in
@@ -279,9 +274,9 @@ fn unblocked(blocked: &[Cell], b: Cell) -> bool {
 /// The face the move from `f` toward `d` in `l` leads to, if its body is in
 /// the bounds ([`Lattice::step_indexed`]) and not on a cell of `blocked`
 /// (sorted): [`FaceMoves::step`] for a search's inner loop, which holds
-/// the lattice and the cells itself. A concave move keeps the body where it is, so it
-/// is not tested again. Always inlined: outlined, it cost a search half
-/// as much again.
+/// the lattice and the cells itself. A concave move keeps the body where
+/// it is, so it is not tested again. Always inlined: outlined, it cost a
+/// search half as much again.
 #[inline(always)]
 pub fn step_clear(l: &Lattice, blocked: &[Cell], f: IndexedPose, d: Dir) -> Option<IndexedPose> {
     let (to, kind) = l.step_indexed(f, d)?;

@@ -168,7 +168,7 @@ impl OwnGuide {
                 self.shunned.retain(|s| s.1 + SHUNNED_FOR > t);
                 let kept = &mut self.kept[removal as usize];
                 let at = (body, view.radius);
-                let repair = self.repair.then_some(kept);
+                let repair = (kept, self.repair);
                 let (mut f, targets) = search(belief, map, work, front, removal, at, &queries, &self.shunned, repair);
                 // A pocket: the search had faces to start from and ran out
                 // of faces without coming to the robot (with none to start
@@ -194,8 +194,9 @@ impl OwnGuide {
 }
 
 /// The search of one field from the work near `body` but the `shunned`
-/// (`at`: the robot's body and view radius); also returns the work it
-/// started from.
+/// (`at`: the robot's body and view radius), with the distances kept for
+/// a repair and whether to repair (`repair`, see [`own_field::make`]);
+/// also returns the work it started from.
 #[allow(clippy::too_many_arguments)]
 fn search(
     belief: &Belief,
@@ -206,7 +207,7 @@ fn search(
     at: (Cell, i32),
     queries: &[Pose],
     shunned: &[(Cell, u64)],
-    repair: Option<&mut Option<Kept>>,
+    repair: (&mut Option<Kept>, bool),
 ) -> (Field, Vec<Cell>) {
     let (body, radius) = at;
     let l = belief.lattice();
@@ -266,10 +267,7 @@ fn search(
     }
     let g = FaceMoves { l, plane: map.plane, blocked: &obstacles };
     let ask = Ask { body, queries };
-    let mut f = match repair {
-        Some(kept) => own_field::make(&g, &sources, &ask, kept, true),
-        None => own_field::make(&g, &sources, &ask, &mut None, false),
-    };
+    let mut f = own_field::make(&g, &sources, &ask, repair.0, repair.1);
     f.origin = body;
     f.aim = aim.map(|a| a.1);
     (f, targets)
